@@ -1,0 +1,181 @@
+"""The lab's state as data: what a state file, a state link and a lecturer's broadcast carry.
+
+A ``LabState`` is the joint state (q, q̇, q̈), the arm's parameters, the view options and,
+optionally, the camera. It round-trips exactly through JSON and through a URL query. Anything
+malformed raises ``ValueError`` with a message that names the field; nothing here touches disk.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass, field
+from typing import Any
+from urllib.parse import parse_qsl, urlencode
+
+from rpr_core import RPRParams
+
+__all__ = ["VIEW_DEFAULTS", "Camera", "LabState"]
+
+FORMAT = "rpr-lab-state"
+VERSION = 1
+
+# View options and their defaults; the type of each default is the type a value must have.
+VIEW_DEFAULTS: dict[str, Any] = {
+    "show_frames": True,  # DH frames 1-3
+    "show_forces": True,  # Newton-Euler forces f_i
+    "show_moments": True,  # Newton-Euler moments τ_i
+    "show_velocities": False,  # COM velocities
+    "show_accelerations": False,  # COM accelerations
+    "show_gravity": True,
+    "show_trace": True,  # end-effector trace during simulation
+    "presentation": False,  # larger text and arrows for a projector
+    "theme": "light",  # "light" or "dark"
+}
+_THEMES = ("light", "dark")
+
+
+def _vec3(name: str, value: Any) -> tuple[float, float, float]:
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise ValueError(f"{name} must be a list of 3 numbers (got {value!r})")
+    out = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ValueError(f"{name} must hold 3 finite numbers (got {value!r})")
+        out.append(float(v))
+    return (out[0], out[1], out[2])
+
+
+@dataclass(frozen=True)
+class Camera:
+    """Camera pose in frame 0 [m]."""
+
+    position: tuple[float, float, float]
+    look_at: tuple[float, float, float]
+    up: tuple[float, float, float] = (0.0, 1.0, 0.0)
+
+    @classmethod
+    def from_dict(cls, data: Any) -> Camera:
+        if not isinstance(data, dict):
+            raise ValueError("camera must be an object with position, look_at and up")
+        unknown = set(data) - {"position", "look_at", "up"}
+        if unknown:
+            raise ValueError(f"unknown camera field(s): {', '.join(sorted(unknown))}")
+        for key in ("position", "look_at"):
+            if key not in data:
+                raise ValueError(f"camera.{key} is missing")
+        return cls(position=_vec3("camera.position", data["position"]),
+                   look_at=_vec3("camera.look_at", data["look_at"]),
+                   up=_vec3("camera.up", data.get("up", (0.0, 1.0, 0.0))))
+
+
+@dataclass(frozen=True)
+class LabState:
+    """Everything needed to put the lab back exactly where it was.
+
+    Examples
+    --------
+    >>> s = LabState(q=(0.5, 0.1, -0.3))
+    >>> LabState.from_json(s.to_json()) == s
+    True
+    >>> LabState.from_query(s.to_query()) == s
+    True
+    """
+
+    q: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    qd: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    qdd: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    params: RPRParams = field(default_factory=RPRParams)
+    view: dict[str, Any] = field(default_factory=lambda: dict(VIEW_DEFAULTS))
+    camera: Camera | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("q", "qd", "qdd"):
+            object.__setattr__(self, name, _vec3(name, list(getattr(self, name))))
+        if not isinstance(self.params, RPRParams):
+            raise ValueError("params must be an RPRParams")
+        q2 = self.q[1]
+        if not self.params.q2_min <= q2 <= self.params.q2_max:
+            raise ValueError(f"q[1] = {q2} is outside the stroke "
+                             f"[{self.params.q2_min}, {self.params.q2_max}]")
+        view = dict(VIEW_DEFAULTS)
+        for key, value in dict(self.view).items():
+            if key not in VIEW_DEFAULTS:
+                raise ValueError(f"unknown view option {key!r}; known: {', '.join(VIEW_DEFAULTS)}")
+            if type(value) is not type(VIEW_DEFAULTS[key]):
+                raise ValueError(f"view option {key} must be a "
+                                 f"{type(VIEW_DEFAULTS[key]).__name__} (got {value!r})")
+            view[key] = value
+        if view["theme"] not in _THEMES:
+            raise ValueError(f"view option theme must be one of {_THEMES} (got {view['theme']!r})")
+        object.__setattr__(self, "view", view)
+
+    def replace(self, **changes: Any) -> LabState:
+        return dataclasses.replace(self, **changes)
+
+    # --- JSON ---------------------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {
+            "format": FORMAT, "version": VERSION,
+            "q": list(self.q), "qd": list(self.qd), "qdd": list(self.qdd),
+            "params": self.params.to_dict(), "view": dict(self.view),
+        }
+        if self.camera is not None:
+            out["camera"] = {"position": list(self.camera.position),
+                             "look_at": list(self.camera.look_at), "up": list(self.camera.up)}
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Any) -> LabState:
+        if not isinstance(data, dict):
+            raise ValueError("a state must be a JSON object")
+        known = {"format", "version", "q", "qd", "qdd", "params", "view", "camera"}
+        unknown = set(data) - known
+        if unknown:
+            raise ValueError(f"unknown state field(s): {', '.join(sorted(map(str, unknown)))}")
+        if data.get("format", FORMAT) != FORMAT:
+            raise ValueError(f"format must be {FORMAT!r} (got {data.get('format')!r})")
+        if data.get("version", VERSION) != VERSION:
+            raise ValueError(f"unsupported state version {data.get('version')!r}")
+        kwargs: dict[str, Any] = {}
+        for name in ("q", "qd", "qdd"):
+            if name in data:
+                kwargs[name] = _vec3(name, data[name])
+        if "params" in data:
+            try:
+                kwargs["params"] = RPRParams.from_dict(data["params"])
+            except TypeError as e:
+                raise ValueError(f"params: {e}") from None
+            except ValueError as e:
+                raise ValueError(f"params: {e}") from None
+        if "view" in data:
+            if not isinstance(data["view"], dict):
+                raise ValueError("view must be an object of view options")
+            kwargs["view"] = data["view"]
+        if data.get("camera") is not None:
+            kwargs["camera"] = Camera.from_dict(data["camera"])
+        return cls(**kwargs)
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=2, sort_keys=False) + "\n"
+
+    @classmethod
+    def from_json(cls, text: str | bytes) -> LabState:
+        try:
+            data = json.loads(text)
+        except (json.JSONDecodeError, UnicodeDecodeError) as e:
+            raise ValueError(f"not valid JSON: {e}") from None
+        return cls.from_dict(data)
+
+    # --- URL query ----------------------------------------------------------------------------
+    def to_query(self) -> str:
+        """A URL query string (without ``?``) that reopens this state; floats kept exactly."""
+        return urlencode({"state": json.dumps(self.to_dict(), separators=(",", ":"))})
+
+    @classmethod
+    def from_query(cls, query: str) -> LabState:
+        pairs = dict(parse_qsl(query.lstrip("?"), keep_blank_values=True))
+        if "state" not in pairs:
+            raise ValueError("the link has no state= parameter")
+        return cls.from_json(pairs["state"])
