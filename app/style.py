@@ -1,0 +1,32 @@
+"""One visual language for the app, the lessons and the exported figures (shared/design.md).
+
+Colours are RGB tuples of ints 0-255; ``hex_color`` gives the CSS / matplotlib form.
+"""
+
+from __future__ import annotations
+
+__all__ = ["LINK_COLORS", "VECTOR_COLORS", "SIG_DIGITS", "hex_color"]
+
+# One colour per link, used for the link in 3D, its labels in the panels and in figures.
+LINK_COLORS: tuple[tuple[int, int, int], ...] = (
+    (31, 119, 180),  # link 1: blue
+    (230, 126, 34),  # link 2: orange
+    (44, 160, 44),  # link 3: green
+)
+
+# One colour per kind of vector.
+VECTOR_COLORS: dict[str, tuple[int, int, int]] = {
+    "force": (214, 39, 40),  # red
+    "moment": (148, 103, 189),  # purple
+    "gravity": (90, 90, 90),  # grey
+    "velocity": (23, 190, 207),  # cyan
+    "acceleration": (227, 119, 194),  # pink
+}
+
+# Significant digits of every number shown.
+SIG_DIGITS = 4
+
+
+def hex_color(rgb: tuple[int, int, int]) -> str:
+    """``(31, 119, 180)`` → ``"#1f77b4"``."""
+    return "#{:02x}{:02x}{:02x}".format(*rgb)
