@@ -1,0 +1,622 @@
+"""Lesson files: parse ``NN-name.md`` into a ``Lesson`` of steps, set-ups and tasks.
+
+The format is documented for authors in ``lessons/README.md``. In short::
+
+    ---
+    title: The inertia matrix D(q)
+    goals:
+      - read d_ij off the arm
+    equations: [3-10]
+    ---
+    ## Step: d12 depends on q3 only
+
+    Text with math, $d_{12} = -l_{c3} m_3 \\sin q_3$.
+
+    ```setup
+    q: [0.3, 0.1, 1.0]
+    ```
+
+    ```task
+    prompt: Make $d_{12}$ vanish.
+    check: abs(d12) < 1e-3
+    hint: Which joint appears in eq. (6)?
+    solution: {q: [0.3, 0.1, 0]}
+    ```
+
+Parsing collects every problem it finds (``Problem``: file, line, message) rather than stopping at
+the first; ``parse_lesson`` raises ``LessonError`` holding them all.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import re
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from lessons.expr import CONDITION, NUMBER, Expression, ExpressionError, compile_expression
+from lessons.quantities import NAMES
+from lessons.render import MathError, math_fragments, to_mathml
+from lessons.values import Entry, ValueSyntaxError, as_number, parse_block
+
+__all__ = ["LESSON_FILE", "PANELS", "SEED_EQUATIONS", "Lesson", "LessonError", "Problem",
+           "Setup", "Step", "Task", "lesson_files", "parse_lesson", "load_lesson"]
+
+LESSON_FILE = re.compile(r"^(\d{2})-([a-z0-9][a-z0-9-]*)\.md$")
+SEED_EQUATIONS = range(1, 47)  # the seed numbers its equations (1)-(46)
+PANELS = ("state", "params", "euler_lagrange", "newton_euler", "properties", "simulation",
+          "lessons", "export")
+PLANES = {"vertical": 9.81, "horizontal": 0.0}
+
+FRONT_KEYS = {"title", "goals", "equations", "summary"}
+SETUP_KEYS = {"q", "qd", "qdd", "params", "plane", "view", "panels", "simulate"}
+SOLUTION_KEYS = {"q", "qd", "qdd", "params", "plane", "simulate", "run"}
+TASK_KEYS = {"prompt", "check", "answer", "tolerance", "options", "verify", "solution", "hint",
+             "explain"}
+MAX_RUN = 30.0  # [s] of simulated time a solution may ask the checker to run
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One thing wrong with a lesson file."""
+
+    path: str
+    line: int
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.path}:{self.line}: {self.message}"
+
+
+class LessonError(ValueError):
+    """A lesson that does not parse; ``problems`` lists everything found."""
+
+    def __init__(self, problems: list[Problem]) -> None:
+        self.problems = problems
+        super().__init__("\n".join(str(p) for p in problems))
+
+
+@dataclass(frozen=True)
+class Setup:
+    """What a ``setup`` block (or a condition task's solution) changes in the app.
+
+    Only what is given changes: ``None`` / empty means "keep". ``params`` holds the parameter
+    fields named (``plane`` is folded into ``params["g"]``).
+    """
+
+    line: int
+    q: tuple[float, float, float] | None = None
+    qd: tuple[float, float, float] | None = None
+    qdd: tuple[float, float, float] | None = None
+    params: dict[str, float] = field(default_factory=dict)
+    view: dict[str, Any] = field(default_factory=dict)
+    panels: tuple[str, ...] | None = None
+    simulate: dict[str, Any] | None = None
+    run: float = 0.0  # solutions only: simulated seconds before the check is judged
+
+
+@dataclass(frozen=True)
+class Task:
+    """A step's task: ``kind`` is ``"condition"``, ``"number"`` or ``"choice"``.
+
+    ``solution`` is a ``Setup`` (condition), a float (number) or a 1-based option index (choice).
+    """
+
+    line: int
+    kind: str
+    prompt: str
+    hints: tuple[str, ...]
+    solution: Any
+    explain: str = ""
+    check: Expression | None = None  # condition
+    answer: Expression | None = None  # number
+    tolerance: float = 0.0  # number: absolute, or relative when rel is True
+    rel: bool = False
+    options: tuple[str, ...] = ()  # choice
+    verify: Expression | None = None  # choice/number: must hold at the step's state
+    solution_line: int = 0
+
+    def names(self) -> frozenset[str]:
+        """Every live quantity the task reads."""
+        out: set[str] = set()
+        for e in (self.check, self.answer, self.verify):
+            if e is not None:
+                out |= e.names
+        return frozenset(out)
+
+    def accepts(self, value: float, expected: float) -> bool:
+        """True if a numeric answer ``value`` is within tolerance of ``expected``."""
+        tol = self.tolerance * abs(expected) if self.rel else self.tolerance
+        return math.isfinite(value) and abs(value - expected) <= tol
+
+
+@dataclass(frozen=True)
+class Step:
+    title: str
+    line: int
+    text: str
+    text_line: int
+    setup: Setup | None = None
+    task: Task | None = None
+
+
+@dataclass(frozen=True)
+class Lesson:
+    """A parsed lesson file."""
+
+    path: str
+    number: int
+    slug: str  # file name without number and extension: "inertia-matrix"
+    title: str
+    goals: tuple[str, ...]
+    equations: tuple[int, ...]
+    summary: str
+    intro: str
+    steps: tuple[Step, ...]
+
+    @property
+    def name(self) -> str:
+        """The file's stem, e.g. ``"03-inertia-matrix"`` (what ``--lesson`` takes)."""
+        return f"{self.number:02d}-{self.slug}"
+
+
+def lesson_files(directory: str | Path | None = None) -> list[Path]:
+    """The lesson files ``NN-name.md`` of ``directory`` (default: this package), sorted.
+
+    Other files (``README.md``) are not lessons.
+    """
+    d = Path(directory) if directory is not None else Path(__file__).parent
+    return sorted(p for p in d.iterdir() if p.is_file() and LESSON_FILE.match(p.name))
+
+
+def load_lesson(path: str | Path) -> Lesson:
+    """Read and parse one lesson file; ``LessonError`` lists its problems."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as e:
+        raise LessonError([Problem(str(p), 0, f"cannot read the file: {e}")]) from None
+    return parse_lesson(text, str(p))
+
+
+def parse_lesson(text: str, path: str = "<lesson>") -> Lesson:
+    """Parse the text of a lesson file; ``LessonError`` lists every problem found."""
+    return _Parser(text, path).parse()
+
+
+_FENCE = re.compile(r"^```\s*([A-Za-z]*)\s*$")
+_STEP = re.compile(r"^##\s+Step:\s*(.*)$")
+
+
+class _Parser:
+    def __init__(self, text: str, path: str) -> None:
+        self.lines = text.splitlines()
+        self.path = path
+        self.problems: list[Problem] = []
+
+    def problem(self, line: int, message: str) -> None:
+        self.problems.append(Problem(self.path, line, message))
+
+    def parse(self) -> Lesson:
+        name = Path(self.path).name
+        m = LESSON_FILE.match(name)
+        number, slug = (int(m.group(1)), m.group(2)) if m else (0, Path(self.path).stem)
+        if m is None and self.path != "<lesson>":
+            self.problem(0, f"file name {name!r} is not of the form NN-name.md "
+                            "(two digits, a dash, lower-case words)")
+        front, body_start = self.front_matter()
+        intro, steps = self.body(body_start)
+        if not steps:
+            self.problem(body_start + 1, "a lesson needs at least one '## Step: title'")
+        if self.problems:
+            raise LessonError(self.problems)
+        return Lesson(path=self.path, number=number, slug=slug, title=front["title"],
+                      goals=front["goals"], equations=front["equations"],
+                      summary=front["summary"], intro=intro, steps=tuple(steps))
+
+    # --- front matter -------------------------------------------------------------------
+    def front_matter(self) -> tuple[dict[str, Any], int]:
+        out: dict[str, Any] = {"title": "", "goals": (), "equations": (), "summary": ""}
+        if not self.lines or self.lines[0].strip() != "---":
+            self.problem(1, "a lesson starts with front matter: a line '---', then title:, "
+                            "goals:, equations:, then '---'")
+            return out, 0
+        try:
+            end = next(i for i in range(1, len(self.lines)) if self.lines[i].strip() == "---")
+        except StopIteration:
+            self.problem(1, "front matter is not closed by a line '---'")
+            return out, len(self.lines)
+        entries = self.block(self.lines[1:end], 2)
+        seen: dict[str, Entry] = {}
+        for e in entries:
+            if e.key not in FRONT_KEYS:
+                self.unknown(e, FRONT_KEYS, "front matter")
+            elif e.key in seen:
+                self.problem(e.line, f"{e.key} given twice (first on line {seen[e.key].line})")
+            else:
+                seen[e.key] = e
+        for key in ("title", "goals", "equations"):
+            if key not in seen:
+                self.problem(end + 1, f"front matter is missing {key}:")
+        if "title" in seen:
+            t = seen["title"].value
+            if not isinstance(t, str) or not t:
+                self.problem(seen["title"].line, "title must be a line of text")
+            else:
+                out["title"] = t
+        if "summary" in seen:
+            out["summary"] = str(seen["summary"].value)
+        if "goals" in seen:
+            g = seen["goals"].value
+            if isinstance(g, str) and g:
+                g = [g]
+            if not isinstance(g, list) or not g or not all(isinstance(x, str) and x for x in g):
+                self.problem(seen["goals"].line,
+                             "goals must be a list of text items (lines '  - ...')")
+            else:
+                out["goals"] = tuple(g)
+        if "equations" in seen:
+            out["equations"] = self.equations(seen["equations"])
+        return out, end + 1
+
+    def equations(self, e: Entry) -> tuple[int, ...]:
+        value = e.value
+        if not isinstance(value, list) or not value:
+            self.problem(e.line, "equations must be a list like [3, 4, 5] or [3-10, 25]")
+            return ()
+        nums: list[int] = []
+        for item in value:
+            rng = re.fullmatch(r"\s*(\d+)\s*-\s*(\d+)\s*", item) if isinstance(item, str) else None
+            if rng:
+                lo, hi = int(rng.group(1)), int(rng.group(2))
+                if lo > hi:
+                    self.problem(e.line, f"equation range {item!r} runs backwards")
+                nums.extend(range(lo, hi + 1))
+            elif isinstance(item, float) and item.is_integer():
+                nums.append(int(item))
+            else:
+                self.problem(e.line, f"equations: {item!r} is not an equation number")
+        bad = [n for n in nums if n not in SEED_EQUATIONS]
+        if bad:
+            self.problem(e.line, f"equations: the seed has no equation {bad[0]} "
+                                 f"(it numbers {SEED_EQUATIONS[0]}-{SEED_EQUATIONS[-1]})")
+        return tuple(sorted(set(nums)))
+
+    # --- body ---------------------------------------------------------------------------
+    def body(self, start: int) -> tuple[str, list[Step]]:
+        intro: list[str] = []
+        steps: list[Step] = []
+        cur: dict[str, Any] | None = None
+        i = start
+        while i < len(self.lines):
+            line = self.lines[i]
+            n = i + 1
+            m = _STEP.match(line)
+            if m:
+                if cur is not None:
+                    steps.append(self.finish_step(cur))
+                cur = {"title": m.group(1).strip(), "line": n, "text": [], "text_line": n + 1,
+                       "setup": None, "task": None}
+                if not cur["title"]:
+                    self.problem(n, "a step needs a title: '## Step: title'")
+                i += 1
+                continue
+            if line.startswith("## ") or line.startswith("# "):
+                self.problem(n, "headings '#'/'## ' are reserved: write '## Step: title' "
+                                "to start a step, '###' inside one")
+            fence = _FENCE.match(line)
+            if fence:
+                kind = fence.group(1)
+                close = next((j for j in range(i + 1, len(self.lines))
+                              if self.lines[j].strip() == "```"), None)
+                if close is None:
+                    self.problem(n, f"fenced block ```{kind} is not closed by ```")
+                    break
+                inner = self.lines[i + 1:close]
+                if kind in ("setup", "task"):
+                    if cur is None:
+                        self.problem(n, f"```{kind} before the first '## Step:'")
+                    elif cur[kind] is not None:
+                        self.problem(n, f"a step has at most one ```{kind} block "
+                                        f"(another on line {cur[kind].line})")
+                    else:
+                        cur[kind] = (self.setup(inner, n + 1, n, SETUP_KEYS) if kind == "setup"
+                                     else self.task(inner, n + 1, n))
+                else:
+                    target = cur["text"] if cur is not None else intro
+                    target.extend(self.lines[i:close + 1])
+                i = close + 1
+                continue
+            (cur["text"] if cur is not None else intro).append(line)
+            i += 1
+        if cur is not None:
+            steps.append(self.finish_step(cur))
+        intro_text = "\n".join(intro).strip()
+        self.check_math(intro_text, start + 1)
+        return intro_text, steps
+
+    def finish_step(self, cur: dict[str, Any]) -> Step:
+        text = "\n".join(cur["text"]).strip()
+        self.check_math(text, cur["text_line"])
+        if not text and cur["task"] is None:
+            self.problem(cur["line"], f"step {cur['title']!r} has neither text nor a task")
+        return Step(title=cur["title"], line=cur["line"], text=text,
+                    text_line=cur["text_line"], setup=cur["setup"], task=cur["task"])
+
+    def check_math(self, text: str, line: int) -> None:
+        for latex, display in math_fragments(text):
+            try:
+                to_mathml(latex, display=display)
+            except MathError as e:
+                self.problem(line, str(e))
+
+    # --- blocks -------------------------------------------------------------------------
+    def block(self, lines: list[str], first: int) -> list[Entry]:
+        try:
+            return parse_block(lines, first)
+        except ValueSyntaxError as e:
+            self.problem(e.line, e.message)
+            return []
+
+    def unknown(self, e: Entry, known: Iterable[str], where: str) -> None:
+        close = difflib.get_close_matches(e.key, sorted(known), n=1)
+        hint = f" (did you mean {close[0]}?)" if close else ""
+        self.problem(e.line, f"unknown key {e.key!r} in {where}{hint}; "
+                             f"known: {', '.join(sorted(known))}")
+
+    def vec3(self, e: Entry, what: str) -> tuple[float, float, float] | None:
+        v = e.value
+        if not isinstance(v, list) or len(v) != 3:
+            self.problem(e.line, f"{what} must be a list of 3 numbers, like [0, 0.1, 0]")
+            return None
+        try:
+            a, b, c = (as_number(x) for x in v)
+        except ValueError as err:
+            self.problem(e.line, f"{what}: {err}")
+            return None
+        return (a, b, c)
+
+    def setup(self, lines: list[str], first: int, fence_line: int, keys: set[str]) -> Setup:
+        return self.setup_from(self.block(lines, first), fence_line, keys, "```setup")
+
+    def setup_from(self, entries: list[Entry], line: int, keys: set[str], where: str) -> Setup:
+        kw: dict[str, Any] = {}
+        params: dict[str, float] = {}
+        seen: set[str] = set()
+        for e in entries:
+            if e.key not in keys:
+                self.unknown(e, keys, where)
+                continue
+            if e.key in seen:
+                self.problem(e.line, f"{e.key} given twice in {where}")
+                continue
+            seen.add(e.key)
+            if e.key in ("q", "qd", "qdd"):
+                kw[e.key] = self.vec3(e, e.key)
+            elif e.key == "params":
+                params.update(self.params(e))
+            elif e.key == "plane":
+                if e.value not in PLANES:
+                    self.problem(e.line, f"plane must be vertical or horizontal (got {e.value!r})")
+                else:
+                    kw["plane"] = e
+            elif e.key == "view":
+                kw["view"] = self.view(e)
+            elif e.key == "panels":
+                kw["panels"] = self.panels(e)
+            elif e.key == "simulate":
+                kw["simulate"] = self.torque_spec(e)
+            elif e.key == "run":
+                try:
+                    run = as_number(e.value)
+                    if not 0 < run <= MAX_RUN:
+                        raise ValueError(f"run must be in (0, {MAX_RUN:g}] seconds (got {run})")
+                    kw["run"] = run
+                except ValueError as err:
+                    self.problem(e.line, str(err))
+        plane = kw.pop("plane", None)
+        if plane is not None:
+            g = PLANES[plane.value]
+            if "g" in params and (params["g"] == 0.0) != (g == 0.0):
+                self.problem(plane.line, f"plane: {plane.value} contradicts params g = "
+                                         f"{params['g']}")
+            params.setdefault("g", g)
+        return Setup(line=line, params=params, **kw)
+
+    def params(self, e: Entry) -> dict[str, float]:
+        from rpr_core import RPRParams
+
+        if not isinstance(e.value, dict):
+            self.problem(e.line, "params must be a mapping like {g: 0, m3: 2}")
+            return {}
+        out = {}
+        fields = RPRParams.field_names()
+        for k, v in e.value.items():
+            if k not in fields:
+                close = difflib.get_close_matches(k, fields, n=1)
+                hint = f" (did you mean {close[0]}?)" if close else ""
+                self.problem(e.line, f"unknown parameter {k!r}{hint}; known: {', '.join(fields)}")
+                continue
+            try:
+                out[k] = as_number(v)
+            except ValueError as err:
+                self.problem(e.line, f"params.{k}: {err}")
+        return out
+
+    def view(self, e: Entry) -> dict[str, Any]:
+        from app.state import VIEW_DEFAULTS
+
+        if not isinstance(e.value, dict):
+            self.problem(e.line, "view must be a mapping like {show_forces: true}")
+            return {}
+        out = {}
+        for k, v in e.value.items():
+            if k not in VIEW_DEFAULTS:
+                self.problem(e.line, f"unknown view option {k!r}; known: "
+                                     f"{', '.join(VIEW_DEFAULTS)}")
+            elif type(v) is not type(VIEW_DEFAULTS[k]):
+                self.problem(e.line, f"view option {k} must be a "
+                                     f"{type(VIEW_DEFAULTS[k]).__name__} (got {v!r})")
+            else:
+                out[k] = v
+        return out
+
+    def panels(self, e: Entry) -> tuple[str, ...] | None:
+        v = e.value
+        if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
+            self.problem(e.line, f"panels must be a list of names from {', '.join(PANELS)}")
+            return None
+        bad = [x for x in v if x not in PANELS]
+        if bad:
+            self.problem(e.line, f"unknown panel {bad[0]!r}; known: {', '.join(PANELS)}")
+            return None
+        return tuple(v)
+
+    def torque_spec(self, e: Entry) -> dict[str, Any] | None:
+        from app.torque import validate_spec
+
+        def numbers(x: Any) -> Any:
+            if isinstance(x, dict):
+                return {k: (v if k in ("source", "kind") else numbers(v)) for k, v in x.items()}
+            if isinstance(x, list):
+                return [numbers(v) for v in x]
+            if isinstance(x, str):
+                try:
+                    return as_number(x)
+                except ValueError:
+                    return x
+            return x
+
+        try:
+            return validate_spec(numbers(e.value))
+        except ValueError as err:
+            self.problem(e.line, f"simulate: {err}")
+            return None
+
+    # --- tasks --------------------------------------------------------------------------
+    def expression(self, e: Entry, kind: str) -> Expression | None:
+        if not isinstance(e.value, str):
+            self.problem(e.line, f"{e.key} must be an expression on one line")
+            return None
+        try:
+            expr = compile_expression(e.value, NAMES)
+        except ExpressionError as err:
+            self.problem(e.line, f"{e.key}: {err} in {e.value!r}")
+            return None
+        if expr.kind != kind:
+            want = ("a condition (true/false), e.g. abs(d12) < 1e-3" if kind == CONDITION
+                    else "a number, e.g. d22")
+            self.problem(e.line, f"{e.key} must be {want}; {e.value!r} is a {expr.kind}")
+            return None
+        return expr
+
+    def task(self, lines: list[str], first: int, fence_line: int) -> Task | None:
+        entries = self.block(lines, first)
+        by: dict[str, Entry] = {}
+        hints: list[str] = []
+        for e in entries:
+            if e.key not in TASK_KEYS:
+                self.unknown(e, TASK_KEYS, "```task")
+            elif e.key == "hint":
+                if not isinstance(e.value, str) or not e.value:
+                    self.problem(e.line, "hint must be text")
+                else:
+                    hints.append(e.value)
+                    self.check_math(e.value, e.line)
+            elif e.key in by:
+                self.problem(e.line, f"{e.key} given twice in ```task")
+            else:
+                by[e.key] = e
+        n_before = len(self.problems)
+        kinds = [k for k in ("check", "answer", "options") if k in by]
+        if len(kinds) != 1:
+            self.problem(fence_line, "a task has exactly one of check: (a live condition), "
+                                     "answer: (a numeric question) or options: (multiple choice)"
+                                     + (f"; found {', '.join(kinds)}" if kinds else ""))
+            return None
+        if "prompt" not in by or not isinstance(by["prompt"].value, str) or not by["prompt"].value:
+            self.problem(fence_line, "a task needs prompt: (what the student should do or answer)")
+        else:
+            self.check_math(by["prompt"].value, by["prompt"].line)
+        if not hints:
+            self.problem(fence_line, "a task needs at least one hint:")
+        if "solution" not in by:
+            self.problem(fence_line, "a task needs solution: (a set-up for check:, the number "
+                                     "for answer:, the option number for options:)")
+        explain = by["explain"].value if "explain" in by else ""
+        if explain:
+            self.check_math(str(explain), by["explain"].line)
+        kw: dict[str, Any] = {}
+        kind = kinds[0]
+        if kind == "check":
+            kw["kind"] = "condition"
+            kw["check"] = self.expression(by["check"], CONDITION)
+            for k in ("tolerance", "options", "verify"):
+                if k in by:
+                    self.problem(by[k].line, f"{k}: does not apply to a check: task")
+            if "solution" in by:
+                s = by["solution"]
+                if not isinstance(s.value, dict):
+                    self.problem(s.line, "the solution of a check: task is a set-up mapping, "
+                                         "like {q: [0, 0.1, 0]} or {simulate: {source: free}, "
+                                         "run: 2}")
+                else:
+                    entries = [Entry(k, v, s.line) for k, v in s.value.items()]
+                    kw["solution"] = self.setup_from(entries, s.line, SOLUTION_KEYS, "solution")
+        elif kind == "answer":
+            kw["kind"] = "number"
+            kw["answer"] = self.expression(by["answer"], NUMBER)
+            kw["tolerance"], kw["rel"] = 0.01, True
+            if "tolerance" in by:
+                t = by["tolerance"]
+                text = str(t.value).strip()
+                try:
+                    if text.endswith("%"):
+                        kw["tolerance"], kw["rel"] = as_number(text[:-1]) / 100.0, True
+                    else:
+                        kw["tolerance"], kw["rel"] = as_number(t.value), False
+                    if not kw["tolerance"] > 0:
+                        raise ValueError("tolerance must be > 0")
+                except ValueError as err:
+                    self.problem(t.line, f"tolerance: {err} (write 0.01 or 2%)")
+            if "options" in by:
+                self.problem(by["options"].line, "options: does not apply to an answer: task")
+            if "solution" in by:
+                try:
+                    kw["solution"] = as_number(by["solution"].value)
+                except ValueError as err:
+                    self.problem(by["solution"].line, f"solution: {err}")
+        else:
+            kw["kind"] = "choice"
+            o = by["options"]
+            if (not isinstance(o.value, list) or len(o.value) < 2
+                    or not all(isinstance(x, str) and x for x in o.value)):
+                self.problem(o.line, "options must be a list of at least two text items "
+                                     "(lines '  - ...')")
+            else:
+                kw["options"] = tuple(o.value)
+                for x in o.value:
+                    self.check_math(x, o.line)
+            if "tolerance" in by:
+                self.problem(by["tolerance"].line, "tolerance: does not apply to options:")
+            if "solution" in by:
+                try:
+                    pick = as_number(by["solution"].value)
+                except ValueError:
+                    pick = math.nan
+                if not pick.is_integer():
+                    self.problem(by["solution"].line, "the solution of an options: task is "
+                                                      "the number of the right option, 1 ...")
+                else:
+                    kw["solution"] = int(pick)
+        if "verify" in by and kind != "check":
+            kw["verify"] = self.expression(by["verify"], CONDITION)
+        if len(self.problems) > n_before or None in (kw.get("check", 0), kw.get("answer", 0),
+                                                     kw.get("verify", 0)):
+            return None
+        return Task(line=fence_line, prompt=by["prompt"].value, hints=tuple(hints),
+                    explain=str(explain),
+                    solution_line=by["solution"].line, **kw)

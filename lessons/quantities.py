@@ -1,0 +1,286 @@
+"""The live quantities a lesson can read: every named value of the arm at one state.
+
+From a state (q, q̇, q̈), the arm's parameters and, while a simulation runs, its bookkeeping, this
+module computes every value a lesson may check, all through ``rpr_core``. Names follow the seed,
+1-based: ``d12`` is d_12 of eq. (6), ``c112`` the Christoffel symbol c_112 of eq. (11), ``C21`` the
+entry C_21 of eq. (17), ``f2y`` the force component f_{2,y} of eq. (37), ``u2`` the actuated force
+of eq. (45). Values are computed lazily by group and cached, so a check that reads ``d12`` costs one
+inertia-matrix evaluation, not a Newton-Euler recursion.
+
+Examples
+--------
+>>> from rpr_core import RPRParams
+>>> live = live_quantities((0.0, 0.1, 0.0), (0, 0, 0), (0, 0, 0), RPRParams())
+>>> live["d22"] == RPRParams().m2 + RPRParams().m3
+True
+>>> "t" in live  # simulation values exist only while a simulation runs
+False
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+import rpr_core
+from rpr_core import RPRParams
+
+__all__ = ["DESCRIPTIONS", "GROUPS", "NAMES", "SIM_NAMES", "SimValues", "live_quantities"]
+
+_IDX = ("1", "2", "3")
+_XYZ = ("x", "y", "z")
+
+
+def _matrix(prefix: str) -> list[str]:
+    return [f"{prefix}{i}{j}" for i in _IDX for j in _IDX]
+
+
+def _vector(prefix: str) -> list[str]:
+    return [f"{prefix}{i}" for i in _IDX]
+
+
+def _per_link(prefix: str, comps: Sequence[str] = _XYZ) -> list[str]:
+    return [f"{prefix}{i}{c}" for i in _IDX for c in comps]
+
+
+# Groups of names, each with what it is (shown by ``python -m lessons names`` and in README).
+# name list, description (with unit and seed equation)
+GROUPS: dict[str, tuple[list[str], str]] = {
+    "state": (["q1", "q2", "q3", "qd1", "qd2", "qd3", "qdd1", "qdd2", "qdd3"],
+              "joint positions q [rad, m, rad], velocities q̇ (qd) and accelerations q̈ (qdd)"),
+    "params": (list(RPRParams.field_names()),
+               "the arm's parameters (RPRParams): masses [kg], lengths [m], inertias [kg·m²], "
+               "g [m/s²] (0 = horizontal plane), stroke q2_min, q2_max [m]"),
+    "D": (_matrix("d"), "inertia matrix entries d_ij, eqs. (5)-(10) (d21 = d12, ...)"),
+    "C": (_matrix("C"), "Coriolis/centrifugal matrix entries C_kj, eqs. (14)-(22)"),
+    "christoffel": ([f"c{i}{j}{k}" for i in _IDX for j in _IDX for k in _IDX],
+                    "Christoffel symbols c_ijk, eq. (11)"),
+    "g": (_vector("g"), "gravity vector g(q) = ∂P/∂q, eq. (24) [N·m, N, N·m]"),
+    "tau": (_vector("tau") + _vector("Dqdd") + _vector("Cqd"),
+            "τ = D q̈ + C q̇ + g (eq. 25) [N·m, N, N·m], and its terms D q̈ (Dqdd) and C q̇ (Cqd)"),
+    "energy": (["T", "V", "P", "E"],
+               "kinetic energy T = ½ q̇ᵀDq̇, potential energy V = P (eq. 23), total E = T + V [J]"),
+    "Ddot": (_matrix("Ddot") + _matrix("N"),
+             "Ḋ = dD/dt entries (Ddot_ij) and N = Ḋ − 2C entries (N_ij), skew-symmetric"),
+    "properties": (["eig1", "eig2", "eig3", "detD", "skew", "el_ne"],
+                   "eigenvalues of D ascending (all > 0), det D, skew residual max|N + Nᵀ|, "
+                   "Euler-Lagrange vs Newton-Euler residual max|τ − u|"),
+    "jacobians": ([f"Jv{n}_{i}{j}" for n in _IDX for i in _IDX for j in _IDX]
+                  + [f"Jw{n}_{i}{j}" for n in _IDX for i in _IDX for j in _IDX],
+                  "velocity Jacobian entries: Jv2_12 is row 1, column 2 of J_v2, eq. (2); "
+                  "Jw3_33 of J_ω3, eq. (1)"),
+    "kinematics": (["xc1", "yc1", "xc2", "yc2", "xc3", "yc3",
+                    "xo1", "yo1", "xo2", "yo2", "xo3", "yo3", "xe", "ye",
+                    "vxc1", "vyc1", "vxc2", "vyc2", "vxc3", "vyc3", "w1", "w2", "w3"],
+                   "in frame 0 [m, m/s, rad/s]: COM positions (xc1, yc1, ...), origins of DH "
+                   "frames 1-3 (xo1 ... yo3; o2 is joint 3, o3 the end effector), end effector "
+                   "(xe, ye), COM velocities J_v q̇ (vxc1, ...), link angular speeds J_ω q̇ "
+                   "(w1, ...)"),
+    "newton_euler": (_per_link("omega") + _per_link("alpha") + _per_link("ac")
+                     + _per_link("ae") + _per_link("grav") + _per_link("f") + _per_link("tau")
+                     + _per_link("fw") + _per_link("tauw") + ["a1t", "u1", "u2", "u3"],
+                     "Newton-Euler, each in link i's DH frame: ω_i (omega1y), α_i (alpha), "
+                     "a_c,i (ac, eqs. 27-28), a_e,i (ae), g_i (grav), f_i (f, eqs. 29-42), τ_i "
+                     "(tau, about the origin of frame i−1); fw, tauw: f_i, τ_i in frame 0; "
+                     "a1t = ã_1 of eq. (38); u = (τ_1y, −f_2y, τ_3z), eqs. (44)-(46)"),
+    "simulation": (["t", "work", "E0", "dE", "lost", "drift", "events"],
+                   "only while a simulation runs: time t [s], actuator work W = ∫q̇ᵀτ dt [J], "
+                   "energy at start E0, change dE = E − E0, energy lost at end stops, "
+                   "drift = dE − (work − lost) (zero up to solver error), number of end-stop "
+                   "events"),
+}
+
+NAMES: tuple[str, ...] = tuple(n for names, _ in GROUPS.values() for n in names)
+SIM_NAMES: frozenset[str] = frozenset(GROUPS["simulation"][0])
+DESCRIPTIONS: dict[str, str] = {n: desc for names, desc in GROUPS.values() for n in names}
+assert len(set(NAMES)) == len(NAMES), "quantity names must be unique"
+
+
+@dataclass(frozen=True)
+class SimValues:
+    """Bookkeeping of a running simulation that lessons may check.
+
+    Attributes
+    ----------
+    t : float
+        Simulated time [s].
+    work : float
+        Actuator work ∫ q̇ᵀτ dt since the start [J].
+    E0 : float
+        Total energy T + V at the start [J].
+    lost : float
+        Kinetic energy removed at end-stop impacts so far [J], >= 0.
+    events : int
+        Number of end-stop events so far.
+    """
+
+    t: float
+    work: float
+    E0: float
+    lost: float = 0.0
+    events: int = 0
+
+
+class _Live(Mapping[str, float]):
+    """Lazily computed live quantities (a read-only mapping name -> float)."""
+
+    def __init__(self, q: Sequence[float], qd: Sequence[float], qdd: Sequence[float],
+                 params: RPRParams, sim: SimValues | None) -> None:
+        self.q = np.array(q, dtype=float)
+        self.qd = np.array(qd, dtype=float)
+        self.qdd = np.array(qdd, dtype=float)
+        for label, v in (("q", self.q), ("qd", self.qd), ("qdd", self.qdd)):
+            if v.shape != (3,) or not np.isfinite(v).all():
+                raise ValueError(f"{label} must be 3 finite numbers (got {v.tolist()!r})")
+        self.params = params
+        self.sim = sim
+        self._cache: dict[str, float] = {}
+        self.done: set[str] = set()
+        self.group_of = {n: g for g, (names, _) in GROUPS.items() for n in names}
+        if sim is None:
+            self.available = [n for n in NAMES if n not in SIM_NAMES]
+        else:
+            self.available = list(NAMES)
+
+    def __getitem__(self, name: str) -> float:
+        if name in self._cache:
+            return self._cache[name]
+        group = self.group_of.get(name)
+        if group is None or (group == "simulation" and self.sim is None):
+            raise KeyError(name)
+        if group not in self.done:
+            self.done.add(group)
+            _COMPUTE[group](self)
+        return self._cache[name]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.available)
+
+    def __len__(self) -> int:
+        return len(self.available)
+
+    def __contains__(self, name: object) -> bool:
+        return isinstance(name, str) and name in self.group_of and (
+            self.sim is not None or name not in SIM_NAMES)
+
+    def put(self, names: Sequence[str], values: np.ndarray | Sequence[float]) -> None:
+        for n, v in zip(names, np.asarray(values, dtype=float).ravel(), strict=True):
+            self._cache[n] = float(v)
+
+
+def _state(L: _Live) -> None:
+    L.put(GROUPS["state"][0], np.concatenate([L.q, L.qd, L.qdd]))
+
+
+def _params(L: _Live) -> None:
+    L.put(GROUPS["params"][0], [getattr(L.params, n) for n in RPRParams.field_names()])
+
+
+def _inertia(L: _Live) -> None:
+    L.put(GROUPS["D"][0], rpr_core.inertia_matrix(L.q, L.params))
+
+
+def _coriolis(L: _Live) -> None:
+    L.put(GROUPS["C"][0], rpr_core.coriolis_matrix(L.q, L.qd, L.params))
+
+
+def _christoffel(L: _Live) -> None:
+    L.put(GROUPS["christoffel"][0], rpr_core.christoffel_symbols(L.q, L.params))
+
+
+def _gravity(L: _Live) -> None:
+    L.put(GROUPS["g"][0], rpr_core.gravity_vector(L.q, L.params))
+
+
+def _tau(L: _Live) -> None:
+    D = rpr_core.inertia_matrix(L.q, L.params)
+    C = rpr_core.coriolis_matrix(L.q, L.qd, L.params)
+    tau = rpr_core.inverse_dynamics(L.q, L.qd, L.qdd, L.params)
+    L.put(GROUPS["tau"][0], np.concatenate([tau, D @ L.qdd, C @ L.qd]))
+
+
+def _energy(L: _Live) -> None:
+    T, V = rpr_core.energy(L.q, L.qd, L.params)
+    L.put(GROUPS["energy"][0], [T, V, V, T + V])
+
+
+def _ddot(L: _Live) -> None:
+    Ddot = rpr_core.inertia_matrix_dot(L.q, L.qd, L.params)
+    N = Ddot - 2.0 * rpr_core.coriolis_matrix(L.q, L.qd, L.params)
+    L.put(GROUPS["Ddot"][0], np.concatenate([Ddot.ravel(), N.ravel()]))
+
+
+def _properties(L: _Live) -> None:
+    eig = rpr_core.inertia_eigenvalues(L.q, L.params)
+    det = float(np.linalg.det(rpr_core.inertia_matrix(L.q, L.params)))
+    skew = float(rpr_core.skew_residual(L.q, L.qd, L.params))
+    el_ne = rpr_core.el_ne_residual(L.q, L.qd, L.qdd, L.params)
+    L.put(GROUPS["properties"][0], [*eig, det, skew, el_ne])
+
+
+def _jacobians(L: _Live) -> None:
+    Jv = rpr_core.linear_jacobians(L.q, L.params)
+    Jw = rpr_core.angular_jacobians(L.q, L.params)
+    L.put(GROUPS["jacobians"][0], np.concatenate([Jv.ravel(), Jw.ravel()]))
+
+
+def _kinematics(L: _Live) -> None:
+    com = rpr_core.com_positions(L.q, L.params)
+    origins = rpr_core.joint_positions(L.q, L.params)
+    v = rpr_core.linear_jacobians(L.q, L.params) @ L.qd
+    w = rpr_core.angular_jacobians(L.q, L.params) @ L.qd
+    L.put(GROUPS["kinematics"][0],
+          [*com[:, :2].ravel(), *origins[:, :2].ravel(), *origins[2, :2],
+           *v[:, :2].ravel(), *w[:, 2]])
+
+
+def _newton_euler(L: _Live) -> None:
+    r = rpr_core.newton_euler(L.q, L.qd, L.qdd, L.params)
+    a1t = L.qdd[0] * (L.params.l1 + L.q[1]) + 2.0 * L.qd[0] * L.qd[1]  # ã_1, after eq. (38)
+    L.put(GROUPS["newton_euler"][0],
+          np.concatenate([r.omega.ravel(), r.alpha.ravel(), r.a_c.ravel(), r.a_e.ravel(),
+                          r.g.ravel(), r.f.ravel(), r.tau.ravel(), r.f_world.ravel(),
+                          r.tau_world.ravel(), [a1t], r.u]))
+
+
+def _simulation(L: _Live) -> None:
+    s = L.sim
+    assert s is not None
+    T, V = rpr_core.energy(L.q, L.qd, L.params)
+    dE = float(T + V) - s.E0
+    L.put(GROUPS["simulation"][0],
+          [s.t, s.work, s.E0, dE, s.lost, dE - (s.work - s.lost),
+           s.events])
+
+
+_COMPUTE: dict[str, Callable[[_Live], None]] = {
+    "state": _state, "params": _params, "D": _inertia, "C": _coriolis,
+    "christoffel": _christoffel, "g": _gravity, "tau": _tau, "energy": _energy, "Ddot": _ddot,
+    "properties": _properties, "jacobians": _jacobians, "kinematics": _kinematics,
+    "newton_euler": _newton_euler, "simulation": _simulation,
+}
+assert set(_COMPUTE) == set(GROUPS)
+
+
+def live_quantities(q: Sequence[float], qd: Sequence[float], qdd: Sequence[float],
+                    params: RPRParams, sim: SimValues | None = None) -> Mapping[str, float]:
+    """Every named live quantity at one state, as a lazily computed read-only mapping.
+
+    Parameters
+    ----------
+    q, qd, qdd : sequence of float, shape (3,)
+        Joint positions [rad, m, rad], velocities and accelerations.
+    params : RPRParams
+    sim : SimValues, optional
+        The running simulation's bookkeeping; without it the names in :data:`SIM_NAMES` are
+        absent.
+
+    Returns
+    -------
+    Mapping[str, float]
+        Keys are the names in :data:`NAMES` (less :data:`SIM_NAMES` when ``sim`` is None).
+    """
+    return _Live(q, qd, qdd, params, sim)
+

@@ -1,0 +1,133 @@
+"""Lesson text to HTML: a small Markdown subset with LaTeX math turned into MathML.
+
+viser's markdown shows no LaTeX, so the app shows lesson text as HTML (``gui.add_html``) in which
+every ``$...$`` (inline) and ``$$...$$`` (display) is MathML from ``latex2mathml``; browsers render
+MathML natively, with no script and no network. The Markdown subset: paragraphs, ``###`` headings,
+``-`` and ``1.`` lists, ``**bold**``, ``*italic*``, ```` `code` ````, and ``\\$`` for a dollar sign.
+
+Examples
+--------
+>>> html = to_html("Eq. (8): $d_{22} = m_2 + m_3$ is **constant**.")
+>>> "<math" in html and "<strong>constant</strong>" in html
+True
+>>> math_fragments("a $x$ and $$y^2$$")
+[('x', False), ('y^2', True)]
+"""
+
+from __future__ import annotations
+
+import html
+import re
+
+__all__ = ["MathError", "math_fragments", "to_html", "to_mathml"]
+
+_MATH = re.compile(r"(?<!\\)\$\$(.+?)(?<!\\)\$\$|(?<!\\)\$(.+?)(?<!\\)\$", re.S)
+_BOLD = re.compile(r"\*\*(.+?)\*\*")
+_ITALIC = re.compile(r"(?<![\w*])\*(?!\s)(.+?)(?<!\s)\*(?![\w*])")
+_CODE = re.compile(r"`([^`]+)`")
+
+
+class MathError(ValueError):
+    """A LaTeX fragment that latex2mathml cannot convert."""
+
+
+def to_mathml(latex: str, *, display: bool) -> str:
+    """One LaTeX fragment as a ``<math>`` element; ``MathError`` if it does not convert."""
+    from latex2mathml.converter import convert
+
+    try:
+        out = convert(latex, display="block" if display else "inline")
+    except Exception as e:  # latex2mathml raises assorted exception types
+        raise MathError(f"LaTeX {latex!r} does not convert to MathML: {e}") from None
+    if display:
+        # a block-level span, so that display math may sit inside a paragraph
+        return f'<span style="display:block;overflow-x:auto">{out}</span>'
+    return out
+
+
+def math_fragments(text: str) -> list[tuple[str, bool]]:
+    """The LaTeX fragments of ``text`` as ``(latex, display)`` pairs, in order."""
+    out = []
+    for m in _MATH.finditer(text):
+        if m.group(1) is not None:
+            out.append((m.group(1).strip(), True))
+        else:
+            out.append((m.group(2).strip(), False))
+    return out
+
+
+def _inline(text: str, maths: list[str]) -> str:
+    """Escape and format one run of text; math was replaced by placeholders before."""
+    codes: list[str] = []
+
+    def keep_code(m: re.Match[str]) -> str:
+        codes.append(f"<code>{html.escape(m.group(1))}</code>")
+        return f"\x00C{len(codes) - 1}\x00"
+
+    text = _CODE.sub(keep_code, text)
+    text = html.escape(text, quote=False).replace("\\$", "$")
+    text = _BOLD.sub(r"<strong>\1</strong>", text)
+    text = _ITALIC.sub(r"<em>\1</em>", text)
+    text = re.sub(r"\x00C(\d+)\x00", lambda m: codes[int(m.group(1))], text)
+    return re.sub(r"\x00M(\d+)\x00", lambda m: maths[int(m.group(1))], text)
+
+
+def to_html(text: str) -> str:
+    """Render lesson Markdown with LaTeX math to an HTML fragment (MathML inside).
+
+    Raises
+    ------
+    MathError
+        If a math fragment does not convert.
+    """
+    maths: list[str] = []
+
+    def keep_math(m: re.Match[str]) -> str:
+        if m.group(1) is not None:
+            maths.append(to_mathml(m.group(1).strip(), display=True))
+        else:
+            maths.append(to_mathml(m.group(2).strip(), display=False))
+        return f"\x00M{len(maths) - 1}\x00"
+
+    body = _MATH.sub(keep_math, text)
+    blocks: list[str] = []
+    para: list[str] = []
+    items: list[str] = []
+    list_tag = ""
+
+    def flush() -> None:
+        nonlocal list_tag
+        if para:
+            blocks.append(f"<p>{_inline(' '.join(para), maths)}</p>")
+            para.clear()
+        if items:
+            lis = "".join(f"<li>{_inline(i, maths)}</li>" for i in items)
+            blocks.append(f"<{list_tag}>{lis}</{list_tag}>")
+            items.clear()
+            list_tag = ""
+
+    for raw in body.splitlines():
+        line = raw.strip()
+        bullet = re.match(r"^[-*]\s+(.*)$", line)
+        numbered = re.match(r"^\d+[.)]\s+(.*)$", line)
+        heading = re.match(r"^(#{1,6})\s+(.*)$", line)
+        if not line:
+            flush()
+        elif heading:
+            flush()
+            level = min(6, len(heading.group(1)) + 2)  # the step title is the page's heading
+            blocks.append(f"<h{level}>{_inline(heading.group(2), maths)}</h{level}>")
+        elif bullet or numbered:
+            tag = "ul" if bullet else "ol"
+            if para or (items and list_tag != tag):
+                flush()
+            list_tag = tag
+            items.append((bullet or numbered).group(1))  # type: ignore[union-attr]
+        elif items and raw[:1] in (" ", "\t"):
+            items[-1] += " " + line  # continuation of a list item
+        else:
+            if items:
+                flush()
+            para.append(line)
+    flush()
+    return "\n".join(blocks)
