@@ -19,7 +19,7 @@ def single_state(x: Any) -> list[float] | None:
     t = type(x)
     if t is np.ndarray:
         if x.shape == (3,) and x.dtype.kind in "fiu":
-            return x.tolist()  # type: ignore[no-any-return]
+            return x.tolist()
         return None
     if (t is list or t is tuple) and len(x) == 3:
         a, b, c = x
@@ -62,7 +62,7 @@ def as_batch(**arrays: Any) -> tuple[tuple[int, ...], list[np.ndarray]]:
 def check_params(params: Any) -> tuple[float, ...]:
     """The kernel arguments of an ``RPRParams``; a clear error for anything else."""
     try:
-        return params.kernel_args  # type: ignore[no-any-return]
+        return params.kernel_args
     except AttributeError:
         raise ValueError(f"params must be an RPRParams, got {type(params).__name__}") from None
 

@@ -1,9 +1,13 @@
-"""The one symbolic-to-numeric boundary: writes ``rpr_core/_generated.py`` from ``symbolic.derive()``.
+"""The one symbolic-to-numeric boundary: writes ``_generated.py`` from ``rpr_core.symbolic``.
 
 Run ``python -m rpr_core.codegen`` after changing the derivation; ``tests/test_codegen.py`` fails
 when the committed file is stale. Each kernel is plain Python over floats with common
-subexpressions eliminated; ``sin`` and ``cos`` are keyword defaults (``math``'s), so that the batched
-wrappers can pass numpy's and run the very same code over arrays.
+subexpressions eliminated; ``sin`` and ``cos`` are keyword defaults (``math``'s), so that the
+batched wrappers can pass numpy's and run the very same code over arrays.
+
+The hot kernels (τ, and D with h = C q̇ + g for forward dynamics) are printed from the straight-line
+plans of ``symbolic.kernel_plans()``, which are checked identical to ``derive()`` before printing;
+their parameter groups come from ``constants(p)``, cached in ``RPRParams.kernel_constants``.
 """
 
 from __future__ import annotations
@@ -13,6 +17,8 @@ from pathlib import Path
 
 import latex2mathml.converter
 import sympy as sp
+from sympy.printing.precedence import precedence
+from sympy.printing.str import StrPrinter
 
 from rpr_core import formulas, symbolic
 
@@ -27,6 +33,8 @@ Regenerate with ``python -m rpr_core.codegen``. ``p`` is ``RPRParams.kernel_args
 """
 # ruff: noqa
 from math import cos as _cos, sin as _sin
+
+from numpy import empty as _empty
 '''
 
 
@@ -42,6 +50,26 @@ def _plain_names(s: symbolic.Symbols) -> dict[sp.Symbol, sp.Symbol]:
     return names
 
 
+class _Printer(StrPrinter):
+    """sympy's ``str`` printer with float literals, and ``x*x`` for squares (faster than ``**``)."""
+
+    def _print_Integer(self, expr: sp.Integer) -> str:
+        return f"{int(expr)}.0"
+
+    def _print_Rational(self, expr: sp.Rational) -> str:
+        return repr(float(expr))
+
+    def _print_Pow(self, expr: sp.Pow, rational: bool = False) -> str:
+        if expr.exp == 2:
+            base = self.parenthesize(expr.base, precedence(expr), strict=False)
+            return f"{base}*{base}"
+        return str(super()._print_Pow(expr, rational=rational))
+
+
+def _code(expr: sp.Expr) -> str:
+    return "0.0" if expr == 0 else _Printer().doprint(expr)
+
+
 def _kernel(name: str, doc: str, args: list[str], exprs: list[sp.Expr],
             names: dict[sp.Symbol, sp.Symbol]) -> str:
     exprs = [sp.sympify(e).xreplace(names) for e in exprs]
@@ -49,14 +77,110 @@ def _kernel(name: str, doc: str, args: list[str], exprs: list[sp.Expr],
     lines = [f"def {name}({', '.join(args)}, p, sin=_sin, cos=_cos):",
              f'    """{doc}"""',
              "    m1, m2, m3, l1, lc1, lc3, I1z, I2z, I3z, g = p"]
-    lines += [f"    {sym} = {sp.sstr(val)}" for sym, val in temps]
-    outs = [sp.sstr(e) if e != 0 else "0.0" for e in reduced]
-    lines.append(f"    return ({', '.join(outs)},)")
+    lines += [f"    {sym} = {_code(val)}" for sym, val in temps]
+    lines.append(f"    return ({', '.join(_code(e) for e in reduced)},)")
     return "\n".join(lines) + "\n"
+
+
+def _constants(plan: symbolic.KernelPlan, names: dict[sp.Symbol, sp.Symbol]) -> str:
+    lines = ["def constants(p):",
+             '    """Parameter groups of the planar kernels, from ``RPRParams.kernel_args``."""',
+             "    m1, m2, m3, l1, lc1, lc3, I1z, I2z, I3z, g = p"]
+    lines.append("    return (" + ", ".join(_code(e.xreplace(names)) for _, e in plan.constants)
+                 + ",)")
+    return "\n".join(lines) + "\n"
+
+
+def _plan_body(plan: symbolic.KernelPlan, names: dict[sp.Symbol, sp.Symbol]) -> list[str]:
+    lines = [f"    {', '.join(str(c) for c, _ in plan.constants)} = k"]
+    lines += [f"    {sym} = {_code(e.xreplace(names))}" for sym, e in plan.steps]
+    return lines
+
+
+def _plan_kernel(plan: symbolic.KernelPlan, names: dict[sp.Symbol, sp.Symbol]) -> str:
+    """The plan over columns (floats or arrays): ``sin``/``cos`` are keyword defaults."""
+    args = ", ".join(str(a.xreplace(names)) for a in plan.args)
+    lines = [f"def {plan.name}({args}, k, sin=_sin, cos=_cos):", f'    """{plan.doc}"""']
+    lines += _plan_body(plan, names)
+    lines.append(f"    return ({', '.join(_code(e.xreplace(names)) for e in plan.outputs)},)")
+    return "\n".join(lines) + "\n"
+
+
+# The single-state fast paths: three shape-(3,) float arrays in, a new shape-(3,) array out, or
+# None for anything else (the caller's general path then validates and explains). ``tolist`` and
+# one finiteness test on the sum are the cheapest checks there are: a non-float, a wrong shape or
+# a list raise or fail ``type(s) is float``; inf and nan make ``s - s`` nan.
+_STATE_HEAD = """\
+def {name}({a}, {b}, {c}, k, sin=_sin, cos=_cos, empty=_empty):
+    \"\"\"{doc}\"\"\"
+    try:
+        {a}1, {a}2, {a}3 = {a}.tolist()
+        {b}1, {b}2, {b}3 = {b}.tolist()
+        {c}1, {c}2, {c}3 = {c}.tolist()
+        s = {a}1 + {a}2 + {a}3 + {b}1 + {b}2 + {b}3 + {c}1 + {c}2 + {c}3
+    except (AttributeError, TypeError, ValueError):
+        return None
+    if type(s) is not float or s - s != 0.0:
+        return None"""
+
+_STATE_TAIL = """\
+    out = empty(3)
+    out[0] = {0}
+    out[1] = {1}
+    out[2] = {2}
+    return out
+"""
+
+# D q̈ = τ − h by LDLᵀ in plain floats; a pivot that is not positive means D is not positive
+# definite here, and the general path reports it.
+_SOLVE = """\
+    b1 = tau1 - h1
+    b2 = tau2 - h2
+    b3 = tau3 - h3
+    if not d11 > 0.0:
+        return None
+    l21 = d12 / d11
+    l31 = d13 / d11
+    p2 = d22 - l21 * d12
+    if not p2 > 0.0:
+        return None
+    l32 = (d23 - l31 * d12) / p2
+    p3 = d33 - l31 * d13 - l32 * l32 * p2
+    if not p3 > 0.0:
+        return None
+    y2 = b2 - l21 * b1
+    x3 = (b3 - l31 * b1 - l32 * y2) / p3
+    x2 = y2 / p2 - l32 * x3
+    x1 = b1 / d11 - l21 * x2 - l31 * x3
+"""
+
+
+def _state_kernels(tau: symbolic.KernelPlan, mass_bias: symbolic.KernelPlan,
+                   names: dict[sp.Symbol, sp.Symbol]) -> str:
+    lines = [_STATE_HEAD.format(name="inverse_dynamics_state", a="q", b="qd", c="qdd",
+                                doc="τ of eq. (25) at one state, or None (see above).")]
+    lines += _plan_body(tau, names)
+    lines.append(_STATE_TAIL.format(*(_code(e.xreplace(names)) for e in tau.outputs)))
+    text = "\n".join(lines)
+    lines = [_STATE_HEAD.format(name="forward_dynamics_state", a="q", b="qd", c="tau",
+                                doc="q̈ solving D q̈ = τ − C q̇ − g at one state, or None.")]
+    lines += _plan_body(mass_bias, names)
+    out_names = ("d11", "d12", "d13", "d22", "d23", "d33", "h1", "h2", "h3")
+    lines += [f"    {n} = {_code(e.xreplace(names))}" for n, e in zip(out_names, mass_bias.outputs)
+              if str(e) != n]
+    lines.append(_SOLVE + _STATE_TAIL.format("x1", "x2", "x3"))
+    return text + "\n\n" + "\n".join(lines)
 
 
 def _mathml(tex: str) -> str:
     return latex2mathml.converter.convert(tex, display="block")
+
+
+def _check_plan(plan: symbolic.KernelPlan, reference: list[sp.Expr]) -> None:
+    """Refuse to generate a planar kernel that is not identically the derivation's result."""
+    for n, (e, ref) in enumerate(zip(plan.expanded(), reference, strict=True)):
+        if sp.simplify(sp.expand(sp.expand_trig(e - ref))) != 0:
+            raise AssertionError(f"kernel plan {plan.name!r}, output {n}, differs from derive()")
 
 
 def generate() -> str:
@@ -64,7 +188,7 @@ def generate() -> str:
     d = symbolic.derive()
     s = d.sym
     names = _plain_names(s)
-    q, qd, qdd = ["q1", "q2", "q3"], ["qd1", "qd2", "qd3"], ["qdd1", "qdd2", "qdd3"]
+    q, qd = ["q1", "q2", "q3"], ["qd1", "qd2", "qd3"]
     upper = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)]
     h = d.C * sp.Matrix(s.qd) + d.g
     c_flat = [d.christoffel[i][j][k] for i in range(3) for j in range(3) for k in range(3)]
@@ -77,7 +201,6 @@ def generate() -> str:
         ("gravity", "g(q) = ∂P/∂q, eq. (24).", q, list(d.g)),
         ("potential", "P(q), eq. (23).", q, [d.P]),
         ("kinetic", "T = ½ q̇ᵀ D(q) q̇.", q + qd, [d.T]),
-        ("inverse_dynamics", "τ = D q̈ + C q̇ + g, eq. (25).", q + qd + qdd, list(d.tau)),
         ("mass_and_bias", "d11, d12, d13, d22, d23, d33 of D, then h = C q̇ + g.", q + qd,
          [d.D[i, j] for i, j in upper] + list(h)),
         ("inertia_dot", "Upper triangle of dD/dt = Σ_i ∂D/∂q_i q̇_i.", q + qd,
@@ -86,6 +209,14 @@ def generate() -> str:
     parts = [_HEADER]
     for name, doc, args, exprs in kernels:
         parts.append("\n\n" + _kernel(name, doc, args, exprs, names))
+
+    tau, mass_bias = symbolic.kernel_plans()
+    _check_plan(tau, list(d.tau))
+    _check_plan(mass_bias, [d.D[i, j] for i, j in upper] + list(h))
+    parts.append("\n\n" + _constants(tau, names))
+    for plan in (tau, mass_bias):
+        parts.append("\n\n" + _plan_kernel(plan, names))
+    parts.append("\n\n" + _state_kernels(tau, mass_bias, names))
 
     seed_mathml = {key: _mathml(formulas.latex(key)) for key in formulas.keys()}
     c_latex = {}

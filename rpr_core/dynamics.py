@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from rpr_core import _generated as _k
+from rpr_core import _generated
 from rpr_core._validate import all_finite, as_batch, check_params, single_state
 from rpr_core.params import RPRParams
 
@@ -26,6 +26,8 @@ __all__ = [
     "inverse_dynamics",
 ]
 
+# The generated kernels, untyped: they run over floats and over arrays alike.
+_k: Any = _generated
 _NP = {"sin": np.sin, "cos": np.cos}
 _UPPER = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
 
@@ -150,8 +152,20 @@ def _stack(values: tuple[Any, ...], shape: tuple[int, ...]) -> np.ndarray:
     return out
 
 
+def _constants(params: Any) -> tuple[float, ...]:
+    """The planar kernels' parameter groups of an ``RPRParams``; a clear error for anything else."""
+    try:
+        k: tuple[float, ...] = params.kernel_constants
+    except AttributeError:
+        raise ValueError(f"params must be an RPRParams, got {type(params).__name__}") from None
+    return k
+
+
 def inverse_dynamics(q: Any, qd: Any, qdd: Any, params: RPRParams) -> np.ndarray:
     """Joint efforts τ = D(q) q̈ + C(q, q̇) q̇ + g(q), seed eq. (25).
+
+    Evaluated by the Newton-Euler recursion written in the plane (``symbolic.kernel_plans``),
+    which is proved identical to eq. (25) when the kernels are generated.
 
     Parameters
     ----------
@@ -170,36 +184,21 @@ def inverse_dynamics(q: Any, qd: Any, qdd: Any, params: RPRParams) -> np.ndarray
     >>> inverse_dynamics([0.3, 0.1, -0.2], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], p)
     array([0., 0., 0.])
     """
-    p = check_params(params)
-    flat = _fast(q, qd, qdd)
-    if flat is not None:
-        return np.array(_k.inverse_dynamics(*flat, p))
+    try:
+        k = params.kernel_constants
+    except AttributeError:
+        k = _constants(params)  # raises the explanatory ValueError
+    tau = _k.inverse_dynamics_state(q, qd, qdd, k)  # one plain float state, else None
+    if tau is not None:
+        return tau
     shape, cols = _batch(q=q, qd=qd, qdd=qdd)
-    return _stack(_k.inverse_dynamics(*cols, p, **_NP), shape)
-
-
-def _solve_spd3(d11: float, d12: float, d13: float, d22: float, d23: float, d33: float,
-                b1: float, b2: float, b3: float) -> tuple[float, float, float]:
-    """Solve D x = b for a symmetric positive definite 3×3 D by Cholesky, in plain floats."""
-    l11 = d11**0.5
-    l21 = d12 / l11
-    l31 = d13 / l11
-    l22 = (d22 - l21 * l21) ** 0.5
-    l32 = (d23 - l31 * l21) / l22
-    l33 = (d33 - l31 * l31 - l32 * l32) ** 0.5
-    y1 = b1 / l11
-    y2 = (b2 - l21 * y1) / l22
-    y3 = (b3 - l31 * y1 - l32 * y2) / l33
-    x3 = y3 / l33
-    x2 = (y2 - l32 * x3) / l22
-    x1 = (y1 - l21 * x2 - l31 * x3) / l11
-    return x1, x2, x3
+    return _stack(_k.tau(*cols, k, **_NP), shape)
 
 
 def forward_dynamics(q: Any, qd: Any, tau: Any, params: RPRParams) -> np.ndarray:
     """Joint accelerations q̈ solving D(q) q̈ = τ − C(q, q̇) q̇ − g(q), seed eq. (25).
 
-    D is factored numerically (Cholesky), never inverted symbolically.
+    D is factored numerically (LDLᵀ, or numpy's solver for batches), never inverted symbolically.
 
     Parameters
     ----------
@@ -212,6 +211,12 @@ def forward_dynamics(q: Any, qd: Any, tau: Any, params: RPRParams) -> np.ndarray
     -------
     qdd : ndarray, shape (..., 3)
 
+    Raises
+    ------
+    ValueError
+        Also when D(q) is not positive definite (an arm with a massless, inertia-free link 3, or
+        everything at the base), where q̈ is not determined.
+
     Examples
     --------
     >>> p = RPRParams()
@@ -220,16 +225,22 @@ def forward_dynamics(q: Any, qd: Any, tau: Any, params: RPRParams) -> np.ndarray
     >>> forward_dynamics(q, qd, tau, p).round(12)
     array([1., 2., 3.])
     """
-    p = check_params(params)
-    flat = _fast(q, qd, tau)
-    if flat is not None:
-        d11, d12, d13, d22, d23, d33, h1, h2, h3 = _k.mass_and_bias(*flat[:6], p)
-        return np.array(_solve_spd3(d11, d12, d13, d22, d23, d33,
-                                    flat[6] - h1, flat[7] - h2, flat[8] - h3))
+    try:
+        k = params.kernel_constants
+    except AttributeError:
+        k = _constants(params)  # raises the explanatory ValueError
+    qdd = _k.forward_dynamics_state(q, qd, tau, k)  # one plain float state, else None
+    if qdd is not None:
+        return qdd
     shape, cols = _batch(q=q, qd=qd, tau=tau)
-    out = _k.mass_and_bias(*cols[:6], p, **_NP)
+    out = _k.mass_bias(*cols[:6], k, **_NP)
     D = _symmetric(out[:6], shape)
     rhs = _stack(tuple(t - h for t, h in zip(cols[6:], out[6:])), shape)
+    try:
+        np.linalg.cholesky(D)
+    except np.linalg.LinAlgError:
+        raise ValueError("D(q) is not positive definite at this state: q̈ is not determined "
+                         "(check that link 3 has mass or inertia about joint 3)") from None
     return np.linalg.solve(D, rhs[..., None])[..., 0]
 
 

@@ -1,3 +1,5 @@
+# ruff: noqa: E501
+# (each formula stays on one line, as the seed prints it)
 """The seed's equations as it prints them, for display: LaTeX and MathML, keyed by name.
 
 The LaTeX strings are transcribed from the seed (eqs. 1-46, and the unnumbered a_c,2 between

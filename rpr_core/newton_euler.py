@@ -133,8 +133,12 @@ def recursion(*, rotations: tuple[Mat, Mat, Mat], q2: Any, qd: Vec, qdd: Vec,
 
     # eqs. (44)-(46): the actuated efforts τ_1ᵀ z_0, f_2ᵀ z_1, τ_3ᵀ z_2, each axis in its frame.
     u = (_dot(tau[0], axes[0]), _dot(f[1], axes[1]), _dot(tau[2], axes[2]))
-    return Recursion(omega=tuple(omega), alpha=tuple(alpha), a_c=tuple(a_c), a_e=tuple(a_e),
-                     g=tuple(g_i), f=tuple(f), tau=tuple(tau), u=u)  # type: ignore[arg-type]
+    return Recursion(omega=_three(omega), alpha=_three(alpha), a_c=_three(a_c), a_e=_three(a_e),
+                     g=_three(g_i), f=_three(f), tau=_three(tau), u=u)
+
+
+def _three(vs: list[Vec]) -> tuple[Vec, Vec, Vec]:
+    return (vs[0], vs[1], vs[2])
 
 
 @dataclass(frozen=True)

@@ -7,6 +7,8 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from rpr_core import _generated
+
 __all__ = ["RPRParams"]
 
 # Validation rules: field -> (test, rule as said in the error message).
@@ -68,6 +70,9 @@ class RPRParams:
     # The ten dynamic parameters as a plain tuple of floats, in the order the numeric kernels take
     # them: (m1, m2, m3, l1, lc1, lc3, I1z, I2z, I3z, g). Derived, never set by the caller.
     kernel_args: tuple[float, ...] = field(init=False, repr=False, compare=False)
+    # The parameter groups the planar kernels take (``rpr_core.symbolic.kernel_plans``), computed
+    # once here so that no kernel call recomputes sums and products of parameters.
+    kernel_constants: tuple[float, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -95,6 +100,7 @@ class RPRParams:
             (self.m1, self.m2, self.m3, self.l1, self.lc1, self.lc3,
              self.I1z, self.I2z, self.I3z, self.g),
         )
+        object.__setattr__(self, "kernel_constants", _generated.constants(self.kernel_args))
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
@@ -106,7 +112,7 @@ class RPRParams:
         unknown = set(changes) - set(self.field_names())
         if unknown:
             raise ValueError(f"unknown parameter(s): {', '.join(sorted(unknown))}")
-        return dataclasses.replace(self, **changes)
+        return dataclasses.replace(self, **changes)  # type: ignore[arg-type]
 
     def to_dict(self) -> dict[str, float]:
         """The settable fields as a plain dict (JSON-ready)."""
@@ -116,7 +122,8 @@ class RPRParams:
     def from_dict(cls, data: Any) -> RPRParams:
         """Build from a mapping of field names; unknown names raise ``ValueError``."""
         if not isinstance(data, dict):
-            raise ValueError(f"parameters must be a mapping of field names (got {type(data).__name__})")
+            raise ValueError(
+                f"parameters must be a mapping of field names (got {type(data).__name__})")
         unknown = set(data) - set(cls.field_names())
         if unknown:
             raise ValueError(f"unknown parameter(s): {', '.join(sorted(map(str, unknown)))}")

@@ -22,7 +22,7 @@ import sympy as sp
 
 from rpr_core.newton_euler import Recursion, dh_rotations, recursion
 
-__all__ = ["Derivation", "Symbols", "derive", "symbols"]
+__all__ = ["Derivation", "KernelPlan", "Symbols", "derive", "kernel_plans", "symbols"]
 
 
 @dataclass(frozen=True)
@@ -175,3 +175,100 @@ def derive() -> Derivation:
     )
     return Derivation(sym=s, p_c=p_c, J_v=J_v, J_w=J_w, D=D, christoffel=christoffel, C=C,
                       P=P, g=g, tau=tau, T=T, D_dot=D_dot, ne=ne)
+
+
+@dataclass(frozen=True)
+class KernelPlan:
+    """A straight-line program for a fast numeric kernel, proved equal to the derivation.
+
+    ``constants`` are parameter-only quantities (computed once per ``RPRParams``), ``steps`` are
+    assignments over the state, the constants and earlier steps, in order; ``outputs`` are
+    expressions over all of these. ``expanded()`` substitutes everything back into the seed's
+    symbols, so that a test (and ``rpr_core.codegen``) can check the plan against ``derive()``.
+    """
+
+    name: str
+    doc: str
+    args: tuple[sp.Symbol, ...]
+    constants: tuple[tuple[sp.Symbol, sp.Expr], ...]
+    steps: tuple[tuple[sp.Symbol, sp.Expr], ...]
+    outputs: tuple[sp.Expr, ...]
+
+    def expanded(self) -> list[sp.Expr]:
+        """The outputs as expressions in the seed's symbols only."""
+        subs = dict(self.constants)
+        values: dict[sp.Symbol, sp.Expr] = {}
+        for sym, expr in self.steps:
+            values[sym] = expr.xreplace(values).xreplace(subs)
+        return [sp.sympify(e).xreplace(values).xreplace(subs) for e in self.outputs]
+
+
+def _plan_constants(s: Symbols) -> dict[str, tuple[sp.Symbol, sp.Expr]]:
+    """Parameter groups of the planar recursion, each named after what it is."""
+    groups = {
+        "l1": s.l1,
+        "g": s.g,
+        "M23": s.m2 + s.m3,  # mass carried by the slider [kg]
+        "K3": s.lc3 * s.m3,  # first moment of link 3 about joint 3 [kg·m]
+        "B3": s.I3z + s.lc3**2 * s.m3,  # inertia of link 3 about joint 3 [kg·m²]
+        "A12": s.I1z + s.I2z + s.lc1**2 * s.m1,  # links 1, 2 about the base, without m2 d² [kg·m²]
+        "G1": s.g * s.lc1 * s.m1,  # gravity moment of link 1 per cos q1 [N·m]
+    }
+    return {name: (sp.Symbol(name, real=True), expr) for name, expr in groups.items()}
+
+
+@functools.lru_cache(maxsize=1)
+def kernel_plans() -> tuple[KernelPlan, KernelPlan]:
+    """The Newton-Euler recursion of eqs. (27)-(46), written in the plane: the fast kernels.
+
+    Every link moves in the plane, so each acceleration and force has two components. At joint 3
+    (distance d = l1 + q2 along link 1) the point's acceleration minus gravity, in the radial and
+    tangential directions of link 1, is (X, Y) = (q̈2 − d q̇1² + g s1, d q̈1 + 2 q̇1 q̇2 + g c1)
+    (a_c,2 − g_2 of the seed). Link 3 adds l_c3 (α3, −ω3²) along its own direction, at angle q3.
+    Then (with c3² + s3² = 1 used once)
+
+    - u3 = B3 α3 + K3 (c3 Y − s3 X)                                 (33, 46)
+    - u2 = M23 X − K3 (c3 ω3² + s3 α3)                              (37, 45)
+    - u1 = u3 + d (M23 Y + K3 (c3 α3 − s3 ω3²)) + A12 q̈1 + G1 c1    (38, 43, 44)
+
+    with ω3 = q̇1 + q̇3, α3 = q̈1 + q̈3 and the constants of ``_plan_constants``. The second plan is
+    the same recursion with q̈ = 0, which gives h = C q̇ + g, and the entries of D (5)-(10) in the
+    same variables, for forward dynamics.
+    """
+    s = symbols()
+    k = _plan_constants(s)
+    l1, g, M23, K3, B3, A12, G1 = (k[n][0] for n in ("l1", "g", "M23", "K3", "B3", "A12", "G1"))
+    q1, q2, q3 = s.q
+    qd1, qd2, qd3 = s.qd
+    names = "c1 s1 c3 s3 d X Y w3 w3s a3 u3 d12 d13 h3"
+    c1, s1, c3, s3, d, X, Y, w3, w3s, a3, u3, d12, d13, h3 = sp.symbols(names, real=True)
+
+    def steps(qdd: tuple[sp.Expr, sp.Expr, sp.Expr]) -> list[tuple[sp.Symbol, sp.Expr]]:
+        return [(c1, sp.cos(q1)), (s1, sp.sin(q1)), (c3, sp.cos(q3)), (s3, sp.sin(q3)),
+                (d, l1 + q2),
+                (X, qdd[1] - d * qd1**2 + g * s1),  # radial: a_c,2 − g_2 along link 1
+                (Y, d * qdd[0] + 2 * qd1 * qd2 + g * c1),  # tangential
+                (w3, qd1 + qd3), (w3s, w3**2)]
+
+    consts = tuple(k.values())
+    tau = KernelPlan(
+        name="tau", doc="τ = (τ1, f2, τ3) of eq. (25), by the planar Newton-Euler recursion.",
+        args=s.q + s.qd + s.qdd, constants=consts,
+        steps=tuple(steps(s.qdd) + [
+            (a3, s.qdd[0] + s.qdd[2]),
+            (u3, B3 * a3 + K3 * (c3 * Y - s3 * X))]),
+        outputs=(u3 + d * (M23 * Y + K3 * (c3 * a3 - s3 * w3s)) + A12 * s.qdd[0] + G1 * c1,
+                 M23 * X - K3 * (c3 * w3s + s3 * a3),
+                 u3))
+    mass_bias = KernelPlan(
+        name="mass_bias",
+        doc="d11, d12, d13, d22, d23, d33 of D (5)-(10), then h = C q̇ + g, planar recursion.",
+        args=s.q + s.qd, constants=consts,
+        steps=tuple(steps((sp.Integer(0),) * 3) + [
+            (d12, -K3 * s3), (d13, B3 + K3 * d * c3),
+            (h3, K3 * (c3 * Y - s3 * X))]),
+        outputs=(A12 + d13 + d * (M23 * d + K3 * c3), d12, d13, M23, d12, B3,
+                 h3 + d * (M23 * Y - K3 * s3 * w3s) + G1 * c1,
+                 M23 * X - K3 * c3 * w3s,
+                 h3))
+    return tau, mass_bias

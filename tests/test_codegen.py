@@ -1,0 +1,37 @@
+"""rpr_core.codegen: the committed kernels are what the derivation generates, and nothing stale."""
+
+from __future__ import annotations
+
+import pytest
+import sympy as sp
+
+from rpr_core import _generated, codegen, symbolic
+
+
+def test_generated_module_is_up_to_date(derivation):
+    """Regenerating ``_generated.py`` gives the committed text (``python -m rpr_core.codegen``)."""
+    assert codegen.TARGET.read_text() == codegen.generate()
+
+
+def test_generated_module_has_every_kernel():
+    for name in ("inertia", "christoffel", "coriolis", "gravity", "potential", "kinetic",
+                 "mass_and_bias", "inertia_dot", "constants", "tau", "mass_bias",
+                 "inverse_dynamics_state", "forward_dynamics_state"):
+        assert callable(getattr(_generated, name)), name
+
+
+def test_a_wrong_plan_is_refused(derivation):
+    """The guard before printing a fast kernel fails on a plan that is not the derivation."""
+    tau, _ = symbolic.kernel_plans()
+    wrong = list(derivation.tau)
+    wrong[2] = wrong[2] + derivation.sym.qdd[1] * sp.Rational(1, 1000)
+    with pytest.raises(AssertionError, match="differs from derive"):
+        codegen._check_plan(tau, wrong)
+
+
+def test_printer_avoids_pow_for_squares():
+    x, y = sp.symbols("x y")
+    assert codegen._code(x**2 * y) == "x*x*y"
+    assert codegen._code((x + y) ** 2) == "(x + y)*(x + y)"
+    assert codegen._code(sp.Integer(2) * x) == "2.0*x"
+    assert codegen._code(sp.Integer(0)) == "0.0"
