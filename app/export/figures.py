@@ -1,0 +1,614 @@
+"""Figures for lecture notes: the arm at a state, a simulation plot, saved deterministically.
+
+The arm figure is drawn in the plane of motion the way the book draws it (x0 right, y0 up, z0 out
+of the page), in metres with equal axes: links in the app's link colours, joints, centres of mass,
+the base frame and the DH frames 1-3, the Newton-Euler forces f_i and moments τ_i (seed eqs.
+29-43) with the seed's symbols, the gravity arrow, and a legend with the scale of every arrow
+layer. Colours are ``app.style``'s so that a figure in the notes matches what students saw.
+
+Everything uses matplotlib's object API with the Agg canvas (no pyplot, no global figure
+state); rendering is serialised by a lock because the app calls this from a thread pool.
+``figure_bytes`` pins everything that would make two renders of the same figure differ (the SVG
+hash salt, creation dates), so the same state gives byte-identical files.
+
+Examples
+--------
+>>> from app.state import LabState
+>>> svg = figure_bytes(arm_figure(LabState(q=(0.4, 0.1, -0.6))), "svg")
+>>> svg.startswith(b"<?xml")
+True
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import threading
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg", force=False)  # headless; never a GUI backend
+
+import numpy as np  # noqa: E402
+from matplotlib import patches  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+
+from app.state import LabState  # noqa: E402
+from app.style import LINK_COLORS, SIG_DIGITS, VECTOR_COLORS, hex_color  # noqa: E402
+from rpr_core import (  # noqa: E402
+    com_positions,
+    frame_transforms,
+    linear_jacobians,
+    newton_euler,
+)
+
+__all__ = [
+    "FORMATS",
+    "ArmLayers",
+    "arm_figure",
+    "arm_layers",
+    "figure_bytes",
+    "nice_scale",
+    "simulation_figure",
+]
+
+FORMATS = ("svg", "pdf", "png")
+_LOCK = threading.RLock()
+# Settings that make the files reproducible and the mathematics look like the book's.
+_RC: Any = {  # a dict of rcParams (typed Any: matplotlib types the keys as literals)
+    "svg.hashsalt": "rpr-lab-export",  # fixed ids in the SVG instead of random ones
+    "svg.fonttype": "path",  # glyphs as paths: the SVG renders the same without the fonts
+    "pdf.fonttype": 3,  # matplotlib's default: no font-tool timestamps, reproducible
+    "mathtext.fontset": "cm",  # Computer Modern, like the printed problem
+    "font.family": "serif",
+    "font.serif": ["DejaVu Serif"],
+    "font.size": 10,
+    "axes.unicode_minus": True,
+    "path.simplify": False,
+}
+_METADATA: dict[str, dict[str, Any]] = {
+    "svg": {"Date": None, "Creator": "rpr-lab export"},
+    "pdf": {"CreationDate": None, "ModDate": None, "Creator": "rpr-lab export",
+            "Producer": "matplotlib"},
+    "png": {"Software": "rpr-lab export"},
+}
+
+_FORCE = hex_color(VECTOR_COLORS["force"])
+_MOMENT = hex_color(VECTOR_COLORS["moment"])
+_GRAVITY = hex_color(VECTOR_COLORS["gravity"])
+_VELOCITY = hex_color(VECTOR_COLORS["velocity"])
+_ACCEL = hex_color(VECTOR_COLORS["acceleration"])
+_LINKS = tuple(hex_color(c) for c in LINK_COLORS)
+_FRAME = "#404040"
+
+
+@contextmanager
+def _rendering() -> Iterator[None]:
+    """Serialise figure work and apply the export's matplotlib settings."""
+    with _LOCK, matplotlib.rc_context(_RC):
+        yield
+
+
+def nice_scale(largest: float, length: float) -> float:
+    """The smallest 1-2-5 × 10ⁿ value ``s`` with ``largest / s <= length``.
+
+    Used for the arrow legends: an arrow of ``x / s`` metres stands for ``x``, and the longest
+    arrow is at most ``length`` metres. Returns 1.0 when there is nothing to draw.
+
+    >>> nice_scale(37.0, 0.5)
+    100.0
+    >>> nice_scale(0.0, 0.5)
+    1.0
+    """
+    if not (largest > 0.0 and math.isfinite(largest)):
+        return 1.0
+    raw = largest / length
+    exponent = math.floor(math.log10(raw))
+    for step in (1.0, 2.0, 5.0, 10.0):
+        s = step * 10.0**exponent
+        if s >= raw * (1 - 1e-12):
+            return float(f"{s:.12g}")
+    return 10.0 ** (exponent + 1)  # pragma: no cover - the loop always returns
+
+
+def _num(x: float, unit: str = "") -> str:
+    """A number with the app's significant digits, for figure text (mathtext-safe)."""
+    x = 0.0 if abs(x) < 1e-12 else float(x)
+    text = f"{x:#.{SIG_DIGITS}g}".rstrip(".")
+    if "e" in text:
+        mant, exp = text.split("e")
+        text = rf"{mant}\times 10^{{{int(exp)}}}"
+    text = text.replace("-", "{-}")
+    return f"{text}\\,\\mathrm{{{unit}}}" if unit else text
+
+
+def _arrow(ax: Axes, tail: np.ndarray, vec: np.ndarray, color: str, *, lw: float = 2.0,
+           z: float = 5.0, head: float = 12.0, gid: str | None = None) -> None:
+    if float(np.hypot(vec[0], vec[1])) < 1e-9:
+        return
+    ax.add_patch(patches.FancyArrowPatch(
+        (float(tail[0]), float(tail[1])), (float(tail[0] + vec[0]), float(tail[1] + vec[1])),
+        arrowstyle="-|>", mutation_scale=head, lw=lw, color=color, zorder=z,
+        shrinkA=0.0, shrinkB=0.0, gid=gid))
+
+
+class _Placer:
+    """Greedy label placement: a movable label takes the nearest free spot around its anchor."""
+
+    def __init__(self, clearance: float) -> None:
+        self.clearance = clearance  # [m] minimum distance between label centres
+        self.taken: list[np.ndarray] = []
+
+    def place(self, at: np.ndarray, movable: bool,
+              candidates: Sequence[np.ndarray] = ()) -> np.ndarray:
+        """The spot for a label anchored at ``at``: ``candidates`` in order, then rings round it."""
+        spot = np.asarray(at, dtype=float)[:2]
+        if movable:
+            rings = [spot, *(np.asarray(c)[:2] for c in candidates)] + [
+                spot + k * self.clearance * 0.6 * np.array([math.cos(a), math.sin(a)])
+                for k in (1, 2, 3) for a in np.linspace(0.0, 2 * math.pi, 12, endpoint=False)]
+            for cand in rings:
+                if all(np.hypot(*(cand - t)) >= self.clearance for t in self.taken):
+                    spot = cand
+                    break
+        self.taken.append(spot)
+        return spot
+
+
+def _label(ax: Axes, at: np.ndarray, text: str, color: str, *, size: float = 12.0,
+           placer: _Placer, movable: bool = False,
+           candidates: Sequence[np.ndarray] = ()) -> np.ndarray:
+    p = placer.place(at, movable, candidates)
+    ax.text(float(p[0]), float(p[1]), text, color=color, fontsize=size, ha="center",
+            va="center", zorder=9)
+    return p
+
+
+def _axis_marker(ax: Axes, at: np.ndarray, out_of_page: bool, color: str, size: float) -> None:
+    """⊙ (axis toward the viewer) or ⊗ (away from the viewer) at ``at``."""
+    ax.plot([at[0]], [at[1]], marker="o", ms=size, mfc="white", mec=color, mew=1.2, zorder=7)
+    ax.plot([at[0]], [at[1]], marker="." if out_of_page else "x", ms=size * 0.55, color=color,
+            mew=1.2, zorder=8)
+
+
+def _frame(ax: Axes, T: np.ndarray, index: int, length: float, *, color: str, lw: float,
+           label_size: float, points: list[np.ndarray], normal_at: np.ndarray,
+           placer: _Placer) -> None:
+    """One coordinate frame: in-plane axes as arrows, the axis normal to the page as ⊙ / ⊗.
+
+    The ⊙ / ⊗ is drawn at ``origin + normal_at`` so that frames sharing an origin stay legible.
+    """
+    origin = T[:3, 3]
+    for k, name in enumerate("xyz"):
+        axis = T[:3, k]
+        text = f"${name}_{{{index}}}$"
+        if abs(axis[2]) > 0.5:
+            spot = origin[:2] + normal_at
+            _axis_marker(ax, spot, axis[2] > 0, color, 7.0)
+            side = normal_at / max(float(np.hypot(*normal_at)), 1e-12)
+            _label(ax, spot + 0.3 * length * side, text, color, size=label_size, placer=placer)
+            points.append(spot + 0.45 * length * side)
+        else:
+            vec = length * axis[:2]
+            _arrow(ax, origin[:2], vec, color, lw=lw, z=7.5, head=8.0)
+            _label(ax, origin[:2] + vec * 1.22, text, color, size=label_size, placer=placer)
+            points.append(origin[:2] + vec * 1.3)
+
+
+def _arc(ax: Axes, center: np.ndarray, *, radius: float, sweep: float, start: float,
+         color: str, lw: float, gid: str | None = None) -> np.ndarray:
+    """A moment arc about z0: counter-clockwise for ``sweep > 0`` [rad]; returns its mid point."""
+    n = max(8, int(abs(sweep) / 0.05))
+    a = start + np.linspace(0.0, sweep, n)
+    xs, ys = center[0] + radius * np.cos(a), center[1] + radius * np.sin(a)
+    ax.plot(xs, ys, color=color, lw=lw, solid_capstyle="butt", zorder=6, gid=gid)
+    ax.add_patch(patches.FancyArrowPatch((xs[-2], ys[-2]), (xs[-1], ys[-1]), arrowstyle="-|>",
+                                         mutation_scale=11, lw=lw, color=color, zorder=6,
+                                         shrinkA=0, shrinkB=0))
+    mid = start + 0.5 * sweep
+    return center + radius * np.array([math.cos(mid), math.sin(mid)])
+
+
+def _com_symbol(ax: Axes, at: np.ndarray, r: float) -> None:
+    """The engineering centre-of-mass symbol: a circle with two black quarters."""
+    x, y = float(at[0]), float(at[1])
+    ax.add_patch(patches.Circle((x, y), r, fc="white", ec="black", lw=0.9, zorder=8))
+    for theta1 in (0.0, 180.0):
+        ax.add_patch(patches.Wedge((x, y), r, theta1, theta1 + 90.0, fc="black", ec="black",
+                                   lw=0.0, zorder=8))
+
+
+# Arrow scales. The app's 3D view keeps one scale per arm; a printed figure is read on its own,
+# so each figure picks round 1-2-5 scales that make its longest arrow about this long (relative
+# to the reach of the arm), and says so in its legend.
+FORCE_LENGTH = 0.4  # longest force arrow / reach
+KINEMATIC_LENGTH = 0.3  # longest velocity or acceleration arrow / reach
+MOMENT_QUARTERS = 3.0  # the largest moment's arc sweeps at most this many quarter turns
+MOMENT_RADII = (0.10, 0.16, 0.09)  # arc radii of τ_1, τ_2 (both about the base), τ_3 / reach
+
+
+def _largest(vectors: np.ndarray) -> float:
+    v = np.asarray(vectors, dtype=float).reshape(len(vectors), -1)
+    return float(np.max(np.linalg.norm(v, axis=1))) if len(v) else 0.0
+
+
+@dataclass(frozen=True)
+class ArmLayers:
+    """What the arm figure draws, in frame 0 (x0, y0) [m]; arrays of 2-D points.
+
+    Attributes
+    ----------
+    base, sleeve_end, rod_start, joint3, ee : ndarray, shape (2,)
+        Joint 1, the mouth of link 1's sleeve (joint 2), the inner end of link 2's rod, joint 3
+        (at (l1 + q2)(c1, s1)), the end effector (origin of frame 3).
+    stroke : ndarray, shape (2, 2)
+        Where joint 3 is at q2_min and at q2_max.
+    coms : ndarray, shape (3, 2)
+        Centres of mass of links 1-3.
+    frames : ndarray, shape (3, 4, 4)
+        T_0^1, T_0^2, T_0^3.
+    force_at, force : ndarray, shape (3, 2)
+        Where f_i is drawn (joint 1, joint 2, joint 3) and f_i in frame 0 [N].
+    force_scale : float
+        [N] per metre of arrow.
+    moment_at : ndarray, shape (3, 2)
+        Arc centres: τ_1 and τ_2 about the base, τ_3 about joint 3 (seed convention).
+    moment : ndarray, shape (3,)
+        τ_i along z0 [N·m] (positive: counter-clockwise).
+    moment_scale : float
+        [N·m] per quarter turn of arc.
+    moment_radius : ndarray, shape (3,)
+        Arc radii [m].
+    moment_start, moment_sweep : ndarray, shape (3,)
+        Start angle and signed sweep of each arc [rad].
+    velocity, acceleration : ndarray, shape (3, 2)
+        COM velocities v_ci = J_vi q̇ (eq. 2) [m/s] and accelerations a_ci [m/s²], frame 0.
+    velocity_scale, acceleration_scale : float
+        [m/s] and [m/s²] per metre of arrow.
+    """
+
+    base: np.ndarray
+    sleeve_end: np.ndarray
+    rod_start: np.ndarray
+    joint3: np.ndarray
+    ee: np.ndarray
+    stroke: np.ndarray
+    coms: np.ndarray
+    frames: np.ndarray
+    force_at: np.ndarray
+    force: np.ndarray
+    force_scale: float
+    moment_at: np.ndarray
+    moment: np.ndarray
+    moment_scale: float
+    moment_radius: np.ndarray
+    moment_start: np.ndarray
+    moment_sweep: np.ndarray
+    velocity: np.ndarray
+    velocity_scale: float
+    acceleration: np.ndarray
+    acceleration_scale: float
+    reach: float  # l1 + q2_max + l3, the fully extended arm [m]; sets the figure's sizes
+
+
+ROD_FRACTION = 0.8  # link 2's rod is 0.8 l1 long, ending at joint 3 (as in the app)
+
+
+def arm_layers(state: LabState) -> ArmLayers:
+    """The numbers behind the arm figure, from ``rpr_core`` at ``state`` (no drawing).
+
+    Uses ``frame_transforms`` (DH table, eq. 26), ``com_positions``, ``linear_jacobians``
+    (eq. 2) and ``newton_euler`` (f_i, τ_i of eqs. 29-43, in frame 0).
+    """
+    p = state.params
+    q = np.array(state.q)
+    qd = np.array(state.qd)
+    q1, q2, q3 = (float(v) for v in q)
+    u1 = np.array([math.cos(q1), math.sin(q1)])
+    T = frame_transforms(q, p)
+    joint3 = T[1, :2, 3].copy()
+    base = np.zeros(2)
+    sleeve_end = p.l1 * u1
+    reach = p.l1 + max(p.q2_max, 0.0) + p.l3
+    ne = newton_euler(q, qd, state.qdd, p)
+    force = np.array(ne.f_world[:, :2], dtype=float)
+    tz = np.array(ne.tau_world[:, 2], dtype=float)
+    ms = nice_scale(float(np.max(np.abs(tz))), MOMENT_QUARTERS)
+    sweep = tz / ms * (math.pi / 2)
+    # Each arc starts beside its link (a quarter turn ahead of it), as in the app.
+    start = np.array([q1 + math.pi / 2, q1 + math.pi / 2, q1 + q3 + math.pi / 2])
+    velocity = (linear_jacobians(q, p) @ qd)[:, :2]
+    acceleration = np.einsum("iab,ib->ia", ne.R_0, ne.a_c)[:, :2]
+    return ArmLayers(
+        base=base, sleeve_end=sleeve_end, rod_start=joint3 - ROD_FRACTION * p.l1 * u1,
+        joint3=joint3, ee=T[2, :2, 3].copy(),
+        stroke=np.array([(p.l1 + p.q2_min) * u1, (p.l1 + p.q2_max) * u1]),
+        coms=com_positions(q, p)[:, :2], frames=T,
+        force_at=np.array([base, sleeve_end, joint3]),
+        force=force, force_scale=nice_scale(_largest(force), FORCE_LENGTH * reach),
+        moment_at=np.array([base, base, joint3]), moment=tz, moment_scale=ms,
+        moment_radius=np.array(MOMENT_RADII) * reach, moment_start=start, moment_sweep=sweep,
+        velocity=velocity,
+        velocity_scale=nice_scale(_largest(velocity), KINEMATIC_LENGTH * reach),
+        acceleration=acceleration,
+        acceleration_scale=nice_scale(_largest(acceleration), KINEMATIC_LENGTH * reach),
+        reach=reach,
+    )
+
+
+def arm_figure(state: LabState, *, size: tuple[float, float] = (7.0, 6.0),
+               title: str | None = None) -> Figure:
+    """The arm at ``state`` as a matplotlib figure (call ``figure_bytes`` to save it).
+
+    Draws ``arm_layers(state)``: links, joints, COMs, the base frame, the DH frames 1-3, the
+    Newton-Euler forces f_i and moments τ_i (τ_1 and τ_2 about the base, τ_3 about joint 3, as
+    in the seed), the gravity arrow, and optionally the COM velocities and accelerations, with
+    a legend giving every arrow layer's scale. ``state.view`` chooses the layers. Every arrow
+    and arc carries a ``gid`` (``force-f1``, ``moment-tau2``, ``velocity-v3`` ...), which
+    becomes its element id in the SVG.
+
+    Parameters
+    ----------
+    state : LabState
+    size : (float, float)
+        Width [inch] of the figure (the height follows the drawing's aspect ratio).
+    title : str, optional
+        A title above the drawing (mathtext allowed).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    with _rendering():
+        return _arm_figure(state, arm_layers(state), size, title)
+
+
+def _arm_figure(state: LabState, lay: ArmLayers, size: tuple[float, float],
+                title: str | None) -> Figure:
+    p, view = state.params, state.view
+    q1, q2, q3 = state.q
+    u1 = np.array([math.cos(q1), math.sin(q1)])
+    u13 = np.array([math.cos(q1 + q3), math.sin(q1 + q3)])
+    T = lay.frames
+    base, joint2, joint3, tip, coms = lay.base, lay.sleeve_end, lay.joint3, lay.ee, lay.coms
+    reach = lay.reach
+    L = 0.16 * reach  # length of a frame axis [m]
+
+    fig = Figure(figsize=size, layout="constrained")
+    ax = fig.add_subplot()
+    ax.set_aspect("equal")
+    ax.set_axis_off()
+    pts: list[np.ndarray] = [base, joint2, joint3, tip, *coms]
+    placer = _Placer(0.075 * reach)
+    placer.taken.extend([base, joint3, tip, *coms])
+
+    # Links: the sleeve of link 1, the rod of link 2 sliding in it, link 3 on joint 3.
+    lw_link = 11.0
+    ax.plot(*np.array([base, joint2]).T, color=_LINKS[0], lw=lw_link, solid_capstyle="butt",
+            zorder=2, alpha=0.9, gid="link-1")
+    ax.plot(*np.array([lay.rod_start, joint3]).T, color=_LINKS[1], lw=lw_link * 0.5,
+            solid_capstyle="butt", zorder=3, gid="link-2")
+    ax.plot(*np.array([joint3, tip]).T, color=_LINKS[2], lw=lw_link * 0.7,
+            solid_capstyle="round", zorder=3, gid="link-3")
+    # The stroke of joint 2: where joint 3 sits at q2_min and at q2_max.
+    normal = np.array([-u1[1], u1[0]])
+    for c in lay.stroke:
+        ax.plot(*np.array([c - 0.035 * reach * normal, c + 0.035 * reach * normal]).T,
+                color=_LINKS[1], lw=1.2, zorder=2)
+    ax.plot(*(lay.stroke + 0.035 * reach * normal).T, color=_LINKS[1], lw=0.8, ls=":",
+            zorder=2, gid="stroke")
+
+    # Ground under joint 1, the joints, the end effector, the COMs.
+    g_w = 0.09 * reach
+    ax.add_patch(patches.Polygon([[0.0, 0.0], [-g_w * 0.6, -g_w], [g_w * 0.6, -g_w]],
+                                 closed=True, fc="#d0d0d0", ec="black", lw=0.9, zorder=1))
+    ax.plot([-g_w, g_w], [-g_w, -g_w], color="black", lw=1.2, zorder=1)
+    for k in range(6):
+        x0 = -g_w + k * g_w * 0.4
+        ax.plot([x0, x0 - 0.15 * g_w], [-g_w, -1.25 * g_w], color="black", lw=0.8, zorder=1)
+    pts.append(np.array([0.0, -1.3 * g_w]))
+    for j in (base, joint3):
+        ax.add_patch(patches.Circle((float(j[0]), float(j[1])), 0.022 * reach, fc="white",
+                                    ec="black", lw=1.3, zorder=9))
+    ax.add_patch(patches.Rectangle((float(joint2[0]) - 0.012 * reach,
+                                    float(joint2[1]) - 0.012 * reach),
+                                   0.024 * reach, 0.024 * reach, angle=0.0,
+                                   rotation_point="center", fc="white", ec="black", lw=1.1,
+                                   zorder=9))
+    ax.plot([tip[0]], [tip[1]], marker="o", ms=4, color="black", zorder=9)
+    for c in coms:
+        _com_symbol(ax, c, 0.018 * reach)
+
+    # Base frame 0 (always) and DH frames 1-3; the page normals (z0, y1, z2, z3) as ⊙ markers
+    # beside each origin, on the side away from the links.
+    back = -u1  # behind link 1
+    side3 = -np.array([u13[1], -u13[0]])  # beside link 3, toward its left
+    _frame(ax, np.eye(4), 0, L, color="black", lw=1.6, label_size=12, points=pts,
+           normal_at=0.45 * L * np.array([-1.0, 0.55]), placer=placer)
+    if view["show_frames"]:
+        offsets = (0.45 * L * (back + normal) / math.sqrt(2) * 1.6, 0.4 * L * -normal,
+                   0.4 * L * side3)
+        for i in range(3):
+            _frame(ax, T[i], i + 1, 0.7 * L, color=_FRAME, lw=1.0, label_size=10, points=pts,
+                   normal_at=offsets[i], placer=placer)
+
+    legend: list[Any] = [Line2D([], [], color=c, lw=6, label=f"link {i + 1}")
+                         for i, c in enumerate(_LINKS)]
+    legend.append(Line2D([], [], ls="", marker="o", mfc="white", mec="black", ms=8,
+                         label="centre of mass"))
+
+    # Newton-Euler forces f_i (on link i by link i-1), at joints 1, 2, 3.
+    if view["show_forces"]:
+        mags = np.hypot(lay.force[:, 0], lay.force[:, 1])
+        for i in range(3):
+            at, vec = lay.force_at[i], lay.force[i] / lay.force_scale
+            if mags[i] <= 1e-9 * max(1.0, float(mags.max())):
+                continue
+            _arrow(ax, at, vec, _FORCE, lw=2.2, gid=f"force-f{i + 1}")
+            unit = vec / np.hypot(*vec)
+            side = np.array([-unit[1], unit[0]])
+            near = [at + vec + 0.07 * reach * (a * unit + b * side)
+                    for a, b in ((0, 1), (0, -1), (1, 1), (1, -1), (2, 0), (-1, 1), (-1, -1))]
+            lab = _label(ax, at + vec + 0.07 * reach * unit, f"$f_{{{i + 1}}}$", _LINKS[i],
+                         size=14, placer=placer, movable=True, candidates=near)
+            pts.extend([at + vec, lab])
+        legend.append(Line2D([], [], color=_FORCE, lw=2.2,
+                             label=f"forces $f_i$: 1 m of arrow = {_fmt_scale(lay.force_scale)} N"))
+
+    # Newton-Euler moments τ_i along z0 (all three are normal to the page), as arcs.
+    if view["show_moments"]:
+        for i in range(3):
+            sweep, start = float(lay.moment_sweep[i]), float(lay.moment_start[i])
+            center, radius = lay.moment_at[i], float(lay.moment_radius[i])
+            if abs(sweep) < 1e-6:
+                continue
+            _arc(ax, center, radius=radius, sweep=sweep, start=start, color=_MOMENT, lw=1.6,
+                 gid=f"moment-tau{i + 1}")
+            # The label just past the arrow head, or further along / beside the arc if taken.
+            step = math.copysign(0.07 * reach / radius, sweep)
+            around = [center + rr * np.array([math.cos(a), math.sin(a)])
+                      for k in range(1, 8) for rr in (radius, radius + 0.05 * reach)
+                      for a in (start + sweep + k * step, start - k * step)]
+            lab = _label(ax, around[0], f"$\\tau_{{{i + 1}}}$", _LINKS[i], size=13,
+                         placer=placer, movable=True, candidates=around[1:])
+            pts.extend([center + radius * np.ones(2), center - radius * np.ones(2), lab])
+        legend.append(Line2D([], [], color=_MOMENT, lw=1.6,
+                             label=f"moments $\\tau_i$ (arcs, counter-clockwise = +$z_0$): "
+                                   f"quarter turn = {_fmt_scale(lay.moment_scale)} N m"))
+
+    # COM velocities v_ci = J_vi q̇ (eq. 2) and accelerations a_ci (Newton-Euler, frame 0).
+    for key, values, scale, color, unit, sym, name in (
+            ("show_velocities", lay.velocity, lay.velocity_scale, _VELOCITY, "m/s", "v",
+             "velocity"),
+            ("show_accelerations", lay.acceleration, lay.acceleration_scale, _ACCEL, "m/s$^2$",
+             "a", "acceleration")):
+        if not view[key]:
+            continue
+        for i in range(3):
+            _arrow(ax, coms[i], values[i] / scale, color, lw=1.6, gid=f"{name}-{sym}{i + 1}")
+            pts.append(coms[i] + values[i] / scale)
+        legend.append(Line2D([], [], color=color, lw=1.6,
+                             label=f"COM {name} ${sym}_{{c,i}}$: 1 m = {_fmt_scale(scale)} "
+                                   f"{unit}"))
+
+    pts_arr = np.array(pts)
+    lo, hi = pts_arr.min(axis=0), pts_arr.max(axis=0)
+    pad = 0.08 * reach
+    lo, hi = lo - pad, hi + pad
+
+    # Gravity, top right, or a note that it is off.
+    if view["show_gravity"] and not p.horizontal:
+        g_at = np.array([hi[0], hi[1]])
+        _arrow(ax, g_at, np.array([0.0, -0.16 * reach]), _GRAVITY, lw=2.0)
+        ax.text(float(g_at[0]) + 0.04 * reach, float(g_at[1]) - 0.08 * reach,
+                f"$g = {_num(p.g, 'm/s^2')}$", color=_GRAVITY, fontsize=10, ha="left",
+                va="center")
+        hi = hi + np.array([0.22 * reach, 0.0])
+    elif p.horizontal:
+        ax.text(float(hi[0]), float(hi[1]), "horizontal plane: gravity off", color=_GRAVITY,
+                fontsize=10, ha="right", va="top")
+
+    # Scale bar: the drawing is in metres.
+    bar = nice_scale(0.2 * reach, 1.0) if reach > 0 else 0.1
+    y_bar = lo[1] - 0.02 * reach
+    ax.plot([lo[0], lo[0] + bar], [y_bar, y_bar], color="black", lw=2.0, solid_capstyle="butt")
+    ax.text(float(lo[0] + bar / 2), float(y_bar - 0.035 * reach), f"{_fmt_scale(bar)} m",
+            fontsize=9, ha="center", va="top")
+    lo = lo - np.array([0.0, 0.09 * reach])
+
+    ax.set_xlim(float(lo[0]), float(hi[0]))
+    ax.set_ylim(float(lo[1]), float(hi[1]))
+    fig.legend(handles=legend, loc="outside lower center", ncols=2, fontsize=8.5,
+               frameon=False)
+    # The drawing fills the width; the height follows the drawing's aspect ratio.
+    width = size[0]
+    height = min(max(width * float(hi[1] - lo[1]) / float(hi[0] - lo[0]), 0.45 * width),
+                 1.4 * width)
+    fig.set_size_inches(width, height + 0.25 * len(legend) / 2 + 0.9)
+    caption = (f"$q = ({_num(q1, 'rad')},\\ {_num(q2, 'm')},\\ {_num(q3, 'rad')})$\n"
+               f"$\\dot q = ({_num(state.qd[0], 'rad/s')},\\ {_num(state.qd[1], 'm/s')},\\ "
+               f"{_num(state.qd[2], 'rad/s')})$\n"
+               f"$\\ddot q = ({_num(state.qdd[0], 'rad/s^2')},\\ {_num(state.qdd[1], 'm/s^2')},"
+               f"\\ {_num(state.qdd[2], 'rad/s^2')})$")
+    if title:
+        caption = title + "\n" + caption
+    fig.suptitle(caption, fontsize=9, linespacing=1.6)
+    return fig
+
+
+def _fmt_scale(x: float) -> str:
+    """A 1-2-5 scale value without noise: 20, 0.5, 0.002, 1e+04 → "10000"."""
+    return f"{x:.12g}" if 1e-4 <= abs(x) < 1e6 else f"{x:.0e}"
+
+
+def simulation_figure(t: Any, q: Any, kinetic: Any, potential: Any, *, params: Any = None,
+                      events: Sequence[Any] = (), title: str | None = None,
+                      size: tuple[float, float] = (7.0, 6.5)) -> Figure:
+    """q(t) and the energies T(t), V(t), E = T + V of a simulation (or of the live history).
+
+    Parameters
+    ----------
+    t : array_like, shape (N,)
+        Time [s].
+    q : array_like, shape (N, 3)
+        Joint positions [rad, m, rad].
+    kinetic, potential : array_like, shape (N,)
+        T and V [J] (seed eq. 23 for V).
+    params : RPRParams, optional
+        When given, the stroke limits of q2 are drawn.
+    events : sequence
+        Objects with attributes ``t`` and ``limit`` (end-stop events), drawn as dotted lines.
+    """
+    t = np.asarray(t, dtype=float)
+    q = np.asarray(q, dtype=float).reshape(-1, 3)
+    T = np.asarray(kinetic, dtype=float)
+    V = np.asarray(potential, dtype=float)
+    if not (len(t) == len(q) == len(T) == len(V)):
+        raise ValueError(f"t, q, kinetic and potential must have the same length "
+                         f"(got {len(t)}, {len(q)}, {len(T)}, {len(V)})")
+    with _rendering():
+        fig = Figure(figsize=size, layout="constrained")
+        ax_a, ax_d, ax_e = fig.subplots(3, 1, sharex=True)
+        ax_a.plot(t, q[:, 0], color=_LINKS[0], lw=1.6, label="$q_1$")
+        ax_a.plot(t, q[:, 2], color=_LINKS[2], lw=1.6, label="$q_3$")
+        ax_a.set_ylabel("angle [rad]")
+        ax_d.plot(t, q[:, 1], color=_LINKS[1], lw=1.6, label="$q_2$")
+        ax_d.set_ylabel("$q_2$ [m]")
+        if params is not None:
+            for lim, name in ((params.q2_min, "min"), (params.q2_max, "max")):
+                ax_d.axhline(lim, color=_LINKS[1], lw=0.8, ls="--",
+                             label=f"stroke {name}" if name == "min" else None)
+        E = T + V
+        ax_e.plot(t, T, color=_VELOCITY, lw=1.2, label="$T$")
+        ax_e.plot(t, V, color=_GRAVITY, lw=1.2, label="$V$")
+        ax_e.plot(t, E, color="black", lw=1.8, label="$E = T + V$")
+        ax_e.set_ylabel("energy [J]")
+        ax_e.set_xlabel("$t$ [s]")
+        for ev in events:
+            for ax in (ax_a, ax_d, ax_e):
+                ax.axvline(float(ev.t), color=_FORCE, lw=0.8, ls=":")
+        for ax in (ax_a, ax_d, ax_e):
+            ax.grid(True, color="#e0e0e0", lw=0.6)
+            ax.legend(loc="upper right", fontsize=8.5, frameon=False, ncols=3)
+            if len(t):
+                ax.set_xlim(float(t[0]), float(t[-1]) if t[-1] > t[0] else float(t[0]) + 1.0)
+        if title:
+            ax_a.set_title(title)
+        return fig
+
+
+def figure_bytes(fig: Figure, fmt: str, *, dpi: float = 200.0) -> bytes:
+    """``fig`` saved as ``"svg"``, ``"pdf"`` or ``"png"``, byte-identical for the same figure."""
+    if fmt not in FORMATS:
+        raise ValueError(f"unknown figure format {fmt!r}; known: {', '.join(FORMATS)}")
+    buf = io.BytesIO()
+    with _rendering():
+        fig.savefig(buf, format=fmt, dpi=dpi, metadata=_METADATA[fmt], facecolor="white",
+                    bbox_inches="tight", pad_inches=0.08)
+    return buf.getvalue()

@@ -1,0 +1,156 @@
+"""Tests for app/export/figures.py: the arm figure, the simulation plot, reproducible files."""
+
+from __future__ import annotations
+
+import math
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from matplotlib.colors import to_hex
+
+from app.export.figures import (
+    arm_figure,
+    arm_layers,
+    figure_bytes,
+    nice_scale,
+    simulation_figure,
+)
+from app.state import LabState
+from app.style import LINK_COLORS, VECTOR_COLORS, hex_color
+from rpr_core import RPRParams
+
+SVG_NS = "{http://www.w3.org/2000/svg}"
+STATE = LabState(q=(0.6, 0.25, -0.9), qd=(0.7, -0.2, 1.1), qdd=(0.3, 0.4, -0.6),
+                 view={"show_velocities": True, "show_accelerations": True})
+
+
+def svg_ids(svg: bytes) -> set[str]:
+    root = ET.fromstring(svg)
+    return {el.get("id", "") for el in root.iter()}
+
+
+@pytest.fixture(scope="module")
+def arm_svg() -> bytes:
+    return figure_bytes(arm_figure(STATE), "svg")
+
+
+def test_svg_parses_and_has_every_layer(arm_svg: bytes) -> None:
+    root = ET.fromstring(arm_svg)
+    assert root.tag == f"{SVG_NS}svg"
+    ids = svg_ids(arm_svg)
+    for gid in ("link-1", "link-2", "link-3", "stroke", "force-f1", "force-f2", "force-f3",
+                "moment-tau1", "moment-tau2", "moment-tau3", "velocity-v1", "velocity-v3",
+                "acceleration-a2"):
+        assert gid in ids, gid
+
+
+def test_view_options_choose_layers() -> None:
+    bare = STATE.replace(view={"show_forces": False, "show_moments": False,
+                               "show_velocities": False, "show_accelerations": False})
+    ids = svg_ids(figure_bytes(arm_figure(bare), "svg"))
+    assert "link-1" in ids
+    assert not any(i.startswith(("force-", "moment-", "velocity-", "acceleration-"))
+                   for i in ids)
+
+
+def test_links_and_arrows_use_the_app_colours() -> None:
+    fig = arm_figure(STATE)
+    for i in range(3):
+        (line,) = fig.findobj(lambda a, i=i: a.get_gid() == f"link-{i + 1}")
+        assert to_hex(line.get_color()) == hex_color(LINK_COLORS[i])
+    (arrow,) = fig.findobj(lambda a: a.get_gid() == "force-f2")
+    assert to_hex(arrow.get_edgecolor()) == hex_color(VECTOR_COLORS["force"])
+    (arc,) = fig.findobj(lambda a: a.get_gid() == "moment-tau1")
+    assert to_hex(arc.get_color()) == hex_color(VECTOR_COLORS["moment"])
+    # The seed's symbols label the arrows.
+    texts = {t.get_text() for t in fig.findobj(lambda a: hasattr(a, "get_text"))}
+    for sym in ("$f_{1}$", "$f_{2}$", "$f_{3}$", "$\\tau_{1}$", "$\\tau_{2}$", "$\\tau_{3}$",
+                "$x_{0}$", "$y_{0}$", "$z_{0}$", "$z_{2}$", "$x_{3}$"):
+        assert sym in texts, sym
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.tuples(st.floats(-math.pi, math.pi), st.floats(0.0, 0.4), st.floats(-math.pi, math.pi)),
+       st.tuples(st.floats(0.5, 3.0), st.floats(0.5, 3.0), st.floats(0.2, 2.0)))
+def test_static_forces_carry_the_weight(q: tuple[float, float, float],
+                                        m: tuple[float, float, float]) -> None:
+    """At rest, f_i holds up links i..3 and τ_1, τ_3 balance gravity (statics, not rpr_core)."""
+    (q1, q2, q3), (m1, m2, m3) = q, m
+    p = RPRParams(m1=m1, m2=m2, m3=m3)
+    lay = arm_layers(LabState(q=(q1, q2, q3), params=p))
+    w = p.g * np.array([m1 + m2 + m3, m2 + m3, m3])
+    np.testing.assert_allclose(lay.force[:, 0], 0.0, atol=1e-9)
+    np.testing.assert_allclose(lay.force[:, 1], w, rtol=1e-12)
+    # Moments about the base and about joint 3 of the weights beyond them (seed eq. 24).
+    c1, c13 = math.cos(q1), math.cos(q1 + q3)
+    tau1 = p.g * (m1 * p.lc1 * c1 + m2 * (p.l1 + q2) * c1 + m3 * ((p.l1 + q2) * c1 + p.lc3 * c13))
+    np.testing.assert_allclose(lay.moment[0], tau1, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(lay.moment[2], m3 * p.g * p.lc3 * c13, rtol=1e-9, atol=1e-9)
+    # Where things are: joint 3 at (l1 + q2)(c1, s1), the end effector l3 further along q1 + q3.
+    np.testing.assert_allclose(lay.joint3, (p.l1 + q2) * np.array([c1, math.sin(q1)]),
+                               atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(lay.ee - lay.joint3), p.l3, rtol=1e-12)
+    np.testing.assert_allclose(lay.force_at[1], p.l1 * np.array([c1, math.sin(q1)]), atol=1e-12)
+
+
+def test_scales_are_round_and_fit_the_drawing() -> None:
+    lay = arm_layers(STATE)
+    for scale, values, length in ((lay.force_scale, lay.force, 0.4),
+                                  (lay.velocity_scale, lay.velocity, 0.3),
+                                  (lay.acceleration_scale, lay.acceleration, 0.3)):
+        mantissa = scale / 10.0 ** math.floor(math.log10(scale))
+        assert round(mantissa, 9) in (1.0, 2.0, 5.0)
+        longest = float(np.max(np.linalg.norm(values, axis=1))) / scale
+        # consecutive 1-2-5 values differ by at most 2.5x
+        assert length * lay.reach / 2.5 * (1 - 1e-12) <= longest <= length * lay.reach * (1 + 1e-12)
+    quarters = np.abs(lay.moment_sweep) / (math.pi / 2)
+    np.testing.assert_allclose(quarters, np.abs(lay.moment) / lay.moment_scale)
+    assert quarters.max() <= 3.0 + 1e-12
+
+
+def test_files_are_reproducible_and_well_formed(arm_svg: bytes) -> None:
+    assert figure_bytes(arm_figure(STATE), "svg") == arm_svg
+    pdf = figure_bytes(arm_figure(STATE), "pdf")
+    assert pdf.startswith(b"%PDF-") and pdf.rstrip().endswith(b"%%EOF")
+    assert figure_bytes(arm_figure(STATE), "pdf") == pdf
+    png = figure_bytes(arm_figure(STATE), "png", dpi=60)
+    assert png.startswith(b"\x89PNG\r\n\x1a\n")
+    other = figure_bytes(arm_figure(STATE.replace(q=(0.61, 0.25, -0.9))), "svg")
+    assert other != arm_svg
+    with pytest.raises(ValueError, match="unknown figure format"):
+        figure_bytes(arm_figure(STATE), "gif")
+
+
+def test_horizontal_plane_says_gravity_off() -> None:
+    fig = arm_figure(LabState(params=RPRParams(g=0.0)))
+    texts = [t.get_text() for t in fig.findobj(lambda a: hasattr(a, "get_text"))]
+    assert any("gravity off" in t for t in texts)
+
+
+def test_simulation_figure() -> None:
+    t = np.linspace(0.0, 2.0, 50)
+    q = np.stack([np.sin(t), 0.1 + 0.05 * t, np.cos(t)], axis=1)
+    fig = simulation_figure(t, q, 0.5 + 0 * t, 1.0 - 0.1 * t, params=RPRParams())
+    axes = fig.get_axes()
+    assert len(axes) == 3
+    labels = [line.get_label() for line in axes[2].get_lines()]
+    assert labels[:3] == ["$T$", "$V$", "$E = T + V$"]
+    np.testing.assert_allclose(axes[2].get_lines()[2].get_ydata(), 1.5 - 0.1 * t)
+    ET.fromstring(figure_bytes(fig, "svg"))
+    with pytest.raises(ValueError, match="same length"):
+        simulation_figure(t, q[:-1], t, t)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(1e-6, 1e6), st.floats(0.01, 10.0))
+def test_nice_scale_is_the_smallest_round_fit(largest: float, length: float) -> None:
+    s = nice_scale(largest, length)
+    assert largest / s <= length * (1 + 1e-9)
+    k = math.floor(math.log10(s) + 1e-12)
+    mantissa = round(s / 10.0**k, 9)
+    assert mantissa in (1.0, 2.0, 5.0)
+    smaller = {1.0: 0.5, 2.0: 1.0, 5.0: 2.0}[mantissa] * 10.0**k
+    assert largest / smaller > length * (1 - 1e-9)
