@@ -1,0 +1,105 @@
+"""Benchmark rpr_core's dynamics against Pinocchio, measured in the same run.
+
+Run from the repository root::
+
+    python3 bench/bench_dynamics.py [--quick]
+
+Prints per-call times (min over repeats of ``timeit``) and the ratios of issue 2's goals:
+single-state ``inverse_dynamics`` / ``pin.rnea`` and ``forward_dynamics`` / ``pin.aba`` (goal
+<= 1.5), and batched ``inverse_dynamics`` over 100 000 states against a Python loop of
+``pin.rnea`` (goal >= 20x faster per state). Same arm, numpy float64 (3,) inputs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import timeit
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import pinocchio as pin  # noqa: E402
+
+from rpr_core import RPRParams, forward_dynamics, inverse_dynamics  # noqa: E402
+
+
+def pin_model(p: RPRParams) -> tuple[object, object]:
+    """The seed's arm in Pinocchio (as in tests/test_pinocchio.py)."""
+    model = pin.Model()
+
+    def inertia(m: float, x: float, Iz: float) -> object:
+        return pin.Inertia(m, np.array([x, 0.0, 0.0]), np.diag([0.0, 0.0, Iz]))
+
+    j1 = model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "theta1")
+    model.appendBodyToJoint(j1, inertia(p.m1, p.lc1, p.I1z), pin.SE3.Identity())
+    j2 = model.addJoint(j1, pin.JointModelPX(),
+                        pin.SE3(np.eye(3), np.array([p.l1, 0.0, 0.0])), "d2")
+    model.appendBodyToJoint(j2, inertia(p.m2, 0.0, p.I2z), pin.SE3.Identity())
+    j3 = model.addJoint(j2, pin.JointModelRZ(), pin.SE3.Identity(), "theta3")
+    model.appendBodyToJoint(j3, inertia(p.m3, p.lc3, p.I3z), pin.SE3.Identity())
+    model.gravity.linear = np.array([0.0, -p.g, 0.0])
+    return model, model.createData()
+
+
+def per_call(f, number: int, repeat: int) -> float:  # type: ignore[no-untyped-def]
+    """Seconds per call: the minimum over ``repeat`` runs of ``number`` calls."""
+    return min(timeit.repeat(f, number=number, repeat=repeat)) / number
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="fewer repeats (a smoke run)")
+    args = parser.parse_args()
+    number, repeat = (2_000, 3) if args.quick else (20_000, 7)
+    n_batch = 10_000 if args.quick else 100_000
+
+    p = RPRParams()
+    model, data = pin_model(p)
+    rng = np.random.default_rng(0)
+    q, qd, qdd = (rng.uniform(-1.0, 1.0, 3) for _ in range(3))
+    tau = inverse_dynamics(q, qd, qdd, p)
+    # the two engines agree on this state (else the timing compares different things)
+    assert np.allclose(tau, pin.rnea(model, data, q, qd, qdd), rtol=1e-12, atol=1e-12)
+    assert np.allclose(forward_dynamics(q, qd, tau, p), pin.aba(model, data, q, qd, tau),
+                       rtol=1e-10, atol=1e-10)
+
+    t_id = per_call(lambda: inverse_dynamics(q, qd, qdd, p), number, repeat)
+    t_rnea = per_call(lambda: pin.rnea(model, data, q, qd, qdd), number, repeat)
+    t_fd = per_call(lambda: forward_dynamics(q, qd, tau, p), number, repeat)
+    t_aba = per_call(lambda: pin.aba(model, data, q, qd, tau), number, repeat)
+
+    Q, QD, QDD = (rng.uniform(-1.0, 1.0, (n_batch, 3)) for _ in range(3))
+    batch = per_call(lambda: inverse_dynamics(Q, QD, QDD, p), 1, max(3, repeat // 2)) / n_batch
+    loop_n = min(n_batch, 20_000)  # a Python loop of rnea, per state (timed on a slice)
+
+    def rnea_loop() -> None:
+        for i in range(loop_n):
+            pin.rnea(model, data, Q[i], QD[i], QDD[i])
+
+    t_loop = per_call(rnea_loop, 1, 3) / loop_n
+    assert np.allclose(inverse_dynamics(Q[:5], QD[:5], QDD[:5], p),
+                       [pin.rnea(model, data, Q[i], QD[i], QDD[i]) for i in range(5)])
+
+    us = 1e6
+    rows = [
+        ("inverse_dynamics, one state", t_id * us, "pin.rnea", t_rnea * us,
+         t_id / t_rnea, "<= 1.5"),
+        ("forward_dynamics, one state", t_fd * us, "pin.aba", t_aba * us,
+         t_fd / t_aba, "<= 1.5"),
+        (f"inverse_dynamics, batch {n_batch}", batch * us, "loop of pin.rnea", t_loop * us,
+         batch / t_loop, ">= 20x faster"),
+    ]
+    print(f"numpy {np.__version__}, pinocchio {pin.__version__}, python {sys.version.split()[0]}")
+    print(f"timeit: min of {repeat} repeats x {number} calls (batch: per state)")
+    print(f"{'rpr_core':34s} {'us/call':>9s}   {'reference':18s} {'us/call':>9s}   "
+          f"{'ratio':>8s}  goal")
+    for name, t, ref, t_ref, ratio, goal in rows:
+        shown = f"{ratio:8.3f}" if "faster" not in goal else f"{1 / ratio:7.1f}x"
+        print(f"{name:34s} {t:9.3f}   {ref:18s} {t_ref:9.3f}   {shown}  {goal}")
+
+
+if __name__ == "__main__":
+    main()
