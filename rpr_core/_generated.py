@@ -185,6 +185,8 @@ def mass_bias(q1, q2, q3, qd1, qd2, qd3, k, sin=_sin, cos=_cos):
 def inverse_dynamics_state(q, qd, qdd, k, sin=_sin, cos=_cos, empty=_empty):
     """τ of eq. (25) at one state, or None (see above)."""
     try:
+        if len(q) != 3 or len(qd) != 3 or len(qdd) != 3:
+            return None
         q1, q2, q3 = q.tolist()
         qd1, qd2, qd3 = qd.tolist()
         qdd1, qdd2, qdd3 = qdd.tolist()
@@ -215,6 +217,8 @@ def inverse_dynamics_state(q, qd, qdd, k, sin=_sin, cos=_cos, empty=_empty):
 def forward_dynamics_state(q, qd, tau, k, sin=_sin, cos=_cos, empty=_empty):
     """q̈ solving D q̈ = τ − C q̇ − g at one state, or None."""
     try:
+        if len(q) != 3 or len(qd) != 3 or len(tau) != 3:
+            return None
         q1, q2, q3 = q.tolist()
         qd1, qd2, qd3 = qd.tolist()
         tau1, tau2, tau3 = tau.tolist()

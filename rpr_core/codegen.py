@@ -107,13 +107,16 @@ def _plan_kernel(plan: symbolic.KernelPlan, names: dict[sp.Symbol, sp.Symbol]) -
 
 
 # The single-state fast paths: three shape-(3,) float arrays in, a new shape-(3,) array out, or
-# None for anything else (the caller's general path then validates and explains). ``tolist`` and
-# one finiteness test on the sum are the cheapest checks there are: a non-float, a wrong shape or
-# a list raise or fail ``type(s) is float``; inf and nan make ``s - s`` nan.
+# None for anything else (the caller's general path then validates and explains). ``len`` (so that
+# a batch is never converted), ``tolist`` and one finiteness test on the sum are the cheapest
+# checks there are: a list, a wrong shape or a non-float raise or fail ``type(s) is float``; inf
+# and nan make ``s - s`` nan.
 _STATE_HEAD = """\
 def {name}({a}, {b}, {c}, k, sin=_sin, cos=_cos, empty=_empty):
     \"\"\"{doc}\"\"\"
     try:
+        if len({a}) != 3 or len({b}) != 3 or len({c}) != 3:
+            return None
         {a}1, {a}2, {a}3 = {a}.tolist()
         {b}1, {b}2, {b}3 = {b}.tolist()
         {c}1, {c}2, {c}3 = {c}.tolist()

@@ -44,9 +44,10 @@ def _fast(*xs: Any) -> list[float] | None:
 
 
 def _batch(**states: Any) -> tuple[tuple[int, ...], list[np.ndarray]]:
-    """Validated, broadcast states, split into their columns q1, q2, q3, qd1, ..."""
+    """Validated, broadcast states, split into their columns q1, q2, q3, qd1, ... (contiguous,
+    which the kernels' array arithmetic runs faster on)."""
     shape, arrays = as_batch(**states)
-    return shape, [a[..., i] for a in arrays for i in range(3)]
+    return shape, [c for a in arrays for c in np.ascontiguousarray(np.moveaxis(a, -1, 0))]
 
 
 def _symmetric(upper: tuple[Any, ...], shape: tuple[int, ...]) -> np.ndarray:

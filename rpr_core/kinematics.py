@@ -102,6 +102,14 @@ def com_positions(q: Any, params: RPRParams) -> np.ndarray:
     -------
     ndarray, shape (..., 3, 3)
         ``out[..., i, :]`` is the COM of link i+1 (z = 0).
+
+    Examples
+    --------
+    >>> p = RPRParams(l1=0.5, lc1=0.25, lc3=0.2)
+    >>> com_positions([0.0, 0.1, 0.0], p).round(12)  # the arm stretched along x0
+    array([[0.25, 0.  , 0.  ],
+           [0.6 , 0.  , 0.  ],
+           [0.8 , 0.  , 0.  ]])
     """
     check_params(params)
     qa = as_state("q", q)

@@ -18,7 +18,13 @@ __all__ = ["el_ne_residual", "inertia_eigenvalues", "skew_residual"]
 
 
 def inertia_eigenvalues(q: Any, params: RPRParams) -> np.ndarray:
-    """Eigenvalues of D(q) in ascending order, shape (..., 3); all > 0 (D is positive definite)."""
+    """Eigenvalues of D(q) in ascending order, shape (..., 3); all > 0 (D is positive definite).
+
+    Examples
+    --------
+    >>> bool((inertia_eigenvalues([0.3, 0.1, -0.2], RPRParams()) > 0).all())
+    True
+    """
     return np.linalg.eigvalsh(inertia_matrix(q, params))
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import doctest
 import re
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -75,3 +76,8 @@ def test_latex_is_the_seed_text(key):
     """The display LaTeX is the seed's own (up to spaces and braces), equation by equation."""
     text = _normalise(SEED_TEXT.read_text().replace("l_{c_3}", "l_{c3}"))  # an OCR variant
     assert _normalise(formulas.latex(key)) in text
+
+
+def test_doctests():
+    result = doctest.testmod(formulas)
+    assert result.attempted > 0 and result.failed == 0

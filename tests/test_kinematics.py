@@ -140,4 +140,4 @@ def test_bad_positions_name_the_argument(f, bad, message):
 
 def test_doctests():
     result = doctest.testmod(kinematics)
-    assert result.failed == 0
+    assert result.attempted > 0 and result.failed == 0

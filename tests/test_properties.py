@@ -81,4 +81,5 @@ def test_batched_properties():
 
 
 def test_doctests():
-    assert doctest.testmod(properties).failed == 0
+    result = doctest.testmod(properties)
+    assert result.attempted > 0 and result.failed == 0

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import doctest
+
 import sympy as sp
 
 from rpr_core import symbolic
@@ -131,3 +133,8 @@ def test_a_wrong_formula_is_detected(derivation, seed):
     slip = seed["d13"] + s.lc3 * s.m3 * s.q[1] * sp.cos(s.q[2])  # 2× the q2 term, as in d11
     assert not zero(derivation.D[0, 2] - slip)
     assert not same(derivation.ne.u, seed["f"][1])
+
+
+def test_doctests():
+    result = doctest.testmod(symbolic)
+    assert result.attempted > 0 and result.failed == 0
