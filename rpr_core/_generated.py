@@ -51,7 +51,7 @@ def coriolis(q1, q2, q3, qd1, qd2, qd3, p, sin=_sin, cos=_cos):
     x10 = l1*qd1
     x11 = q2*qd1
     x12 = qd1*x9
-    return (qd2*x0 + qd2*x1 + qd2*x2 + qd2*x3 - x1*x8 - x3*x8 + x5*x6, qd1*(x0 + x1 + x2 + x3 + x9), -x6*x7*(l1*qd3 + q2*qd3 + x10 + x11), -qd1*x0 - qd1*x1 - qd1*x2 - qd1*x3 - qd3*x9 - x12, 0.0, -x9*(qd1 + qd3), x6*(x10*x7 + x11*x7 + x5), x12, 0.0,)
+    return (qd2*x0 + qd2*x1 + qd2*x2 + qd2*x3 + x5*x6 - x1*x8 - x3*x8, qd1*(x0 + x1 + x2 + x3 + x9), -x6*x7*(l1*qd3 + q2*qd3 + x10 + x11), -qd1*x0 - qd1*x1 - qd1*x2 - qd1*x3 - qd3*x9 - x12, 0.0, -x9*(qd1 + qd3), x6*(x10*x7 + x11*x7 + x5), x12, 0.0,)
 
 
 def gravity(q1, q2, q3, p, sin=_sin, cos=_cos):
@@ -93,7 +93,7 @@ def kinetic(q1, q2, q3, qd1, qd2, qd3, p, sin=_sin, cos=_cos):
     x14 = m2*x2
     x15 = m3*x2
     x16 = q2*q2
-    return (I1z*x2 + I2z*x2 + I3z*x0 + I3z*x2 + I3z*x3 + l1*x0*x11 + lc1*lc1*m1*x2 + m2*x4 + m2*x6 + m3*x4 + m3*x6 - qd1*x10 - qd3*x10 + x0*x12 + x0*x8 + x1*x12 + x11*x5 + x13*x14 + x13*x15 + x14*x16 + x15*x16 + x15*x7 + x3*x8,)
+    return (I1z*x2 + I2z*x2 + I3z*x0 + I3z*x2 + I3z*x3 + l1*x0*x11 + lc1*lc1*m1*x2 + m2*x4 + m2*x6 + m3*x4 + m3*x6 + x0*x12 + x0*x8 + x1*x12 + x11*x5 + x13*x14 + x13*x15 + x14*x16 + x15*x16 + x15*x7 + x3*x8 - qd1*x10 - qd3*x10,)
 
 
 def mass_and_bias(q1, q2, q3, qd1, qd2, qd3, p, sin=_sin, cos=_cos):
@@ -124,7 +124,7 @@ def mass_and_bias(q1, q2, q3, qd1, qd2, qd3, p, sin=_sin, cos=_cos):
     x22 = lc3*qd3*x11
     x23 = g*sin(q1)
     x24 = qd3*x20
-    return (I1z + I2z + lc1*lc1*m1 + m2*x0 + m2*x1 + m3*x0 + m3*x1 + x10 + x2*x3 + x3*x4 + 2.0*x7 + 2.0*x9, x14, x10 + x7 + x9, m2 + m3, x14, x10, lc1*m1*x15 + qd1*qd2*(x16 + x2 + x20 + x4 + x8) + qd1*(qd2*x16 + qd2*x2 + qd2*x4 + qd2*x8 + x12*x21 - x22*x4 - x22*x8) - qd3*x13*(l1*qd3 + q2*qd3 + x18 + x19) + x12*x17 + x15*x16 + x15*x2 + x15*x4 + x15*x8, m2*x23 + m3*x23 - qd1*(qd1*x16 + qd1*x2 + qd1*x20 + qd1*x4 + qd1*x8 + x24) - x24*(qd1 + qd3), x12*(qd1*x21 + qd1*(x11*x18 + x11*x19 + x21) + x17),)
+    return (I1z + I2z + lc1*lc1*m1 + m2*x0 + m2*x1 + m3*x0 + m3*x1 + x10 + x2*x3 + x3*x4 + 2.0*x7 + 2.0*x9, x14, x10 + x7 + x9, m2 + m3, x14, x10, lc1*m1*x15 + qd1*qd2*(x16 + x2 + x20 + x4 + x8) + qd1*(qd2*x16 + qd2*x2 + qd2*x4 + qd2*x8 + x12*x21 - x22*x4 - x22*x8) + x12*x17 + x15*x16 + x15*x2 + x15*x4 + x15*x8 - qd3*x13*(l1*qd3 + q2*qd3 + x18 + x19), m2*x23 + m3*x23 - qd1*(qd1*x16 + qd1*x2 + qd1*x20 + qd1*x4 + qd1*x8 + x24) - x24*(qd1 + qd3), x12*(qd1*x21 + qd1*(x11*x18 + x11*x19 + x21) + x17),)
 
 
 def inertia_dot(q1, q2, q3, qd1, qd2, qd3, p, sin=_sin, cos=_cos):
@@ -155,13 +155,13 @@ def tau(q1, q2, q3, qd1, qd2, qd3, qdd1, qdd2, qdd3, k, sin=_sin, cos=_cos):
     c3 = cos(q3)
     s3 = sin(q3)
     d = l1 + q2
-    X = -d*qd1*qd1 + g*s1 + qdd2
+    X = g*s1 + qdd2 - d*qd1*qd1
     Y = c1*g + d*qdd1 + 2.0*qd1*qd2
     w3 = qd1 + qd3
     w3s = w3*w3
     a3 = qdd1 + qdd3
-    u3 = B3*a3 + K3*(-X*s3 + Y*c3)
-    return (A12*qdd1 + G1*c1 + d*(K3*(a3*c3 - s3*w3s) + M23*Y) + u3, -K3*(a3*s3 + c3*w3s) + M23*X, u3,)
+    u3 = B3*a3 + K3*(Y*c3 - X*s3)
+    return (A12*qdd1 + G1*c1 + d*(K3*(a3*c3 - s3*w3s) + M23*Y) + u3, M23*X - K3*(a3*s3 + c3*w3s), u3,)
 
 
 def mass_bias(q1, q2, q3, qd1, qd2, qd3, k, sin=_sin, cos=_cos):
@@ -172,14 +172,14 @@ def mass_bias(q1, q2, q3, qd1, qd2, qd3, k, sin=_sin, cos=_cos):
     c3 = cos(q3)
     s3 = sin(q3)
     d = l1 + q2
-    X = -d*qd1*qd1 + g*s1
+    X = g*s1 - d*qd1*qd1
     Y = c1*g + 2.0*qd1*qd2
     w3 = qd1 + qd3
     w3s = w3*w3
     d12 = -K3*s3
     d13 = B3 + K3*c3*d
-    h3 = K3*(-X*s3 + Y*c3)
-    return (A12 + d*(K3*c3 + M23*d) + d13, d12, d13, M23, d12, B3, G1*c1 + d*(-K3*s3*w3s + M23*Y) + h3, -K3*c3*w3s + M23*X, h3,)
+    h3 = K3*(Y*c3 - X*s3)
+    return (A12 + d*(K3*c3 + M23*d) + d13, d12, d13, M23, d12, B3, G1*c1 + d*(M23*Y - K3*s3*w3s) + h3, M23*X - K3*c3*w3s, h3,)
 
 
 def inverse_dynamics_state(q, qd, qdd, k, sin=_sin, cos=_cos, empty=_empty):
@@ -201,15 +201,15 @@ def inverse_dynamics_state(q, qd, qdd, k, sin=_sin, cos=_cos, empty=_empty):
     c3 = cos(q3)
     s3 = sin(q3)
     d = l1 + q2
-    X = -d*qd1*qd1 + g*s1 + qdd2
+    X = g*s1 + qdd2 - d*qd1*qd1
     Y = c1*g + d*qdd1 + 2.0*qd1*qd2
     w3 = qd1 + qd3
     w3s = w3*w3
     a3 = qdd1 + qdd3
-    u3 = B3*a3 + K3*(-X*s3 + Y*c3)
+    u3 = B3*a3 + K3*(Y*c3 - X*s3)
     out = empty(3)
     out[0] = A12*qdd1 + G1*c1 + d*(K3*(a3*c3 - s3*w3s) + M23*Y) + u3
-    out[1] = -K3*(a3*s3 + c3*w3s) + M23*X
+    out[1] = M23*X - K3*(a3*s3 + c3*w3s)
     out[2] = u3
     return out
 
@@ -233,19 +233,19 @@ def forward_dynamics_state(q, qd, tau, k, sin=_sin, cos=_cos, empty=_empty):
     c3 = cos(q3)
     s3 = sin(q3)
     d = l1 + q2
-    X = -d*qd1*qd1 + g*s1
+    X = g*s1 - d*qd1*qd1
     Y = c1*g + 2.0*qd1*qd2
     w3 = qd1 + qd3
     w3s = w3*w3
     d12 = -K3*s3
     d13 = B3 + K3*c3*d
-    h3 = K3*(-X*s3 + Y*c3)
+    h3 = K3*(Y*c3 - X*s3)
     d11 = A12 + d*(K3*c3 + M23*d) + d13
     d22 = M23
     d23 = d12
     d33 = B3
-    h1 = G1*c1 + d*(-K3*s3*w3s + M23*Y) + h3
-    h2 = -K3*c3*w3s + M23*X
+    h1 = G1*c1 + d*(M23*Y - K3*s3*w3s) + h3
+    h2 = M23*X - K3*c3*w3s
     b1 = tau1 - h1
     b2 = tau2 - h2
     b3 = tau3 - h3

@@ -53,6 +53,11 @@ def _plain_names(s: symbolic.Symbols) -> dict[sp.Symbol, sp.Symbol]:
 class _Printer(StrPrinter):
     """sympy's ``str`` printer with float literals, and ``x*x`` for squares (faster than ``**``)."""
 
+    def _as_ordered_terms(self, expr: sp.Expr, order: str | None = None) -> list[sp.Expr]:
+        # a positive term first: ``b - a`` is one operation fewer than ``-a + b``
+        terms = list(super()._as_ordered_terms(expr, order=order))
+        return sorted(terms, key=lambda t: bool(t.could_extract_minus_sign()))
+
     def _print_Integer(self, expr: sp.Integer) -> str:
         return f"{int(expr)}.0"
 
