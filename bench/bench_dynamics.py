@@ -73,13 +73,13 @@ def main() -> None:
 
     Q, QD, QDD = (rng.uniform(-1.0, 1.0, (n_batch, 3)) for _ in range(3))
     batch = per_call(lambda: inverse_dynamics(Q, QD, QDD, p), 1, max(3, repeat // 2)) / n_batch
-    loop_n = min(n_batch, 20_000)  # a Python loop of rnea, per state (timed on a slice)
+    rows_in = list(zip(Q, QD, QDD))  # the states as (3,) arrays, split before timing the loop
 
     def rnea_loop() -> None:
-        for i in range(loop_n):
-            pin.rnea(model, data, Q[i], QD[i], QDD[i])
+        for a, b, c in rows_in:
+            pin.rnea(model, data, a, b, c)
 
-    t_loop = per_call(rnea_loop, 1, 3) / loop_n
+    t_loop = per_call(rnea_loop, 1, 3) / n_batch
     assert np.allclose(inverse_dynamics(Q[:5], QD[:5], QDD[:5], p),
                        [pin.rnea(model, data, Q[i], QD[i], QDD[i]) for i in range(5)])
 
