@@ -48,9 +48,9 @@ __all__ = [
 ]
 
 
-def load_all() -> list[Lesson]:
+def load_all(*, check_math: bool = True) -> list[Lesson]:
     """Every lesson shipped in this package, in order (``LessonError`` if one is broken)."""
-    return [load_lesson(p) for p in lesson_files()]
+    return [load_lesson(p, check_math=check_math) for p in lesson_files()]
 
 
 def find_lesson(name: str, lessons: list[Lesson] | None = None) -> Lesson:

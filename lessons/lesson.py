@@ -172,19 +172,23 @@ def lesson_files(directory: str | Path | None = None) -> list[Path]:
     return sorted(p for p in d.iterdir() if p.is_file() and LESSON_FILE.match(p.name))
 
 
-def load_lesson(path: str | Path) -> Lesson:
-    """Read and parse one lesson file; ``LessonError`` lists its problems."""
+def load_lesson(path: str | Path, *, check_math: bool = True) -> Lesson:
+    """Read and parse one lesson file; ``LessonError`` lists its problems.
+
+    ``check_math=False`` skips converting every LaTeX fragment (the slow part of parsing): the
+    app renders steps on demand and the checker validates the math.
+    """
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as e:
         raise LessonError([Problem(str(p), 0, f"cannot read the file: {e}")]) from None
-    return parse_lesson(text, str(p))
+    return parse_lesson(text, str(p), check_math=check_math)
 
 
-def parse_lesson(text: str, path: str = "<lesson>") -> Lesson:
+def parse_lesson(text: str, path: str = "<lesson>", *, check_math: bool = True) -> Lesson:
     """Parse the text of a lesson file; ``LessonError`` lists every problem found."""
-    return _Parser(text, path).parse()
+    return _Parser(text, path, check_math).parse()
 
 
 _FENCE = re.compile(r"^```\s*([A-Za-z]*)\s*$")
@@ -192,9 +196,10 @@ _STEP = re.compile(r"^##\s+Step:\s*(.*)$")
 
 
 class _Parser:
-    def __init__(self, text: str, path: str) -> None:
+    def __init__(self, text: str, path: str, check_math: bool = True) -> None:
         self.lines = text.splitlines()
         self.path = path
+        self.with_math = check_math
         self.problems: list[Problem] = []
 
     def problem(self, line: int, message: str) -> None:
@@ -347,6 +352,8 @@ class _Parser:
                     text_line=cur["text_line"], setup=cur["setup"], task=cur["task"])
 
     def check_math(self, text: str, line: int) -> None:
+        if not self.with_math:
+            return
         for latex, display in math_fragments(text):
             try:
                 to_mathml(latex, display=display)

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import html
 import re
+import xml.etree.ElementTree as ET
 
 __all__ = ["MathError", "math_fragments", "to_html", "to_mathml"]
 
@@ -28,7 +29,31 @@ _CODE = re.compile(r"`([^`]+)`")
 
 
 class MathError(ValueError):
-    """A LaTeX fragment that latex2mathml cannot convert."""
+    """A LaTeX fragment that latex2mathml cannot convert (or that converts to unsafe markup)."""
+
+
+_MATHML_NS = "{http://www.w3.org/1998/Math/MathML}"
+# The app puts this HTML into the page with innerHTML: only MathML elements may come out of a
+# formula, and no attribute that loads or runs anything (\text{<img onerror=...>}, \href{...}).
+_MATHML_TAGS = frozenset(
+    "math mrow mi mn mo ms mtext mspace msub msup msubsup munder mover munderover mfrac msqrt "
+    "mroot mtable mtr mtd mlabeledtr mstyle merror mpadded mphantom menclose mfenced "
+    "mmultiscripts mprescripts none semantics".split())
+
+
+def _check_safe(mathml: str, latex: str) -> None:
+    try:
+        root = ET.fromstring(mathml)
+    except ET.ParseError:
+        raise MathError(f"LaTeX {latex!r} gives malformed MathML") from None
+    for el in root.iter():
+        tag = el.tag.removeprefix(_MATHML_NS)
+        if tag not in _MATHML_TAGS:
+            raise MathError(f"LaTeX {latex!r} gives a <{tag}> element, which is not MathML")
+        for attr in el.attrib:
+            name = attr.rsplit("}", 1)[-1].lower()
+            if name.startswith("on") or name in ("href", "src", "style"):
+                raise MathError(f"LaTeX {latex!r} gives a {name}= attribute, not allowed")
 
 
 def to_mathml(latex: str, *, display: bool) -> str:
@@ -39,6 +64,7 @@ def to_mathml(latex: str, *, display: bool) -> str:
         out = convert(latex, display="block" if display else "inline")
     except Exception as e:  # latex2mathml raises assorted exception types
         raise MathError(f"LaTeX {latex!r} does not convert to MathML: {e}") from None
+    _check_safe(out, latex)
     if display:
         # a block-level span, so that display math may sit inside a paragraph
         return f'<span style="display:block;overflow-x:auto">{out}</span>'
