@@ -1,0 +1,640 @@
+"""Classroom mode: the lecturer's role, "follow me" broadcasting, and how students join.
+
+One ``ClassroomHub`` per ``LabServer`` (``hub_for(server)``) knows every tab's role:
+
+- The **lecturer** proves who they are with the token the server prints at start-up
+  (``secrets.token_urlsafe``, or ``rpr-lab --instructor-token``); tokens are compared with
+  ``hmac.compare_digest``. Everyone else is a **student**. A session has a small, fixed number of
+  sign-in attempts.
+- Only a lecturer can broadcast ("follow me"). While a lecturer broadcasts, the hub pushes their
+  joint state, parameters, view options (not the student's own theme or presentation size) and
+  lesson step to every attached student. A running simulation is pushed as the stream of its
+  states: following students see the lecturer's arm move live. Pushes are coalesced: the hub's
+  one thread sends the lecturer's *latest* state at most ``PUSH_RATE`` times a second, whatever
+  the lecturer's update rate, so the cost per student is bounded.
+- A student detaches (explicitly, or by changing anything themselves while following) and
+  re-attaches with one call, which gives them the lecturer's current state at once.
+
+Every lecturer action checks the caller's role on the server (``PermissionError`` otherwise); the
+student's panel never even creates the lecturer's controls. Nothing a client sends becomes a path
+or code here: the token is only compared, the state is applied through ``Session``'s validated API.
+
+Joining: ``join_url`` gives the address students should open: the machine's LAN address when the
+server is bound to all interfaces, found by reading the interfaces (no packet is sent), else the
+bound address; ``qr_svg`` draws it as a QR code (segno).
+"""
+
+from __future__ import annotations
+
+import hmac
+import ipaddress
+import secrets
+import socket
+import struct
+import sys
+import threading
+import time
+import weakref
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+from urllib.parse import quote
+
+if TYPE_CHECKING:
+    from app.state import LabState
+
+__all__ = [
+    "LECTURER", "MAX_SIGN_IN_ATTEMPTS", "PUSH_RATE", "STUDENT", "ClassroomHub",
+    "choose_lan_address", "hub_for", "interface_addresses", "join_host", "join_url",
+    "lan_address", "lecturer_url", "make_token", "qr_svg", "qr_terminal", "startup_lines",
+    "token_matches",
+]
+
+LECTURER = "lecturer"
+STUDENT = "student"
+PUSH_RATE = 30.0  # most pushes per second to the followers [1/s]
+MAX_SIGN_IN_ATTEMPTS = 10  # wrong tokens one tab may try
+MAX_TOKEN_LENGTH = 256
+TOKEN_BYTES = 16  # 128 random bits
+LOCAL_VIEW_KEYS = ("theme", "presentation")  # the student's own display, never pushed
+
+
+# --- the token --------------------------------------------------------------------------------
+def make_token() -> str:
+    """A fresh random lecturer token (URL-safe, 128 bits)."""
+    return secrets.token_urlsafe(TOKEN_BYTES)
+
+
+def token_matches(expected: str, given: object) -> bool:
+    """True if ``given`` is the lecturer's token (constant-time comparison).
+
+    Surrounding blanks are ignored (a pasted token); anything that is not a non-empty string of
+    at most ``MAX_TOKEN_LENGTH`` characters is refused without comparing.
+
+    >>> token_matches("s3cret-T0ken", " s3cret-T0ken ")
+    True
+    >>> token_matches("s3cret-T0ken", "s3cret-t0ken"), token_matches("s3cret-T0ken", None)
+    (False, False)
+    """
+    if not isinstance(given, str) or not expected:
+        return False
+    given = given.strip()
+    if not given or len(given) > MAX_TOKEN_LENGTH:
+        return False
+    return hmac.compare_digest(expected.encode("utf-8"), given.encode("utf-8"))
+
+
+# --- where students connect -------------------------------------------------------------------
+_VIRTUAL_IFACES = ("lo", "docker", "veth", "br-", "virbr", "vmnet", "vboxnet", "cni", "flannel",
+                   "cali", "weave", "kube", "podman", "lxc", "lxd", "tun", "tap", "wg", "zt",
+                   "tailscale", "dummy")
+_SIOCGIFADDR = 0x8915  # Linux ioctl: an interface's IPv4 address
+
+
+def interface_addresses() -> list[tuple[str, str]]:
+    """(interface name, IPv4 address) of this machine's interfaces, read locally.
+
+    Linux only (``SIOCGIFADDR`` on a socket that is never connected: no packet is sent); an empty
+    list elsewhere or on any error.
+    """
+    out: list[tuple[str, str]] = []
+    try:
+        import fcntl
+
+        names = [name for _, name in socket.if_nameindex()]
+    except (ImportError, OSError, AttributeError):
+        return out
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        for name in names:
+            try:
+                req = struct.pack("256s", name.encode()[:15])
+                res = fcntl.ioctl(s.fileno(), _SIOCGIFADDR, req)
+            except OSError:  # no IPv4 address on this interface
+                continue
+            out.append((name, socket.inet_ntoa(res[20:24])))
+    return out
+
+
+def choose_lan_address(candidates: Iterable[tuple[str, str]]) -> str | None:
+    """The address students on the local network should use, or None.
+
+    Loopback, link-local and unparsable addresses are skipped. Ranked best first: a private
+    (RFC 1918) address on a physical interface, a public one on a physical interface, a private
+    one on a virtual interface (docker, veth, VPN ...), a public one on a virtual interface;
+    ties go to the first listed.
+
+    >>> choose_lan_address([("lo", "127.0.0.1"), ("docker0", "172.17.0.1"),
+    ...                     ("wlp2s0", "192.168.1.23")])
+    '192.168.1.23'
+    >>> choose_lan_address([("lo", "127.0.0.1")]) is None
+    True
+    """
+    best: tuple[int, int, str] | None = None
+    for order, (name, addr) in enumerate(candidates):
+        try:
+            ip = ipaddress.ip_address(addr)
+        except ValueError:
+            continue
+        if ip.version != 4 or ip.is_loopback or ip.is_link_local or ip.is_unspecified \
+                or ip.is_multicast:
+            continue
+        virtual = name.startswith(_VIRTUAL_IFACES)
+        score = (0 if ip.is_private else 1) + (2 if virtual else 0)
+        key = (score, order, addr)
+        if best is None or key < best:
+            best = key
+    return None if best is None else best[2]
+
+
+def _hostname_addresses() -> list[tuple[str, str]]:
+    try:
+        _, _, addrs = socket.gethostbyname_ex(socket.gethostname())
+    except OSError:
+        return []
+    return [("hostname", a) for a in addrs]
+
+
+def lan_address() -> str:
+    """This machine's LAN IPv4 address (interfaces first, then the host name), else 127.0.0.1."""
+    for source in (interface_addresses, _hostname_addresses):
+        addr = choose_lan_address(source())
+        if addr is not None:
+            return addr
+    return "127.0.0.1"
+
+
+def join_host(bind_host: str) -> str:
+    """The host name students put in their URL for a server bound to ``bind_host``."""
+    if bind_host in ("0.0.0.0", "", "::", "[::]"):
+        return lan_address()
+    if bind_host == "localhost":
+        return "127.0.0.1"
+    return bind_host
+
+
+def join_url(bind_host: str, port: int) -> str:
+    """The URL students open, e.g. ``http://192.168.1.23:8080/``.
+
+    >>> join_url("127.0.0.1", 8080)
+    'http://127.0.0.1:8080/'
+    >>> join_url("::1", 8080)
+    'http://[::1]:8080/'
+    """
+    host = join_host(bind_host)
+    if ":" in host and not host.startswith("["):
+        host = f"[{host}]"
+    return f"http://{host}:{int(port)}/"
+
+
+def lecturer_url(base_url: str, token: str) -> str:
+    """The lecturer's link: ``base_url`` with ``?token=...`` (the token percent-encoded).
+
+    >>> lecturer_url("http://localhost:8080/", "a b")
+    'http://localhost:8080/?token=a%20b'
+    """
+    return f"{base_url}?token={quote(token, safe='')}"
+
+
+def qr_svg(url: str, *, scale: int = 4) -> str:
+    """An inline ``<svg>`` QR code of ``url`` (black on white, with its quiet zone)."""
+    import segno
+
+    qr = segno.make(url, error="m")
+    return str(qr.svg_inline(scale=scale, dark="#000000", light="#ffffff", border=4,
+                             title=f"QR code: {url}"))
+
+
+def qr_terminal(url: str) -> str:
+    """The QR code of ``url`` as text for a terminal (two modules per character)."""
+    import io
+
+    import segno
+
+    buf = io.StringIO()
+    segno.make(url, error="m").terminal(out=buf, compact=True, border=2)
+    return buf.getvalue()
+
+
+def startup_lines(server: Any) -> list[str]:
+    """What ``rpr-lab`` prints when it starts: the student URL, the lecturer link (and a QR code
+    when students can reach the server from other machines)."""
+    hub = hub_for(server)
+    host = server.config.host
+    students = join_url(host, server.port)
+    local_only = join_host(host).startswith("127.") or host in ("localhost", "::1")
+    lines = [f"RPR Dynamics Lab: open {server.url} in a browser (Ctrl-C to stop)"]
+    if local_only:
+        lines.append(f"  Students:  {students}   (this machine only; "
+                     "use --host 0.0.0.0 to let a classroom join)")
+    else:
+        lines.append(f"  Students:  {students}")
+    lines.append(f"  Lecturer:  {lecturer_url(server.url, hub.token)}   "
+                 "(keep this link to yourself)")
+    if not local_only:
+        lines.append(qr_terminal(students).rstrip("\n"))
+    return lines
+
+
+# --- the hub ----------------------------------------------------------------------------------
+def _key(state: LabState) -> tuple[Any, ...]:
+    """What following compares: everything pushed, without the student's own display options."""
+    view = tuple(sorted((k, v) for k, v in state.view.items() if k not in LOCAL_VIEW_KEYS))
+    return (state.q, state.qd, state.qdd, state.params, view)
+
+
+@dataclass(eq=False)
+class Member:
+    """One tab as the hub sees it."""
+
+    session: Any
+    role: str = STUDENT
+    attached: bool = True
+    attempts: int = 0
+    expected: tuple[Any, ...] | None = None  # _key of what the hub last put into this tab
+    watchers: list[Callable[[], None]] = field(default_factory=list)
+    remove_listener: Callable[[], None] | None = None
+
+
+class ClassroomHub:
+    """Roles, attachment and the "follow me" stream for one server (module docstring).
+
+    Parameters
+    ----------
+    server : LabServer or None
+        Its ``config.instructor_token`` is used when ``token`` is None; when the server has
+        ``on_session_closed``, the hub unregisters closed sessions itself.
+    token : str, optional
+        The lecturer's token; a random one (``make_token``) if neither this nor the server's
+        configuration gives one.
+    push_rate : float
+        Most pushes per second to the followers [1/s].
+    """
+
+    def __init__(self, server: Any = None, token: str | None = None, *,
+                 push_rate: float = PUSH_RATE) -> None:
+        configured = getattr(getattr(server, "config", None), "instructor_token", None)
+        chosen = token if token is not None else configured
+        if chosen is not None and not chosen.strip():
+            raise ValueError("the instructor token must not be empty")
+        self.token: str = chosen.strip() if chosen is not None else make_token()
+        self.token_generated = chosen is None
+        self.period = 1.0 / float(push_rate)
+        self._lock = threading.RLock()
+        self._members: dict[int, Member] = {}
+        self._broadcaster: Member | None = None
+        self._wake = threading.Event()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._last_push = 0.0
+        self.push_count = 0  # pushes of the lecturer's state (all followers at once)
+        if server is not None and hasattr(server, "on_session_closed"):
+            server.on_session_closed(self.unregister)
+
+    # --- membership -----------------------------------------------------------------------
+    def register(self, session: Any) -> Member:
+        """Add a tab (as a student) and follow its updates; idempotent."""
+        with self._lock:
+            m = self._members.get(session.client_id)
+            if m is not None and m.session is session:
+                return m
+            m = Member(session)
+            self._members[session.client_id] = m
+        m.remove_listener = session.add_listener(self._on_update)
+        self._notify_all()
+        return m
+
+    def unregister(self, session: Any) -> None:
+        """Forget a tab (it disconnected); a leaving broadcaster ends the broadcast."""
+        with self._lock:
+            m = self._members.get(session.client_id)
+            if m is None or m.session is not session:
+                return
+            del self._members[session.client_id]
+            was_broadcaster = self._broadcaster is m
+            left_behind = self._followers() if was_broadcaster else []
+            if was_broadcaster:
+                self._broadcaster = None
+                self._wake.set()
+            m.watchers.clear()
+        if m.remove_listener is not None:
+            m.remove_listener()
+            m.remove_listener = None
+        if was_broadcaster:
+            for f in left_behind:
+                f.session.notify("Lecturer left", "The lecturer's tab closed; you can explore "
+                                 "on your own.", color="yellow")
+        self._notify_all()
+
+    def watch(self, session: Any, callback: Callable[[], None]) -> None:
+        """Call ``callback()`` whenever roles, attachment, counts or the broadcast change."""
+        with self._lock:
+            m = self._members.get(session.client_id)
+            if m is None:
+                raise KeyError(f"session {session.client_id} is not registered")
+            m.watchers.append(callback)
+
+    def _member(self, session: Any) -> Member:
+        m = self._members.get(session.client_id)
+        if m is None or m.session is not session:
+            raise KeyError(f"session {session.client_id} is not registered")
+        return m
+
+    def role(self, session: Any) -> str:
+        with self._lock:
+            return self._member(session).role
+
+    def is_lecturer(self, session: Any) -> bool:
+        with self._lock:
+            m = self._members.get(session.client_id)
+            return m is not None and m.session is session and m.role == LECTURER
+
+    def attached(self, session: Any) -> bool:
+        with self._lock:
+            return self._member(session).attached
+
+    @property
+    def session_count(self) -> int:
+        with self._lock:
+            return len(self._members)
+
+    def counts(self) -> tuple[int, int]:
+        """(students connected, students attached: following the lecturer's broadcast)."""
+        with self._lock:
+            students = [m for m in self._members.values() if m.role == STUDENT]
+            return len(students), sum(1 for m in students if m.attached)
+
+    @property
+    def broadcasting(self) -> bool:
+        with self._lock:
+            return self._broadcaster is not None
+
+    def broadcaster(self) -> Any:
+        """The session whose state students follow, or None."""
+        with self._lock:
+            return None if self._broadcaster is None else self._broadcaster.session
+
+    def following(self, session: Any) -> bool:
+        """True if ``session`` is a student whose view the lecturer drives now."""
+        with self._lock:
+            m = self._members.get(session.client_id)
+            return (m is not None and m.role == STUDENT and m.attached
+                    and self._broadcaster is not None)
+
+    # --- roles ----------------------------------------------------------------------------
+    def sign_in(self, session: Any, token: object) -> bool:
+        """Make ``session`` the lecturer if ``token`` is right; False if it is wrong.
+
+        Raises ``PermissionError`` once the tab has used its ``MAX_SIGN_IN_ATTEMPTS``.
+        """
+        with self._lock:
+            m = self._member(session)
+            if m.role == LECTURER:
+                return True
+            if m.attempts >= MAX_SIGN_IN_ATTEMPTS:
+                raise PermissionError("too many wrong tokens from this tab; reload the page to "
+                                      "try again")
+            if not token_matches(self.token, token):
+                m.attempts += 1
+                return False
+            m.role = LECTURER
+            m.attached = False
+            m.expected = None
+        self._notify_all()
+        return True
+
+    def _require_lecturer(self, session: Any, action: str) -> Member:
+        m = self._members.get(session.client_id)
+        if m is None or m.session is not session or m.role != LECTURER:
+            raise PermissionError(f"only the lecturer can {action}")
+        return m
+
+    def start_broadcast(self, session: Any) -> None:
+        """"Follow me": attached students follow ``session`` from now on (lecturer only)."""
+        with self._lock:
+            m = self._require_lecturer(session, "broadcast")
+            self._broadcaster = m
+            self._ensure_thread()
+        self.push(full=True)
+        self._notify_all()
+
+    def stop_broadcast(self, session: Any) -> None:
+        """End "follow me" (lecturer only); students keep what they see."""
+        with self._lock:
+            self._require_lecturer(session, "stop broadcasting")
+            self._broadcaster = None
+            self._wake.set()
+            for m in self._members.values():
+                m.expected = None
+        self._notify_all()
+
+    def push_now(self, session: Any) -> None:
+        """Send the lecturer's whole view (with the camera) to the followers now."""
+        with self._lock:
+            m = self._require_lecturer(session, "push the view")
+            if self._broadcaster is not m:
+                raise PermissionError("start “follow me” first")
+        self.push(full=True)
+
+    # --- students -------------------------------------------------------------------------
+    def detach(self, session: Any) -> None:
+        """The student explores alone: the broadcast no longer moves their view."""
+        with self._lock:
+            m = self._member(session)
+            if m.role != STUDENT or not m.attached:
+                return
+            m.attached = False
+            m.expected = None
+        self._notify_all()
+
+    def attach(self, session: Any) -> None:
+        """The student follows the lecturer again, getting the lecturer's state at once."""
+        with self._lock:
+            m = self._member(session)
+            if m.role != STUDENT:
+                return
+            m.attached = True
+            live = self._broadcaster is not None
+        if live:
+            self.push(full=True, only=session)
+        self._notify_all()
+
+    # --- the stream -----------------------------------------------------------------------
+    def _followers(self) -> list[Member]:
+        with self._lock:
+            if self._broadcaster is None:
+                return []
+            return [m for m in self._members.values() if m.role == STUDENT and m.attached]
+
+    def _on_update(self, session: Any) -> None:
+        """Session listener (its update thread, after each display update)."""
+        detached = False
+        with self._lock:
+            m = self._members.get(session.client_id)
+            if m is None or m.session is not session:
+                return
+            if m is self._broadcaster:
+                self._wake.set()
+                return
+            if (m.role == STUDENT and m.attached and self._broadcaster is not None
+                    and m.expected is not None and _key(session.state) != m.expected):
+                # The student changed something themselves: they take over.
+                m.attached = False
+                m.expected = None
+                detached = True
+        if detached:
+            session.notify("Exploring on your own",
+                           "You changed the arm, so you no longer follow the lecturer. "
+                           "Press “Re-attach to the lecturer” to follow again.", color="blue")
+            self._notify_all()
+
+    def _ensure_thread(self) -> None:
+        if self._thread is None or not self._thread.is_alive():
+            self._stop.clear()
+            self._thread = threading.Thread(target=self._run, name="classroom-hub", daemon=True)
+            self._thread.start()
+
+    def _run(self) -> None:
+        me = threading.current_thread()
+        while True:
+            self._wake.wait()
+            with self._lock:
+                if self._stop.is_set() or self._broadcaster is None:
+                    if self._thread is me:
+                        self._thread = None
+                    return
+                self._wake.clear()
+            delay = self._last_push + self.period - time.monotonic()
+            if delay > 0 and self._stop.wait(delay):
+                continue
+            try:
+                self.push()
+            except Exception as e:  # never let one push kill the stream
+                print(f"[rpr-lab] classroom push failed: {e!r}", file=sys.stderr)
+
+    def push(self, *, full: bool = False, only: Any = None) -> int:
+        """Put the broadcaster's latest state into the followers (or into ``only``).
+
+        ``full`` also sends the camera and re-syncs every follower, even an unchanged one.
+        Returns how many tabs were changed.
+        """
+        with self._lock:
+            src = self._broadcaster
+            if src is None:
+                return 0
+            targets = self._followers()
+            if only is not None:
+                targets = [m for m in targets if m.session is only]
+            self._last_push = time.monotonic()
+            self.push_count += 1
+        state = src.session.state
+        if full:
+            cam = src.session.camera() if hasattr(src.session, "camera") else None
+            if cam is not None:
+                state = state.replace(camera=cam)
+        else:
+            state = state.replace(camera=None)
+        lesson = _lesson_of(src.session)
+        changed = 0
+        for m in targets:
+            if self._push_to(m, state, full):
+                changed += 1
+            if lesson is not None:
+                _sync_lesson(m.session, lesson)
+        return changed
+
+    def _push_to(self, m: Member, state: LabState, full: bool) -> bool:
+        f = m.session
+        with self._lock:
+            if not m.attached or self._members.get(f.client_id) is not m:
+                return False
+            cur = f.state
+            view = dict(state.view)
+            for k in LOCAL_VIEW_KEYS:
+                view[k] = cur.view[k]
+            target = state.replace(view=view)
+            key = _key(target)
+            if not full and key == _key(cur) and m.expected == key:
+                return False
+            if getattr(f, "simulating", False):
+                f.reset_simulation()  # the lecturer drives now; no half-advanced frame after
+            m.expected = key
+            if full or cur.params != target.params or _key(cur)[4] != key[4]:
+                f.apply(target)
+            else:
+                f.set_state(q=target.q, qd=target.qd, qdd=target.qdd)
+            return True
+
+    # --- notifications, shutdown ----------------------------------------------------------
+    def _notify_all(self) -> None:
+        with self._lock:
+            callbacks = [cb for m in self._members.values() for cb in m.watchers]
+        for cb in callbacks:
+            try:
+                cb()
+            except Exception as e:  # a closing tab
+                print(f"[rpr-lab] classroom panel update failed: {e!r}", file=sys.stderr)
+
+    def close(self) -> None:
+        """Stop the stream thread and forget every tab (server shutdown)."""
+        with self._lock:
+            members = list(self._members.values())
+            self._members.clear()
+            self._broadcaster = None
+            self._stop.set()
+            self._wake.set()
+            t = self._thread
+        for m in members:
+            if m.remove_listener is not None:
+                m.remove_listener()
+        if t is not None and t is not threading.current_thread():
+            t.join(timeout=2.0)
+
+    @property
+    def thread_alive(self) -> bool:
+        t = self._thread
+        return t is not None and t.is_alive()
+
+
+def _lesson_of(session: Any) -> tuple[Any, int] | None:
+    """(open lesson or None, step index) of a tab's lessons panel, or None without one."""
+    lp = getattr(session, "lessons_panel", None)
+    if lp is None:
+        return None
+    with lp.lock:
+        return (lp.lesson, int(lp.index))
+
+
+def _sync_lesson(session: Any, lesson: tuple[Any, int]) -> None:
+    lp = getattr(session, "lessons_panel", None)
+    if lp is None:
+        return
+    want, index = lesson
+    with lp.lock:
+        cur = lp.lesson
+        same = (cur is None and want is None) or (
+            cur is not None and want is not None and cur.name == want.name
+            and lp.index == index)
+    if same:
+        return
+    try:
+        if want is None:
+            lp.close_lesson()
+        else:
+            mine = next((x for x in getattr(lp, "lessons", ()) if x.name == want.name), want)
+            lp.open(mine, index, apply=False)
+    except Exception as e:  # a lesson this tab cannot show must not stop the stream
+        print(f"[rpr-lab] classroom: lesson sync failed: {e!r}", file=sys.stderr)
+
+
+_HUBS: weakref.WeakKeyDictionary[Any, ClassroomHub] = weakref.WeakKeyDictionary()
+_HUBS_LOCK = threading.Lock()
+
+
+def hub_for(server: Any) -> ClassroomHub:
+    """The one ``ClassroomHub`` of ``server`` (created, with its token, on first use)."""
+    with _HUBS_LOCK:
+        hub = _HUBS.get(server)
+        if hub is None:
+            hub = ClassroomHub(server)
+            _HUBS[server] = hub
+        return hub

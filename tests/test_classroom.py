@@ -1,0 +1,423 @@
+"""app/classroom.py: tokens, join URL and QR code, and the hub (roles, follow, detach, coalescing)
+with stand-in sessions (no viser). Protocol-level tests against a real server are in
+tests/protocol/, the browser test in tests/browser/test_classroom_browser.py."""
+
+from __future__ import annotations
+
+import threading
+import time
+import xml.etree.ElementTree as ET
+from typing import Any
+from urllib.parse import parse_qs, urlsplit
+
+import pytest
+
+from app import classroom
+from app.classroom import (
+    LECTURER,
+    MAX_SIGN_IN_ATTEMPTS,
+    STUDENT,
+    ClassroomHub,
+    choose_lan_address,
+    join_url,
+    lecturer_url,
+    make_token,
+    qr_svg,
+    token_matches,
+)
+from app.state import LabState
+from rpr_core import RPRParams
+
+TOKEN = "correct-horse-battery-staple"
+
+
+class FakeSession:
+    """What the hub uses of ``app.session.Session``; ``render()`` plays the update thread."""
+
+    _next = 0
+
+    def __init__(self, state: LabState | None = None) -> None:
+        FakeSession._next += 1
+        self.client_id = FakeSession._next
+        self._state = state or LabState()
+        self._lock = threading.Lock()
+        self.listeners: list[Any] = []
+        self.notes: list[str] = []
+        self.applied = 0
+        self.simulating = False
+        self.resets = 0
+        self.cam: Any = None
+
+    @property
+    def state(self) -> LabState:
+        with self._lock:
+            return self._state
+
+    def apply(self, s: LabState) -> None:
+        with self._lock:
+            self._state = s
+            self.applied += 1
+
+    def set_state(self, *, q: Any = None, qd: Any = None, qdd: Any = None) -> None:
+        with self._lock:
+            ch = {k: tuple(v) for k, v in (("q", q), ("qd", qd), ("qdd", qdd)) if v is not None}
+            self._state = self._state.replace(**ch)
+
+    def add_listener(self, cb: Any) -> Any:
+        self.listeners.append(cb)
+        return lambda: self.listeners.remove(cb)
+
+    def render(self) -> None:
+        for cb in list(self.listeners):
+            cb(self)
+
+    def notify(self, title: str, body: str, **_: Any) -> None:
+        self.notes.append(title)
+
+    def camera(self) -> Any:
+        return self.cam
+
+    def reset_simulation(self) -> None:
+        self.simulating = False
+        self.resets += 1
+
+
+def wait_until(pred: Any, timeout: float = 3.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if pred():
+            return True
+        time.sleep(0.005)
+    return bool(pred())
+
+
+@pytest.fixture
+def hub() -> Any:
+    h = ClassroomHub(token=TOKEN)
+    yield h
+    h.close()
+
+
+def lecturer_of(hub: ClassroomHub) -> FakeSession:
+    s = FakeSession()
+    hub.register(s)
+    assert hub.sign_in(s, TOKEN)
+    return s
+
+
+# --- token --------------------------------------------------------------------------------
+def test_made_tokens_are_random_and_url_safe() -> None:
+    tokens = {make_token() for _ in range(50)}
+    assert len(tokens) == 50
+    for t in tokens:
+        assert len(t) >= 20
+        assert set(t) <= set("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789-_")
+
+
+def test_token_comparison_uses_compare_digest(monkeypatch: pytest.MonkeyPatch) -> None:
+    calls: list[tuple[bytes, bytes]] = []
+    real = classroom.hmac.compare_digest
+
+    def spy(a: bytes, b: bytes) -> bool:
+        calls.append((a, b))
+        return real(a, b)
+
+    monkeypatch.setattr(classroom.hmac, "compare_digest", spy)
+    assert token_matches(TOKEN, TOKEN)
+    assert not token_matches(TOKEN, TOKEN[:-1] + "x")
+    wrong = (TOKEN[:-1] + "x").encode()
+    assert calls == [(TOKEN.encode(), TOKEN.encode()), (TOKEN.encode(), wrong)]
+
+
+@pytest.mark.parametrize("given", [None, "", "   ", 42, TOKEN.upper(), TOKEN + "x", "x" * 10_000,
+                                   ["x"]])
+def test_wrong_tokens_are_refused(given: Any) -> None:
+    assert not token_matches(TOKEN, given)
+
+
+def test_hub_token_from_config_or_random() -> None:
+    class Cfg:
+        instructor_token = "from-the-command-line"
+
+    class Srv:
+        config = Cfg()
+
+    assert ClassroomHub(Srv()).token == "from-the-command-line"
+    a, b = ClassroomHub(), ClassroomHub()
+    assert a.token != b.token and a.token_generated
+    with pytest.raises(ValueError):
+        ClassroomHub(token="  ")
+
+
+# --- joining ------------------------------------------------------------------------------
+def test_choose_lan_address_prefers_a_private_physical_interface() -> None:
+    cands = [("lo", "127.0.0.1"), ("docker0", "172.17.0.1"), ("veth1", "10.1.0.1"),
+             ("eth0", "192.168.10.7"), ("wlan0", "10.0.0.9")]
+    assert choose_lan_address(cands) == "192.168.10.7"  # first physical private one
+    # Reachable from other machines beats a container bridge; private beats public.
+    assert choose_lan_address([("docker0", "172.17.0.1"), ("eth0", "8.8.4.4")]) == "8.8.4.4"
+    assert choose_lan_address([("tun0", "8.8.4.4"), ("docker0", "172.17.0.1")]) == "172.17.0.1"
+    assert choose_lan_address([("eth0", "169.254.3.3"), ("lo", "127.0.0.5")]) is None
+    assert choose_lan_address([("eth0", "not an ip"), ("eth1", "::1")]) is None
+
+
+def test_join_url_for_all_interfaces_uses_the_lan_address(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(classroom, "interface_addresses",
+                        lambda: [("lo", "127.0.0.1"), ("enp3s0", "192.168.1.23")])
+    assert join_url("0.0.0.0", 8080) == "http://192.168.1.23:8080/"
+    assert join_url("127.0.0.1", 8081) == "http://127.0.0.1:8081/"
+    assert join_url("10.2.3.4", 9000) == "http://10.2.3.4:9000/"
+    monkeypatch.setattr(classroom, "interface_addresses", lambda: [("lo", "127.0.0.1")])
+    monkeypatch.setattr(classroom, "_hostname_addresses", lambda: [("hostname", "127.0.1.1")])
+    assert join_url("0.0.0.0", 8080) == "http://127.0.0.1:8080/"  # nothing better: loopback
+
+
+def test_interface_addresses_are_real_ipv4_addresses() -> None:
+    import ipaddress
+
+    addrs = classroom.interface_addresses()
+    for name, addr in addrs:
+        assert name and ipaddress.ip_address(addr).version == 4
+    if addrs:  # Linux: loopback is always there
+        assert ("lo", "127.0.0.1") in addrs or any(a.startswith("127.") for _, a in addrs)
+
+
+def test_lecturer_url_carries_the_token() -> None:
+    tok = "a+b/c d&e"
+    url = lecturer_url("http://localhost:8080/", tok)
+    parts = urlsplit(url)
+    assert parts.path == "/" and parse_qs(parts.query) == {"token": [tok]}
+
+
+def test_qr_svg_is_an_svg_of_the_right_size() -> None:
+    url = "http://192.168.1.23:8080/"
+    svg = qr_svg(url, scale=4)
+    root = ET.fromstring(svg)
+    assert root.tag.endswith("svg")
+    # A version-2 symbol (25 modules) holds a 25-byte URL at level M; quiet zone 4 modules.
+    width = float(root.attrib["width"])
+    assert width == 4 * (25 + 2 * 4)
+    assert url in svg  # in the title, for screen readers
+    assert qr_svg("http://10.0.0.1:8080/" + "x" * 80) != svg
+
+
+def test_startup_lines() -> None:
+    class Cfg:
+        host = "127.0.0.1"
+        instructor_token = "tok-123"
+
+    class Srv:
+        config = Cfg()
+        port = 8123
+        url = "http://127.0.0.1:8123/"
+
+        def on_session_closed(self, hook: Any) -> None:
+            pass
+
+    srv = Srv()
+    text = "\n".join(classroom.startup_lines(srv))
+    assert "http://127.0.0.1:8123/?token=tok-123" in text
+    assert "Students:  http://127.0.0.1:8123/" in text and "--host 0.0.0.0" in text
+    assert classroom.hub_for(srv) is classroom.hub_for(srv)
+
+
+# --- roles --------------------------------------------------------------------------------
+def test_everyone_starts_as_a_student(hub: ClassroomHub) -> None:
+    s = FakeSession()
+    hub.register(s)
+    assert hub.role(s) == STUDENT and hub.attached(s)
+    assert hub.counts() == (1, 1)
+
+
+def test_wrong_token_is_refused_and_attempts_are_limited(hub: ClassroomHub) -> None:
+    s = FakeSession()
+    hub.register(s)
+    for _ in range(MAX_SIGN_IN_ATTEMPTS):
+        assert hub.sign_in(s, "guess") is False
+        assert hub.role(s) == STUDENT
+    with pytest.raises(PermissionError):
+        hub.sign_in(s, TOKEN)  # locked out, even with the right token
+    assert hub.role(s) == STUDENT
+
+
+def test_right_token_makes_a_lecturer(hub: ClassroomHub) -> None:
+    s = FakeSession()
+    hub.register(s)
+    assert hub.sign_in(s, TOKEN) and hub.role(s) == LECTURER
+    assert hub.counts() == (0, 0)  # the lecturer is not counted as a student
+
+
+def test_a_student_cannot_broadcast(hub: ClassroomHub) -> None:
+    lec, stu, other = lecturer_of(hub), FakeSession(), FakeSession()
+    hub.register(stu)
+    hub.register(other)
+    for action in (hub.start_broadcast, hub.stop_broadcast, hub.push_now):
+        with pytest.raises(PermissionError):
+            action(stu)
+    assert not hub.broadcasting
+    hub.start_broadcast(lec)
+    with pytest.raises(PermissionError):
+        hub.stop_broadcast(stu)
+    assert hub.broadcaster() is lec
+    with pytest.raises(PermissionError):
+        hub.start_broadcast(FakeSession())  # not even registered
+
+
+# --- follow, detach, re-attach ------------------------------------------------------------
+def test_broadcast_pushes_state_params_and_view_but_not_the_students_display(
+        hub: ClassroomHub) -> None:
+    lec = lecturer_of(hub)
+    lec.apply(LabState(q=(0.3, 0.1, -0.2), qd=(1.0, 0.0, 0.5),
+                       params=RPRParams().replace(m1=7.0),
+                       view={"show_forces": False, "theme": "dark", "presentation": True}))
+    stu = FakeSession(LabState(view={"theme": "light"}))
+    hub.register(stu)
+    hub.start_broadcast(lec)
+    s = stu.state
+    assert (s.q, s.qd, s.params.m1) == ((0.3, 0.1, -0.2), (1.0, 0.0, 0.5), 7.0)
+    assert s.view["show_forces"] is False
+    assert s.view["theme"] == "light" and s.view["presentation"] is False
+    assert hub.following(stu)
+
+
+def test_followers_see_the_lecturer_move_live_and_detached_ones_do_not(
+        hub: ClassroomHub) -> None:
+    lec = lecturer_of(hub)
+    a, b = FakeSession(), FakeSession()
+    hub.register(a)
+    hub.register(b)
+    hub.detach(b)
+    assert hub.counts() == (2, 1)
+    hub.start_broadcast(lec)
+    lec.set_state(q=(0.7, 0.0, 0.1))
+    lec.render()  # the lecturer's display update tells the hub
+    assert wait_until(lambda: a.state.q == (0.7, 0.0, 0.1))
+    assert b.state.q == (0.0, 0.0, 0.0)
+    hub.attach(b)  # one call, and b has the lecturer's state at once
+    assert b.state.q == (0.7, 0.0, 0.1)
+    assert hub.counts() == (2, 2)
+
+
+def test_a_following_student_who_changes_something_detaches(hub: ClassroomHub) -> None:
+    lec, stu = lecturer_of(hub), FakeSession()
+    hub.register(stu)
+    hub.start_broadcast(lec)
+    stu.render()  # a display update showing what the hub pushed: still following
+    assert hub.following(stu)
+    stu.set_state(q=(0.0, 0.0, 1.0))  # the student moves a slider
+    stu.render()
+    assert not hub.following(stu) and not hub.attached(stu)
+    assert "Exploring on your own" in stu.notes
+    lec.set_state(q=(0.5, 0.0, 0.0))
+    lec.render()
+    time.sleep(3 * hub.period)
+    assert stu.state.q == (0.0, 0.0, 1.0)  # left alone
+
+
+def test_pushes_coalesce_to_the_latest_state_at_a_bounded_rate(hub: ClassroomHub) -> None:
+    lec = lecturer_of(hub)
+    followers = [FakeSession() for _ in range(5)]
+    for f in followers:
+        hub.register(f)
+    hub.start_broadcast(lec)
+    n0 = hub.push_count
+    t0 = time.monotonic()
+    for k in range(400):  # a storm of slider moves
+        lec.set_state(q=(k * 1e-3, 0.0, 0.0))
+        lec.render()
+    final = (399e-3, 0.0, 0.0)
+    assert wait_until(lambda: all(f.state.q == final for f in followers))
+    elapsed = time.monotonic() - t0
+    pushes = hub.push_count - n0
+    assert pushes <= elapsed * classroom.PUSH_RATE + 2, (pushes, elapsed)
+    assert pushes < 400
+
+
+def test_a_simulating_student_is_stopped_before_following(hub: ClassroomHub) -> None:
+    lec, stu = lecturer_of(hub), FakeSession()
+    hub.register(stu)
+    stu.simulating = True
+    hub.start_broadcast(lec)
+    assert stu.resets == 1 and not stu.simulating
+
+
+def test_push_now_sends_the_camera(hub: ClassroomHub) -> None:
+    from app.state import Camera
+
+    lec, stu = lecturer_of(hub), FakeSession()
+    hub.register(stu)
+    hub.start_broadcast(lec)
+    lec.cam = Camera(position=(0.0, 0.5, 3.0), look_at=(0.0, 0.5, 0.0))
+    hub.push_now(lec)
+    assert stu.state.camera == lec.cam
+
+
+def test_lesson_step_follows(hub: ClassroomHub) -> None:
+    class Lesson:
+        def __init__(self, name: str) -> None:
+            self.name = name
+
+    class LP:
+        def __init__(self, lessons: list[Lesson]) -> None:
+            self.lock = threading.RLock()
+            self.lesson: Lesson | None = None
+            self.index = 0
+            self.lessons = lessons
+
+        def open(self, lesson: Lesson, index: int, *, apply: bool = True) -> None:
+            assert apply is False  # the state comes from the lecturer, not the lesson
+            self.lesson, self.index = lesson, index
+
+        def close_lesson(self) -> None:
+            self.lesson = None
+
+    lessons = [Lesson("01-intro"), Lesson("02-inertia")]
+    lec, stu = lecturer_of(hub), FakeSession()
+    lec.lessons_panel = LP(lessons)  # type: ignore[attr-defined]
+    stu.lessons_panel = LP([Lesson("01-intro"), Lesson("02-inertia")])  # type: ignore
+    hub.register(stu)
+    lec.lessons_panel.lesson, lec.lessons_panel.index = lessons[1], 3  # type: ignore
+    hub.start_broadcast(lec)
+    assert stu.lessons_panel.lesson.name == "02-inertia"  # type: ignore
+    assert stu.lessons_panel.index == 3  # type: ignore
+    lec.lessons_panel.lesson = None  # type: ignore
+    lec.render()
+    assert wait_until(lambda: stu.lessons_panel.lesson is None)  # type: ignore
+
+
+# --- leaving ------------------------------------------------------------------------------
+def test_broadcaster_leaving_ends_the_broadcast_and_its_thread(hub: ClassroomHub) -> None:
+    lec, stu = lecturer_of(hub), FakeSession()
+    hub.register(stu)
+    hub.start_broadcast(lec)
+    assert hub.thread_alive
+    hub.unregister(lec)
+    assert not hub.broadcasting
+    assert wait_until(lambda: not hub.thread_alive)
+    assert "Lecturer left" in stu.notes
+    assert lec.listeners == []
+
+
+def test_unregister_forgets_the_tab_and_its_listener(hub: ClassroomHub) -> None:
+    before = threading.active_count()
+    tabs = [FakeSession() for _ in range(20)]
+    for t in tabs:
+        hub.register(t)
+    assert hub.session_count == 20
+    for t in tabs:
+        hub.unregister(t)
+        assert t.listeners == []
+    assert hub.session_count == 0 and hub.counts() == (0, 0)
+    assert threading.active_count() == before
+    hub.unregister(tabs[0])  # twice is harmless
+
+
+def test_watchers_hear_about_changes(hub: ClassroomHub) -> None:
+    lec = lecturer_of(hub)
+    seen: list[tuple[int, int]] = []
+    hub.watch(lec, lambda: seen.append(hub.counts()))
+    stu = FakeSession()
+    hub.register(stu)
+    hub.detach(stu)
+    hub.unregister(stu)
+    assert seen == [(1, 1), (1, 0), (0, 0)]
