@@ -13,6 +13,7 @@ single-state ``inverse_dynamics`` / ``pin.rnea`` and ``forward_dynamics`` / ``pi
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import timeit
 from pathlib import Path
@@ -49,11 +50,22 @@ def per_call(f, number: int, repeat: int) -> float:  # type: ignore[no-untyped-d
     return min(timeit.repeat(f, number=number, repeat=repeat)) / number
 
 
+def per_call_interleaved(fs, number: int, repeat: int) -> list[float]:  # type: ignore[no-untyped-def]
+    """Like ``per_call`` for several functions, timed in turn within each repeat, so that on a
+    shared machine each one meets the same load; the minimum over repeats of each."""
+    timers = [timeit.Timer(f) for f in fs]
+    best = [float("inf")] * len(fs)
+    for _ in range(repeat):
+        for i, t in enumerate(timers):
+            best[i] = min(best[i], t.timeit(number) / number)
+    return best
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="fewer repeats (a smoke run)")
     args = parser.parse_args()
-    number, repeat = (2_000, 3) if args.quick else (20_000, 7)
+    number, repeat = (2_000, 3) if args.quick else (5_000, 60)
     n_batch = 10_000 if args.quick else 100_000
 
     p = RPRParams()
@@ -66,20 +78,20 @@ def main() -> None:
     assert np.allclose(forward_dynamics(q, qd, tau, p), pin.aba(model, data, q, qd, tau),
                        rtol=1e-10, atol=1e-10)
 
-    t_id = per_call(lambda: inverse_dynamics(q, qd, qdd, p), number, repeat)
-    t_rnea = per_call(lambda: pin.rnea(model, data, q, qd, qdd), number, repeat)
-    t_fd = per_call(lambda: forward_dynamics(q, qd, tau, p), number, repeat)
-    t_aba = per_call(lambda: pin.aba(model, data, q, qd, tau), number, repeat)
+    t_id, t_rnea, t_fd, t_aba = per_call_interleaved(
+        [lambda: inverse_dynamics(q, qd, qdd, p), lambda: pin.rnea(model, data, q, qd, qdd),
+         lambda: forward_dynamics(q, qd, tau, p), lambda: pin.aba(model, data, q, qd, tau)],
+        number, repeat)
 
     Q, QD, QDD = (rng.uniform(-1.0, 1.0, (n_batch, 3)) for _ in range(3))
-    batch = per_call(lambda: inverse_dynamics(Q, QD, QDD, p), 1, max(3, repeat // 2)) / n_batch
     rows_in = list(zip(Q, QD, QDD))  # the states as (3,) arrays, split before timing the loop
 
     def rnea_loop() -> None:
         for a, b, c in rows_in:
             pin.rnea(model, data, a, b, c)
 
-    t_loop = per_call(rnea_loop, 1, 3) / n_batch
+    batch, t_loop = (t / n_batch for t in per_call_interleaved(
+        [lambda: inverse_dynamics(Q, QD, QDD, p), rnea_loop], 1, 3 if args.quick else 7))
     assert np.allclose(inverse_dynamics(Q[:5], QD[:5], QDD[:5], p),
                        [pin.rnea(model, data, Q[i], QD[i], QDD[i]) for i in range(5)])
 
@@ -93,7 +105,8 @@ def main() -> None:
          batch / t_loop, ">= 20x faster"),
     ]
     print(f"numpy {np.__version__}, pinocchio {pin.__version__}, python {sys.version.split()[0]}")
-    print(f"timeit: min of {repeat} repeats x {number} calls (batch: per state)")
+    print(f"timeit: min of {repeat} interleaved repeats x {number} calls (batch: per state); "
+          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
     print(f"{'rpr_core':34s} {'us/call':>9s}   {'reference':18s} {'us/call':>9s}   "
           f"{'ratio':>8s}  goal")
     for name, t, ref, t_ref, ratio, goal in rows:

@@ -222,10 +222,11 @@ def kernel_plans() -> tuple[KernelPlan, KernelPlan]:
     """The Newton-Euler recursion of eqs. (27)-(46), written in the plane: the fast kernels.
 
     Every link moves in the plane, so each acceleration and force has two components. At joint 3
-    (distance d = l1 + q2 along link 1) the point's acceleration minus gravity, in the radial and
-    tangential directions of link 1, is (X, Y) = (q̈2 − d q̇1² + g s1, d q̈1 + 2 q̇1 q̇2 + g c1)
-    (a_c,2 − g_2 of the seed). Link 3 adds l_c3 (α3, −ω3²) along its own direction, at angle q3.
-    Then (with c3² + s3² = 1 used once)
+    (distance d = l1 + q2 along link 1) the point's acceleration minus gravity, along link 1
+    (radial, z1) and across it (tangential, x2), is (X, Y) = (q̈2 − d q̇1² + g s1,
+    d q̈1 + 2 q̇1 q̇2 + g c1): the seed's a_c,2 − g_2 = (Y, −X, 0) in frame 2. Link 3's COM adds
+    l_c3 (−ω3², α3) along and across link 3, which is turned by q3 from link 1; f_3, f_2 and the
+    moments follow as in (29)-(43), and with c3² + s3² = 1 used once
 
     - u3 = B3 α3 + K3 (c3 Y − s3 X)                                 (33, 46)
     - u2 = M23 X − K3 (c3 ω3² + s3 α3)                              (37, 45)
