@@ -1,0 +1,152 @@
+"""Where the 3D scene puts things: pure functions of (q, params) over ``rpr_core.kinematics``.
+
+Frame 0 has x0 to the right, y0 up, z0 toward the viewer (seed). Link 1 is a sleeve from the base
+joint along the direction (c1, s1) to distance l1; link 2 is a rod sliding in it whose outer end
+is joint 3 at distance l1 + q2 (the seed's COM of link 2 sits there too); the stroke of joint 2 is
+the segment l1 + [q2_min, q2_max] of that axis; link 3 runs from joint 3 to the end effector,
+length l3, at angle q1 + q3.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from rpr_core import RPRParams, com_positions, frame_transforms
+
+__all__ = [
+    "ArmGeometry",
+    "arc_points",
+    "arm_geometry",
+    "arrow_scale",
+    "nice_ceil",
+    "quat_from_matrix",
+    "quat_z_to",
+    "segment_pose",
+]
+
+ROD_FRACTION = 0.8  # length of the rod of link 2 as a fraction of l1 (it stays in the sleeve)
+
+
+@dataclass(frozen=True)
+class ArmGeometry:
+    """Points [m] of the arm at one state, all in frame 0, each shape (3,)."""
+
+    base: np.ndarray  # joint 1 (and frame 1's origin)
+    sleeve_end: np.ndarray  # end of link 1's sleeve, at l1 along the slider axis
+    rod_start: np.ndarray  # inner end of link 2's rod
+    joint3: np.ndarray  # joint 3 = outer end of the rod, at l1 + q2
+    ee: np.ndarray  # end effector, origin of frame 3
+    stroke: tuple[np.ndarray, np.ndarray]  # where joint 3 can be: l1 + q2_min ... l1 + q2_max
+    com: np.ndarray  # shape (3, 3): COM of link i+1 in row i
+    frames: np.ndarray  # shape (3, 4, 4): T_0^1, T_0^2, T_0^3
+    u1: np.ndarray  # slider axis direction (c1, s1, 0)
+    u13: np.ndarray  # link 3 direction (c13, s13, 0)
+
+    @property
+    def reach(self) -> float:
+        return float(np.linalg.norm(self.ee[:2]))
+
+
+def arm_geometry(q: Any, params: RPRParams) -> ArmGeometry:
+    """The arm's points at ``q`` (shape (3,)) for ``params``."""
+    q1, q2, q3 = (float(v) for v in q)
+    u1 = np.array([math.cos(q1), math.sin(q1), 0.0])
+    u13 = np.array([math.cos(q1 + q3), math.sin(q1 + q3), 0.0])
+    T = frame_transforms(np.array([q1, q2, q3]), params)
+    base = np.zeros(3)
+    joint3 = (params.l1 + q2) * u1
+    rod_len = ROD_FRACTION * params.l1
+    return ArmGeometry(
+        base=base,
+        sleeve_end=params.l1 * u1,
+        rod_start=joint3 - rod_len * u1,
+        joint3=joint3,
+        ee=T[2, :3, 3].copy(),
+        stroke=((params.l1 + params.q2_min) * u1, (params.l1 + params.q2_max) * u1),
+        com=com_positions(np.array([q1, q2, q3]), params),
+        frames=T,
+        u1=u1,
+        u13=u13,
+    )
+
+
+def quat_from_matrix(R: np.ndarray) -> np.ndarray:
+    """Unit quaternion (w, x, y, z) of a rotation matrix R, shape (3, 3)."""
+    m = np.asarray(R, dtype=float)
+    tr = m[0, 0] + m[1, 1] + m[2, 2]
+    if tr > 0:
+        s = math.sqrt(tr + 1.0) * 2
+        w, x = 0.25 * s, (m[2, 1] - m[1, 2]) / s
+        y, z = (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s
+    elif m[0, 0] > m[1, 1] and m[0, 0] > m[2, 2]:
+        s = math.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2]) * 2
+        w, x = (m[2, 1] - m[1, 2]) / s, 0.25 * s
+        y, z = (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s
+    elif m[1, 1] > m[2, 2]:
+        s = math.sqrt(1.0 + m[1, 1] - m[0, 0] - m[2, 2]) * 2
+        w, x = (m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s
+        y, z = 0.25 * s, (m[1, 2] + m[2, 1]) / s
+    else:
+        s = math.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1]) * 2
+        w, x = (m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s
+        y, z = (m[1, 2] + m[2, 1]) / s, 0.25 * s
+    qv = np.array([w, x, y, z])
+    return qv / np.linalg.norm(qv)
+
+
+def quat_z_to(direction: Any) -> np.ndarray:
+    """Quaternion (w, x, y, z) of the shortest rotation taking +z onto ``direction``."""
+    d = np.asarray(direction, dtype=float)
+    n = float(np.linalg.norm(d))
+    if n == 0.0:
+        return np.array([1.0, 0.0, 0.0, 0.0])
+    d = d / n
+    # q = (1 + z·d, z × d), normalized; z × d = (-d_y, d_x, 0).
+    w = 1.0 + d[2]
+    if w < 1e-9:  # d = -z: half turn about x
+        return np.array([0.0, 1.0, 0.0, 0.0])
+    qv = np.array([w, -d[1], d[0], 0.0])
+    return qv / np.linalg.norm(qv)
+
+
+def segment_pose(a: Any, b: Any) -> tuple[np.ndarray, np.ndarray, float]:
+    """Pose of a z-aligned, centred cylinder spanning a → b: (position, wxyz, length)."""
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    return (a + b) / 2.0, quat_z_to(b - a), float(np.linalg.norm(b - a))
+
+
+def nice_ceil(x: float) -> float:
+    """Smallest of 1, 2, 5 × 10^k that is >= x (x > 0).
+
+    >>> nice_ceil(147.0), nice_ceil(0.3), nice_ceil(20.0)
+    (200.0, 0.5, 20.0)
+    """
+    if not (x > 0 and math.isfinite(x)):
+        return 1.0
+    k = math.floor(math.log10(x))
+    for m in (1.0, 2.0, 5.0, 10.0):
+        v = m * 10.0**k
+        if v >= x * (1 - 1e-12):
+            return float(f"{v:.12g}")
+    return float(f"{10.0 ** (k + 1):.12g}")  # pragma: no cover
+
+
+def arrow_scale(params: RPRParams, *, target: float = 0.3) -> float:
+    """Newtons per metre of arrow: the arm's weight (at 9.81 m/s² even in the horizontal plane)
+    drawn about ``target`` metres long, rounded up to 1, 2, 5 × 10^k."""
+    weight = (params.m1 + params.m2 + params.m3) * max(params.g, 9.81)
+    return nice_ceil(weight / target)
+
+
+def arc_points(center: Any, radius: float, start_angle: float, sweep: float,
+               n: int = 24) -> np.ndarray:
+    """Points of a circular arc in the x0-y0 plane (z of ``center``), shape (n, 3)."""
+    c = np.asarray(center, dtype=float)
+    ang = start_angle + np.linspace(0.0, sweep, n)
+    return np.stack([c[0] + radius * np.cos(ang), c[1] + radius * np.sin(ang),
+                     np.full(n, c[2])], axis=-1)

@@ -1,0 +1,41 @@
+"""The control panel's folders, built in the order the problem is solved (shared/design.md).
+
+Each module has ``build(session) -> None``: it adds one folder to ``session.client.gui``,
+registers it with ``session.register_panel(name, folder)`` and draws through
+``session.on_render`` (never from its input callbacks).
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import traceback
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from app.session import Session
+
+__all__ = ["ORDER", "build_all"]
+
+# (module, panel name) in display order.
+ORDER = (
+    ("state", "state"),
+    ("params", "params"),
+    ("euler_lagrange", "euler_lagrange"),
+    ("newton_euler", "newton_euler"),
+    ("properties", "properties"),
+    ("simulation", "simulation"),
+    ("lessons", "lessons"),
+    ("export", "export"),
+)
+
+
+def build_all(session: Session) -> None:
+    """Build every panel; one that fails is reported in its place, the others still work."""
+    for module, name in ORDER:
+        try:
+            importlib.import_module(f"app.panels.{module}").build(session)
+        except Exception as e:
+            print(f"[rpr-lab] panel {name} failed to build: {e!r}", file=sys.stderr)
+            traceback.print_exc()
+            session.client.gui.add_markdown(f"**{name}** panel unavailable: `{e}`")

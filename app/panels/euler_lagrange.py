@@ -1,0 +1,138 @@
+"""Euler-Lagrange panel: D(q), C(q, q̇), g(q) entry by entry (seed formula, live value), the
+non-zero Christoffel symbols, and τ = D q̈ + C q̇ + g term by term, seed eqs. (3)-(25)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from app.format import fmt, math_el, mathml_block, mathml_vector, mi
+from app.panels._live import Changes, Live, matrix_html, num, wrap
+from app.snapshot import Snapshot
+from rpr_core import _generated
+
+if TYPE_CHECKING:
+    from app.session import Session
+
+__all__ = ["C_ZERO", "D_CONST", "D_UNITS", "build"]
+
+D_KEYS = [["d11", "d12", "d13"], ["d21", "d22", "d23"], ["d31", "d32", "d33"]]
+C_KEYS = [[f"C{i}{j}" for j in (1, 2, 3)] for i in (1, 2, 3)]
+D_CONST = {"d22", "d33"}  # depend on the parameters only, eqs. (8), (10)
+C_ZERO = {"C22", "C33"}  # zero by structure, eqs. (18), (22)
+D_UNITS = {"d11": "kg·m²", "d12": "kg·m", "d13": "kg·m²", "d22": "kg", "d23": "kg·m",
+           "d33": "kg·m²"}
+C_UNITS = {  # C q̇ has the units of τ: rows 1, 3 [N·m], row 2 [N]
+    "C11": "kg·m²/s", "C12": "kg·m/s", "C13": "kg·m²/s", "C21": "kg·m/s", "C22": "kg/s",
+    "C23": "kg·m/s", "C31": "kg·m²/s", "C32": "kg·m/s", "C33": "kg·m²/s",
+}
+TAU_UNITS = ("N·m", "N", "N·m")
+_D_NAME = "<mrow><mi>D</mi><mo>(</mo><mi>q</mi><mo>)</mo></mrow>"
+_C_NAME = ("<mrow><mi>C</mi><mo>(</mo><mi>q</mi><mo>,</mo><mover><mi>q</mi><mo>˙</mo></mover>"
+           "<mo>)</mo></mrow>")
+
+
+def _c_unit(key: str) -> str:
+    return C_UNITS.get(key, "")
+
+
+def build(session: Session) -> None:
+    gui = session.client.gui
+    ch = Changes()
+    with gui.add_folder("Euler-Lagrange  D, C, g, τ") as folder:
+        d_live = Live(gui)
+        with gui.add_folder("Entries of D(q), eqs. (3)-(10)", expand_by_default=False):
+            gui.add_html(wrap(mathml_block("D_def")))
+            d_entries = {}
+            for key in ("d11", "d12", "d13", "d22", "d23", "d33"):
+                gui.add_html(wrap(mathml_block(key)))
+                d_entries[key] = Live(gui)
+        c_live = Live(gui)
+        with gui.add_folder("Entries of C(q, q̇), eqs. (12)-(22)", expand_by_default=False):
+            gui.add_html(wrap(mathml_block("C_def")))
+            c_entries = {}
+            for row in C_KEYS:
+                for key in row:
+                    gui.add_html(wrap(mathml_block(key)))
+                    c_entries[key] = Live(gui)
+        with gui.add_folder("Christoffel symbols c_ijk, eq. (11)", expand_by_default=False):
+            gui.add_html(wrap(mathml_block("christoffel")
+                              + '<div class="note">The non-zero ones for this arm '
+                                "(c_ijk = c_jik); all others are 0.</div>"))
+            chr_entries = {}
+            for key, ml in _generated.CHRISTOFFEL_MATHML.items():
+                gui.add_html(wrap(f'<div style="overflow-x:auto">{ml}</div>'))
+                chr_entries[key] = Live(gui)
+        g_live = Live(gui)
+        with gui.add_folder("Potential energy and g(q), eqs. (23)-(24)",
+                            expand_by_default=False):
+            gui.add_html(wrap(mathml_block("P") + mathml_block("g")))
+        tau_live = Live(gui)
+        with gui.add_folder("The equations of motion, eq. (25)", expand_by_default=False):
+            gui.add_html(wrap(mathml_block("euler_lagrange")))
+    session.register_panel("euler_lagrange", folder)
+
+    def render(snap: Snapshot, pushed: frozenset[str]) -> None:
+        D, C, g = snap.D, snap.C, snap.g
+        d_live.set(wrap(matrix_html(_D_NAME, D_KEYS, D, ch, const=D_CONST, tag="(4)")))
+        for key, live in d_entries.items():
+            i, j = int(key[1]) - 1, int(key[2]) - 1
+            live.set(wrap(f'<div class="entry">= {num(key + "_", D[i, j], unit=D_UNITS[key])}'
+                          "</div>"))
+        c_live.set(wrap(matrix_html(_C_NAME, C_KEYS, C, ch, zero=C_ZERO, tag="(13)")))
+        for key, live in c_entries.items():
+            i, j = int(key[1]) - 1, int(key[2]) - 1
+            value = num(key + "_", C[i, j], unit=_c_unit(key), structural_zero=key in C_ZERO)
+            live.set(wrap(f'<div class="entry">= {value}</div>'))
+        cs = snap.christoffel
+        for key, live in chr_entries.items():
+            i, j, k = (int(c) - 1 for c in key[1:])
+            live.set(wrap(f'<div class="entry">= {num(key, cs[i, j, k])}</div>'))
+        g_keys = ["g1", "g2", "g3"]
+        zero_g = snap.state.params.horizontal
+        g_cells = [fmt(float(v), structural_zero=zero_g) for v in g]
+        g_cls = ["const" if zero_g else ("changed" if ch.changed(k, float(v)) else "")
+                 for k, v in zip(g_keys, g)]
+        g_attrs = [f' class="{c}" data-k="{k}" data-v="{float(v)!r}"'
+                   for c, k, v in zip(g_cls, g_keys, g)]
+        note = ('<div class="note">Horizontal plane: gravity off, g(q) = 0.</div>'
+                if zero_g else "")
+        g_live.set(wrap('<span class="tag">(24)</span><div style="overflow-x:auto">' + math_el(
+            "<mrow><mi>g</mi><mo>(</mo><mi>q</mi><mo>)</mo><mo>=</mo>"
+            + mathml_vector(g_cells, attrs=g_attrs) + "</mrow>", display=True) + "</div>" + note))
+        tau_live.set(wrap(_tau_breakdown(snap, ch)))
+
+    session.on_render(render)
+
+
+def _tau_breakdown(snap: Snapshot, ch: Changes) -> str:
+    """τ = D q̈ + C q̇ + g: the three vectors and their sum side by side, dominant term bold."""
+    terms = np.stack([snap.Dqdd, snap.Cqd, snap.g])  # (3 terms, 3 joints)
+    dominant = np.argmax(np.abs(terms), axis=0)
+    names = ("Dqdd", "Cqd", "gq")
+
+    def vec(values: np.ndarray, keyname: str, term: int | None) -> str:
+        cells, attrs = [], []
+        for i, v in enumerate(values):
+            key = f"{keyname}{i + 1}"
+            cells.append(fmt(float(v)))
+            bold = term is not None and dominant[i] == term and abs(float(v)) > 0
+            cls = "changed" if ch.changed(key, float(v)) else ""
+            style = ' style="font-weight:bold"' if bold else ""
+            attrs.append(f' class="{cls}"{style} data-k="{key}" data-v="{float(v)!r}"')
+        return mathml_vector(cells, attrs=attrs)
+
+    q_dd = "<mover><mi>q</mi><mo>¨</mo></mover>"
+    q_d = "<mover><mi>q</mi><mo>˙</mo></mover>"
+    head = (f"<mrow><mi>D</mi>{q_dd}</mrow>", f"<mrow><mi>C</mi>{q_d}</mrow>",
+            "<mrow><mi>g</mi></mrow>")
+    inner = ("<mrow><mi>τ</mi><mo>=</mo>"
+             f"<munder>{vec(terms[0], names[0], 0)}{head[0]}</munder><mo>+</mo>"
+             f"<munder>{vec(terms[1], names[1], 1)}{head[1]}</munder><mo>+</mo>"
+             f"<munder>{vec(terms[2], names[2], 2)}{head[2]}</munder><mo>=</mo>"
+             f"<munder>{vec(snap.tau, 'tau', None)}<mrow>{mi('τ')}</mrow></munder></mrow>")
+    units = ('<div class="note">Rows: τ₁ [N·m], f₂ [N], τ₃ [N·m]. Bold: the term that '
+             "dominates each row.</div>")
+    return ('<span class="tag">(25)</span><div style="overflow-x:auto">'
+            + math_el(inner, display=True) + "</div>" + units)

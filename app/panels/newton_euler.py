@@ -1,0 +1,141 @@
+"""Newton-Euler panel: the forward recursion (ω_i, α_i, a_c,i) and the backward recursion
+(f_i, τ_i) of each link in its own DH frame, as the seed writes them; the actuated efforts u and
+their agreement with the Euler-Lagrange τ, seed eqs. (26)-(46)."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from app.format import fmt, math_el, mathml_block, mathml_vector
+from app.panels._live import Changes, Live, num, wrap
+from app.snapshot import Snapshot
+from app.style import LINK_COLORS, hex_color
+
+if TYPE_CHECKING:
+    from app.session import Session
+
+__all__ = ["SCALARS", "STRUCTURAL_ZERO", "build"]
+
+AXES = "xyz"
+# Components that are zero by the arm's structure, per quantity and link (seed (26)-(43)).
+_ROT_1, _ROT_23 = (True, False, True), (True, True, False)  # about y1; about z2, z3
+_LIN_1, _LIN_23 = (False, True, False), (False, False, True)  # in x1-z1; in x-y of 2, 3
+STRUCTURAL_ZERO = {
+    "omega": (_ROT_1, _ROT_23, _ROT_23),
+    "alpha": (_ROT_1, _ROT_23, _ROT_23),
+    "a_c": (_LIN_1, _LIN_23, _LIN_23),
+    "f": (_LIN_1, _LIN_23, _LIN_23),
+    "tau": (_ROT_1, _ROT_23, _ROT_23),
+}
+_SYMBOL = {
+    "omega": "<mi>ω</mi>", "alpha": "<mi>α</mi>", "a_c": "<mi>a</mi>", "f": "<mi>f</mi>",
+    "tau": "<mi>τ</mi>",
+}
+_UNITS = {"omega": "rad/s", "alpha": "rad/s²", "a_c": "m/s²", "f": "N", "tau": "N·m"}
+# The seed's scalar results: key -> (quantity, link index, component index, unit)
+SCALARS = {
+    "f3x": ("f", 2, 0, "N"), "f3y": ("f", 2, 1, "N"), "tau3z": ("tau", 2, 2, "N·m"),
+    "f2x": ("f", 1, 0, "N"), "f2y": ("f", 1, 1, "N"), "tau2z": ("tau", 1, 2, "N·m"),
+    "f1x": ("f", 0, 0, "N"), "f1z": ("f", 0, 2, "N"), "tau1y": ("tau", 0, 1, "N·m"),
+}
+
+
+def _sub(name: str, i: int) -> str:
+    sym = _SYMBOL[name]
+    if name == "a_c":
+        return f"<msub>{sym}<mrow><mi>c</mi><mo>,</mo><mn>{i}</mn></mrow></msub>"
+    return f"<msub>{sym}<mn>{i}</mn></msub>"
+
+
+def build(session: Session) -> None:
+    gui = session.client.gui
+    ch = Changes()
+    with gui.add_folder("Newton-Euler  f_i, τ_i, u", expand_by_default=False) as folder:
+        gui.add_html(wrap('<div class="note">Each link in its own DH frame (26); f_i is the '
+                          "force on link i from link i−1, τ_i the moment on link i about the "
+                          "origin of frame i−1.</div>"))
+        link_live = [Live(gui) for _ in range(3)]
+        u_live = Live(gui)
+        with gui.add_folder("Forward recursion, eqs. (26)-(28)", expand_by_default=False):
+            gui.add_html(wrap(mathml_block("R") + mathml_block("a_c1") + mathml_block("a_c2")
+                              + mathml_block("a_c3")))
+        scalar_live = {}
+        with gui.add_folder("Backward recursion, eqs. (29)-(43)", expand_by_default=False):
+            blocks: tuple[tuple[str, ...], ...] = (
+                ("f3", "tau3"), ("f3x", "f3y", "tau3z"), ("f2", "tau2"), ("f2x", "f2y", "tau2z"),
+                ("f1", "tau1"), ("f1x", "f1z", "tau1y"))
+            for block in blocks:
+                for key in block:
+                    gui.add_html(wrap(mathml_block(key)))
+                    if key in SCALARS:
+                        scalar_live[key] = Live(gui)
+        u_formula_live = {}
+        with gui.add_folder("Actuated efforts u, eqs. (44)-(46)", expand_by_default=False):
+            for key in ("u1", "u2", "u3"):
+                gui.add_html(wrap(mathml_block(key)))
+                u_formula_live[key] = Live(gui)
+    session.register_panel("newton_euler", folder)
+
+    def render(snap: Snapshot, pushed: frozenset[str]) -> None:
+        ne = snap.ne
+        for i in range(3):
+            link_live[i].set(wrap(_link_block(ne, i, ch)))
+        u_live.set(wrap(_u_block(snap, ch)))
+        for key, live in scalar_live.items():
+            name, i, j, unit = SCALARS[key]
+            v = float(np.asarray(getattr(ne, name))[i, j])
+            live.set(wrap(f'<div class="entry">= {num(key, v, unit=unit)}</div>'))
+        units = ("N·m", "N", "N·m")
+        for n, (key, live) in enumerate(u_formula_live.items()):
+            value = num(key + "_", float(ne.u[n]), unit=units[n])
+            live.set(wrap(f'<div class="entry">= {value}</div>'))
+
+    session.on_render(render)
+
+
+def _link_block(ne: object, i: int, ch: Changes) -> str:
+    color = hex_color(LINK_COLORS[i])
+    cols = []
+    for name in ("omega", "alpha", "a_c", "f", "tau"):
+        vals = np.asarray(getattr(ne, name))[i]
+        zeros = STRUCTURAL_ZERO[name][i]
+        cells, attrs = [], []
+        for j in range(3):
+            key = f"ne_{name}{i + 1}{AXES[j]}"
+            v = float(vals[j])
+            cells.append(fmt(v, structural_zero=zeros[j]))
+            cls = "const" if zeros[j] else ("changed" if ch.changed(key, v) else "")
+            attrs.append(f' class="{cls}" data-k="{key}" data-v="{v!r}"')
+        vec = mathml_vector(cells, attrs=attrs)
+        cols.append(f"<munder>{vec}<mrow>{_sub(name, i + 1)}</mrow></munder>")
+    head = (f'<div><span class="rpr-l{i + 1}" style="color:{color}">Link {i + 1}</span>'
+            f'<span class="note"> in frame {i + 1} · ω [rad/s], α [rad/s²], a [m/s²], '
+            "f [N], τ [N·m]</span></div>")
+    body = math_el("<mrow>" + "<mspace width=\"0.6em\"/>".join(cols) + "</mrow>", display=True)
+    return f'<div class="entry">{head}<div style="overflow-x:auto">{body}</div></div>'
+
+
+def _u_block(snap: Snapshot, ch: Changes) -> str:
+    u, tau = snap.ne.u, snap.tau
+    cells_u = [fmt(float(v)) for v in u]
+    attrs_u = [f' class="{"changed" if ch.changed(f"u{n + 1}", float(v)) else ""}" '
+               f'data-k="u{n + 1}" data-v="{float(v)!r}"' for n, v in enumerate(u)]
+    cells_t = [fmt(float(v)) for v in tau]
+    u_name = ("<mrow><mi>u</mi><mo>=</mo><mrow><mo>(</mo><msub><mi>τ</mi><mrow><mn>1</mn>"
+              "<mo>,</mo><mi>y</mi></mrow></msub><mo>,</mo><mo>−</mo><msub><mi>f</mi><mrow>"
+              "<mn>2</mn><mo>,</mo><mi>y</mi></mrow></msub><mo>,</mo><msub><mi>τ</mi><mrow>"
+              "<mn>3</mn><mo>,</mo><mi>z</mi></mrow></msub><mo>)</mo></mrow></mrow>")
+    inner = (f"<mrow><munder>{mathml_vector(cells_u, attrs=attrs_u)}<mi>u</mi></munder>"
+             f"<mo>vs</mo><munder>{mathml_vector(cells_t)}"
+             "<mrow><mi>τ</mi><mtext>(EL)</mtext></mrow></munder></mrow>")
+    resid = snap.el_ne
+    scale = max(1.0, float(np.abs(tau).max()))
+    ok = resid <= 1e-9 * scale
+    verdict = ('<span class="ok">agree to round-off</span>' if ok
+               else '<span class="bad">disagree</span>')
+    return (f'<div class="entry"><div style="overflow-x:auto">{math_el(u_name, display=True)}'
+            f'{math_el(inner, display=True)}</div>'
+            f'<div>max |τ − u| = {num("el_ne", resid)} · {verdict}'
+            '<span class="tag">(25) vs (44)-(46)</span></div></div>')

@@ -1,0 +1,210 @@
+"""Simulation panel: play / pause / step / reset, speed, the torque source and its gains, and
+live uPlot plots of q(t) and of the energies. While a simulation plays, every slider and panel
+follows the simulated state (the session's update thread drives them)."""
+
+from __future__ import annotations
+
+import html
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from app.panels._live import Live, num, wrap
+from app.snapshot import Snapshot
+from app.style import LINK_COLORS, hex_color
+
+if TYPE_CHECKING:
+    from app.session import Session
+
+__all__ = ["SOURCE_LABELS", "build", "spec_from_inputs"]
+
+SOURCE_LABELS = {
+    "free": "free motion (τ = 0)",
+    "constant": "constant τ",
+    "gravity": "gravity compensation (τ = g(q))",
+    "pd": "PD + gravity compensation",
+    "computed_torque": "computed torque",
+}
+_LABEL_TO_SOURCE = {v: k for k, v in SOURCE_LABELS.items()}
+PLOT_EVERY = 6  # frames between plot refreshes (30 fps → 5 Hz)
+
+
+def spec_from_inputs(source: str, values: dict[str, Any]) -> dict[str, Any]:
+    """The torque-source spec (app.torque) from the panel's input values.
+
+    >>> spec_from_inputs("pd", {"q_ref": (0, 0.1, 0), "Kp": (40, 40, 40), "Kd": (9, 9, 9)})
+    {'source': 'pd', 'q_ref': [0.0, 0.1, 0.0], 'Kp': [40.0, 40.0, 40.0], 'Kd': [9.0, 9.0, 9.0]}
+    """
+    def v3(key: str) -> list[float]:
+        return [float(x) for x in values[key]]
+
+    if source == "constant":
+        return {"source": "constant", "tau": v3("tau")}
+    if source == "pd":
+        return {"source": "pd", "q_ref": v3("q_ref"), "Kp": v3("Kp"), "Kd": v3("Kd")}
+    if source == "computed_torque":
+        if values.get("reference", "quintic") == "quintic":
+            ref: dict[str, Any] = {"kind": "quintic", "q_goal": v3("q_goal"),
+                                   "duration": float(values["duration"])}
+        else:
+            ref = {"kind": "sinusoid", "center": v3("center"), "amplitude": v3("amplitude"),
+                   "frequency": float(values["frequency"])}
+        return {"source": "computed_torque", "reference": ref, "Kp": v3("Kp"), "Kd": v3("Kd")}
+    return {"source": source}
+
+
+def build(session: Session) -> None:
+    gui = session.client.gui
+    link_hex = [hex_color(c) for c in LINK_COLORS]
+    with gui.add_folder("Simulation", expand_by_default=False) as folder:
+        controls: Any = gui.add_button_group("Run", ("Play", "Pause", "Step", "Reset"))
+        speed: Any = gui.add_slider("Speed [× real time]", min=0.1, max=2.0, step=0.05,
+                                    initial_value=1.0)
+        source: Any = gui.add_dropdown("Torque source", tuple(SOURCE_LABELS.values()),
+                                       initial_value=SOURCE_LABELS["free"])
+        tau_c: Any = gui.add_vector3("τ constant [N·m, N, N·m]", (0.0, 0.0, 0.0), step=0.1,
+                                     visible=False)
+        q_ref: Any = gui.add_vector3("q_ref [rad, m, rad]", (0.5, 0.2, -0.5), step=0.01,
+                                     visible=False)
+        reference: Any = gui.add_dropdown("Reference", ("quintic", "sinusoid"),
+                                          initial_value="quintic", visible=False)
+        q_goal: Any = gui.add_vector3("q_goal [rad, m, rad]", (0.8, 0.3, -0.6), step=0.01,
+                                      visible=False)
+        duration: Any = gui.add_number("Duration [s]", 2.0, min=0.1, max=60.0, step=0.1,
+                                       visible=False)
+        center: Any = gui.add_vector3("Centre [rad, m, rad]", (0.3, 0.2, 0.0), step=0.01,
+                                      visible=False)
+        amplitude: Any = gui.add_vector3("Amplitude [rad, m, rad]", (0.4, 0.1, 0.6), step=0.01,
+                                         visible=False)
+        frequency: Any = gui.add_number("Frequency [Hz]", 0.5, min=0.01, max=5.0, step=0.05,
+                                        visible=False)
+        kp: Any = gui.add_vector3("Kp [1/s²]", (60.0, 60.0, 60.0), step=1.0, visible=False)
+        kd: Any = gui.add_vector3("Kd [1/s]", (15.0, 15.0, 15.0), step=0.5, visible=False)
+        msg = Live(gui)
+        status = Live(gui)
+        empty = (np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1))
+        q_plot: Any = gui.add_uplot(
+            empty,
+            ({"label": "t [s]"},
+             {"label": "q₁ [rad]", "stroke": link_hex[0], "width": 2},
+             {"label": "q₂ [m]", "stroke": link_hex[1], "width": 2},
+             {"label": "q₃ [rad]", "stroke": link_hex[2], "width": 2}),
+            title="q(t)", scales={"x": {"time": False}}, height=190)
+        e_plot: Any = gui.add_uplot(
+            empty,
+            ({"label": "t [s]"},
+             {"label": "T [J]", "stroke": "#d62728", "width": 2},
+             {"label": "V [J]", "stroke": "#1f77b4", "width": 2},
+             {"label": "E [J]", "stroke": "#111111", "width": 2.5}),
+            title="Energy(t)", scales={"x": {"time": False}}, height=190)
+    session.register_panel("simulation", folder)
+    session.sim_plots = (q_plot, e_plot)  # type: ignore[attr-defined]
+
+    per_source = {
+        "constant": (tau_c,),
+        "pd": (q_ref, kp, kd),
+        "computed_torque": (reference, q_goal, duration, center, amplitude, frequency, kp, kd),
+    }
+
+    def current_source() -> str:
+        return _LABEL_TO_SOURCE.get(str(source.value), "free")
+
+    def current_spec() -> dict[str, Any]:
+        return spec_from_inputs(current_source(), {
+            "tau": tau_c.value, "q_ref": q_ref.value, "Kp": kp.value, "Kd": kd.value,
+            "reference": reference.value, "q_goal": q_goal.value, "duration": duration.value,
+            "center": center.value, "amplitude": amplitude.value,
+            "frequency": frequency.value})
+
+    def show_inputs() -> None:
+        src = current_source()
+        wanted = set(per_source.get(src, ()))
+        for handles in per_source.values():
+            for h in handles:
+                h.visible = h in wanted
+        if src == "computed_torque":
+            quintic = reference.value == "quintic"
+            q_goal.visible = duration.visible = quintic
+            center.visible = amplitude.visible = frequency.visible = not quintic
+
+    def error(e: Exception) -> None:
+        msg.set(wrap(f'<div class="msg">{html.escape(str(e))}</div>'))
+
+    @controls.on_click
+    def _(event: Any) -> None:
+        what = controls.value
+        try:
+            msg.set("")
+            if what == "Play":
+                spec = current_spec()
+                if session.simulation_spec != spec:
+                    session.set_torque(spec)
+                session.resume_simulation()
+            elif what == "Pause":
+                session.pause_simulation()
+            elif what == "Step":
+                spec = current_spec()
+                if session.simulation_spec != spec:
+                    session.set_torque(spec)
+                session.step_simulation()
+            elif what == "Reset":
+                session.reset_simulation()
+        except (ValueError, RuntimeError, ImportError) as e:
+            error(e)
+
+    @speed.on_update
+    def _(event: Any) -> None:
+        try:
+            session.set_speed(float(speed.value))
+        except ValueError as e:
+            error(e)
+
+    def on_torque_input(event: Any) -> None:
+        if event.client is None:
+            return
+        show_inputs()
+        try:
+            spec = current_spec()
+            from app.torque import validate_spec
+
+            validate_spec(spec)
+            msg.set("")
+            session.set_torque(spec)
+        except (ValueError, RuntimeError) as e:
+            error(e)
+
+    for h in (source, tau_c, q_ref, reference, q_goal, duration, center, amplitude, frequency,
+              kp, kd):
+        h.on_update(on_torque_input)
+
+    frame = [0]
+    plotted = [-1]
+
+    def render(snap: Snapshot, pushed: frozenset[str]) -> None:
+        sim = snap.sim
+        if "sim" in pushed:
+            want = SOURCE_LABELS.get(sim.source, SOURCE_LABELS["free"])
+            if source.value != want and sim.active:
+                source.value = want
+                show_inputs()
+        state = ("playing" if sim.running else "paused" if sim.active else "stopped")
+        err = (f'<div class="msg">{html.escape(sim.error)}</div>' if sim.error else "")
+        src = html.escape(SOURCE_LABELS.get(sim.source, sim.source))
+        status.set(wrap(
+            f'<div class="box"><b data-k="sim_state">{state}</b> · t = '
+            f'{num("sim_time", sim.t, unit="s")} · {src}'
+            f' · end-stop impacts: <span data-k="sim_events">{sim.events}</span></div>{err}'))
+        frame[0] += 1
+        n = len(session.history.t)
+        if n != plotted[0] and (frame[0] % PLOT_EVERY == 0 or not sim.running or n < 3):
+            plotted[0] = n
+            h = session.history.arrays()
+            if n == 0:
+                q_plot.data = empty
+                e_plot.data = empty
+            else:
+                t = h["t"]
+                q_plot.data = (t, h["q"][:, 0], h["q"][:, 1], h["q"][:, 2])
+                e_plot.data = (t, h["T"], h["V"], h["T"] + h["V"])
+
+    session.on_render(render)

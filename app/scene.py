@@ -1,0 +1,432 @@
+"""The 3D arm of one tab (``client.scene``): built once, then updated by property assignments.
+
+What is drawn, in the seed's frame 0 (x0 right, y0 up, z0 toward the viewer): link 1 as a
+translucent sleeve from the base joint, link 2 as the rod sliding in it (its stroke marked on the
+axis), link 3 on joint 3, the joint axes, each link's centre of mass, base frame 0 and the DH
+frames 1-3, gravity, the Newton-Euler forces f_i and moments τ_i with their scales, optional COM
+velocities and accelerations, and the end-effector trace of a simulation.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from app.geometry import arc_points, arm_geometry, arrow_scale, nice_ceil, quat_from_matrix
+from app.geometry import segment_pose as _segment_pose
+from app.snapshot import Snapshot
+from app.state import Camera
+from app.style import LINK_COLORS, VECTOR_COLORS
+from rpr_core import RPRParams, linear_jacobians
+
+if TYPE_CHECKING:
+    from app.session import Session
+
+__all__ = ["ArmScene", "default_camera", "moment_scale", "VELOCITY_SCALE", "ACCEL_SCALE"]
+
+VELOCITY_SCALE = 2.0  # [m/s] per metre of arrow
+ACCEL_SCALE = 10.0  # [m/s²] per metre of arrow
+SUBSCRIPT = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
+Z_FRONT = 0.05  # arrows and labels sit this far in front of the links [m]
+_NO_SHADOW: dict[str, Any] = {"cast_shadow": False, "receive_shadow": False}
+
+
+def moment_scale(params: RPRParams) -> float:
+    """N·m per quarter turn of a moment arc: about the arm's weight times its reach / 2.5."""
+    weight = (params.m1 + params.m2 + params.m3) * max(params.g, 9.81)
+    reach = params.l1 + max(params.q2_max, 0.0) + params.l3
+    return nice_ceil(weight * reach / 2.5)
+
+
+def default_camera(params: RPRParams) -> Camera:
+    """Face-on view of the plane of motion, as in the book: x0 right, y0 up, z0 to the viewer."""
+    reach = params.l1 + max(abs(params.q2_max), abs(params.q2_min)) + params.l3
+    # Vertical field of view 75°: a distance of 1.2·reach shows ±0.92·reach. The look-at point
+    # sits right of the base so that the arm (q = 0 points along +x0) clears the control panel.
+    cx, cy = 0.42 * reach, 0.05 * reach
+    return Camera(position=(cx, cy, 1.2 * reach), look_at=(cx, cy, 0.0), up=(0.0, 1.0, 0.0))
+
+
+def _darker(rgb: tuple[int, int, int], f: float = 0.6) -> tuple[int, int, int]:
+    return (int(rgb[0] * f), int(rgb[1] * f), int(rgb[2] * f))
+
+
+class _Cache:
+    """Assign a handle property only when its value changes (each assignment is a message)."""
+
+    def __init__(self) -> None:
+        self._last: dict[tuple[int, str], Any] = {}
+
+    def set(self, handle: Any, attr: str, value: Any) -> None:
+        key = (id(handle), attr)
+        old = self._last.get(key, _MISSING)
+        if old is not _MISSING:
+            if isinstance(value, np.ndarray) or isinstance(old, np.ndarray):
+                if np.shape(old) == np.shape(value) and np.array_equal(old, value):
+                    return
+            elif old == value:
+                return
+        setattr(handle, attr, value)
+        self._last[key] = value.copy() if isinstance(value, np.ndarray) else value
+
+
+_MISSING = object()
+
+
+class ArmScene:
+    """The arm, frames and arrows in one tab's scene."""
+
+    def __init__(self, session: Session) -> None:
+        self.session = session
+        self.scene = session.client.scene
+        self._c = _Cache()
+        self._theme = "light"
+        self._presentation = False
+        self._params: RPRParams | None = None
+        self._build()
+        session.on_render(self.update)
+
+    # --- construction -------------------------------------------------------------------
+    def _build(self) -> None:
+        s = self.scene
+        s.set_up_direction("+y")
+        s.configure_default_lights(enabled=True, cast_shadow=False)  # shadows cost a lot in
+        # software rendering and add nothing to a planar arm
+        L1, L2, L3 = LINK_COLORS
+        self.grid = s.add_grid(
+            "/grid",
+            width=8.0,
+            height=8.0,
+            plane="xy",
+            cell_size=0.1,
+            section_size=0.5,
+            position=(0.0, 0.0, -0.08),
+            cell_color=(228, 228, 228),
+            section_color=(185, 185, 185),
+            shadow_opacity=0.0,
+        )
+        self.pedestal = s.add_box(
+            **_NO_SHADOW,
+            name="/arm/pedestal",
+            color=(90, 90, 90),
+            dimensions=(0.1, 0.1, 0.1),
+            position=(0.0, 0.0, -0.09),
+        )
+        self.axis1 = s.add_cylinder(
+            **_NO_SHADOW, name="/arm/axis1", radius=0.045, height=0.11, color=(60, 60, 60)
+        )
+        self.sleeve = s.add_cylinder(
+            **_NO_SHADOW, name="/arm/link1", radius=0.034, height=0.5, color=L1, opacity=0.55
+        )
+        self.rod = s.add_cylinder(
+            **_NO_SHADOW, name="/arm/link2", radius=0.017, height=0.4, color=L2
+        )
+        self.axis3 = s.add_cylinder(
+            **_NO_SHADOW, name="/arm/axis3", radius=0.03, height=0.1, color=(60, 60, 60)
+        )
+        self.link3 = s.add_cylinder(
+            **_NO_SHADOW, name="/arm/link3", radius=0.02, height=0.4, color=L3
+        )
+        self.tool = s.add_icosphere(**_NO_SHADOW, name="/arm/ee", radius=0.018, color=_darker(L3))
+        self.stroke = s.add_line_segments(
+            "/arm/stroke", points=np.zeros((3, 2, 3)), colors=_darker(L2, 0.8), thickness=0.006
+        )
+        self.stroke_label = s.add_label(
+            "/arm/stroke_label", "stroke of q₂", font_screen_scale=0.8, anchor="top-center"
+        )
+        self.coms = [
+            s.add_icosphere(**_NO_SHADOW, name=f"/arm/com{i + 1}", radius=0.026, color=_darker(c))
+            for i, c in enumerate(LINK_COLORS)
+        ]
+        self.com_labels = [
+            s.add_label(
+                f"/arm/com{i + 1}_label",
+                f"c{i + 1}".translate(SUBSCRIPT),
+                font_screen_scale=0.8,
+                anchor="bottom-left",
+            )
+            for i in range(3)
+        ]
+        # Frames: 0 at the base, 1-3 of the DH table.
+        self.frame0 = s.add_frame(
+            "/frames/0", axes_length=0.22, axes_radius=0.007, origin_radius=0.012
+        )
+        self.frame0_labels = [
+            s.add_label(
+                f"/frames/0_{a}", f"{a}₀", position=p, font_screen_scale=1.0, anchor="center-center"
+            )
+            for a, p in (("x", (0.26, 0.0, 0.0)), ("y", (0.0, 0.26, 0.0)), ("z", (0.0, 0.0, 0.26)))
+        ]
+        self.dh_frames = [
+            s.add_frame(
+                f"/frames/dh{i + 1}", axes_length=0.1, axes_radius=0.004, origin_radius=0.008
+            )
+            for i in range(3)
+        ]
+        self.dh_labels = [
+            s.add_label(
+                f"/frames/dh{i + 1}_label", f"{i + 1}", font_screen_scale=0.8, anchor="top-right"
+            )
+            for i in range(3)
+        ]
+        # Gravity.
+        self.gravity = s.add_arrows(
+            "/vectors/gravity",
+            points=np.zeros((1, 2, 3)),
+            colors=VECTOR_COLORS["gravity"],
+            shaft_radius=0.008,
+            head_radius=0.022,
+            head_length=0.05,
+        )
+        self.gravity_label = s.add_label("/vectors/gravity_label", "g", anchor="center-left")
+        # Newton-Euler forces and moments.
+        self.forces = s.add_arrows(
+            "/vectors/forces",
+            points=np.zeros((3, 2, 3)),
+            colors=VECTOR_COLORS["force"],
+            shaft_radius=0.008,
+            head_radius=0.022,
+            head_length=0.05,
+        )
+        self.force_labels = [
+            s.add_label(
+                f"/vectors/f{i + 1}", f"f{i + 1}".translate(SUBSCRIPT), anchor="bottom-left"
+            )
+            for i in range(3)
+        ]
+        self.arcs = s.add_line_segments(
+            "/vectors/moments",
+            points=np.zeros((3, 2, 3)),
+            colors=VECTOR_COLORS["moment"],
+            thickness=0.007,
+        )
+        self.arc_heads = s.add_arrows(
+            "/vectors/moment_heads",
+            points=np.zeros((3, 2, 3)),
+            colors=VECTOR_COLORS["moment"],
+            shaft_radius=0.001,
+            head_radius=0.02,
+            head_length=0.04,
+        )
+        self.moment_labels = [
+            s.add_label(f"/vectors/tau{i + 1}", f"τ{i + 1}".translate(SUBSCRIPT), anchor="top-left")
+            for i in range(3)
+        ]
+        self.velocities = s.add_arrows(
+            "/vectors/velocities",
+            points=np.zeros((3, 2, 3)),
+            colors=VECTOR_COLORS["velocity"],
+            shaft_radius=0.006,
+            head_radius=0.016,
+            head_length=0.035,
+            visible=False,
+        )
+        self.accelerations = s.add_arrows(
+            "/vectors/accelerations",
+            points=np.zeros((3, 2, 3)),
+            colors=VECTOR_COLORS["acceleration"],
+            shaft_radius=0.006,
+            head_radius=0.016,
+            head_length=0.035,
+            visible=False,
+        )
+        self.trace = s.add_line_segments(
+            "/trace",
+            points=np.zeros((1, 2, 3)),
+            colors=_darker(LINK_COLORS[2], 0.9),
+            thickness=0.004,
+            visible=False,
+        )
+        self.legend = s.add_label("/legend", "", anchor="bottom-left", font_screen_scale=0.85)
+
+    # --- camera and theme ---------------------------------------------------------------
+    def set_camera(self, cam: Camera) -> None:
+        c = self.session.client.camera
+        with self.session.client.atomic():
+            c.up_direction = cam.up
+            c.position = cam.position
+            c.look_at = cam.look_at
+
+    def reset_camera(self) -> None:
+        """The book's face-on view for this tab's parameters."""
+        self.set_camera(default_camera(self.session.state.params))
+
+    def set_theme(self, theme: str, presentation: bool) -> None:
+        self._theme = theme
+        self._presentation = presentation
+        dark = theme == "dark"
+        self._c.set(self.grid, "cell_color", (55, 55, 60) if dark else (228, 228, 228))
+        self._c.set(self.grid, "section_color", (95, 95, 100) if dark else (185, 185, 185))
+        k = 1.6 if presentation else 1.0
+        for h, shaft, head, hl in (
+            (self.forces, 0.008, 0.022, 0.05),
+            (self.gravity, 0.008, 0.022, 0.05),
+            (self.velocities, 0.006, 0.016, 0.035),
+            (self.accelerations, 0.006, 0.016, 0.035),
+            (self.arc_heads, 0.001, 0.02, 0.04),
+        ):
+            self._c.set(h, "shaft_radius", shaft * k)
+            self._c.set(h, "head_radius", head * k)
+            self._c.set(h, "head_length", hl * k)
+        self._c.set(self.arcs, "thickness", 0.007 * k)
+        text = 1.45 if presentation else 1.0
+        labels = (
+            self.force_labels
+            + self.moment_labels
+            + self.com_labels
+            + self.dh_labels
+            + self.frame0_labels
+            + [self.gravity_label, self.stroke_label, self.legend]
+        )
+        for lab in labels:
+            self._c.set(lab, "font_screen_scale", text)
+        self.session.refresh()
+
+    # --- update -------------------------------------------------------------------------
+    def _segment(self, handle: Any, a: np.ndarray, b: np.ndarray, z: float = 0.0) -> None:
+        pos, wxyz, length = _segment_pose(a, b)
+        pos = pos + np.array([0.0, 0.0, z])
+        self._c.set(handle, "position", pos)
+        self._c.set(handle, "wxyz", wxyz)
+        self._c.set(handle, "height", max(length, 1e-4))
+
+    def update(self, snap: Snapshot, pushed: frozenset[str]) -> None:
+        st = snap.state
+        p = st.params
+        view = st.view
+        geo = arm_geometry(st.q, p)
+        c = self._c
+        # Links, joints, COMs.
+        self._segment(self.sleeve, geo.base, geo.sleeve_end)
+        self._segment(self.rod, geo.rod_start, geo.joint3, z=0.0)
+        self._segment(self.link3, geo.joint3, geo.ee, z=0.012)
+        c.set(self.axis3, "position", geo.joint3 + np.array([0.0, 0.0, 0.012]))
+        c.set(self.tool, "position", geo.ee + np.array([0.0, 0.0, 0.012]))
+        normal = np.array([-geo.u1[1], geo.u1[0], 0.0])
+        tick = 0.03 * normal
+        front = np.array([0.0, 0.0, 0.045])
+        a, b = geo.stroke[0] + front, geo.stroke[1] + front
+        c.set(
+            self.stroke,
+            "points",
+            np.array([[a, b], [a - tick, a + tick], [b - tick, b + tick]], dtype=np.float32),
+        )
+        c.set(self.stroke_label, "position", (a + b) / 2 - 1.6 * tick)
+        for i in range(3):
+            pc = geo.com[i] + np.array([0.0, 0.0, 0.04])
+            c.set(self.coms[i], "position", pc)
+            c.set(self.com_labels[i], "position", pc + np.array([0.015, 0.015, 0.0]))
+        # DH frames.
+        show_frames = bool(view["show_frames"])
+        for i in range(3):
+            T = geo.frames[i]
+            c.set(self.dh_frames[i], "visible", show_frames)
+            c.set(self.dh_labels[i], "visible", show_frames)
+            c.set(self.dh_frames[i], "position", T[:3, 3].copy())
+            c.set(self.dh_frames[i], "wxyz", quat_from_matrix(T[:3, :3]))
+            c.set(self.dh_labels[i], "position", T[:3, 3] + np.array([-0.01, -0.01, 0.0]))
+        # Gravity arrow: −y0, to the left of the base, or a note that it is off.
+        reach = p.l1 + p.q2_max + p.l3
+        g_at = np.array([-0.55 * reach, 0.5 * reach, 0.0])
+        show_g = bool(view["show_gravity"])
+        c.set(self.gravity, "visible", show_g and not p.horizontal)
+        c.set(
+            self.gravity,
+            "points",
+            np.array([[g_at, g_at - np.array([0.0, 0.25, 0.0])]], dtype=np.float32),
+        )
+        c.set(self.gravity_label, "visible", show_g)
+        c.set(self.gravity_label, "position", g_at + np.array([0.03, -0.12, 0.0]))
+        c.set(
+            self.gravity_label,
+            "text",
+            "gravity off (horizontal plane)" if p.horizontal else f"g = {p.g:.3g} m/s²",
+        )
+        # Newton-Euler forces f_i: on link i at its joint (1: base, 2: sleeve mouth, 3: joint 3).
+        scale = arrow_scale(p) * (0.7 if self._presentation else 1.0)
+        starts = np.array([geo.base, geo.sleeve_end, geo.joint3]) + np.array([0, 0, Z_FRONT])
+        fw = np.asarray(snap.ne.f_world, dtype=float)
+        ends = starts + fw / scale
+        show_f = bool(view["show_forces"])
+        c.set(self.forces, "visible", show_f)
+        c.set(self.forces, "points", np.stack([starts, ends], axis=1).astype(np.float32))
+        for i in range(3):
+            mag = float(np.linalg.norm(fw[i]))
+            c.set(self.force_labels[i], "visible", show_f)
+            c.set(self.force_labels[i], "position", ends[i] + np.array([0.01, 0.01, 0.0]))
+            c.set(self.force_labels[i], "text", f"f{i + 1}".translate(SUBSCRIPT) + f" {mag:.3g} N")
+        # Moments τ_i about z0: arcs (quarter turn = moment_scale), τ_1, τ_2 about the base.
+        mscale = moment_scale(p)
+        tz = np.asarray(snap.ne.tau_world, dtype=float)[:, 2]
+        centers = [geo.base, geo.base, geo.joint3]
+        radii = [0.08, 0.125, 0.07]
+        base_angle = math.atan2(geo.u1[1], geo.u1[0])
+        starts_ang = [
+            base_angle + math.pi / 2,
+            base_angle + math.pi / 2,
+            math.atan2(geo.u13[1], geo.u13[0]) + math.pi / 2,
+        ]
+        segs, heads = [], []
+        show_m = bool(view["show_moments"])
+        for i in range(3):
+            sweep = max(-1.9 * math.pi, min(1.9 * math.pi, (tz[i] / mscale) * math.pi / 2))
+            center = centers[i] + np.array([0.0, 0.0, Z_FRONT])
+            pts = arc_points(center, radii[i], starts_ang[i], sweep, n=28)
+            segs.append(np.stack([pts[:-1], pts[1:]], axis=1))
+            end = pts[-1]
+            ang = starts_ang[i] + sweep
+            tangent = np.sign(sweep) * np.array([-math.sin(ang), math.cos(ang), 0.0])
+            if abs(sweep) < 1e-9:
+                tangent = np.zeros(3)
+            heads.append([end - 0.04 * tangent, end + 0.005 * tangent])
+            lab = self.moment_labels[i]
+            c.set(lab, "visible", show_m)
+            c.set(lab, "position", end + np.array([0.01, -0.01, 0.0]))
+            c.set(lab, "text", f"τ{i + 1}".translate(SUBSCRIPT) + f" {tz[i]:+.3g} N·m")
+        c.set(self.arcs, "visible", show_m)
+        c.set(self.arc_heads, "visible", show_m)
+        c.set(self.arcs, "points", np.concatenate(segs).astype(np.float32))
+        c.set(self.arc_heads, "points", np.array(heads, dtype=np.float32))
+        # COM velocities and accelerations.
+        show_v, show_a = bool(view["show_velocities"]), bool(view["show_accelerations"])
+        com = geo.com + np.array([0.0, 0.0, Z_FRONT])
+        c.set(self.velocities, "visible", show_v)
+        c.set(self.accelerations, "visible", show_a)
+        if show_v:
+            v = linear_jacobians(np.array(st.q), p) @ np.array(st.qd)
+            c.set(
+                self.velocities,
+                "points",
+                np.stack([com, com + v / VELOCITY_SCALE], axis=1).astype(np.float32),
+            )
+        if show_a:
+            R0 = np.asarray(snap.ne.R_0, dtype=float)
+            acc = np.einsum("nij,nj->ni", R0, np.asarray(snap.ne.a_c, dtype=float))
+            c.set(
+                self.accelerations,
+                "points",
+                np.stack([com, com + acc / ACCEL_SCALE], axis=1).astype(np.float32),
+            )
+        # End-effector trace of the simulation.
+        hist = self.session.history
+        n = len(hist.ee)
+        show_t = bool(view["show_trace"]) and snap.sim.active and n >= 2
+        c.set(self.trace, "visible", show_t)
+        if show_t:
+            pts = np.array(hist.ee[-900:], dtype=np.float32)
+            c.set(self.trace, "points", np.stack([pts[:-1], pts[1:]], axis=1))
+        # Legend: the scales of every arrow layer.
+        parts = []
+        if show_f:
+            parts.append(f"forces f (red): 1 m of arrow = {scale:g} N")
+        if show_m:
+            parts.append(f"moments τ (purple arcs): quarter turn = {mscale:g} N·m")
+        if show_v:
+            parts.append(f"COM velocity (cyan): 1 m = {VELOCITY_SCALE:g} m/s")
+        if show_a:
+            parts.append(f"COM acceleration (pink): 1 m = {ACCEL_SCALE:g} m/s²")
+        c.set(self.legend, "visible", bool(parts))
+        c.set(self.legend, "text", "\n".join(parts))
+        c.set(self.legend, "position", np.array([-0.55 * reach, -0.75 * reach, 0.0]))

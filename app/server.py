@@ -1,0 +1,232 @@
+"""The ``rpr-lab`` server: one viser server, one ``Session`` per browser tab.
+
+Start-up stays quick: no sympy, and the simulation code (scipy) is imported only when a
+simulation first starts. Fully offline: viser's share button is hidden and nothing is requested
+from outside the machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    import viser
+
+    from app.session import Session
+
+__all__ = ["LabServer", "ServerConfig", "build_parser", "main", "parse_args"]
+
+
+@dataclass(frozen=True)
+class ServerConfig:
+    """What ``rpr-lab`` was started with.
+
+    Attributes
+    ----------
+    host : str
+        Interface to bind; ``0.0.0.0`` for a classroom.
+    port : int
+        Port to try first (viser takes the next free one if it is taken); 0 picks any free port.
+    lesson : str or None
+        Lesson opened for every new tab.
+    instructor_token : str or None
+        Secret of the lecturer (classroom features).
+    presentation : bool
+        Larger text and arrows, for a projector.
+    theme : str
+        ``"light"`` or ``"dark"``.
+    """
+
+    host: str = "127.0.0.1"
+    port: int = 8080
+    lesson: str | None = None
+    instructor_token: str | None = None
+    presentation: bool = False
+    theme: str = "light"
+
+    def __post_init__(self) -> None:
+        if self.theme not in ("light", "dark"):
+            raise ValueError(f"theme must be 'light' or 'dark' (got {self.theme!r})")
+        if not 0 <= self.port <= 65535:
+            raise ValueError(f"port must be in 0..65535 (got {self.port})")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="rpr-lab",
+        description="Serve the RPR Dynamics Lab (Spong, Problem 7.9) to browsers. "
+                    "`rpr-lab export --help` writes figures for lecture notes instead.")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="interface to bind (default 127.0.0.1; 0.0.0.0 for a classroom)")
+    p.add_argument("--port", type=int, default=8080,
+                   help="port (default 8080; if taken, the next free one)")
+    p.add_argument("--lesson", metavar="NAME", default=None, help="open this lesson in every tab")
+    p.add_argument("--instructor-token", metavar="TOKEN", default=None,
+                   help="secret that unlocks the lecturer's controls")
+    p.add_argument("--presentation", action="store_true",
+                   help="larger text and arrows, for a projector")
+    p.add_argument("--theme", choices=("light", "dark"), default="light",
+                   help="colour theme (default light)")
+    return p
+
+
+def parse_args(argv: list[str]) -> ServerConfig:
+    """Parse command-line arguments into a ``ServerConfig`` (``SystemExit`` on bad input)."""
+    parser = build_parser()
+    ns = parser.parse_args(argv)
+    try:
+        return ServerConfig(host=ns.host, port=ns.port, lesson=ns.lesson,
+                            instructor_token=ns.instructor_token,
+                            presentation=ns.presentation, theme=ns.theme)
+    except ValueError as e:
+        parser.error(str(e))
+        raise  # pragma: no cover (parser.error exits)
+
+
+class LabServer:
+    """Owns the ``viser.ViserServer`` and one ``Session`` per connected client.
+
+    Examples
+    --------
+    ::
+
+        lab = LabServer(ServerConfig(port=0)).start()
+        print(lab.url)
+        lab.stop()
+    """
+
+    def __init__(self, config: ServerConfig | None = None) -> None:
+        self.config = config or ServerConfig()
+        self.viser: viser.ViserServer | None = None
+        self._sessions: dict[int, Session] = {}
+        self._lock = threading.Lock()
+        self._session_hooks: list[Callable[[Session], None]] = []
+        self._closing_hooks: list[Callable[[Session], None]] = []
+
+    # --- lifecycle ------------------------------------------------------------------------
+    def start(self) -> LabServer:
+        import viser
+
+        self.viser = viser.ViserServer(host=self.config.host, port=self.config.port,
+                                       label="RPR Dynamics Lab", verbose=False)
+        self.viser.gui.configure_theme(control_width="large", show_share_button=False,
+                                       dark_mode=self.config.theme == "dark")
+        self.viser.scene.set_up_direction("+y")
+        # The book's face-on view for new tabs and for viser's own "reset view".
+        from app.scene import default_camera
+        from rpr_core import RPRParams
+
+        cam = default_camera(RPRParams())
+        ic = self.viser.initial_camera
+        ic.up = cam.up
+        ic.position = cam.position
+        ic.look_at = cam.look_at
+        self.viser.on_client_connect(self._on_connect)
+        self.viser.on_client_disconnect(self._on_disconnect)
+        return self
+
+    def stop(self) -> None:
+        with self._lock:
+            sessions = list(self._sessions.values())
+            self._sessions.clear()
+        for s in sessions:
+            s.close()
+        if self.viser is not None:
+            self.viser.stop()
+            self.viser = None
+
+    def __enter__(self) -> LabServer:
+        return self.start() if self.viser is None else self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.stop()
+
+    @property
+    def port(self) -> int:
+        assert self.viser is not None, "server not started"
+        return self.viser.get_port()
+
+    @property
+    def url(self) -> str:
+        host = self.config.host
+        if host in ("0.0.0.0", "::", ""):
+            host = "localhost"
+        return f"http://{host}:{self.port}/"
+
+    # --- sessions -------------------------------------------------------------------------
+    @property
+    def sessions(self) -> list[Session]:
+        """The sessions of the tabs connected now."""
+        with self._lock:
+            return list(self._sessions.values())
+
+    def session(self, client_id: int) -> Session | None:
+        with self._lock:
+            return self._sessions.get(client_id)
+
+    def on_session(self, hook: Callable[[Session], None]) -> None:
+        """Call ``hook(session)`` for every new session (after its panels are built)."""
+        self._session_hooks.append(hook)
+
+    def on_session_closed(self, hook: Callable[[Session], None]) -> None:
+        """Call ``hook(session)`` when a tab disconnects."""
+        self._closing_hooks.append(hook)
+
+    def wait_for_sessions(self, n: int, timeout: float = 20.0) -> list[Session]:
+        """Block until at least ``n`` sessions are built (tests); return them."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            ready = [s for s in self.sessions if s.ready]
+            if len(ready) >= n:
+                return ready
+            time.sleep(0.02)
+        raise TimeoutError(f"{n} session(s) not ready after {timeout} s")
+
+    def _on_connect(self, client: viser.ClientHandle) -> None:
+        from app.session import Session
+
+        session = Session(self, client)
+        with self._lock:
+            self._sessions[client.client_id] = session
+        try:
+            session.build()
+            for hook in self._session_hooks:
+                hook(session)
+        except Exception as e:  # one tab's failure must not take the server down
+            print(f"[rpr-lab] session {client.client_id} failed to build: {e!r}",
+                  file=sys.stderr)
+            import traceback
+
+            traceback.print_exc()
+        session.start()
+
+    def _on_disconnect(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            session = self._sessions.pop(client.client_id, None)
+        if session is not None:
+            for hook in self._closing_hooks:
+                try:
+                    hook(session)
+                except Exception as e:
+                    print(f"[rpr-lab] close hook failed: {e!r}", file=sys.stderr)
+            session.close()
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Run the lab until Ctrl-C."""
+    config = parse_args(sys.argv[1:] if argv is None else list(argv))
+    lab = LabServer(config).start()
+    print(f"RPR Dynamics Lab: open {lab.url} in a browser (Ctrl-C to stop)", flush=True)
+    try:
+        while True:
+            time.sleep(3600)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        lab.stop()

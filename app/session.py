@@ -1,0 +1,596 @@
+"""One ``Session`` per browser tab: the single owner of that tab's state, scene and panels.
+
+viser runs GUI callbacks concurrently in a thread pool. Callbacks therefore never draw: they
+change the state under the session's lock and wake the session's one update thread, which takes
+the latest state, computes a ``Snapshot`` and assigns handle properties. A burst of slider moves
+thus always ends with the display showing the final state, and two callbacks can never
+interleave their drawing. While a simulation plays, the same thread advances it frame by frame.
+
+Public API (used by the lessons, exports and classroom code)::
+
+    session.client, session.server, session.state
+    session.set_state(q=..., qd=..., qdd=...)   session.set_params(params)
+    session.set_view(**options)                 session.apply(lab_state)
+    session.show_panels(names | None)
+    session.start_simulation(spec)  .pause_simulation()  .resume_simulation()
+    session.step_simulation()       .reset_simulation()  .simulating
+    session.add_listener(callback)  session.notify(title, body, color=...)
+    session.close()
+
+Invalid input raises ``ValueError`` (the caller shows it inline); the previous state is kept.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import threading
+import time
+import traceback
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from app.snapshot import SimInfo, Snapshot, compute_snapshot
+from app.state import VIEW_DEFAULTS, Camera, LabState
+from rpr_core import RPRParams
+
+if TYPE_CHECKING:
+    import viser
+
+    from app.server import LabServer
+
+__all__ = ["PANEL_NAMES", "Session", "SimHistory"]
+
+PANEL_NAMES = ("state", "params", "euler_lagrange", "newton_euler", "properties", "simulation",
+               "lessons", "export")
+
+# Groups of state a display update may have to push into the input widgets (changes that did not
+# come from those widgets): joint values, parameters, view options, simulation status.
+PUSH_ALL = frozenset({"q", "qd", "qdd", "params", "view", "sim", "camera"})
+
+FRAME_DT = 1.0 / 30.0  # display period while a simulation plays [s]
+MAX_FRAME_ADVANCE = 0.1  # never advance more than this per frame (slow machine) [s]
+HISTORY_LEN = 1800  # samples kept for the live plots
+
+
+def _vec3(name: str, value: Any) -> tuple[float, float, float]:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be 3 numbers (got {value!r})") from None
+    if arr.shape != (3,):
+        raise ValueError(f"{name} must be 3 numbers (got {value!r})")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite (got {value!r})")
+    return (float(arr[0]), float(arr[1]), float(arr[2]))
+
+
+@dataclass
+class SimHistory:
+    """Samples of the running simulation for the live plots (one row per display frame)."""
+
+    t: list[float] = field(default_factory=list)
+    q: list[tuple[float, float, float]] = field(default_factory=list)
+    T: list[float] = field(default_factory=list)
+    V: list[float] = field(default_factory=list)
+    ee: list[tuple[float, float, float]] = field(default_factory=list)
+
+    def clear(self) -> None:
+        self.t.clear()
+        self.q.clear()
+        self.T.clear()
+        self.V.clear()
+        self.ee.clear()
+
+    def append(self, t: float, q: tuple[float, float, float], T: float, V: float,
+               ee: tuple[float, float, float]) -> None:
+        self.t.append(t)
+        self.q.append(q)
+        self.T.append(T)
+        self.V.append(V)
+        self.ee.append(ee)
+        if len(self.t) > HISTORY_LEN:
+            for lst in (self.t, self.q, self.T, self.V, self.ee):
+                del lst[: len(lst) - HISTORY_LEN]
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {"t": np.array(self.t), "q": np.array(self.q).reshape(-1, 3),
+                "T": np.array(self.T), "V": np.array(self.V),
+                "ee": np.array(self.ee).reshape(-1, 3)}
+
+
+Renderer = Callable[[Snapshot, frozenset[str]], None]
+
+
+class Session:
+    """The lab as one browser tab sees it (module docstring)."""
+
+    def __init__(self, server: LabServer, client: viser.ClientHandle,
+                 initial: LabState | None = None) -> None:
+        self.server = server
+        self.client = client
+        cfg = server.config
+        if initial is None:
+            view = dict(VIEW_DEFAULTS, presentation=cfg.presentation, theme=cfg.theme)
+            initial = LabState(view=view)
+        self._lock = threading.RLock()
+        self._state = initial
+        self._push: set[str] = set(PUSH_ALL)
+        self._wake = threading.Event()
+        self._closed = False
+        self._ready = False
+        self._thread: threading.Thread | None = None
+        self._renderers: list[Renderer] = []
+        self._listeners: list[Callable[[Session], None]] = []
+        self.panels: dict[str, Any] = {}  # name -> viser folder handle
+        self.scene: Any = None  # app.scene.ArmScene
+        self.last_snapshot: Snapshot | None = None
+        self.render_count = 0  # display updates done (tests wait on it)
+        self.errors: list[str] = []  # exceptions caught in the update thread
+        # Simulation.
+        self._sim: Any = None
+        self._sim_running = False
+        self._sim_spec: dict[str, Any] = {"source": "free"}
+        self._sim_start: tuple[tuple[float, ...], tuple[float, ...]] | None = None
+        self._sim_stale = False  # the state was edited while paused: restart from it on resume
+        self._sim_speed = 1.0
+        self._sim_energy0 = 0.0
+        self._sim_lost = 0.0
+        self._sim_events = 0
+        self._sim_error: str | None = None
+        self._sim_step_request = 0
+        self.history = SimHistory()
+
+    # --- construction -------------------------------------------------------------------
+    def build(self) -> None:
+        """Theme, camera, 3D scene and the panels, in the order the problem is solved."""
+        from app import panels, theme
+        from app.scene import ArmScene
+
+        theme.apply(self, self._state.view)
+        self.scene = ArmScene(self)
+        if self._state.camera is not None:
+            self.scene.set_camera(self._state.camera)
+        panels.build_all(self)
+        self._ready = True
+
+    def start(self) -> None:
+        """Start the update thread (draws the first frame at once)."""
+        if self._thread is None and not self._closed:
+            self._thread = threading.Thread(target=self._loop, name=f"session-{self.client_id}",
+                                            daemon=True)
+            self._thread.start()
+            self._wake.set()
+
+    def close(self) -> None:
+        """Stop the update thread; the tab is gone."""
+        self._closed = True
+        self._wake.set()
+        t = self._thread
+        if t is not None and t is not threading.current_thread():
+            t.join(timeout=2.0)
+
+    @property
+    def ready(self) -> bool:
+        return self._ready
+
+    @property
+    def client_id(self) -> int:
+        return int(self.client.client_id)
+
+    # --- registration (panels, scene, lessons) ------------------------------------------
+    def on_render(self, renderer: Renderer) -> None:
+        """Register ``renderer(snapshot, pushed)``, called on every display update.
+
+        ``pushed`` names the groups ("q", "qd", "qdd", "params", "view", "sim", "camera") changed
+        by something other than their own input widgets since the last update: widgets of those
+        groups must be set from the snapshot.
+        """
+        self._renderers.append(renderer)
+
+    def register_panel(self, name: str, folder: Any) -> None:
+        self.panels[name] = folder
+
+    def add_listener(self, callback: Callable[[Session], None]) -> Callable[[], None]:
+        """Call ``callback(session)`` after every state or display update; returns a remover."""
+        self._listeners.append(callback)
+
+        def remove() -> None:
+            if callback in self._listeners:
+                self._listeners.remove(callback)
+
+        return remove
+
+    # --- state --------------------------------------------------------------------------
+    @property
+    def state(self) -> LabState:
+        """The current state (an immutable snapshot)."""
+        with self._lock:
+            return self._state
+
+    def set_state(self, *, q: Any = None, qd: Any = None, qdd: Any = None,
+                  _from_widget: bool = False) -> LabState:
+        """Set joint positions [rad, m, rad], velocities and accelerations (any subset).
+
+        Raises ``ValueError`` (state unchanged) for non-finite values or q2 outside the stroke.
+        While a simulation plays, it is paused first: the student takes over.
+        """
+        changes: dict[str, tuple[float, float, float]] = {}
+        for name, value in (("q", q), ("qd", qd), ("qdd", qdd)):
+            if value is not None:
+                changes[name] = _vec3(name, value)
+        if not changes:
+            return self.state
+        with self._lock:
+            new = self._state.replace(**changes)  # validates the stroke
+            if self._sim is not None:
+                if self._sim_running:
+                    self._sim_running = False
+                    self._push.add("sim")
+                self._sim_stale = True
+            self._state = new
+            if not _from_widget:
+                self._push.update(changes)
+        self._wake.set()
+        return new
+
+    def set_component(self, name: str, index: int, value: float, *,
+                      _from_widget: bool = False) -> LabState:
+        """Set one joint value, e.g. ``set_component("q", 1, 0.2)`` for q2 (atomic)."""
+        if name not in ("q", "qd", "qdd") or index not in (0, 1, 2):
+            raise ValueError(f"no joint value {name}[{index}]")
+        with self._lock:
+            vec = list(getattr(self._state, name))
+            vec[index] = value
+            return self.set_state(_from_widget=_from_widget, **{name: vec})
+
+    def set_params(self, params: RPRParams, *, _from_widget: bool = False) -> LabState:
+        """Change the arm's parameters. q2 is clamped into a changed stroke."""
+        if not isinstance(params, RPRParams):
+            raise ValueError("params must be an RPRParams")
+        with self._lock:
+            q = list(self._state.q)
+            clamped = min(max(q[1], params.q2_min), params.q2_max)
+            push = {"params"} if not _from_widget else set()
+            moved = clamped != q[1]
+            if moved:
+                q[1] = clamped
+                push.add("q")
+            new = self._state.replace(params=params, q=tuple(q))
+            self._state = new
+            if self._sim is not None:
+                self._sim.set_params(params)
+                if moved:
+                    self._sim_stale = True
+                    self._sim_running = False
+                    push.add("sim")
+            self._push.update(push)
+        self._wake.set()
+        return new
+
+    def set_view(self, _from_widget: bool = False, **options: Any) -> LabState:
+        """Change view options (keys of ``app.state.VIEW_DEFAULTS``)."""
+        with self._lock:
+            view = dict(self._state.view)
+            view.update(options)
+            new = self._state.replace(view=view)  # validates keys and types
+            theme_changed = (new.view["theme"] != self._state.view["theme"]
+                             or new.view["presentation"] != self._state.view["presentation"])
+            self._state = new
+            if not _from_widget:
+                self._push.add("view")
+        if theme_changed and self._ready:
+            from app import theme
+
+            theme.apply(self, new.view)
+        self._wake.set()
+        return new
+
+    def apply(self, lab_state: LabState) -> None:
+        """Put everything (joints, parameters, view, camera) as in ``lab_state``."""
+        if not isinstance(lab_state, LabState):
+            raise ValueError("apply() needs a LabState")
+        old_view = self.state.view
+        with self._lock:
+            if self._sim is not None:
+                self._sim_running = False
+                self._sim_stale = True
+                self._push.add("sim")
+            self._state = lab_state
+            self._push.update({"q", "qd", "qdd", "params", "view"})
+        if self._ready and (old_view["theme"] != lab_state.view["theme"]
+                            or old_view["presentation"] != lab_state.view["presentation"]):
+            from app import theme
+
+            theme.apply(self, lab_state.view)
+        if lab_state.camera is not None and self.scene is not None:
+            self.scene.set_camera(lab_state.camera)
+        self._wake.set()
+
+    def camera(self) -> Camera | None:
+        """The tab's current camera pose, if the browser has reported one."""
+        try:
+            cam = self.client.camera
+            return Camera(position=_vec3("camera.position", cam.position),
+                          look_at=_vec3("camera.look_at", cam.look_at),
+                          up=_vec3("camera.up", cam.up_direction))
+        except Exception:
+            return None
+
+    def show_panels(self, names: Iterable[str] | None) -> None:
+        """Show only the panels named (all of them for ``None``)."""
+        wanted = set(PANEL_NAMES if names is None else names)
+        unknown = wanted - set(PANEL_NAMES)
+        if unknown:
+            raise ValueError(f"unknown panel(s) {', '.join(sorted(unknown))}; "
+                             f"known: {', '.join(PANEL_NAMES)}")
+        for name, folder in self.panels.items():
+            folder.visible = name in wanted
+
+    def notify(self, title: str, body: str, *, color: Any = None,
+               auto_close_seconds: float | None = 6.0) -> None:
+        """A toast in this tab."""
+        try:
+            self.client.add_notification(title, body, color=color,
+                                         auto_close_seconds=auto_close_seconds)
+        except Exception as e:  # a closed tab
+            print(f"[rpr-lab] notification failed: {e!r}", file=sys.stderr)
+
+    def refresh(self) -> None:
+        """Ask for a display update (e.g. after a panel changed what it shows)."""
+        self._wake.set()
+
+    # --- simulation ---------------------------------------------------------------------
+    @property
+    def simulating(self) -> bool:
+        """True while a simulation plays."""
+        with self._lock:
+            return self._sim_running
+
+    @property
+    def simulation_spec(self) -> dict[str, Any]:
+        with self._lock:
+            return dict(self._sim_spec)
+
+    @property
+    def simulation_time(self) -> float:
+        with self._lock:
+            return float(self._sim.t) if self._sim is not None else 0.0
+
+    def _new_simulator(self, spec: dict[str, Any], state: LabState) -> Any:
+        from app.torque import torque_from_spec
+        from rpr_core.simulation import LiveSimulator
+
+        torque = torque_from_spec(spec, q_start=state.q)
+        return LiveSimulator(np.array(state.q), np.array(state.qd), state.params, torque=torque)
+
+    def start_simulation(self, spec: dict[str, Any] | None = None) -> None:
+        """Start a simulation from the current state with the torque source ``spec``.
+
+        Raises ``ValueError`` for a malformed spec (app.torque).
+        """
+        from app.torque import validate_spec
+
+        spec = validate_spec(spec if spec is not None else {"source": "free"})
+        state = self.state
+        sim = self._new_simulator(spec, state)
+        with self._lock:
+            self._sim = sim
+            self._sim_spec = spec
+            self._sim_start = (state.q, state.qd)
+            self._sim_stale = False
+            self._sim_running = True
+            self._sim_energy0 = float(sim.kinetic + sim.potential)
+            self._sim_lost = 0.0
+            self._sim_events = 0
+            self._sim_error = None
+            self.history.clear()
+            self._push.add("sim")
+        self._wake.set()
+
+    def set_torque(self, spec: dict[str, Any]) -> None:
+        """Change the torque source of the running (or paused) simulation."""
+        from app.torque import torque_from_spec, validate_spec
+
+        spec = validate_spec(spec)
+        with self._lock:
+            if self._sim is None:
+                self._sim_spec = spec
+                return
+            torque = torque_from_spec(spec, q_start=self._state.q)
+            self._sim.set_torque(torque)
+            self._sim_spec = spec
+            self._push.add("sim")
+        self._wake.set()
+
+    def pause_simulation(self) -> None:
+        with self._lock:
+            self._sim_running = False
+            self._push.add("sim")
+        self._wake.set()
+
+    def resume_simulation(self) -> None:
+        """Play again; if the state was edited meanwhile, continue from the edited state."""
+        with self._lock:
+            if self._sim is None or self._sim_stale:
+                spec = self._sim_spec
+                start = self._sim_start
+                restart = True
+            else:
+                restart = False
+        if restart:
+            self.start_simulation(spec)
+            if start is not None:
+                with self._lock:
+                    self._sim_start = start  # reset still goes back to the first start
+            return
+        with self._lock:
+            self._sim_running = True
+            self._sim_error = None
+            self._push.add("sim")
+        self._wake.set()
+
+    def step_simulation(self, frames: int = 1) -> None:
+        """Advance a paused simulation by ``frames`` display frames."""
+        with self._lock:
+            if self._sim is None or self._sim_stale:
+                need_start = True
+            else:
+                need_start = False
+        if need_start:
+            self.start_simulation(self._sim_spec)
+            self.pause_simulation()
+        with self._lock:
+            self._sim_step_request += int(frames)
+        self._wake.set()
+
+    def reset_simulation(self) -> None:
+        """Stop and put the arm back where the simulation started; clear plots and trace."""
+        with self._lock:
+            start = self._sim_start
+            self._sim = None
+            self._sim_running = False
+            self._sim_stale = False
+            self._sim_error = None
+            self._sim_step_request = 0
+            self.history.clear()
+            if start is not None:
+                self._state = self._state.replace(q=start[0], qd=start[1], qdd=(0.0, 0.0, 0.0))
+                self._push.update({"q", "qd", "qdd"})
+            self._push.add("sim")
+        self._wake.set()
+
+    def set_speed(self, speed: float) -> None:
+        """Simulated seconds per wall-clock second (0.05 ... 4)."""
+        if not (isinstance(speed, (int, float)) and math.isfinite(speed) and 0 < speed <= 10):
+            raise ValueError(f"speed must be in (0, 10] (got {speed!r})")
+        with self._lock:
+            self._sim_speed = float(speed)
+
+    # --- the update thread --------------------------------------------------------------
+    def _sim_info(self) -> SimInfo:
+        sim = self._sim
+        return SimInfo(
+            running=self._sim_running, active=sim is not None,
+            t=float(sim.t) if sim is not None else 0.0,
+            work=float(sim.work) if sim is not None else 0.0,
+            energy0=self._sim_energy0, energy_lost=self._sim_lost, events=self._sim_events,
+            error=self._sim_error, source=str(self._sim_spec.get("source", "free")),
+        )
+
+    def _advance(self, dt: float) -> None:
+        """Advance the simulation by ``dt`` simulated seconds (update thread only)."""
+        from rpr_core.simulation import SimulationError
+
+        with self._lock:
+            sim = self._sim
+            if sim is None:
+                return
+            try:
+                events = sim.advance(dt)
+            except SimulationError as e:
+                self._sim_running = False
+                self._sim_error = str(e)
+                self._push.add("sim")
+                events = []
+                error: str | None = str(e)
+            else:
+                error = None
+            q = tuple(float(v) for v in sim.q)
+            qd = tuple(float(v) for v in sim.qd)
+            qdd = tuple(float(v) for v in sim.qdd)
+            params = self._state.params
+            q2 = min(max(q[1], params.q2_min), params.q2_max)  # round-off at the stop
+            self._state = self._state.replace(q=(q[0], q2, q[2]), qd=qd, qdd=qdd)
+            self._push.update({"q", "qd", "qdd"})
+            for ev in events:
+                self._sim_events += 1
+                self._sim_lost += float(getattr(ev, "energy_lost", 0.0))
+            from rpr_core import end_effector_position, energy
+
+            T, V = energy(np.array(self._state.q), np.array(qd), params)
+            ee = end_effector_position(np.array(self._state.q), params)
+            self.history.append(float(sim.t), self._state.q, float(T), float(V),
+                                (float(ee[0]), float(ee[1]), float(ee[2])))
+        for ev in events:
+            limit = getattr(ev, "limit", "?")
+            where = "inner" if limit == "q2_min" else "outer"
+            self.notify("End stop",
+                        f"q2 hit its {where} stop ({limit}) at t = {ev.t:.3f} s; "
+                        f"{ev.energy_lost:.3g} J of kinetic energy lost in the impact.",
+                        color="orange")
+        if error is not None:
+            self.notify("Simulation stopped", error, color="red", auto_close_seconds=None)
+
+    def _loop(self) -> None:
+        last = time.perf_counter()
+        while not self._closed:
+            with self._lock:
+                running = self._sim_running
+                stepping = self._sim_step_request > 0
+            if running:
+                self._wake.wait(timeout=max(0.0, FRAME_DT - (time.perf_counter() - last)))
+            elif not stepping:
+                self._wake.wait()
+            if self._closed:
+                break
+            self._wake.clear()
+            now = time.perf_counter()
+            try:
+                with self._lock:
+                    running = self._sim_running
+                    steps = self._sim_step_request
+                    self._sim_step_request = 0
+                    speed = self._sim_speed
+                if running:
+                    self._advance(min(now - last, MAX_FRAME_ADVANCE) * speed)
+                elif steps:
+                    for _ in range(steps):
+                        self._advance(FRAME_DT * speed)
+                last = now
+                self._render_once()
+            except Exception as e:  # never let one bad update kill the tab's thread
+                self.errors.append(f"{e!r}")
+                print(f"[rpr-lab] session {self.client_id}: update failed: {e!r}",
+                      file=sys.stderr)
+                traceback.print_exc()
+                time.sleep(0.05)
+
+    def _render_once(self) -> None:
+        with self._lock:
+            state = self._state
+            pushed = frozenset(self._push)
+            self._push.clear()
+            info = self._sim_info()
+        snap = compute_snapshot(state, info)
+        for renderer in list(self._renderers):
+            try:
+                renderer(snap, pushed)
+            except Exception as e:
+                self.errors.append(f"{renderer!r}: {e!r}")
+                print(f"[rpr-lab] renderer failed: {e!r}", file=sys.stderr)
+                traceback.print_exc()
+        self.last_snapshot = snap
+        self.render_count += 1
+        for listener in list(self._listeners):
+            try:
+                listener(self)
+            except Exception as e:
+                self.errors.append(f"listener: {e!r}")
+                print(f"[rpr-lab] listener failed: {e!r}", file=sys.stderr)
+
+    def wait_idle(self, timeout: float = 10.0) -> Snapshot:
+        """Block until the display shows the current state (tests)."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            snap = self.last_snapshot
+            with self._lock:
+                pending = bool(self._push) or self._wake.is_set()
+                current = self._state
+            if snap is not None and not pending and snap.state == current:
+                return snap
+            time.sleep(0.01)
+        raise TimeoutError("the session did not settle")

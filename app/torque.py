@@ -1,0 +1,164 @@
+"""Torque sources of the Simulation panel and of lesson files: a spec dict → an rpr_core torque.
+
+A spec is plain data (JSON-ready), so lessons can carry it::
+
+    {"source": "free"}
+    {"source": "constant", "tau": [τ1, f2, τ3]}
+    {"source": "gravity"}
+    {"source": "pd", "q_ref": [..], "Kp": [..], "Kd": [..]}
+    {"source": "computed_torque",
+     "reference": {"kind": "quintic", "q_goal": [..], "duration": s}
+                | {"kind": "sinusoid", "center": [..], "amplitude": [..], "frequency": f},
+     "Kp": [..], "Kd": [..]}
+
+``validate_spec`` checks a spec without importing the simulation code; ``torque_from_spec`` builds
+the controller of ``rpr_core.controllers`` (imported lazily: it is not needed at start-up).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+__all__ = ["SOURCES", "torque_from_spec", "validate_spec"]
+
+SOURCES = ("free", "constant", "gravity", "pd", "computed_torque")
+_KEYS: dict[str, set[str]] = {
+    "free": set(),
+    "constant": {"tau"},
+    "gravity": set(),
+    "pd": {"q_ref", "Kp", "Kd"},
+    "computed_torque": {"reference", "Kp", "Kd"},
+}
+_REF_KEYS: dict[str, set[str]] = {
+    "quintic": {"q_goal", "duration"},
+    "sinusoid": {"center", "amplitude", "frequency"},
+}
+
+
+def _vec3(where: str, value: Any, *, non_negative: bool = False) -> list[float]:
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise ValueError(f"{where} must be a list of 3 numbers (got {value!r})")
+    out = []
+    for v in value:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise ValueError(f"{where} must hold 3 finite numbers (got {value!r})")
+        if non_negative and v < 0:
+            raise ValueError(f"{where} must be >= 0 (got {value!r})")
+        out.append(float(v))
+    return out
+
+
+def _number(where: str, value: Any, *, positive: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{where} must be a finite number (got {value!r})")
+    if positive and value <= 0:
+        raise ValueError(f"{where} must be > 0 (got {value!r})")
+    return float(value)
+
+
+def _exact_keys(where: str, data: dict[str, Any], required: set[str], extra: set[str]) -> None:
+    missing = required - set(data)
+    if missing:
+        raise ValueError(f"{where} is missing {', '.join(sorted(missing))}")
+    unknown = set(data) - required - extra
+    if unknown:
+        raise ValueError(f"{where} has unknown field(s): {', '.join(sorted(map(str, unknown)))}")
+
+
+def validate_spec(spec: Any) -> dict[str, Any]:
+    """Check a torque-source spec; return a normalized copy (floats, lists).
+
+    Raises
+    ------
+    ValueError
+        Naming the field that is wrong.
+
+    Examples
+    --------
+    >>> validate_spec({"source": "constant", "tau": [1, 0, 0]})
+    {'source': 'constant', 'tau': [1.0, 0.0, 0.0]}
+    >>> validate_spec({"source": "pd", "q_ref": [0, 0, 0], "Kp": [1, 1, -1], "Kd": [1, 1, 1]})
+    Traceback (most recent call last):
+    ...
+    ValueError: Kp must be >= 0 (got [1, 1, -1])
+    """
+    if not isinstance(spec, dict):
+        raise ValueError(f"a torque source must be an object with a 'source' (got {spec!r})")
+    source = spec.get("source")
+    if source not in SOURCES:
+        raise ValueError(f"source must be one of {', '.join(SOURCES)} (got {source!r})")
+    _exact_keys(f"torque source {source!r}", spec, _KEYS[source] | {"source"}, set())
+    out: dict[str, Any] = {"source": source}
+    if source == "constant":
+        out["tau"] = _vec3("tau", spec["tau"])
+    elif source == "pd":
+        out["q_ref"] = _vec3("q_ref", spec["q_ref"])
+        out["Kp"] = _vec3("Kp", spec["Kp"], non_negative=True)
+        out["Kd"] = _vec3("Kd", spec["Kd"], non_negative=True)
+    elif source == "computed_torque":
+        ref = spec["reference"]
+        if not isinstance(ref, dict) or ref.get("kind") not in _REF_KEYS:
+            raise ValueError("reference must be an object with kind 'quintic' or 'sinusoid' "
+                             f"(got {ref!r})")
+        kind = ref["kind"]
+        _exact_keys(f"reference {kind!r}", ref, _REF_KEYS[kind] | {"kind"}, {"q_start"})
+        r: dict[str, Any] = {"kind": kind}
+        if kind == "quintic":
+            r["q_goal"] = _vec3("reference.q_goal", ref["q_goal"])
+            r["duration"] = _number("reference.duration", ref["duration"], positive=True)
+            if "q_start" in ref:
+                r["q_start"] = _vec3("reference.q_start", ref["q_start"])
+        else:
+            if "q_start" in ref:
+                raise ValueError("reference 'sinusoid' has unknown field(s): q_start")
+            r["center"] = _vec3("reference.center", ref["center"])
+            r["amplitude"] = _vec3("reference.amplitude", ref["amplitude"])
+            r["frequency"] = _number("reference.frequency", ref["frequency"], positive=True)
+        out["reference"] = r
+        out["Kp"] = _vec3("Kp", spec["Kp"], non_negative=True)
+        out["Kd"] = _vec3("Kd", spec["Kd"], non_negative=True)
+    return out
+
+
+def torque_from_spec(spec: Any, *, q_start: Any = None) -> Any:
+    """The rpr_core torque for ``spec``: None (free), a constant 3-vector, or a controller.
+
+    Parameters
+    ----------
+    spec : dict
+        A torque-source spec (module docstring).
+    q_start : array_like, shape (3,), optional
+        Start of a quintic reference when the spec does not give one (the current q) [rad, m, rad].
+
+    Raises
+    ------
+    ValueError
+        The spec is malformed (see ``validate_spec``) or the controller rejects its gains.
+    """
+    s = validate_spec(spec)
+    source = s["source"]
+    if source == "free":
+        return None
+    if source == "constant":
+        import numpy as np
+
+        return np.array(s["tau"])
+    from rpr_core import controllers
+
+    if source == "gravity":
+        return controllers.GravityCompensation()
+    if source == "pd":
+        return controllers.PDGravityCompensation(s["q_ref"], s["Kp"], s["Kd"])
+    ref = s["reference"]
+    if ref["kind"] == "quintic":
+        start = ref.get("q_start", q_start)
+        if start is None:
+            raise ValueError("a quintic reference needs q_start (or the current q)")
+        q0 = _vec3("q_start", [float(v) for v in start])
+        reference: Any = controllers.QuinticReference((q0[0], q0[1], q0[2]), ref["q_goal"],
+                                                      ref["duration"])
+    else:
+        reference = controllers.SinusoidReference(ref["center"], ref["amplitude"],
+                                                  ref["frequency"])
+    return controllers.ComputedTorque(reference, s["Kp"], s["Kd"])

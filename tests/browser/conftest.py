@@ -1,0 +1,242 @@
+"""Browser-test infrastructure: a LabServer in-process, headless Chromium, and page helpers.
+
+Fixtures
+--------
+lab_server (module)
+    A running ``app.server.LabServer`` on a free port (one per test module).
+browser_context (session)
+    A persistent headless Chromium context (Debian's /usr/bin/chromium, no network).
+lab_page (function)
+    A ``LabPage``: a new tab on ``lab_server`` with its ``Session``, page errors collected.
+new_lab_page (function)
+    Factory: ``new_lab_page(query="")`` opens more tabs (e.g. for two-tab tests).
+artifacts_dir (session)
+    ``test-artifacts/`` at the repository root (gitignored), for screenshots.
+
+Skip rules: with ``CI=true`` browser tests must run: a missing Chromium or Playwright fails them
+loudly. Elsewhere they are skipped with the reason.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import shutil
+import tempfile
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+CHROMIUM = os.environ.get("RPR_LAB_CHROMIUM", "/usr/bin/chromium")
+CHROMIUM_ARGS = [
+    "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+    "--disable-background-networking", "--disable-component-update", "--disable-sync",
+]
+VIEWPORT: Any = {"width": 1200, "height": 820}
+REPO = Path(__file__).resolve().parents[2]
+IN_CI = os.environ.get("CI", "").lower() == "true"
+
+
+def browser_unavailable_reason() -> str | None:
+    """Why the browser tests cannot run here, or None."""
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        return "Playwright is not installed (pip install '.[test]')"
+    if not (Path(CHROMIUM).exists() or shutil.which(CHROMIUM)):
+        return f"no Chromium at {CHROMIUM} (apt-get install chromium, or set RPR_LAB_CHROMIUM)"
+    return None
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    here = Path(__file__).parent
+    reason = browser_unavailable_reason()
+    for item in items:
+        if here not in Path(str(item.fspath)).parents:
+            continue
+        item.add_marker(pytest.mark.browser)
+        if reason is not None and not IN_CI:
+            item.add_marker(pytest.mark.skip(reason=f"browser tests skipped: {reason}"))
+
+
+# --- fixtures -----------------------------------------------------------------------------
+@pytest.fixture(scope="session")
+def artifacts_dir() -> Path:
+    d = REPO / "test-artifacts"
+    d.mkdir(exist_ok=True)
+    return d
+
+
+@pytest.fixture(scope="session")
+def browser_context() -> Iterator[Any]:
+    reason = browser_unavailable_reason()
+    if reason is not None:
+        if IN_CI:
+            pytest.fail(f"CI=true but the browser tests cannot run: {reason}", pytrace=False)
+        pytest.skip(reason)
+    from playwright.sync_api import sync_playwright
+
+    profile = tempfile.mkdtemp(prefix="rpr-lab-chromium-")
+    with sync_playwright() as pw:
+        ctx = pw.chromium.launch_persistent_context(
+            profile, executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS,
+            viewport=VIEWPORT, accept_downloads=True)
+        try:
+            yield ctx
+        finally:
+            ctx.close()
+    shutil.rmtree(profile, ignore_errors=True)
+
+
+@pytest.fixture(scope="module")
+def lab_server() -> Iterator[Any]:
+    from app.server import LabServer, ServerConfig
+
+    lab = LabServer(ServerConfig(port=0)).start()
+    try:
+        yield lab
+    finally:
+        lab.stop()
+
+
+class LabPage:
+    """One browser tab on the lab, with its server-side ``Session``."""
+
+    def __init__(self, page: Any, session: Any, errors: list[str]) -> None:
+        self.page = page
+        self.session = session
+        self.errors = errors
+
+    # --- finding widgets ----------------------------------------------------------------
+    def label_for(self, label: str) -> str:
+        """The UUID of the input whose label text is exactly ``label``."""
+        loc = self.page.locator("label").filter(has_text=re.compile(rf"^\s*{re.escape(label)}\s*$"))
+        loc.first.wait_for(state="attached", timeout=15_000)
+        uid = loc.first.get_attribute("for")
+        assert uid, f"no input labelled {label!r}"
+        return uid
+
+    def slider_thumb(self, label: str) -> Any:
+        return self.page.locator(f'[id="{self.label_for(label)}"] [role="slider"]').first
+
+    def input_for(self, label: str) -> Any:
+        """The text/number ``<input>`` labelled ``label``."""
+        uid = self.label_for(label)
+        return self.page.locator(f'input[id="{uid}"], [id="{uid}"] input').first
+
+    def type_into(self, label: str, text: str) -> None:
+        """Replace the text of the input ``label`` and press Enter."""
+        self.page.bring_to_front()
+        box = self.input_for(label)
+        box.scroll_into_view_if_needed()
+        box.fill(text)
+        box.press("Enter")
+
+    def press_slider(self, label: str, key: str = "ArrowRight", times: int = 1,
+                     delay_ms: float = 0.0) -> None:
+        """Focus the slider ``label`` and press ``key`` ``times`` times (one step each)."""
+        self.page.bring_to_front()  # background tabs get no animation frames
+        thumb = self.slider_thumb(label)
+        thumb.scroll_into_view_if_needed()
+        thumb.focus()
+        for _ in range(times):
+            thumb.press(key)
+            if delay_ms:
+                self.page.wait_for_timeout(delay_ms)
+
+    def open_folder(self, title: str) -> None:
+        """Expand the panel folder whose header text starts with ``title`` (if collapsed)."""
+        marker = self.page.locator(f'[data-panel-key="{title}"]')
+        if marker.count() and marker.first.is_visible():
+            return
+        self.page.bring_to_front()
+        header = self.page.get_by_text(title, exact=False).first
+        header.scroll_into_view_if_needed()
+        header.click()
+        self.page.wait_for_timeout(150)
+
+    def button(self, name: str) -> Any:
+        return self.page.get_by_role("button", name=name, exact=True).first
+
+    # --- reading what the page shows ----------------------------------------------------
+    def read_text(self, key: str) -> str:
+        """The text shown for the live value ``key`` (elements with ``data-k=key``)."""
+        return str(self.page.locator(f'[data-k="{key}"]').first.text_content()).strip()
+
+    def read(self, key: str) -> float:
+        """The number shown for ``key``, parsed (real minus signs, ``e`` notation)."""
+        return parse_number(self.read_text(key))
+
+    def wait_for(self, predicate: Callable[[], bool], timeout: float = 10.0,
+                 what: str = "condition") -> None:
+        deadline = time.monotonic() + timeout
+        last: Exception | None = None
+        while time.monotonic() < deadline:
+            try:
+                if predicate():
+                    return
+            except Exception as e:  # element not there yet
+                last = e
+            self.page.wait_for_timeout(50)
+        raise AssertionError(f"timed out waiting for {what}" + (f" ({last!r})" if last else ""))
+
+    def wait_shown(self, key: str, value: float, rel: float = 6e-4, abs_: float = 1e-9,
+                   timeout: float = 10.0) -> None:
+        """Wait until the page shows ``value`` for ``key`` to display precision."""
+        self.wait_for(lambda: math.isclose(self.read(key), value, rel_tol=rel, abs_tol=abs_),
+                      timeout, f"{key} to show {value}")
+
+    def canvas_png(self) -> bytes:
+        return bytes(self.page.locator("canvas").first.screenshot())
+
+
+def parse_number(text: str) -> float:
+    """Parse a number as the app prints it: ``"−1.234e-03"``, ``"+0.5000"``, ``"0"``."""
+    t = text.replace("\u2212", "-").replace("\u2009", " ").strip()
+    m = re.match(r"^[+-]?(\d+(\.\d*)?|\.\d+)([eE][+-]?\d+)?", t)
+    if not m:
+        raise ValueError(f"not a number: {text!r}")
+    return float(m.group(0))
+
+
+def _open(browser_context: Any, lab_server: Any, query: str = "") -> LabPage:
+    before = {s.client_id for s in lab_server.sessions}
+    page = browser_context.new_page()
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    q = "fixedDpr=0.5" + (f"&{query.lstrip('?&')}" if query else "")
+    page.goto(f"{lab_server.url}?{q}")
+    deadline = time.monotonic() + 30
+    session = None
+    while time.monotonic() < deadline and session is None:
+        new = [s for s in lab_server.sessions if s.client_id not in before and s.ready]
+        session = new[0] if new else None
+        if session is None:
+            page.wait_for_timeout(50)
+    assert session is not None, "no session appeared for the new tab"
+    page.locator('[data-k="tau1"]').first.wait_for(state="attached", timeout=30_000)
+    session.wait_idle()
+    return LabPage(page, session, errors)
+
+
+@pytest.fixture
+def new_lab_page(browser_context: Any, lab_server: Any) -> Iterator[Callable[..., LabPage]]:
+    pages: list[LabPage] = []
+
+    def factory(query: str = "") -> LabPage:
+        lp = _open(browser_context, lab_server, query)
+        pages.append(lp)
+        return lp
+
+    yield factory
+    for lp in pages:
+        lp.page.close()
+
+
+@pytest.fixture
+def lab_page(new_lab_page: Callable[..., LabPage]) -> LabPage:
+    return new_lab_page()

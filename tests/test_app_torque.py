@@ -1,0 +1,77 @@
+"""app/torque.py: torque-source specs are validated and map to rpr_core controllers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from app.torque import SOURCES, torque_from_spec, validate_spec
+from rpr_core import RPRParams, gravity_vector
+
+controllers = pytest.importorskip("rpr_core.controllers")
+
+GAINS = {"Kp": [50, 40, 30], "Kd": [10, 9, 8]}
+
+
+def test_free_and_constant():
+    assert torque_from_spec({"source": "free"}) is None
+    tau = torque_from_spec({"source": "constant", "tau": [1, -2, 0.5]})
+    np.testing.assert_array_equal(tau, [1.0, -2.0, 0.5])
+
+
+def test_controllers_are_built_with_their_gains():
+    p = RPRParams()
+    q = np.array([0.3, 0.1, -0.2])
+    g = torque_from_spec({"source": "gravity"})
+    assert isinstance(g, controllers.GravityCompensation)
+    np.testing.assert_allclose(g(0.0, q, np.zeros(3), p), gravity_vector(q, p))
+    pd = torque_from_spec({"source": "pd", "q_ref": [0.3, 0.1, -0.2], **GAINS})
+    assert isinstance(pd, controllers.PDGravityCompensation)
+    # At its set point and at rest, PD + gravity compensation gives exactly g(q).
+    np.testing.assert_allclose(pd(0.0, q, np.zeros(3), p), gravity_vector(q, p), atol=1e-12)
+    ct = torque_from_spec({"source": "computed_torque",
+                           "reference": {"kind": "quintic", "q_goal": [1, 0.2, 0],
+                                         "duration": 2.0}, **GAINS}, q_start=[0, 0, 0])
+    assert isinstance(ct, controllers.ComputedTorque)
+    sin = torque_from_spec({"source": "computed_torque",
+                            "reference": {"kind": "sinusoid", "center": [0, 0.2, 0],
+                                          "amplitude": [0.3, 0.1, 0.2], "frequency": 0.5},
+                            **GAINS})
+    assert isinstance(sin, controllers.ComputedTorque)
+
+
+@pytest.mark.parametrize(("spec", "message"), [
+    ("pd", "must be an object"),
+    ({"source": "magic"}, "source must be one of"),
+    ({"source": "constant"}, "missing tau"),
+    ({"source": "constant", "tau": [1, 2]}, "tau must be a list of 3"),
+    ({"source": "constant", "tau": [1, 2, float("nan")]}, "finite"),
+    ({"source": "constant", "tau": [1, 2, 3], "extra": 1}, "unknown field"),
+    ({"source": "pd", "q_ref": [0, 0, 0], "Kp": [1, 1, -1], "Kd": [1, 1, 1]}, "Kp must be >= 0"),
+    ({"source": "pd", "q_ref": [0, 0, 0], "Kp": [1, 1, 1], "Kd": [1, True, 1]}, "Kd"),
+    ({"source": "computed_torque", "reference": {"kind": "spline"}, **GAINS}, "quintic"),
+    ({"source": "computed_torque", "reference": {"kind": "quintic", "q_goal": [0, 0, 0],
+                                                 "duration": 0}, **GAINS}, "duration must be > 0"),
+    ({"source": "computed_torque", "reference": {"kind": "sinusoid", "center": [0, 0, 0],
+                                                 "amplitude": [0, 0, 0]}, **GAINS}, "frequency"),
+])
+def test_bad_specs_name_the_problem(spec, message):
+    with pytest.raises(ValueError, match=message):
+        validate_spec(spec)
+    with pytest.raises(ValueError, match=message):
+        torque_from_spec(spec)
+
+
+def test_every_source_has_a_valid_example():
+    examples = {
+        "free": {"source": "free"},
+        "constant": {"source": "constant", "tau": [0, 0, 0]},
+        "gravity": {"source": "gravity"},
+        "pd": {"source": "pd", "q_ref": [0, 0, 0], **GAINS},
+        "computed_torque": {"source": "computed_torque",
+                            "reference": {"kind": "quintic", "q_goal": [0, 0, 0],
+                                          "duration": 1, "q_start": [0, 0, 0]}, **GAINS},
+    }
+    assert set(examples) == set(SOURCES)
+    for spec in examples.values():
+        assert validate_spec(spec)["source"] == spec["source"]
