@@ -176,10 +176,12 @@ def mass_bias(q1, q2, q3, qd1, qd2, qd3, k, sin=_sin, cos=_cos):
     Y = c1*g + 2.0*qd1*qd2
     w3 = qd1 + qd3
     w3s = w3*w3
-    d12 = -K3*s3
-    d13 = B3 + K3*c3*d
-    h3 = K3*(Y*c3 - X*s3)
-    return (A12 + d*(K3*c3 + M23*d) + d13, d12, d13, M23, d12, B3, G1*c1 + d*(M23*Y - K3*s3*w3s) + h3, M23*X - K3*c3*w3s, h3,)
+    kc = K3*c3
+    ks = K3*s3
+    d12 = -ks
+    d13 = B3 + d*kc
+    h3 = Y*kc - X*ks
+    return (A12 + d*(M23*d + kc) + d13, d12, d13, M23, d12, B3, G1*c1 + d*(M23*Y - ks*w3s) + h3, M23*X - kc*w3s, h3,)
 
 
 def inverse_dynamics_state(q, qd, qdd, k, sin=_sin, cos=_cos, empty=_empty):
@@ -237,15 +239,17 @@ def forward_dynamics_state(q, qd, tau, k, sin=_sin, cos=_cos, empty=_empty):
     Y = c1*g + 2.0*qd1*qd2
     w3 = qd1 + qd3
     w3s = w3*w3
-    d12 = -K3*s3
-    d13 = B3 + K3*c3*d
-    h3 = K3*(Y*c3 - X*s3)
-    d11 = A12 + d*(K3*c3 + M23*d) + d13
+    kc = K3*c3
+    ks = K3*s3
+    d12 = -ks
+    d13 = B3 + d*kc
+    h3 = Y*kc - X*ks
+    d11 = A12 + d*(M23*d + kc) + d13
     d22 = M23
     d23 = d12
     d33 = B3
-    h1 = G1*c1 + d*(M23*Y - K3*s3*w3s) + h3
-    h2 = M23*X - K3*c3*w3s
+    h1 = G1*c1 + d*(M23*Y - ks*w3s) + h3
+    h2 = M23*X - kc*w3s
     b1 = tau1 - h1
     b2 = tau2 - h2
     b3 = tau3 - h3

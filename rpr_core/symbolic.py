@@ -241,8 +241,8 @@ def kernel_plans() -> tuple[KernelPlan, KernelPlan]:
     l1, g, M23, K3, B3, A12, G1 = (k[n][0] for n in ("l1", "g", "M23", "K3", "B3", "A12", "G1"))
     q1, q2, q3 = s.q
     qd1, qd2, qd3 = s.qd
-    names = "c1 s1 c3 s3 d X Y w3 w3s a3 u3 d12 d13 h3"
-    c1, s1, c3, s3, d, X, Y, w3, w3s, a3, u3, d12, d13, h3 = sp.symbols(names, real=True)
+    names = "c1 s1 c3 s3 d X Y w3 w3s a3 u3 d12 d13 h3 kc ks"
+    c1, s1, c3, s3, d, X, Y, w3, w3s, a3, u3, d12, d13, h3, kc, ks = sp.symbols(names, real=True)
 
     def steps(qdd: tuple[sp.Expr, sp.Expr, sp.Expr]) -> list[tuple[sp.Symbol, sp.Expr]]:
         return [(c1, sp.cos(q1)), (s1, sp.sin(q1)), (c3, sp.cos(q3)), (s3, sp.sin(q3)),
@@ -266,10 +266,11 @@ def kernel_plans() -> tuple[KernelPlan, KernelPlan]:
         doc="d11, d12, d13, d22, d23, d33 of D (5)-(10), then h = C q̇ + g, planar recursion.",
         args=s.q + s.qd, constants=consts,
         steps=tuple(steps((sp.Integer(0),) * 3) + [
-            (d12, -K3 * s3), (d13, B3 + K3 * d * c3),
-            (h3, K3 * (c3 * Y - s3 * X))]),
-        outputs=(A12 + d13 + d * (M23 * d + K3 * c3), d12, d13, M23, d12, B3,
-                 h3 + d * (M23 * Y - K3 * s3 * w3s) + G1 * c1,
-                 M23 * X - K3 * c3 * w3s,
+            (kc, K3 * c3), (ks, K3 * s3),  # link 3's first moment along and across link 1
+            (d12, -ks), (d13, B3 + kc * d),
+            (h3, kc * Y - ks * X)]),
+        outputs=(A12 + d13 + d * (M23 * d + kc), d12, d13, M23, d12, B3,
+                 h3 + d * (M23 * Y - ks * w3s) + G1 * c1,
+                 M23 * X - kc * w3s,
                  h3))
     return tau, mass_bias
