@@ -45,9 +45,9 @@ if TYPE_CHECKING:
 
 __all__ = [
     "LECTURER", "MAX_SIGN_IN_ATTEMPTS", "PUSH_RATE", "STUDENT", "ClassroomHub",
-    "choose_lan_address", "hub_for", "interface_addresses", "join_host", "join_url",
-    "lan_address", "lecturer_url", "make_token", "qr_svg", "qr_terminal", "startup_lines",
-    "token_matches",
+    "CoalescingExecutor", "choose_lan_address", "fair_message_consumer", "hub_for",
+    "install_input_coalescing", "interface_addresses", "join_host", "join_url", "lan_address",
+    "lecturer_url", "make_token", "qr_svg", "qr_terminal", "startup_lines", "token_matches",
 ]
 
 LECTURER = "lecturer"
@@ -624,6 +624,170 @@ def _sync_lesson(session: Any, lesson: tuple[Any, int]) -> None:
             lp.open(mine, index, apply=False)
     except Exception as e:  # a lesson this tab cannot show must not stop the stream
         print(f"[rpr-lab] classroom: lesson sync failed: {e!r}", file=sys.stderr)
+
+
+# --- bounded work per client ------------------------------------------------------------------
+class CoalescingExecutor:
+    """viser's callback thread pool, with latest-value-wins for GUI inputs.
+
+    viser queues one callback run per incoming GUI message, in one pool shared by every tab: a
+    client that sends thousands of slider updates a second fills the queue, and every other tab's
+    callbacks wait behind it. Wrapped by this class, a callback that is already *waiting* for the
+    same (callback, tab, input) is not queued again: when it runs it reads the input's latest
+    value (the app's callbacks read ``handle.value``, never a value carried by the event). Each tab
+    thus has at most one waiting run per input: its work is bounded, and the last value always
+    arrives (the key is released before the run, so a later message queues a new run).
+    """
+
+    def __init__(self, inner: Any) -> None:
+        self._inner = inner
+        self._pending: set[tuple[Any, ...]] = set()
+        self._lock = threading.Lock()
+        self.coalesced = 0  # runs not queued because one was waiting already
+
+    @staticmethod
+    def _key(fn: Any, args: tuple[Any, ...], kwargs: dict[str, Any]) -> tuple[Any, ...] | None:
+        if kwargs or len(args) != 1:
+            return None
+        import viser
+
+        ev = args[0]
+        if isinstance(ev, viser.GuiEvent):
+            return (fn, ev.client_id, id(ev.target))
+        if isinstance(ev, viser.CameraHandle):
+            return (fn, id(ev))
+        return None
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Any:
+        key = self._key(fn, args, kwargs)
+        if key is None:
+            return self._inner.submit(fn, *args, **kwargs)
+        with self._lock:
+            if key in self._pending:
+                self.coalesced += 1
+                from concurrent.futures import Future
+
+                done: Future[Any] = Future()
+                done.set_result(None)
+                return done
+            self._pending.add(key)
+
+        def run() -> Any:
+            with self._lock:
+                self._pending.discard(key)
+            return fn(*args, **kwargs)
+
+        return self._inner.submit(run)
+
+    @property
+    def pending(self) -> int:
+        with self._lock:
+            return len(self._pending)
+
+    def shutdown(self, wait: bool = True, **kwargs: Any) -> None:
+        self._inner.shutdown(wait=wait, **kwargs)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._inner, name)
+
+
+_COALESCED_TYPES = (b"GuiUpdateMessage", b"ViewerCameraMessage")
+
+
+def _wire_key(raw: bytes, serial: int) -> Any:
+    """Which earlier, not yet handled message ``raw`` supersedes: a GUI input's update (per
+    input and set of properties) or the camera; any other message is unique (``serial``)."""
+    import msgspec
+
+    if not any(t in raw for t in _COALESCED_TYPES):  # cheap pre-check on the bytes
+        return serial
+    try:
+        m = msgspec.msgpack.decode(raw)
+    except Exception:
+        return serial
+    if not isinstance(m, dict):
+        return serial
+    t = m.get("type")
+    if t == "GuiUpdateMessage" and isinstance(m.get("updates"), dict):
+        return (t, str(m.get("uuid")), tuple(sorted(map(str, m["updates"]))))
+    if t == "ViewerCameraMessage":
+        return t
+    return serial
+
+
+async def fair_message_consumer(websocket: Any, handle_message: Callable[[Any], None],
+                                message_class: Any) -> None:
+    """Drop-in for ``viser.infra._infra._message_consumer`` (viser 1.1): latest-value-wins and
+    fair to the other tabs.
+
+    viser's own consumer handles every message of a connection before it lets the event loop
+    serve anyone else whenever messages are already buffered: a client sending a storm of slider
+    updates then holds up every other tab's input and output. Here a reader task keeps, per GUI
+    input (and for the camera), only the newest message not yet handled, in arrival order, and
+    the handler yields to the event loop after each message, so each connection gets its turn.
+    A slider storm thus costs one handled update per input per turn, and its last value always
+    arrives. Other messages (buttons aside, which coalesce like inputs; uploads, forms, replies)
+    are handled one by one, in order.
+    """
+    import asyncio
+
+    pending: dict[Any, bytes] = {}
+    wake = asyncio.Event()
+
+    async def reader() -> None:
+        serial = 0
+        while True:
+            raw = await websocket.recv()
+            serial += 1
+            pending[_wire_key(raw, serial)] = raw  # an existing key keeps its place
+            wake.set()
+            await asyncio.sleep(0)
+
+    task = asyncio.get_running_loop().create_task(reader())
+    task.add_done_callback(lambda _: wake.set())
+    try:
+        while True:
+            await wake.wait()
+            wake.clear()
+            while pending:
+                key = next(iter(pending))
+                raw = pending.pop(key)
+                handle_message(message_class.deserialize(raw))
+                await asyncio.sleep(0)
+            if task.done():
+                task.result()  # re-raises ConnectionClosed: viser's handler tears down
+                return
+    finally:
+        task.cancel()
+
+
+def install_input_coalescing(viser_server: Any) -> CoalescingExecutor:
+    """Bound each tab's work on ``viser_server`` (idempotent): ``fair_message_consumer`` for
+    its connections, a ``CoalescingExecutor`` around its callback pool.
+
+    Call it right after creating the server, before any client connects (each client's GUI takes
+    the pool when it is created). The consumer is replaced only for the viser it was written
+    against (1.1.x, same signature); otherwise viser's own is kept, with a warning.
+    """
+    import inspect
+
+    import viser
+    from viser.infra import _infra
+
+    current = _infra._message_consumer
+    if current is not fair_message_consumer:
+        params = list(inspect.signature(current).parameters)
+        if viser.__version__.startswith("1.1.") and params == ["websocket", "handle_message",
+                                                               "message_class"]:
+            _infra._message_consumer = fair_message_consumer
+        else:
+            print(f"[rpr-lab] viser {viser.__version__}: keeping its message consumer "
+                  "(input storms are not coalesced on the wire)", file=sys.stderr)
+    ex = viser_server._thread_executor
+    if not isinstance(ex, CoalescingExecutor):
+        ex = CoalescingExecutor(ex)
+        viser_server._thread_executor = ex
+    return ex
 
 
 _HUBS: weakref.WeakKeyDictionary[Any, ClassroomHub] = weakref.WeakKeyDictionary()
