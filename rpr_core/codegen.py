@@ -35,6 +35,11 @@ Regenerate with ``python -m rpr_core.codegen``. ``p`` is ``RPRParams.kernel_args
 from math import cos as _cos, sin as _sin
 
 from numpy import empty as _empty
+
+
+def _sincos(x):
+    """(cos x, sin x) with ``math``; the batched callers pass an array version."""
+    return _cos(x), _sin(x)
 '''
 
 
@@ -96,17 +101,28 @@ def _constants(plan: symbolic.KernelPlan, names: dict[sp.Symbol, sp.Symbol]) -> 
     return "\n".join(lines) + "\n"
 
 
-def _plan_body(plan: symbolic.KernelPlan, names: dict[sp.Symbol, sp.Symbol]) -> list[str]:
+def _plan_body(plan: symbolic.KernelPlan, names: dict[sp.Symbol, sp.Symbol],
+               paired: bool = False) -> list[str]:
+    """The plan's assignments; ``paired`` turns ``c = cos(x); s = sin(x)`` into one
+    ``c, s = sincos(x)`` (the batched callers pass a cheaper pair than two calls)."""
     lines = [f"    {', '.join(str(c) for c, _ in plan.constants)} = k"]
-    lines += [f"    {sym} = {_code(e.xreplace(names))}" for sym, e in plan.steps]
+    steps = list(plan.steps)
+    while steps:
+        (sym, e), *steps = steps
+        if (paired and isinstance(e, sp.cos) and steps and isinstance(steps[0][1], sp.sin)
+                and steps[0][1].args == e.args):
+            (sym2, _), *steps = steps
+            lines.append(f"    {sym}, {sym2} = sincos({_code(e.args[0].xreplace(names))})")
+        else:
+            lines.append(f"    {sym} = {_code(e.xreplace(names))}")
     return lines
 
 
 def _plan_kernel(plan: symbolic.KernelPlan, names: dict[sp.Symbol, sp.Symbol]) -> str:
-    """The plan over columns (floats or arrays): ``sin``/``cos`` are keyword defaults."""
+    """The plan over columns (floats or arrays): ``sincos`` is a keyword default."""
     args = ", ".join(str(a.xreplace(names)) for a in plan.args)
-    lines = [f"def {plan.name}({args}, k, sin=_sin, cos=_cos):", f'    """{plan.doc}"""']
-    lines += _plan_body(plan, names)
+    lines = [f"def {plan.name}({args}, k, sincos=_sincos):", f'    """{plan.doc}"""']
+    lines += _plan_body(plan, names, paired=True)
     lines.append(f"    return ({', '.join(_code(e.xreplace(names)) for e in plan.outputs)},)")
     return "\n".join(lines) + "\n"
 

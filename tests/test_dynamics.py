@@ -300,3 +300,26 @@ def test_import_does_not_import_sympy_or_scipy():
 def test_doctests():
     result = doctest.testmod(dynamics)
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_batches_split_into_chunks_equal_a_loop(monkeypatch):
+    """The batched path evaluates in chunks: several, with a short last one, change nothing."""
+    monkeypatch.setattr(dynamics, "_CHUNK", 7)
+    q, qd, qdd = random_batch(np.random.default_rng(9), (3, 10))
+    tau = inverse_dynamics(q, qd, qdd, P0)
+    qdd_back = forward_dynamics(q, qd, tau, P0)
+    for idx in np.ndindex(3, 10):
+        np.testing.assert_allclose(tau[idx], inverse_dynamics(q[idx], qd[idx], qdd[idx], P0),
+                                   rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(qdd_back[idx], qdd[idx], rtol=1e-9, atol=1e-9)
+    assert inverse_dynamics(np.zeros((0, 3)), np.zeros(3), np.zeros(3), P0).shape == (0, 3)
+
+
+def test_batched_sin_cos_by_the_half_angle_tangent():
+    rng = np.random.default_rng(1)
+    x = np.concatenate([rng.uniform(-10.0, 10.0, 20000), rng.uniform(-1e3, 1e3, 2000),
+                        np.pi * np.arange(-8, 9) / 4, [0.0, -0.0, 1e-300, np.nextafter(np.pi, 0)]])
+    c, s = dynamics._sincos(x)
+    assert np.abs(c - np.cos(x)).max() <= 5e-16
+    assert np.abs(s - np.sin(x)).max() <= 5e-16
+    assert np.all(np.isfinite(c)) and np.all(np.isfinite(s))
