@@ -581,9 +581,9 @@ def simulation_figure(t: Any, q: Any, kinetic: Any, potential: Any, *, params: A
         ax_d.plot(t, q[:, 1], color=_LINKS[1], lw=1.6, label="$q_2$")
         ax_d.set_ylabel("$q_2$ [m]")
         if params is not None:
-            for lim, name in ((params.q2_min, "min"), (params.q2_max, "max")):
+            for n, lim in enumerate((params.q2_min, params.q2_max)):
                 ax_d.axhline(lim, color=_LINKS[1], lw=0.8, ls="--",
-                             label=f"stroke {name}" if name == "min" else None)
+                             label="stroke limits" if n == 0 else None)
         E = T + V
         ax_e.plot(t, T, color=_VELOCITY, lw=1.2, label="$T$")
         ax_e.plot(t, V, color=_GRAVITY, lw=1.2, label="$V$")
@@ -595,7 +595,7 @@ def simulation_figure(t: Any, q: Any, kinetic: Any, potential: Any, *, params: A
                 ax.axvline(float(ev.t), color=_FORCE, lw=0.8, ls=":")
         for ax in (ax_a, ax_d, ax_e):
             ax.grid(True, color="#e0e0e0", lw=0.6)
-            ax.legend(loc="upper right", fontsize=8.5, frameon=False, ncols=3)
+            ax.legend(loc="best", fontsize=8.5, framealpha=0.85, edgecolor="none", ncols=3)
             if len(t):
                 ax.set_xlim(float(t[0]), float(t[-1]) if t[-1] > t[0] else float(t[0]) + 1.0)
         if title:

@@ -1,0 +1,169 @@
+"""Every export of one state as named files, and the "figure pack" zip that holds them.
+
+``export_files`` is the one place that decides what an export contains; the CLI writes its result
+into a directory, the app's Export panel zips it for a browser download. The same state (and the
+same options) gives byte-identical files, and ``zip_bytes`` fixes every zip timestamp, so the
+same pack is byte-identical too.
+"""
+
+from __future__ import annotations
+
+import io
+import zipfile
+from collections.abc import Mapping
+from typing import Any
+from urllib.parse import urlsplit
+
+from app.state import LabState
+from app.style import SIG_DIGITS
+
+__all__ = [
+    "BACKGROUNDS",
+    "DEFAULT_DURATION",
+    "export_files",
+    "history_plot",
+    "screenshot_png",
+    "simulate_state",
+    "simulation_plot",
+    "state_from_text",
+    "state_link",
+    "zip_bytes",
+]
+
+DEFAULT_DURATION = 5.0  # length of the exported simulation [s]
+BACKGROUNDS = ("white", "transparent")
+_ZIP_DATE = (1980, 1, 1, 0, 0, 0)  # the earliest date a zip can hold: no build time in the pack
+
+
+def simulate_state(state: LabState, duration: float = DEFAULT_DURATION) -> Any:
+    """Free motion (τ = 0) from ``state``'s q and q̇ for ``duration`` seconds, eq. (25).
+
+    Returns the ``rpr_core.simulation.SimulationResult`` (``t``, ``q``, ``kinetic``,
+    ``potential``, ``events``, ``to_csv()``).
+    """
+    import numpy as np
+
+    from rpr_core.simulation import simulate
+
+    return simulate(np.array(state.q), np.array(state.qd), float(duration), state.params)
+
+
+def simulation_plot(result: Any, state: LabState, *, title: str | None = None) -> Any:
+    """The q(t) / E(t) figure of a ``SimulationResult``."""
+    from app.export.figures import simulation_figure
+
+    return simulation_figure(result.t, result.q, result.kinetic, result.potential,
+                             params=state.params, events=getattr(result, "events", ()),
+                             title=title)
+
+
+def export_files(state: LabState, *, duration: float = DEFAULT_DURATION,
+                 digits: int = SIG_DIGITS, dpi: float = 200.0,
+                 formats: tuple[str, ...] = ("svg", "pdf", "png"),
+                 simulation: bool = True,
+                 extra: Mapping[str, bytes] | None = None) -> dict[str, bytes]:
+    """All exports of ``state``, as ``{file name: contents}`` in a fixed order.
+
+    ``arm.{svg,pdf,png}`` (the arm with frames and Newton-Euler arrows), ``dynamics.tex``
+    (D, C, g, τ symbolic and numeric), ``simulation.{svg,pdf,png}`` and ``simulation.csv`` (free
+    motion for ``duration`` seconds; left out with ``simulation=False``), and ``state.json``
+    (the state used, ``LabState`` format). ``extra`` files (e.g. the app's screenshot) are added
+    as given.
+    """
+    from app.export.figures import arm_figure, figure_bytes
+    from app.export.latex import dynamics_latex
+
+    if not duration > 0.0:
+        raise ValueError(f"duration must be > 0 s (got {duration!r})")
+    files: dict[str, bytes] = {}
+    arm = arm_figure(state)
+    for fmt in formats:
+        files[f"arm.{fmt}"] = figure_bytes(arm, fmt, dpi=dpi)
+    files["dynamics.tex"] = dynamics_latex(state, digits=digits).encode("utf-8")
+    if simulation:
+        result = simulate_state(state, duration)
+        fig = simulation_plot(result, state,
+                              title=f"Free motion ($\\tau = 0$) from the exported state, "
+                                    f"{duration:g} s")
+        for fmt in formats:
+            files[f"simulation.{fmt}"] = figure_bytes(fig, fmt, dpi=dpi)
+        files["simulation.csv"] = result.to_csv().encode("utf-8")
+    files["state.json"] = state.to_json().encode("utf-8")
+    for name, data in (extra or {}).items():
+        files[name] = bytes(data)
+    return files
+
+
+def zip_bytes(files: Mapping[str, bytes], *, folder: str = "rpr-lab-export") -> bytes:
+    """The files as one deflated zip under ``folder/``, with fixed timestamps (reproducible)."""
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
+        for name, data in files.items():
+            info = zipfile.ZipInfo(f"{folder}/{name}" if folder else name, date_time=_ZIP_DATE)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = 0o644 << 16
+            zf.writestr(info, data)
+    return buf.getvalue()
+
+
+def history_plot(t: Any, q: Any, kinetic: Any, potential: Any, state: LabState) -> Any:
+    """The live plots (q(t), energies) of the app's simulation history as a figure."""
+    from app.export.figures import simulation_figure
+
+    n = min(len(t), len(q), len(kinetic), len(potential))  # appended concurrently: trim
+    return simulation_figure(list(t)[:n], list(q)[:n], list(kinetic)[:n], list(potential)[:n],
+                             params=state.params, title="Simulation (live plots)")
+
+
+def screenshot_png(rgba: Any, *, background: str = "white") -> bytes:
+    """A rendered frame (``client.get_render(..., transport_format="png")``) as PNG bytes.
+
+    Parameters
+    ----------
+    rgba : ndarray, shape (H, W, 4) or (H, W, 3), uint8
+        The render; its alpha is transparent where nothing was drawn.
+    background : {"white", "transparent"}
+        ``"white"`` composites the image onto white (an opaque RGB PNG, for print);
+        ``"transparent"`` keeps the alpha channel.
+    """
+    import numpy as np
+    from PIL import Image
+
+    if background not in BACKGROUNDS:
+        raise ValueError(f"background must be one of {BACKGROUNDS} (got {background!r})")
+    img = np.asarray(rgba)
+    if img.ndim != 3 or img.shape[2] not in (3, 4) or img.dtype != np.uint8:
+        raise ValueError(f"a render must be an (H, W, 3 or 4) uint8 array (got shape "
+                         f"{img.shape}, dtype {img.dtype})")
+    if img.shape[2] == 3:
+        out = Image.fromarray(img, "RGB")
+    elif background == "transparent":
+        out = Image.fromarray(img, "RGBA")
+    else:
+        alpha = img[..., 3:4].astype(np.float64) / 255.0
+        rgb = img[..., :3].astype(np.float64) * alpha + 255.0 * (1.0 - alpha)
+        out = Image.fromarray(np.rint(rgb).astype(np.uint8), "RGB")
+    buf = io.BytesIO()
+    out.save(buf, format="PNG", optimize=False)
+    return buf.getvalue()
+
+
+def state_link(base_url: str, state: LabState) -> str:
+    """A link that reopens the app in ``state``: ``base_url`` with ``?state=...``."""
+    parts = urlsplit(base_url)
+    root = f"{parts.scheme}://{parts.netloc}{parts.path or '/'}"
+    return f"{root}?{state.to_query()}"
+
+
+def state_from_text(text: str) -> LabState:
+    """A state from what a user pastes: a state link, its ``?state=...`` query, or state JSON.
+
+    Raises ``ValueError`` naming the problem.
+    """
+    text = text.strip()
+    if not text:
+        raise ValueError("nothing to load: paste a state link or the JSON of a state file")
+    if text.startswith("{"):
+        return LabState.from_json(text)
+    query = urlsplit(text).query if "://" in text else text.partition("?")[2] or text
+    return LabState.from_query(query)

@@ -1,0 +1,269 @@
+"""Export panel: screenshots, figures, LaTeX, live plots and states, as browser downloads.
+
+Every file is built in memory by ``app.export`` (matplotlib, Agg; imported when a button is first
+pressed, so start-up stays fast) and reaches the user through
+``client.send_file_download``; nothing is written on the server. Callbacks only read the
+session's state, call ``app.export`` and send bytes; one export at a time per tab.
+
+State links: a link ``http://host:port/?state=...`` (``LabState.to_query``) reopens the app in
+that state. viser's client keeps the page's query to itself, so this panel carries a tiny
+bridge: an ``<img onerror>`` handler (``gui.add_html`` content runs inline handlers, not
+``<script>``) copies ``location.href`` into the panel's "Open state link" field once per load
+when it holds ``state=``; that field's callback parses it and applies the state. The same field
+accepts a pasted link or state JSON.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+import weakref
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+from viser import Icon
+
+if TYPE_CHECKING:
+    from app.session import Session
+    from app.state import LabState
+
+__all__ = ["OPEN_LINK_LABEL", "RESOLUTIONS", "ExportPanel", "build", "link_bridge_html",
+           "panel_of"]
+
+RESOLUTIONS: dict[str, tuple[int, int]] = {  # label -> (width, height) [px]
+    "1280 × 720": (1280, 720),
+    "1920 × 1080 (Full HD)": (1920, 1080),
+    "2560 × 1440": (2560, 1440),
+    "3840 × 2160 (4K)": (3840, 2160),
+}
+DEFAULT_RESOLUTION = "1920 × 1080 (Full HD)"
+FIGURE_FORMATS = ("svg", "pdf", "png")
+RENDER_TIMEOUT = 60.0  # [s] a 4K software render on a slow machine takes a while
+
+
+OPEN_LINK_LABEL = "Open state link"
+
+
+def link_bridge_html(label: str = OPEN_LINK_LABEL) -> str:
+    """HTML whose inline handler copies a ``?state=`` page URL into the text input ``label``.
+
+    React only notices a programmatic value through the native setter plus an ``input`` event;
+    the handler retries until the field is in the page, and runs once per page load.
+    """
+    if not all(ch.isalnum() or ch == " " for ch in label):
+        raise ValueError(f"the label must be letters, digits and spaces (got {label!r})")
+    js = (
+        "(function(){if(window.__rprLabLink){return;}window.__rprLabLink=1;"
+        "var h=window.location.href;if(window.location.search.indexOf('state=')<0){return;}"
+        "var n=0;(function t(){"
+        "var l=Array.prototype.find.call(document.getElementsByTagName('label'),"
+        f"function(e){{return e.textContent.trim()==='{label}';}});"
+        "var b=l;while(b&&!b.querySelector('input')){b=b.parentElement;}"
+        "var i=b?b.querySelector('input'):null;"
+        "if(!i){if(n++<150){setTimeout(t,100);}return;}"
+        "var s=Object.getOwnPropertyDescriptor(HTMLInputElement.prototype,'value').set;"
+        "s.call(i,h);i.dispatchEvent(new Event('input',{bubbles:true}));})();})()"
+    )
+    return (f'<img alt="" src="data:," style="display:none" onerror="{js}">'
+            '<span style="display:none">state-link bridge</span>')
+
+
+class ExportPanel:
+    """The Export folder of one tab."""
+
+    def __init__(self, session: Session) -> None:
+        self.session = session
+        self._busy = threading.Lock()
+        gui = session.client.gui
+        with gui.add_folder("Export", expand_by_default=False) as folder:
+            gui.add_markdown("Files for lecture notes and slides, sent to this browser as "
+                             "downloads. Figures use the app's colours and the seed's symbols.")
+            # One flat folder: nested folders here collapsed when scrolled into view (viser 1.1.1).
+            gui.add_markdown("**Screenshot of the 3D view**")
+            self.resolution = gui.add_dropdown("Resolution", tuple(RESOLUTIONS),
+                                               initial_value=DEFAULT_RESOLUTION)
+            self.background = gui.add_dropdown("Background", ("white", "transparent"),
+                                               initial_value="white")
+            self.screenshot_button = gui.add_button("Download screenshot (PNG)",
+                                                    icon=Icon.CAMERA)
+            gui.add_markdown("**Figures and equations**")
+            self.figure_format = gui.add_dropdown("Figure format", FIGURE_FORMATS,
+                                                  initial_value="svg")
+            self.arm_button = gui.add_button("Arm figure (frames, forces)",
+                                             icon=Icon.VECTOR_TRIANGLE)
+            self.plots_button = gui.add_button("Live plots (simulation)", icon=Icon.CHART_LINE)
+            self.latex_button = gui.add_button("D, C, g, τ as LaTeX (.tex)", icon=Icon.MATH)
+            gui.add_markdown("**State file and link**")
+            self.state_button = gui.add_button("Download state file (JSON)",
+                                               icon=Icon.FILE_DOWNLOAD)
+            self.link_button = gui.add_button("Make a state link", icon=Icon.LINK)
+            self.link = gui.add_text("Link", "", hint="Copy this link: it reopens the lab in "
+                                     "the state it was made in.")
+            self.upload = gui.add_upload_button("Load a state file", icon=Icon.UPLOAD,
+                                                mime_type="application/json")
+            self.open_link = gui.add_text(OPEN_LINK_LABEL, "", hint="Paste a state link (or "
+                                          "the JSON of a state file) to load it.")
+            gui.add_markdown("**Everything at once**")
+            self.pack_button = gui.add_button("Download figure pack (zip)", icon=Icon.FILE_ZIP,
+                                              color="blue")
+            self.status = gui.add_markdown("")
+            gui.add_html(link_bridge_html())
+        session.register_panel("export", folder)
+
+        self.screenshot_button.on_click(lambda _: self._run("screenshot", self.screenshot))
+        self.arm_button.on_click(lambda _: self._run("arm figure", self.arm_figure))
+        self.plots_button.on_click(lambda _: self._run("live plots", self.plots))
+        self.latex_button.on_click(lambda _: self._run("LaTeX", self.latex))
+        self.state_button.on_click(lambda _: self._run("state file", self.state_file))
+        self.link_button.on_click(lambda _: self._run("state link", self.make_link))
+        self.pack_button.on_click(lambda _: self._run("figure pack", self.figure_pack))
+        self.upload.on_upload(lambda _: self._run("state file", self.load_upload))
+        self.open_link.on_update(lambda _: self._open_link())
+
+    # --- plumbing -----------------------------------------------------------------------
+    def _say(self, text: str) -> None:
+        self.status.content = text
+
+    def _run(self, what: str, action: Callable[[], str]) -> None:
+        """Run one export; a second click while one runs is refused, errors are shown."""
+        if not self._busy.acquire(blocking=False):
+            self._say(f"*Busy with another export; {what} not started.*")
+            return
+        try:
+            self._say(f"*Preparing the {what}…*")
+            self._say(action())
+        except ValueError as e:
+            self._say(f"**Could not load the {what}:** {e}")
+            self.session.notify(f"Export: {what}", str(e), color="red")
+        except Exception as e:  # never let an export take the tab down
+            self._say(f"**The {what} failed:** {type(e).__name__}: {e}")
+            self.session.notify(f"Export: {what} failed", f"{type(e).__name__}: {e}",
+                                color="red")
+        finally:
+            self._busy.release()
+
+    def _send(self, name: str, data: bytes) -> None:
+        self.session.client.send_file_download(name, data, save_immediately=True)
+
+    def current_state(self) -> LabState:
+        """The tab's state with its current camera (when the browser has reported one)."""
+        state = self.session.state
+        cam = self.session.camera()
+        return state if cam is None else state.replace(camera=cam)
+
+    def _render(self) -> tuple[bytes, str]:
+        from app.export.pack import screenshot_png
+
+        width, height = RESOLUTIONS[self.resolution.value]
+        rgba = self.session.client.get_render(height=height, width=width,
+                                              transport_format="png", timeout=RENDER_TIMEOUT)
+        background = self.background.value
+        return screenshot_png(rgba, background=background), f"{width}x{height}"
+
+    def _history_figure(self) -> Any:
+        from app.export.pack import history_plot
+
+        h = self.session.history.arrays()
+        if len(h["t"]) < 2:
+            return None
+        return history_plot(h["t"], h["q"], h["T"], h["V"], self.session.state)
+
+    # --- actions (each returns the status line) -----------------------------------------
+    def screenshot(self) -> str:
+        png, size = self._render()
+        name = f"rpr-lab-screenshot-{size}-{self.background.value}.png"
+        self._send(name, png)
+        return f"Sent **{name}** ({len(png) // 1024} KiB)."
+
+    def arm_figure(self) -> str:
+        from app.export.figures import arm_figure, figure_bytes
+
+        fmt = self.figure_format.value
+        data = figure_bytes(arm_figure(self.current_state()), fmt)
+        self._send(f"rpr-lab-arm.{fmt}", data)
+        return f"Sent **rpr-lab-arm.{fmt}**."
+
+    def plots(self) -> str:
+        from app.export.figures import figure_bytes
+
+        fig = self._history_figure()
+        if fig is None:
+            raise ValueError("there are no live plots yet: run a simulation first "
+                             "(Simulation panel)")
+        fmt = self.figure_format.value
+        self._send(f"rpr-lab-plots.{fmt}", figure_bytes(fig, fmt))
+        return f"Sent **rpr-lab-plots.{fmt}**."
+
+    def latex(self) -> str:
+        from app.export.latex import dynamics_latex
+
+        self._send("rpr-lab-dynamics.tex", dynamics_latex(self.session.state).encode("utf-8"))
+        return "Sent **rpr-lab-dynamics.tex** (needs `\\usepackage{amsmath}`)."
+
+    def state_file(self) -> str:
+        self._send("rpr-lab-state.json", self.current_state().to_json().encode("utf-8"))
+        return "Sent **rpr-lab-state.json**; load it back with *Load a state file*."
+
+    def make_link(self) -> str:
+        from app.export.pack import state_link
+
+        link = state_link(self.session.server.url, self.current_state())
+        self.link.value = link  # type: ignore[misc]
+        return f"[Open this state]({link}) — or copy the link above."
+
+    def figure_pack(self) -> str:
+        from app.export.figures import figure_bytes
+        from app.export.pack import export_files, state_link, zip_bytes
+
+        state = self.current_state()
+        extra: dict[str, bytes] = {}
+        png, size = self._render()
+        extra[f"screenshot-{size}.png"] = png
+        fig = self._history_figure()
+        if fig is not None:
+            for fmt in FIGURE_FORMATS:
+                extra[f"live-plots.{fmt}"] = figure_bytes(fig, fmt)
+        link = state_link(self.session.server.url, state)
+        extra["state-link.txt"] = (link + "\n").encode("utf-8")
+        files = export_files(state, simulation=False, extra=extra)
+        data = zip_bytes(files)
+        stamp = time.strftime("%Y%m%d-%H%M%S")
+        self._send(f"rpr-lab-figure-pack-{stamp}.zip", data)
+        return (f"Sent the figure pack ({len(files)} files, {len(data) // 1024} KiB): "
+                + ", ".join(files) + ".")
+
+    def load_upload(self) -> str:
+        from app.state import LabState
+
+        f = self.upload.value
+        state = LabState.from_json(f.content)
+        self.session.apply(state)
+        return f"Loaded **{f.name}**."
+
+    def _open_link(self) -> None:
+        text = self.open_link.value.strip()
+        if not text:
+            return
+
+        def load() -> str:
+            from app.export.pack import state_from_text
+
+            state = state_from_text(text)
+            self.session.apply(state)
+            self.open_link.value = ""  # type: ignore[misc]
+            return "Opened the state of the link."
+
+        self._run("state link", load)
+
+
+_PANELS: weakref.WeakKeyDictionary[Any, ExportPanel] = weakref.WeakKeyDictionary()
+
+
+def build(session: Session) -> None:
+    """Add the Export folder to the tab of ``session``."""
+    _PANELS[session] = ExportPanel(session)
+
+
+def panel_of(session: Session) -> ExportPanel | None:
+    """The Export panel of ``session`` (tests drive it directly)."""
+    return _PANELS.get(session)
