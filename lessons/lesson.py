@@ -263,6 +263,8 @@ class _Parser:
                              "goals must be a list of text items (lines '  - ...')")
             else:
                 out["goals"] = tuple(g)
+                for goal in g:
+                    self.check_math(goal, seen["goals"].line)
         if "equations" in seen:
             out["equations"] = self.equations(seen["equations"])
         return out, end + 1
@@ -345,6 +347,7 @@ class _Parser:
 
     def finish_step(self, cur: dict[str, Any]) -> Step:
         text = "\n".join(cur["text"]).strip()
+        self.check_math(cur["title"], cur["line"])
         self.check_math(text, cur["text_line"])
         if not text and cur["task"] is None:
             self.problem(cur["line"], f"step {cur['title']!r} has neither text nor a task")
