@@ -163,8 +163,10 @@ def tau(q1, q2, q3, qd1, qd2, qd3, qdd1, qdd2, qdd3, k, sincos=_sincos):
     w3 = qd1 + qd3
     w3s = w3*w3
     a3 = qdd1 + qdd3
-    u3 = B3*a3 + K3*(Y*c3 - X*s3)
-    return (A12*qdd1 + G1*c1 + d*(K3*(a3*c3 - s3*w3s) + M23*Y) + u3, M23*X - K3*(a3*s3 + c3*w3s), u3,)
+    kc = K3*c3
+    ks = K3*s3
+    u3 = B3*a3 + Y*kc - X*ks
+    return (A12*qdd1 + G1*c1 + d*(M23*Y + a3*kc - ks*w3s) + u3, M23*X - a3*ks - kc*w3s, u3,)
 
 
 def mass_bias(q1, q2, q3, qd1, qd2, qd3, k, sincos=_sincos):
@@ -209,10 +211,12 @@ def inverse_dynamics_state(q, qd, qdd, k, sin=_sin, cos=_cos, empty=_empty):
     w3 = qd1 + qd3
     w3s = w3*w3
     a3 = qdd1 + qdd3
-    u3 = B3*a3 + K3*(Y*c3 - X*s3)
+    kc = K3*c3
+    ks = K3*s3
+    u3 = B3*a3 + Y*kc - X*ks
     out = empty(3)
-    out[0] = A12*qdd1 + G1*c1 + d*(K3*(a3*c3 - s3*w3s) + M23*Y) + u3
-    out[1] = M23*X - K3*(a3*s3 + c3*w3s)
+    out[0] = A12*qdd1 + G1*c1 + d*(M23*Y + a3*kc - ks*w3s) + u3
+    out[1] = M23*X - a3*ks - kc*w3s
     out[2] = u3
     return out
 

@@ -41,7 +41,8 @@ def as_state(name: str, x: Any, *, batch: bool = True) -> Any:
     if a.ndim == 0 or a.shape[-1] != 3 or (not batch and a.shape != (3,)):
         want = "(3,)" if not batch else "(..., 3)"
         raise ValueError(f"{name} must have shape {want}, got shape {a.shape}")
-    if not np.isfinite(a).all():
+    # one sum, without a temporary, is finite only if every entry is (overflow: the exact test)
+    if not math.isfinite(a.sum()) and not np.isfinite(a).all():
         raise ValueError(f"{name} must be finite, got {x!r}")
     if not batch:
         return (float(a[0]), float(a[1]), float(a[2]))

@@ -53,7 +53,7 @@ def _batch(**states: Any) -> tuple[tuple[int, ...], list[np.ndarray]]:
 
 # States per kernel call on the batched path: the temporaries stay in cache and are recycled by
 # the allocator instead of being faulted in afresh (about twice as fast as one call at 100 000).
-_CHUNK = 8192
+_CHUNK = 12288
 
 
 def _sincos(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

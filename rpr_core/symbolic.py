@@ -257,16 +257,17 @@ def kernel_plans() -> tuple[KernelPlan, KernelPlan]:
         args=s.q + s.qd + s.qdd, constants=consts,
         steps=tuple(steps(s.qdd) + [
             (a3, s.qdd[0] + s.qdd[2]),
-            (u3, B3 * a3 + K3 * (c3 * Y - s3 * X))]),
-        outputs=(u3 + d * (M23 * Y + K3 * (c3 * a3 - s3 * w3s)) + A12 * s.qdd[0] + G1 * c1,
-                 M23 * X - K3 * (c3 * w3s + s3 * a3),
+            (kc, K3 * c3), (ks, K3 * s3),  # link 3's first moment along and across link 1
+            (u3, B3 * a3 + kc * Y - ks * X)]),
+        outputs=(u3 + d * (M23 * Y + kc * a3 - ks * w3s) + A12 * s.qdd[0] + G1 * c1,
+                 M23 * X - kc * w3s - ks * a3,
                  u3))
     mass_bias = KernelPlan(
         name="mass_bias",
         doc="d11, d12, d13, d22, d23, d33 of D (5)-(10), then h = C q̇ + g, planar recursion.",
         args=s.q + s.qd, constants=consts,
         steps=tuple(steps((sp.Integer(0),) * 3) + [
-            (kc, K3 * c3), (ks, K3 * s3),  # link 3's first moment along and across link 1
+            (kc, K3 * c3), (ks, K3 * s3),
             (d12, -ks), (d13, B3 + kc * d),
             (h3, kc * Y - ks * X)]),
         outputs=(A12 + d13 + d * (M23 * d + kc), d12, d13, M23, d12, B3,
