@@ -1,0 +1,163 @@
+"""The Lessons panel in a real browser: ``--lesson`` opens a lesson, a student walks it end to end
+completing every task (typed answers, the state panel's inputs and sliders, a multiple choice),
+the progress survives a page reload (browser localStorage through viser), and another lesson
+picked from the list applies its set-up and can be solved with "Apply solution".
+
+Timeouts are generous: on a loaded 2-core machine software-rendered Chromium is slow."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from typing import Any
+
+import pytest
+
+LESSON = "03-inertia-matrix"
+
+
+@pytest.fixture(scope="module")
+def lab_server() -> Iterator[Any]:
+    """A lab started as ``rpr-lab --lesson 03-inertia-matrix``."""
+    from app.server import LabServer, ServerConfig, parse_args
+
+    config = parse_args(["--port", "0", "--lesson", LESSON])
+    assert isinstance(config, ServerConfig) and config.lesson == LESSON
+    lab = LabServer(config).start()
+    try:
+        yield lab
+    finally:
+        lab.stop()
+
+
+def status(page: Any) -> str:
+    return str(page.locator("[data-lesson-status]").first.get_attribute("data-lesson-status"))
+
+
+def progress(page: Any) -> str:
+    return str(page.locator("[data-lesson-progress]").first.get_attribute("data-lesson-progress"))
+
+
+def wait_status(lp: Any, want: str) -> None:
+    lp.wait_for(lambda: status(lp.page) == want, 60, f"task status {want!r}")
+
+
+def step_shown(lp: Any, n: int) -> None:
+    lp.page.locator(f'[data-lesson-step="{n}"]').first.wait_for(state="attached", timeout=60_000)
+
+
+def text_input(lp: Any, label: str) -> Any:
+    """The <input> of viser's text field labelled ``label`` (its id is Mantine's, not the UUID)."""
+    lp.page.locator("label", has_text=label).first.wait_for(state="attached", timeout=60_000)
+    uid = lp.label_for(label)
+    row = lp.page.locator(f'label[for="{uid}"]').locator(
+        "xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]")
+    return row.locator("input").first
+
+
+def type_into(lp: Any, label: str, text: str) -> None:
+    box = text_input(lp, label)
+    box.scroll_into_view_if_needed()
+    box.fill(text)
+    box.press("Enter")
+    lp.page.wait_for_timeout(80)
+
+
+def click(lp: Any, name: str) -> None:
+    b = lp.button(name)
+    b.scroll_into_view_if_needed()
+    b.click()
+    lp.page.wait_for_timeout(80)
+
+
+def test_walk_lesson_end_to_end_and_reload(lab_page: Any, lab_server: Any,
+                                           artifacts_dir: Any) -> None:
+    lp = lab_page
+    page = lp.page
+    # --lesson opened it at step 1 and applied its set-up (horizontal plane, arm at q = (0, 0.1, 0))
+    page.locator(f'[data-lesson="{LESSON}"]').first.wait_for(state="attached", timeout=60_000)
+    step_shown(lp, 1)
+    lp.wait_for(lambda: lp.session.state.params.g == 0.0, 60, "the horizontal plane")
+    assert lp.session.state.q == (0.0, 0.1, 0.0)
+    assert progress(page) == "0/6"
+
+    # Step 1 (number): a wrong answer is refused, a hint appears on request, the right one passes.
+    wait_status(lp, "open")
+    type_into(lp, "Your answer", "3")
+    wait_status(lp, "wrong")
+    click(lp, "Hint")
+    page.locator('[data-lesson-hint="1"]').first.wait_for(state="visible", timeout=60_000)
+    type_into(lp, "Your answer", "2.5")
+    wait_status(lp, "pass")
+    lp.wait_for(lambda: progress(page) == "1/6", 60, "progress 1/6")
+
+    # Step 2 (condition, live): d12 = 0 by typing q in the State panel.
+    click(lp, "Next step ▶")
+    step_shown(lp, 2)
+    lp.wait_for(lambda: lp.session.state.q == (0.3, 0.1, 1.0), 60, "step 2's set-up")
+    wait_status(lp, "open")
+    type_into(lp, "Type q", "0.3, 0.1, 0")
+    wait_status(lp, "pass")
+
+    # Step 3 (number): d11 by hand.
+    click(lp, "Next step ▶")
+    step_shown(lp, 3)
+    type_into(lp, "Your answer", "1.38")
+    wait_status(lp, "pass")
+
+    # Step 4 (condition): slide link 2 out with the q2 slider until d11 > 2 (0.1 m -> 0.3 m).
+    click(lp, "Next step ▶")
+    step_shown(lp, 4)
+    wait_status(lp, "open")
+    lp.press_slider("q₂ [m]", "ArrowRight", 42)
+    wait_status(lp, "pass")
+    assert lp.session.state.q[1] > 0.28
+
+    # Step 5 (number), step 6 (multiple choice: a wrong pick, then the right one).
+    click(lp, "Next step ▶")
+    step_shown(lp, 5)
+    type_into(lp, "Your answer", "0.175")
+    wait_status(lp, "pass")
+    click(lp, "Next step ▶")
+    step_shown(lp, 6)
+    click(lp, "1")
+    wait_status(lp, "wrong")
+    click(lp, "Show solution")
+    page.locator("[data-lesson-solution]").first.wait_for(state="visible", timeout=60_000)
+    click(lp, "2")
+    wait_status(lp, "pass")
+    lp.wait_for(lambda: progress(page) == "6/6", 60, "progress 6/6")
+    assert "lesson complete" in str(page.locator("[data-lesson-progress]").first.text_content())
+    page.locator("[data-lesson-step]").first.scroll_into_view_if_needed()
+    page.screenshot(path=str(artifacts_dir / "lessons-complete.png"))
+    assert lp.errors == []
+
+    # Reload: a new session; the progress comes back from the browser's localStorage.
+    before = {s.client_id for s in lab_server.sessions}
+    page.reload()
+    deadline = time.monotonic() + 30
+    while time.monotonic() < deadline:
+        if any(s.client_id not in before and s.ready for s in lab_server.sessions):
+            break
+        page.wait_for_timeout(50)
+    step_shown(lp, 6)
+    lp.wait_for(lambda: progress(page) == "6/6", 60, "restored progress 6/6")
+    wait_status(lp, "pass")
+    session = next(s for s in lab_server.sessions if s.client_id not in before)
+
+    # Pick another lesson from the list; its set-up applies; "Apply solution" solves a task.
+    page.locator("label", has_text="Lesson").first.wait_for(state="attached", timeout=60_000)
+    picker = page.locator(f'[id="{lp.label_for("Lesson")}"]').first  # the combobox input
+    picker.scroll_into_view_if_needed()
+    picker.click()
+    page.get_by_role("option", name="01 · The RPR arm and its DH frames").click()
+    page.locator('[data-lesson="01-arm-and-frames"]').first.wait_for(state="attached",
+                                                                     timeout=60_000)
+    lp.wait_for(lambda: session.state.q == (0.3, 0.1, 0.4), 60, "lesson 1's set-up")
+    wait_status(lp, "open")
+    click(lp, "Show solution")
+    click(lp, "Apply solution")
+    wait_status(lp, "pass")
+    assert session.state.q[0] == pytest.approx(1.5707963267948966)
+    lp.wait_for(lambda: progress(page) == "1/4", 60, "lesson 1 progress 1/4")
+    assert lp.errors == []
