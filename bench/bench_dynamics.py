@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import time
 import timeit
 from pathlib import Path
 
@@ -45,15 +46,20 @@ def pin_model(p: RPRParams) -> tuple[object, object]:
     return model, model.createData()
 
 
+# CPU time of this process, not wall time: on a machine shared with other jobs it counts only
+# the time the measured code ran, for rpr_core and Pinocchio alike (both run in this thread).
+CLOCK = time.process_time
+
+
 def per_call(f, number: int, repeat: int) -> float:  # type: ignore[no-untyped-def]
     """Seconds per call: the minimum over ``repeat`` runs of ``number`` calls."""
-    return min(timeit.repeat(f, number=number, repeat=repeat)) / number
+    return min(timeit.repeat(f, number=number, repeat=repeat, timer=CLOCK)) / number
 
 
 def per_call_interleaved(fs, number: int, repeat: int) -> list[float]:  # type: ignore[no-untyped-def]
     """Like ``per_call`` for several functions, timed in turn within each repeat, so that on a
     shared machine each one meets the same load; the minimum over repeats of each."""
-    timers = [timeit.Timer(f) for f in fs]
+    timers = [timeit.Timer(f, timer=CLOCK) for f in fs]
     best = [float("inf")] * len(fs)
     for _ in range(repeat):
         for i, t in enumerate(timers):
@@ -105,8 +111,9 @@ def main() -> None:
          batch / t_loop, ">= 20x faster"),
     ]
     print(f"numpy {np.__version__}, pinocchio {pin.__version__}, python {sys.version.split()[0]}")
-    print(f"timeit: min of {repeat} interleaved repeats x {number} calls (batch: per state); "
-          f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
+    print(f"timeit (process CPU time): min of {repeat} interleaved repeats x {number} calls "
+          f"(batch: per state);"
+          f" load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} CPUs")
     print(f"{'rpr_core':34s} {'us/call':>9s}   {'reference':18s} {'us/call':>9s}   "
           f"{'ratio':>8s}  goal")
     for name, t, ref, t_ref, ratio, goal in rows:
