@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -63,7 +65,7 @@ def test_bad_specs_name_the_problem(spec, message):
 
 
 def test_every_source_has_a_valid_example():
-    examples = {
+    examples: dict[str, dict[str, Any]] = {
         "free": {"source": "free"},
         "constant": {"source": "constant", "tau": [0, 0, 0]},
         "gravity": {"source": "gravity"},
