@@ -8,11 +8,6 @@ from math import cos as _cos, sin as _sin
 from numpy import empty as _empty
 
 
-def _sincos(x):
-    """(cos x, sin x) with ``math``; the batched callers pass an array version."""
-    return _cos(x), _sin(x)
-
-
 def inertia(q1, q2, q3, p, sin=_sin, cos=_cos):
     """d11, d12, d13, d22, d23, d33 of D(q), eqs. (5)-(10)."""
     m1, m2, m3, l1, lc1, lc3, I1z, I2z, I3z, g = p
@@ -152,7 +147,26 @@ def constants(p):
     return (l1, g, m2 + m3, lc3*m3, I3z + lc3*lc3*m3, I1z + I2z + lc1*lc1*m1, g*lc1*m1,)
 
 
-def tau(q1, q2, q3, qd1, qd2, qd3, qdd1, qdd2, qdd3, k, sincos=_sincos):
+def tau(q1, q2, q3, qd1, qd2, qd3, qdd1, qdd2, qdd3, k, sin=_sin, cos=_cos):
+    """τ = (τ1, f2, τ3) of eq. (25), by the planar Newton-Euler recursion."""
+    l1, g, M23, K3, B3, A12, G1 = k
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    d = l1 + q2
+    X = g*s1 + qdd2 - d*qd1*qd1
+    Y = c1*g + d*qdd1 + 2.0*qd1*qd2
+    w3 = qd1 + qd3
+    w3s = w3*w3
+    a3 = qdd1 + qdd3
+    kc = K3*c3
+    ks = K3*s3
+    u3 = B3*a3 + Y*kc - X*ks
+    return (A12*qdd1 + G1*c1 + d*(M23*Y + a3*kc - ks*w3s) + u3, M23*X - a3*ks - kc*w3s, u3,)
+
+
+def tau_batch(q1, q2, q3, qd1, qd2, qd3, qdd1, qdd2, qdd3, k, sincos):
     """τ = (τ1, f2, τ3) of eq. (25), by the planar Newton-Euler recursion."""
     l1, g, M23, K3, B3, A12, G1 = k
     c1, s1 = sincos(q1)
@@ -169,7 +183,27 @@ def tau(q1, q2, q3, qd1, qd2, qd3, qdd1, qdd2, qdd3, k, sincos=_sincos):
     return (A12*qdd1 + G1*c1 + d*(M23*Y + a3*kc - ks*w3s) + u3, M23*X - a3*ks - kc*w3s, u3,)
 
 
-def mass_bias(q1, q2, q3, qd1, qd2, qd3, k, sincos=_sincos):
+def mass_bias(q1, q2, q3, qd1, qd2, qd3, k, sin=_sin, cos=_cos):
+    """d11, d12, d13, d22, d23, d33 of D (5)-(10), then h = C q̇ + g, planar recursion."""
+    l1, g, M23, K3, B3, A12, G1 = k
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    d = l1 + q2
+    X = g*s1 - d*qd1*qd1
+    Y = c1*g + 2.0*qd1*qd2
+    w3 = qd1 + qd3
+    w3s = w3*w3
+    kc = K3*c3
+    ks = K3*s3
+    d12 = -ks
+    d13 = B3 + d*kc
+    h3 = Y*kc - X*ks
+    return (A12 + d*(M23*d + kc) + d13, d12, d13, M23, d12, B3, G1*c1 + d*(M23*Y - ks*w3s) + h3, M23*X - kc*w3s, h3,)
+
+
+def mass_bias_batch(q1, q2, q3, qd1, qd2, qd3, k, sincos):
     """d11, d12, d13, d22, d23, d33 of D (5)-(10), then h = C q̇ + g, planar recursion."""
     l1, g, M23, K3, B3, A12, G1 = k
     c1, s1 = sincos(q1)

@@ -35,11 +35,6 @@ Regenerate with ``python -m rpr_core.codegen``. ``p`` is ``RPRParams.kernel_args
 from math import cos as _cos, sin as _sin
 
 from numpy import empty as _empty
-
-
-def _sincos(x):
-    """(cos x, sin x) with ``math``; the batched callers pass an array version."""
-    return _cos(x), _sin(x)
 '''
 
 
@@ -118,11 +113,14 @@ def _plan_body(plan: symbolic.KernelPlan, names: dict[sp.Symbol, sp.Symbol],
     return lines
 
 
-def _plan_kernel(plan: symbolic.KernelPlan, names: dict[sp.Symbol, sp.Symbol]) -> str:
-    """The plan over columns (floats or arrays): ``sincos`` is a keyword default."""
+def _plan_kernel(plan: symbolic.KernelPlan, names: dict[sp.Symbol, sp.Symbol], *,
+                 batch: bool = False) -> str:
+    """The plan over columns: floats (or arrays) with ``sin``/``cos`` keyword defaults, or, for
+    ``batch``, arrays with a ``sincos`` pair function the caller passes."""
     args = ", ".join(str(a.xreplace(names)) for a in plan.args)
-    lines = [f"def {plan.name}({args}, k, sincos=_sincos):", f'    """{plan.doc}"""']
-    lines += _plan_body(plan, names, paired=True)
+    name, extra = (f"{plan.name}_batch", "sincos") if batch else (plan.name, "sin=_sin, cos=_cos")
+    lines = [f"def {name}({args}, k, {extra}):", f'    """{plan.doc}"""']
+    lines += _plan_body(plan, names, paired=batch)
     lines.append(f"    return ({', '.join(_code(e.xreplace(names)) for e in plan.outputs)},)")
     return "\n".join(lines) + "\n"
 
@@ -240,6 +238,7 @@ def generate() -> str:
     parts.append("\n\n" + _constants(tau, names))
     for plan in (tau, mass_bias):
         parts.append("\n\n" + _plan_kernel(plan, names))
+        parts.append("\n\n" + _plan_kernel(plan, names, batch=True))
     parts.append("\n\n" + _state_kernels(tau, mass_bias, names))
 
     seed_mathml = {key: _mathml(formulas.latex(key)) for key in formulas.keys()}

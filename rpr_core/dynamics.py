@@ -225,7 +225,7 @@ def inverse_dynamics(q: Any, qd: Any, qdd: Any, params: RPRParams) -> np.ndarray
     tau = _k.inverse_dynamics_state(q, qd, qdd, k)  # one plain float state, else None
     if tau is not None:
         return tau
-    return _chunked(_k.tau, k, 3, *as_batch(q=q, qd=qd, qdd=qdd))
+    return _chunked(_k.tau_batch, k, 3, *as_batch(q=q, qd=qd, qdd=qdd))
 
 
 def forward_dynamics(q: Any, qd: Any, tau: Any, params: RPRParams) -> np.ndarray:
@@ -266,7 +266,7 @@ def forward_dynamics(q: Any, qd: Any, tau: Any, params: RPRParams) -> np.ndarray
     if qdd is not None:
         return qdd
     shape, (q_, qd_, tau_) = as_batch(q=q, qd=qd, tau=tau)
-    mb = _chunked(_k.mass_bias, k, 9, shape, [q_, qd_])  # D's upper triangle, then h
+    mb = _chunked(_k.mass_bias_batch, k, 9, shape, [q_, qd_])  # D's upper triangle, then h
     D = _symmetric(tuple(mb[..., n] for n in range(6)), shape)
     rhs = tau_ - mb[..., 6:]
     try:
