@@ -119,6 +119,20 @@ class Progress:
         return cls(current=current, steps=steps, done=done)
 
 
+def _values_now(names: frozenset[str], live: Mapping[str, float]) -> str:
+    """The live values a check reads (not the arm's fixed parameters), e.g. "now: d12 = -0.1683"."""
+    from rpr_core import RPRParams
+
+    fixed = set(RPRParams.field_names())
+    parts = []
+    for n in sorted(names - fixed):
+        try:
+            parts.append(f"<code>{html.escape(n)}</code> = {live[n]:.4g}")
+        except KeyError:
+            parts.append(f"<code>{html.escape(n)}</code> —")
+    return f'<br><span class="note">now: {", ".join(parts)}</span>' if parts else ""
+
+
 def _label(lesson: Lesson) -> str:
     return f"{lesson.number:02d} · {lesson.title}"
 
@@ -291,9 +305,13 @@ class LessonsPanel:
             goals = "".join(f"<li>{render_inline(lesson.path, g)}</li>" for g in lesson.goals)
             intro = (f'<div class="box"><strong>Goals</strong><ul>{goals}</ul></div>'
                      + (render(lesson.path, lesson.intro) if lesson.intro else ""))
+        last = ""
+        if k == len(lesson.steps) - 1:
+            last = ('<p class="note">This is the last step of the lesson. Pick the next lesson '
+                    'in the list above.</p>')
         self.body.content = (f'<div class="rpr" data-lesson-step="{k + 1}">{intro}'
                              f'<h3>Step {k + 1}: {render_inline(lesson.path, step.title)}</h3>'
-                             f'{render(lesson.path, step.text)}</div>')
+                             f'{render(lesson.path, step.text)}{last}</div>')
         self.answer.value = ""  # type: ignore[misc]
         if task is not None:
             prompt = render(lesson.path, task.prompt)
@@ -379,11 +397,13 @@ class LessonsPanel:
         done = k in self.progress.done.get(lesson.name, set())
         if task.kind == "condition":
             assert task.check is not None
+            live = self.live()
             try:
-                holds = bool(task.check.evaluate(self.live()))
+                holds = bool(task.check.evaluate(live))
                 why = ""
             except ExpressionError as e:
                 holds, why = False, str(e)
+            now = _values_now(task.check.names, live)
             if holds and not done:
                 self.mark_done()
                 done = True
@@ -397,7 +417,7 @@ class LessonsPanel:
             else:
                 extra = f' <span class="note">({html.escape(why)})</span>' if why else ""
                 status = ('<div class="rpr" data-lesson-status="open"><span class="bad">✗ Not '
-                          f'yet</span> — the check is live: keep going.{extra}</div>')
+                          f'yet</span> — the check is live: keep going.{extra}{now}</div>')
         elif done:
             status = ('<div class="rpr" data-lesson-status="pass"><span class="ok">✔ Correct'
                       f'</span> {feedback}</div>')
