@@ -58,12 +58,13 @@ _CHUNK = 12288
 
 def _sincos(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(cos x, sin x) of an array from one tangent of the half angle, t = tan(x/2):
-    cos x = (1 − t²)/(1 + t²), sin x = 2t/(1 + t²). Within an ulp or two of ``np.cos`` and
-    ``np.sin`` (|t| stays below 2e16, so nothing overflows), and about 25% cheaper than both."""
+    with r = 2/(1 + t²), cos x = r − 1 and sin x = t r. Within 2 ulp of 1 of ``np.cos`` and
+    ``np.sin`` (|t| stays below 2e16, so nothing overflows), and cheaper than both."""
     t = np.tan(0.5 * x)
-    tt = t * t
-    r = 1.0 / (1.0 + tt)
-    return (1.0 - tt) * r, (t + t) * r
+    r = t * t
+    r += 1.0
+    np.divide(2.0, r, out=r)
+    return r - 1.0, np.multiply(t, r, out=t)
 
 
 def _chunked(kernel: Any, k: tuple[float, ...], n_out: int, shape: tuple[int, ...],

@@ -322,4 +322,5 @@ def test_batched_sin_cos_by_the_half_angle_tangent():
     c, s = dynamics._sincos(x)
     assert np.abs(c - np.cos(x)).max() <= 5e-16
     assert np.abs(s - np.sin(x)).max() <= 5e-16
+    assert np.all(c[x == 0.0] == 1.0) and np.all(s[x == 0.0] == 0.0)
     assert np.all(np.isfinite(c)) and np.all(np.isfinite(s))
