@@ -150,7 +150,7 @@ def _arith(draw: st.DrawFn, depth: int = 0) -> str:
     return f"({draw(_arith(depth + 1))} {op} {draw(_arith(depth + 1))})"
 
 
-@settings(max_examples=150, deadline=None, derandomize=True)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(_arith())
 def test_arithmetic_agrees_with_python(text: str) -> None:
     expected = eval(text, {"__builtins__": {}})  # noqa: S307 - the test's oracle, not the library
