@@ -4,6 +4,14 @@ Numeric functions take a state of shape (3,) or a batch (..., 3) and an ``RPRPar
 symbolic derivation lives in ``rpr_core.symbolic`` (sympy), which this package does not import.
 """
 
+from rpr_core.controllers import (
+    ComputedTorque,
+    Controller,
+    GravityCompensation,
+    PDGravityCompensation,
+    QuinticReference,
+    SinusoidReference,
+)
 from rpr_core.dynamics import (
     christoffel_symbols,
     coriolis_matrix,
@@ -27,10 +35,27 @@ from rpr_core.kinematics import (
 from rpr_core.newton_euler import NewtonEulerResult, newton_euler
 from rpr_core.params import RPRParams
 from rpr_core.properties import el_ne_residual, inertia_eigenvalues, skew_residual
+from rpr_core.simulation import (
+    LiveSimulator,
+    SimulationError,
+    SimulationResult,
+    StrokeEvent,
+    simulate,
+)
 
 __all__ = [
+    "ComputedTorque",
+    "Controller",
+    "GravityCompensation",
+    "LiveSimulator",
     "NewtonEulerResult",
+    "PDGravityCompensation",
+    "QuinticReference",
     "RPRParams",
+    "SimulationError",
+    "SimulationResult",
+    "SinusoidReference",
+    "StrokeEvent",
     "angular_jacobians",
     "christoffel_symbols",
     "com_positions",
@@ -50,5 +75,6 @@ __all__ = [
     "joint_positions",
     "linear_jacobians",
     "newton_euler",
+    "simulate",
     "skew_residual",
 ]

@@ -1,0 +1,137 @@
+"""Benchmark of the simulation engine (one run; prints ratios against references measured here).
+
+1. 10 s of free motion at rtol = atol = 1e-10 with DOP853: ``rpr_core.simulate`` against the same
+   scipy solver (``solve_ivp(method="DOP853")``) driven by Pinocchio's ``aba`` as right-hand side,
+   doing the same job: the same augmented state (q, q̇, W) and, at the same 100 Hz samples, q̈ and
+   T, V. Also the bare integration (no samples) on both sides. Goal: ratio <= 1.0.
+2. ``LiveSimulator.advance(1/60)``: CPU time per frame. Goal <= 1 ms.
+
+Run: ``python3 bench/bench_simulation.py`` (from the repository root).
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from rpr_core import (  # noqa: E402
+    LiveSimulator,
+    PDGravityCompensation,
+    RPRParams,
+    simulate,
+)
+
+DURATION = 10.0
+TOL = 1e-10
+RATE = 100.0
+REPEATS = 5
+Q0 = np.array([0.3, 0.15, -0.2])
+QD0 = np.array([1.0, 0.3, -2.0])
+
+
+def pin_model(p: RPRParams):  # type: ignore[no-untyped-def]
+    """The seed arm as a Pinocchio model (revolute z, prismatic along link 1, revolute z)."""
+    import pinocchio as pin
+    m = pin.Model()
+    small = 1e-3  # inertia about x and y: irrelevant for planar motion about z
+    j1 = m.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "q1")
+    m.appendBodyToJoint(j1, pin.Inertia(p.m1, np.array([p.lc1, 0.0, 0.0]),
+                                        np.diag([small, small, p.I1z])), pin.SE3.Identity())
+    j2 = m.addJoint(j1, pin.JointModelPX(), pin.SE3.Identity(), "q2")
+    m.appendBodyToJoint(j2, pin.Inertia(p.m2, np.array([p.l1, 0.0, 0.0]),
+                                        np.diag([small, small, p.I2z])), pin.SE3.Identity())
+    j3 = m.addJoint(j2, pin.JointModelRZ(), pin.SE3(np.eye(3), np.array([p.l1, 0.0, 0.0])), "q3")
+    m.appendBodyToJoint(j3, pin.Inertia(p.m3, np.array([p.lc3, 0.0, 0.0]),
+                                        np.diag([small, small, p.I3z])), pin.SE3.Identity())
+    m.gravity.linear = np.array([0.0, -p.g, 0.0])
+    return m
+
+
+def pin_simulate(p: RPRParams, t_eval: np.ndarray | None):  # type: ignore[no-untyped-def]
+    """Same job as ``simulate`` with Pinocchio's ABA as the right-hand side."""
+    import pinocchio as pin
+    from scipy.integrate import solve_ivp
+    model = pin_model(p)
+    data = model.createData()
+    tau = np.zeros(3)
+
+    def rhs(t: float, y: np.ndarray) -> np.ndarray:
+        v = y[3:6]
+        out = np.empty(7)
+        out[:3] = v
+        out[3:6] = pin.aba(model, data, y[:3], v, tau)
+        out[6] = v @ tau
+        return out
+
+    y0 = np.concatenate([Q0, QD0, [0.0]])
+    sol = solve_ivp(rhs, (0.0, DURATION), y0, method="DOP853", rtol=TOL, atol=TOL,
+                    t_eval=t_eval)
+    if t_eval is not None:  # the sampled outputs simulate() gives: q̈, T, V
+        Y = sol.y.T
+        for y in Y:
+            q, v = np.ascontiguousarray(y[:3]), np.ascontiguousarray(y[3:6])
+            pin.aba(model, data, q, v, tau)
+            pin.computeKineticEnergy(model, data, q, v)
+            pin.computePotentialEnergy(model, data, q)
+    return sol
+
+
+def best_of(fn, repeats: int = REPEATS) -> float:  # type: ignore[no-untyped-def]
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def bench_batch() -> None:
+    p = RPRParams(q2_min=-1e4, q2_max=1e4)  # wide stroke: free motion, no end stops
+    t_eval = np.arange(int(DURATION * RATE) + 1) / RATE
+    ours = simulate(Q0, QD0, DURATION, p, rtol=TOL, atol=TOL, sample_rate=RATE)
+    ref = pin_simulate(p, t_eval)
+    diff = np.abs(ours.q - ref.y[:3].T).max()
+    print(f"free motion {DURATION:g} s, DOP853, rtol = atol = {TOL:g}; "
+          f"steps ours {ours.info['nsteps']}, nfev ours {ours.info['nfev']}, "
+          f"nfev pinocchio {ref.nfev}; max |q_ours - q_pin| = {diff:.2e}")
+    for label, kw, te in (("with 100 Hz samples", {"sample_rate": RATE}, t_eval),
+                          ("bare integration   ", {"t_eval": [0.0, DURATION]}, None)):
+        t_ours = best_of(lambda kw=kw: simulate(Q0, QD0, DURATION, p, rtol=TOL, atol=TOL, **kw))
+        t_pin = best_of(lambda te=te: pin_simulate(p, te))
+        print(f"  {label}: simulate {t_ours * 1e3:7.1f} ms, pinocchio-aba {t_pin * 1e3:7.1f} ms, "
+              f"ratio {t_ours / t_pin:.2f} (goal <= 1.0), real-time factor "
+              f"{DURATION / t_ours:.0f}x")
+
+
+def bench_live() -> None:
+    frames = 600  # 10 s at 60 frames per second
+    cases = {
+        "free motion, wide stroke": (RPRParams(q2_min=-1e4, q2_max=1e4), None),
+        "PD + gravity compensation": (RPRParams(), PDGravityCompensation(
+            q_ref=[1.0, 0.3, -0.5], Kp=[60.0, 200.0, 20.0], Kd=[12.0, 40.0, 4.0])),
+        "free motion with end stops": (RPRParams(), None),
+    }
+    print(f"LiveSimulator.advance(1/60), {frames} frames, default tolerances:")
+    for label, (p, torque) in cases.items():
+        sim = LiveSimulator(Q0, QD0, p, torque=torque)
+        cpu = []
+        events = 0
+        for _ in range(frames):
+            c0 = time.thread_time()
+            events += len(sim.advance(1 / 60))
+            cpu.append(time.thread_time() - c0)
+        cpu_ms = np.array(cpu) * 1e3
+        print(f"  {label:28s}: CPU per frame mean {cpu_ms.mean():.3f} ms, median "
+              f"{statistics.median(cpu_ms):.3f} ms, 99th pct {np.percentile(cpu_ms, 99):.3f} ms, "
+              f"max {cpu_ms.max():.3f} ms (goal <= 1 ms); {events} stroke events")
+
+
+if __name__ == "__main__":
+    bench_batch()
+    bench_live()

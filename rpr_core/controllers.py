@@ -1,0 +1,365 @@
+"""Joint-space controllers and reference trajectories for the RPR arm.
+
+A controller is a small frozen object with named gains. It is called as
+``controller(t, q, qd, params) -> tau`` so that it always uses the parameters the simulation is
+running with (the app may change them live); pass ``model=`` to give it its own, possibly wrong,
+model of the arm instead. Every model-based term is computed from seed eq. (25),
+``D(q) q̈ + C(q, q̇) q̇ + g(q) = τ``, through :func:`rpr_core.inverse_dynamics`.
+
+Gains and vectors accept a scalar (the same value on every joint) or a sequence of three numbers;
+they are validated on construction (finite, shape (3,), gains >= 0) and stored as tuples of floats.
+Change a gain with ``controller.replace(Kp=...)``, which validates again.
+
+Examples
+--------
+>>> from rpr_core import RPRParams
+>>> p = RPRParams()
+>>> pd = PDGravityCompensation(q_ref=[0.5, 0.2, 0.0], Kp=[40.0, 100.0, 20.0], Kd=[8.0, 20.0, 4.0])
+>>> tau = pd(0.0, [0.5, 0.2, 0.0], [0.0, 0.0, 0.0], p)  # at the set point: pure gravity
+>>> bool(abs(tau - GravityCompensation()(0.0, [0.5, 0.2, 0.0], [0.0, 0.0, 0.0], p)).max() < 1e-12)
+True
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+from rpr_core import _generated
+from rpr_core.dynamics import inertia_matrix, inverse_dynamics
+from rpr_core.params import RPRParams
+
+__all__ = [
+    "ComputedTorque",
+    "Controller",
+    "GravityCompensation",
+    "PDGravityCompensation",
+    "QuinticReference",
+    "Reference",
+    "SinusoidReference",
+]
+
+Vec3 = tuple[float, float, float]
+_ZERO3 = [0.0, 0.0, 0.0]
+
+
+def _vector(name: str, value: Any, *, non_negative: bool = False, scalar_ok: bool = True) -> Vec3:
+    """``value`` as three finite floats; ``ValueError`` naming ``name`` otherwise."""
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number or 3 numbers (got {value!r})") from None
+    if a.ndim == 0 and scalar_ok:
+        a = np.full(3, float(a))
+    if a.shape != (3,):
+        raise ValueError(f"{name} must have shape (3,), got shape {a.shape}")
+    if not np.isfinite(a).all():
+        raise ValueError(f"{name} must be finite (got {value!r})")
+    if non_negative and (a < 0.0).any():
+        raise ValueError(f"{name} must be >= 0 (got {a.tolist()!r})")
+    return (float(a[0]), float(a[1]), float(a[2]))
+
+
+def _check_model(model: Any) -> None:
+    if model is not None and not isinstance(model, RPRParams):
+        raise ValueError(f"model must be an RPRParams or None, got {type(model).__name__}")
+
+
+def _floats3(x: Any) -> Vec3:
+    if type(x) is tuple and len(x) == 3:
+        return x
+    a = np.asarray(x, dtype=float).reshape(3)
+    return (float(a[0]), float(a[1]), float(a[2]))
+
+
+MassAndBias = Callable[[float, float, float, float, float, float], tuple[float, ...]]
+_last_kernel: tuple[Any, Any] = (None, None)
+
+
+def mass_and_bias_function(params: RPRParams) -> MassAndBias:
+    """``f(q1, q2, q3, qd1, qd2, qd3) -> (d11, d12, d13, d22, d23, d33, h1, h2, h3)`` in floats.
+
+    D(q) of seed eqs. (5)-(10) and h = C(q, q̇) q̇ + g(q) of eqs. (12)-(24), for one parameter
+    set: the generated kernel when it is available, else the public functions. Used by the
+    controllers here and by the simulation's right-hand side (the hot path).
+    """
+    global _last_kernel
+    last_params, last_fn = _last_kernel
+    if params is last_params:
+        return last_fn
+    # The generated kernel of the moment: the planar-recursion one over the parameter groups
+    # if present, else the expanded one over the raw parameters.
+    kernel, args = getattr(_generated, "mass_bias", None), getattr(params, "kernel_constants", None)
+    if kernel is None or args is None:
+        kernel, args = getattr(_generated, "mass_and_bias", None), getattr(params, "kernel_args",
+                                                                            None)
+    if kernel is not None and args is not None:
+        def fn(q1: float, q2: float, q3: float, v1: float, v2: float, v3: float  # noqa: PLR0917
+               ) -> tuple[float, ...]:
+            return kernel(q1, q2, q3, v1, v2, v3, args)
+    else:  # pragma: no cover - only if the generated kernels change
+        def fn(q1: float, q2: float, q3: float, v1: float, v2: float, v3: float  # noqa: PLR0917
+               ) -> tuple[float, ...]:
+            q, qd = [q1, q2, q3], [v1, v2, v3]
+            D = inertia_matrix(q, params)
+            h = inverse_dynamics(q, qd, _ZERO3, params)
+            return (D[0, 0], D[0, 1], D[0, 2], D[1, 1], D[1, 2], D[2, 2], *h.tolist())
+    _last_kernel = (params, fn)
+    return fn
+
+
+class _Replaceable:
+    def replace(self, **changes: Any) -> Any:
+        """A copy with some fields changed, validated like a new object."""
+        return dataclasses.replace(self, **changes)  # type: ignore[type-var]
+
+
+# --------------------------------------------------------------------------------------------
+# References
+# --------------------------------------------------------------------------------------------
+
+
+class Reference(_Replaceable):
+    """A joint-space reference: ``evaluate(t) -> (q_r, qd_r, qdd_r)``, each of shape (3,)."""
+
+    def evaluate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        q, qd, qdd = self._eval(float(t))
+        return np.array(q), np.array(qd), np.array(qdd)
+
+    def _eval(self, t: float) -> tuple[Vec3, Vec3, Vec3]:
+        """Float fast path of :meth:`evaluate`; a subclass may override either."""
+        if type(self).evaluate is Reference.evaluate:
+            raise NotImplementedError("a Reference must implement evaluate(t)")
+        q, qd, qdd = self.evaluate(t)
+        return _floats3(q), _floats3(qd), _floats3(qdd)
+
+
+@dataclass(frozen=True)
+class QuinticReference(Reference):
+    """Point-to-point quintic q_r(t) = q_start + (q_goal − q_start) s(τ), s = 10τ³ − 15τ⁴ + 6τ⁵.
+
+    τ = (t − t_start)/duration; velocity and acceleration are zero at both ends. Before
+    ``t_start`` the reference holds ``q_start``, after ``t_start + duration`` it holds ``q_goal``.
+
+    Parameters
+    ----------
+    q_start, q_goal : array_like, shape (3,)
+        Joint positions (θ1 [rad], d2 [m], θ3 [rad]).
+    duration : float
+        Time of the move [s], > 0.
+    t_start : float
+        Start time of the move [s].
+
+    Examples
+    --------
+    >>> r = QuinticReference([0, 0, 0], [1, 0.2, -1], 2.0)
+    >>> q_r, qd_r, qdd_r = r.evaluate(1.0)  # half-way: half the move, top speed
+    >>> q_r.round(6).tolist(), qd_r.round(6).tolist()
+    ([0.5, 0.1, -0.5], [0.9375, 0.1875, -0.9375])
+    """
+
+    q_start: Vec3
+    q_goal: Vec3
+    duration: float
+    t_start: float = 0.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "q_start", _vector("q_start", self.q_start, scalar_ok=False))
+        object.__setattr__(self, "q_goal", _vector("q_goal", self.q_goal, scalar_ok=False))
+        for name in ("duration", "t_start"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ValueError(f"{name} must be a finite number (got {v!r})")
+            object.__setattr__(self, name, float(v))
+        if self.duration <= 0.0:
+            raise ValueError(f"duration must be > 0 (got {self.duration!r})")
+
+    def _eval(self, t: float) -> tuple[Vec3, Vec3, Vec3]:
+        """Reference position [rad, m, rad], velocity and acceleration at time ``t`` [s]."""
+        T = self.duration
+        tau = min(max((t - self.t_start) / T, 0.0), 1.0)
+        t2 = tau * tau
+        s = t2 * tau * (10.0 - 15.0 * tau + 6.0 * t2)
+        ds = 30.0 * t2 * (1.0 - 2.0 * tau + t2) / T
+        dds = 60.0 * tau * (1.0 - 3.0 * tau + 2.0 * t2) / (T * T)
+        a1, a2, a3 = self.q_start
+        b1, b2, b3 = self.q_goal
+        d1, d2, d3 = b1 - a1, b2 - a2, b3 - a3
+        return ((a1 + s * d1, a2 + s * d2, a3 + s * d3), (ds * d1, ds * d2, ds * d3),
+                (dds * d1, dds * d2, dds * d3))
+
+
+@dataclass(frozen=True)
+class SinusoidReference(Reference):
+    """Sinusoid q_r(t) = center + amplitude · sin(2π · frequency · t + phase), per joint.
+
+    Parameters
+    ----------
+    center, amplitude : array_like, shape (3,) or scalar
+        [rad, m, rad].
+    frequency : array_like, shape (3,) or scalar
+        [Hz], >= 0.
+    phase : array_like, shape (3,) or scalar
+        [rad].
+
+    Examples
+    --------
+    >>> r = SinusoidReference(center=[0, 0.2, 0], amplitude=[1, 0.1, 0], frequency=0.25)
+    >>> r.evaluate(1.0)[0].round(12).tolist()
+    [1.0, 0.3, 0.0]
+    """
+
+    center: Vec3
+    amplitude: Vec3
+    frequency: Vec3
+    phase: Vec3 = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "center", _vector("center", self.center))
+        object.__setattr__(self, "amplitude", _vector("amplitude", self.amplitude))
+        object.__setattr__(self, "frequency",
+                           _vector("frequency", self.frequency, non_negative=True))
+        object.__setattr__(self, "phase", _vector("phase", self.phase))
+
+    def _eval(self, t: float) -> tuple[Vec3, Vec3, Vec3]:
+        """Reference position [rad, m, rad], velocity and acceleration at time ``t`` [s]."""
+        q, qd, qdd = [], [], []
+        for c, A, f, ph in zip(self.center, self.amplitude, self.frequency, self.phase):
+            w = 2.0 * math.pi * f
+            s, co = math.sin(w * t + ph), math.cos(w * t + ph)
+            q.append(c + A * s)
+            qd.append(A * w * co)
+            qdd.append(-A * w * w * s)
+        return _floats3(tuple(q)), _floats3(tuple(qd)), _floats3(tuple(qdd))
+
+
+# --------------------------------------------------------------------------------------------
+# Controllers
+# --------------------------------------------------------------------------------------------
+
+
+class Controller(_Replaceable):
+    """A torque law ``tau = controller(t, q, qd, params)``, tau of shape (3,) [N·m, N, N·m].
+
+    Subclasses implement ``_law(t, q, qd, params)`` over tuples of floats (the fast path the
+    simulation calls) or override ``__call__``.
+    """
+
+    def __call__(self, t: float, q: Any, qd: Any, params: RPRParams) -> np.ndarray:
+        return np.array(self._law(float(t), _floats3(q), _floats3(qd), params))
+
+    def _law(self, t: float, q: Vec3, qd: Vec3, params: RPRParams) -> Vec3:
+        raise NotImplementedError("a Controller must implement _law or __call__")
+
+
+def _gravity(q: Vec3, p: RPRParams) -> tuple[float, ...]:
+    """g(q) of seed eq. (24): the bias h = C q̇ + g of eq. (25) at q̇ = 0."""
+    return mass_and_bias_function(p)(q[0], q[1], q[2], 0.0, 0.0, 0.0)[6:]
+
+
+@dataclass(frozen=True)
+class GravityCompensation(Controller):
+    """τ = ĝ(q): cancels gravity, seed eq. (24), so the arm floats as if in the horizontal plane.
+
+    Parameters
+    ----------
+    model : RPRParams, optional
+        The controller's model of the arm; ``None`` uses the simulated arm's own parameters.
+    """
+
+    model: RPRParams | None = None
+
+    def __post_init__(self) -> None:
+        _check_model(self.model)
+
+    def _law(self, t: float, q: Vec3, qd: Vec3, params: RPRParams) -> Vec3:
+        g1, g2, g3 = _gravity(q, self.model or params)
+        return g1, g2, g3
+
+
+@dataclass(frozen=True)
+class PDGravityCompensation(Controller):
+    """Joint-space PD with gravity compensation: τ = K_p (q_ref − q) − K_d q̇ + ĝ(q).
+
+    With an exact model and K_p, K_d > 0 the set point ``q_ref`` is globally asymptotically
+    stable (the energy-like function ½ q̇ᵀ D q̇ + ½ eᵀ K_p e decreases as −q̇ᵀ K_d q̇).
+
+    Parameters
+    ----------
+    q_ref : array_like, shape (3,)
+        Set point (θ1 [rad], d2 [m], θ3 [rad]).
+    Kp : array_like, shape (3,) or scalar
+        Stiffness [N·m/rad, N/m, N·m/rad], >= 0.
+    Kd : array_like, shape (3,) or scalar
+        Damping [N·m·s/rad, N·s/m, N·m·s/rad], >= 0.
+    model : RPRParams, optional
+        The controller's model for ĝ; ``None`` uses the simulated arm's parameters.
+    """
+
+    q_ref: Vec3
+    Kp: Vec3
+    Kd: Vec3
+    model: RPRParams | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "q_ref", _vector("q_ref", self.q_ref, scalar_ok=False))
+        object.__setattr__(self, "Kp", _vector("Kp", self.Kp, non_negative=True))
+        object.__setattr__(self, "Kd", _vector("Kd", self.Kd, non_negative=True))
+        _check_model(self.model)
+
+    def _law(self, t: float, q: Vec3, qd: Vec3, params: RPRParams) -> Vec3:
+        g1, g2, g3 = _gravity(q, self.model or params)
+        (r1, r2, r3), (p1, p2, p3), (k1, k2, k3) = self.q_ref, self.Kp, self.Kd
+        return (p1 * (r1 - q[0]) - k1 * qd[0] + g1,
+                p2 * (r2 - q[1]) - k2 * qd[1] + g2,
+                p3 * (r3 - q[2]) - k3 * qd[2] + g3)
+
+
+@dataclass(frozen=True)
+class ComputedTorque(Controller):
+    """Computed-torque (inverse-dynamics) tracking of a reference, seed eq. (25):
+
+    τ = D̂(q) v + Ĉ(q, q̇) q̇ + ĝ(q),  v = q̈_r + K_d (q̇_r − q̇) + K_p (q_r − q).
+
+    With an exact model the tracking error e = q_r − q obeys ë + K_d ė + K_p e = 0 on each joint.
+
+    Parameters
+    ----------
+    reference : Reference
+        E.g. :class:`QuinticReference` or :class:`SinusoidReference`.
+    Kp : array_like, shape (3,) or scalar
+        [1/s²], >= 0.
+    Kd : array_like, shape (3,) or scalar
+        [1/s], >= 0.
+    model : RPRParams, optional
+        The controller's model D̂, Ĉ, ĝ; ``None`` uses the simulated arm's parameters.
+    """
+
+    reference: Reference
+    Kp: Vec3
+    Kd: Vec3
+    model: RPRParams | None = None
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.reference, Reference):
+            raise ValueError(
+                f"reference must be a Reference (e.g. QuinticReference), "
+                f"got {type(self.reference).__name__}")
+        object.__setattr__(self, "Kp", _vector("Kp", self.Kp, non_negative=True))
+        object.__setattr__(self, "Kd", _vector("Kd", self.Kd, non_negative=True))
+        _check_model(self.model)
+
+    def _law(self, t: float, q: Vec3, qd: Vec3, params: RPRParams) -> Vec3:
+        q_r, qd_r, qdd_r = self.reference._eval(t)
+        v1, v2, v3 = (a + kd * (vr - v) + kp * (qr - x) for a, kd, vr, v, kp, qr, x in
+                      zip(qdd_r, self.Kd, qd_r, qd, self.Kp, q_r, q))
+        d11, d12, d13, d22, d23, d33, h1, h2, h3 = mass_and_bias_function(
+            self.model or params)(q[0], q[1], q[2], qd[0], qd[1], qd[2])
+        return (d11 * v1 + d12 * v2 + d13 * v3 + h1,
+                d12 * v1 + d22 * v2 + d23 * v3 + h2,
+                d13 * v1 + d23 * v2 + d33 * v3 + h3)
+
