@@ -43,10 +43,10 @@ def moment_scale(params: RPRParams) -> float:
 def default_camera(params: RPRParams) -> Camera:
     """Face-on view of the plane of motion, as in the book: x0 right, y0 up, z0 to the viewer."""
     reach = params.l1 + max(abs(params.q2_max), abs(params.q2_min)) + params.l3
-    # Vertical field of view 75°: a distance of 1.2·reach shows ±0.92·reach. The look-at point
+    # Vertical field of view 75°: a distance of 1.1·reach shows ±0.84·reach. The look-at point
     # sits right of the base so that the arm (q = 0 points along +x0) clears the control panel.
     cx, cy = 0.42 * reach, 0.05 * reach
-    return Camera(position=(cx, cy, 1.2 * reach), look_at=(cx, cy, 0.0), up=(0.0, 1.0, 0.0))
+    return Camera(position=(cx, cy, 1.1 * reach), look_at=(cx, cy, 0.0), up=(0.0, 1.0, 0.0))
 
 
 def _darker(rgb: tuple[int, int, int], f: float = 0.6) -> tuple[int, int, int]:
@@ -86,6 +86,8 @@ class ArmScene:
         self._presentation = False
         self._params: RPRParams | None = None
         self._build()
+        view = session.state.view
+        self.set_theme(str(view["theme"]), bool(view["presentation"]))
         session.on_render(self.update)
 
     # --- construction -------------------------------------------------------------------
@@ -200,7 +202,7 @@ class ArmScene:
             "/vectors/moments",
             points=np.zeros((3, 2, 3)),
             colors=VECTOR_COLORS["moment"],
-            thickness=0.007,
+            thickness=0.01,
         )
         self.arc_heads = s.add_arrows(
             "/vectors/moment_heads",
@@ -270,18 +272,13 @@ class ArmScene:
             self._c.set(h, "shaft_radius", shaft * k)
             self._c.set(h, "head_radius", head * k)
             self._c.set(h, "head_length", hl * k)
-        self._c.set(self.arcs, "thickness", 0.007 * k)
+        self._c.set(self.arcs, "thickness", 0.01 * k)
         text = 1.45 if presentation else 1.0
-        labels = (
-            self.force_labels
-            + self.moment_labels
-            + self.com_labels
-            + self.dh_labels
-            + self.frame0_labels
-            + [self.gravity_label, self.stroke_label, self.legend]
-        )
-        for lab in labels:
-            self._c.set(lab, "font_screen_scale", text)
+        sizes = [(lab, 1.15) for lab in self.force_labels + self.moment_labels]
+        sizes += [(lab, 0.9) for lab in self.com_labels + self.dh_labels + [self.stroke_label]]
+        sizes += [(lab, 1.05) for lab in self.frame0_labels + [self.gravity_label, self.legend]]
+        for lab, base in sizes:
+            self._c.set(lab, "font_screen_scale", base * text)
         self.session.refresh()
 
     # --- update -------------------------------------------------------------------------
@@ -361,11 +358,11 @@ class ArmScene:
         mscale = moment_scale(p)
         tz = np.asarray(snap.ne.tau_world, dtype=float)[:, 2]
         centers = [geo.base, geo.base, geo.joint3]
-        radii = [0.08, 0.125, 0.07]
+        radii = [0.1, 0.16, 0.08]
         base_angle = math.atan2(geo.u1[1], geo.u1[0])
-        starts_ang = [
+        starts_ang = [  # τ1 above link 1, τ2 below it, τ3 beside link 3
             base_angle + math.pi / 2,
-            base_angle + math.pi / 2,
+            base_angle - math.pi / 2,
             math.atan2(geo.u13[1], geo.u13[0]) + math.pi / 2,
         ]
         segs, heads = [], []

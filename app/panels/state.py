@@ -116,8 +116,13 @@ def build(session: Session) -> None:
                     return
                 try:
                     vals = parse_triple(h.value)
-                    session.set_state(_from_widget=True, **{group: vals})
-                    typed_last[group] = vals
+                    prev = typed_last[group]
+                    typed_last[group] = vals  # do not rewrite the text being typed
+                    try:
+                        session.set_state(**{group: vals})  # the sliders follow
+                    except ValueError:
+                        typed_last[group] = prev
+                        raise
                     msg.content = ""
                 except ValueError as e:
                     name = {"q": "q", "qd": "q̇", "qdd": "q̈"}[group]

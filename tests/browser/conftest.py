@@ -4,10 +4,15 @@ Fixtures
 --------
 lab_server (module)
     A running ``app.server.LabServer`` on a free port (one per test module).
+browser_pool (session)
+    Headless Chromium processes (Debian's /usr/bin/chromium, no network), one per tab that a
+    test keeps open at the same time.
 browser_context (session)
-    A persistent headless Chromium context (Debian's /usr/bin/chromium, no network).
+    The first of them (a persistent context).
 lab_page (function)
     A ``LabPage``: a new tab on ``lab_server`` with its ``Session``, page errors collected.
+module_lab_page (module), shared_lab_page (function)
+    One tab shared by a module's tests; ``shared_lab_page`` resets it to defaults first.
 new_lab_page (function)
     Factory: ``new_lab_page(query="")`` opens more tabs (e.g. for two-tab tests).
 artifacts_dir (session)
@@ -71,8 +76,56 @@ def artifacts_dir() -> Path:
     return d
 
 
+class BrowserPool:
+    """Headless Chromium processes, started on demand.
+
+    Two tabs open at once in ONE Chromium process are slow here: the second tab waits ~20 s for
+    its WebGL context (SwiftShader). Each tab a test keeps open at the same time therefore gets
+    its own browser process: ``get(0)`` for the first tab, ``get(1)`` for the second, ...
+    """
+
+    def __init__(self, pw: Any) -> None:
+        self._pw = pw
+        self._contexts: list[Any] = []
+        self._profiles: list[str] = []
+        self._busy: list[int] = []  # lab tabs open in each process
+
+    def get(self, i: int) -> Any:
+        while len(self._contexts) <= i:
+            profile = tempfile.mkdtemp(prefix="rpr-lab-chromium-")
+            self._profiles.append(profile)
+            self._contexts.append(self._pw.chromium.launch_persistent_context(
+                profile, executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS,
+                viewport=VIEWPORT, accept_downloads=True))
+            self._busy.append(0)
+        return self._contexts[i]
+
+    def acquire(self) -> tuple[int, Any]:
+        """A browser process with no lab tab open in it (launched if needed)."""
+        for i, n in enumerate(self._busy):
+            if n == 0:
+                break
+        else:
+            i = len(self._contexts)
+        ctx = self.get(i)
+        self._busy[i] += 1
+        return i, ctx
+
+    def release(self, i: int) -> None:
+        self._busy[i] = max(0, self._busy[i] - 1)
+
+    def close(self) -> None:
+        for ctx in self._contexts:
+            try:
+                ctx.close()
+            except Exception:
+                pass
+        for profile in self._profiles:
+            shutil.rmtree(profile, ignore_errors=True)
+
+
 @pytest.fixture(scope="session")
-def browser_context() -> Iterator[Any]:
+def browser_pool() -> Iterator[BrowserPool]:
     reason = browser_unavailable_reason()
     if reason is not None:
         if IN_CI:
@@ -80,16 +133,18 @@ def browser_context() -> Iterator[Any]:
         pytest.skip(reason)
     from playwright.sync_api import sync_playwright
 
-    profile = tempfile.mkdtemp(prefix="rpr-lab-chromium-")
     with sync_playwright() as pw:
-        ctx = pw.chromium.launch_persistent_context(
-            profile, executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS,
-            viewport=VIEWPORT, accept_downloads=True)
+        pool = BrowserPool(pw)
         try:
-            yield ctx
+            yield pool
         finally:
-            ctx.close()
-    shutil.rmtree(profile, ignore_errors=True)
+            pool.close()
+
+
+@pytest.fixture(scope="session")
+def browser_context(browser_pool: BrowserPool) -> Any:
+    """The first Chromium process's persistent context (one open tab at a time is fast)."""
+    return browser_pool.get(0)
 
 
 @pytest.fixture(scope="module")
@@ -148,16 +203,22 @@ class LabPage:
             if delay_ms:
                 self.page.wait_for_timeout(delay_ms)
 
-    def open_folder(self, title: str) -> None:
-        """Expand the panel folder whose header text starts with ``title`` (if collapsed)."""
-        marker = self.page.locator(f'[data-panel-key="{title}"]')
-        if marker.count() and marker.first.is_visible():
-            return
+    def open_folder(self, title: str, probe: str | None = None) -> None:
+        """Expand the panel folder whose header reads ``title``.
+
+        ``probe`` is a selector of something inside the folder: if it is visible already the
+        folder is open and is left alone (a click would collapse it).
+        """
         self.page.bring_to_front()
-        header = self.page.get_by_text(title, exact=False).first
+        if probe is not None and self.page.locator(probe).first.is_visible():
+            return
+        header = self.page.get_by_text(title, exact=True).first
         header.scroll_into_view_if_needed()
         header.click()
-        self.page.wait_for_timeout(150)
+        if probe is not None:
+            self.page.locator(probe).first.wait_for(state="visible", timeout=15_000)
+        else:
+            self.page.wait_for_timeout(200)
 
     def button(self, name: str) -> Any:
         return self.page.get_by_role("button", name=name, exact=True).first
@@ -210,7 +271,7 @@ def _open(browser_context: Any, lab_server: Any, query: str = "") -> LabPage:
     page.on("pageerror", lambda exc: errors.append(str(exc)))
     q = "fixedDpr=0.5" + (f"&{query.lstrip('?&')}" if query else "")
     page.goto(f"{lab_server.url}?{q}")
-    deadline = time.monotonic() + 30
+    deadline = time.monotonic() + 60
     session = None
     while time.monotonic() < deadline and session is None:
         new = [s for s in lab_server.sessions if s.client_id not in before and s.ready]
@@ -218,25 +279,67 @@ def _open(browser_context: Any, lab_server: Any, query: str = "") -> LabPage:
         if session is None:
             page.wait_for_timeout(50)
     assert session is not None, "no session appeared for the new tab"
-    page.locator('[data-k="tau1"]').first.wait_for(state="attached", timeout=30_000)
+    page.locator('[data-k="tau1"]').first.wait_for(state="attached", timeout=90_000)
     session.wait_idle()
     return LabPage(page, session, errors)
 
 
 @pytest.fixture
-def new_lab_page(browser_context: Any, lab_server: Any) -> Iterator[Callable[..., LabPage]]:
-    pages: list[LabPage] = []
+def new_lab_page(browser_pool: BrowserPool, lab_server: Any) -> Iterator[Callable[..., LabPage]]:
+    """Factory: each call opens one more tab (in a Chromium process of its own, see BrowserPool)."""
+    opened: list[tuple[int, LabPage]] = []
 
     def factory(query: str = "") -> LabPage:
-        lp = _open(browser_context, lab_server, query)
-        pages.append(lp)
+        i, ctx = browser_pool.acquire()
+        try:
+            lp = _open(ctx, lab_server, query)
+        except BaseException:
+            browser_pool.release(i)
+            raise
+        opened.append((i, lp))
         return lp
 
     yield factory
-    for lp in pages:
+    for i, lp in opened:
         lp.page.close()
+        browser_pool.release(i)
 
 
 @pytest.fixture
 def lab_page(new_lab_page: Callable[..., LabPage]) -> LabPage:
+    """A fresh tab for one test."""
     return new_lab_page()
+
+
+@pytest.fixture(scope="module")
+def module_lab_page(browser_pool: BrowserPool, lab_server: Any) -> Iterator[LabPage]:
+    """One tab shared by the tests of a module (opening a tab costs seconds of WebGL set-up).
+
+    Use ``reset_lab_page`` at the start of each test to put its session back to defaults.
+    """
+    i, ctx = browser_pool.acquire()
+    try:
+        lp = _open(ctx, lab_server)
+        yield lp
+        lp.page.close()
+    finally:
+        browser_pool.release(i)
+
+
+def reset_lab_page(lp: LabPage) -> LabPage:
+    """Put a shared tab back to the default state (no simulation, default view and camera)."""
+    from app.state import LabState
+
+    s = lp.session
+    s.reset_simulation()
+    s.apply(LabState())
+    s.show_panels(None)
+    s.wait_idle()
+    lp.errors.clear()
+    return lp
+
+
+@pytest.fixture
+def shared_lab_page(module_lab_page: LabPage) -> LabPage:
+    """The module's shared tab, reset to the default state for this test."""
+    return reset_lab_page(module_lab_page)

@@ -21,7 +21,8 @@ def _close_enough(shown: float, expected: float, scale: float) -> bool:
     return abs(shown - expected) <= 6e-4 * abs(expected) + 1e-9 * scale
 
 
-def test_page_loads_without_errors(lab_page):
+def test_page_loads_without_errors(shared_lab_page):
+    lab_page = shared_lab_page
     lab_page.page.wait_for_timeout(500)
     assert lab_page.errors == []
     assert lab_page.session.errors == []
@@ -37,8 +38,8 @@ def test_page_loads_without_errors(lab_page):
     assert _close_enough(lab_page.read("d11"), D0[0, 0], 1.0)
 
 
-def test_sliders_change_shown_numbers_to_rpr_core_values(lab_page):
-    lp = lab_page
+def test_sliders_change_shown_numbers_to_rpr_core_values(shared_lab_page):
+    lp = shared_lab_page
     # Key presses move each slider by its step: 0.01 rad, 0.005 m, 0.05 rad/s, 0.1 rad/s², ...
     moves = [("q₁ [rad]", "ArrowRight", 6), ("q₂ [m]", "ArrowRight", 4),
              ("q₃ [rad]", "ArrowLeft", 5), ("q̇₁ [rad/s]", "ArrowRight", 4),
@@ -74,8 +75,8 @@ def test_sliders_change_shown_numbers_to_rpr_core_values(lab_page):
     assert lp.errors == []
 
 
-def test_burst_of_slider_moves_ends_on_final_state(lab_page):
-    lp = lab_page
+def test_burst_of_slider_moves_ends_on_final_state(shared_lab_page):
+    lp = shared_lab_page
     lp.press_slider("q₃ [rad]", "ArrowRight", 25)  # as fast as Playwright types
     q = np.array([0.0, 0.0, 0.25])
     expected = rpr_core.inertia_matrix(q, P)
@@ -90,10 +91,10 @@ def test_burst_of_slider_moves_ends_on_final_state(lab_page):
     assert float(lp.slider_thumb("q₃ [rad]").get_attribute("aria-valuenow")) == pytest.approx(0.25)
 
 
-def test_3d_view_changes_when_the_arm_moves(lab_page, artifacts_dir):
+def test_3d_view_changes_when_the_arm_moves(shared_lab_page, artifacts_dir):
     from PIL import Image
 
-    lp = lab_page
+    lp = shared_lab_page
     lp.page.wait_for_timeout(800)
     before = np.asarray(Image.open(io.BytesIO(lp.canvas_png())).convert("RGB"), dtype=int)
     lp.press_slider("q₁ [rad]", "ArrowRight", 12)  # 0.12 rad: the arm and its arrows move
@@ -106,8 +107,8 @@ def test_3d_view_changes_when_the_arm_moves(lab_page, artifacts_dir):
     assert changed.mean() > 0.002, f"only {changed.mean():.4%} of the pixels changed"
 
 
-def test_two_tabs_are_independent(new_lab_page):
-    a = new_lab_page()
+def test_two_tabs_are_independent(shared_lab_page, new_lab_page):
+    a = shared_lab_page
     b = new_lab_page()
     assert a.session is not b.session
     a.press_slider("q₃ [rad]", "ArrowRight", 8)
@@ -121,8 +122,8 @@ def test_two_tabs_are_independent(new_lab_page):
     assert a.errors == [] and b.errors == []
 
 
-def test_screenshot_for_inspection(lab_page, artifacts_dir):
-    lp = lab_page
+def test_screenshot_for_inspection(shared_lab_page, artifacts_dir):
+    lp = shared_lab_page
     lp.session.set_state(q=(0.6, 0.2, -0.9), qd=(0.5, 0.2, -0.4), qdd=(1.0, 0.0, 0.5))
     lp.session.wait_idle()
     lp.page.wait_for_timeout(1200)
