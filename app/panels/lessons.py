@@ -424,8 +424,10 @@ class LessonsPanel:
         elif feedback:
             status = f'<div class="rpr" data-lesson-status="wrong">{feedback}</div>'
         else:
-            status = ('<div class="rpr" data-lesson-status="open"><span class="note">Answer '
-                      'above.</span></div>')
+            how = ("Type your answer above and press Enter." if task.kind == "number"
+                   else "Pick an option above.")
+            status = (f'<div class="rpr" data-lesson-status="open"><span class="note">{how}'
+                      '</span></div>')
         with self.lock:
             if status == self._status:
                 return
