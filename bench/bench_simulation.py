@@ -21,16 +21,18 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from rpr_core import (  # noqa: E402
+    ComputedTorque,
     LiveSimulator,
     PDGravityCompensation,
     RPRParams,
+    SinusoidReference,
     simulate,
 )
 
 DURATION = 10.0
 TOL = 1e-10
 RATE = 100.0
-REPEATS = 5
+REPEATS = 7
 Q0 = np.array([0.3, 0.15, -0.2])
 QD0 = np.array([1.0, 0.3, -2.0])
 
@@ -82,29 +84,31 @@ def pin_simulate(p: RPRParams, t_eval: np.ndarray | None):  # type: ignore[no-un
     return sol
 
 
-def best_of(fn, repeats: int = REPEATS) -> float:  # type: ignore[no-untyped-def]
-    times = []
+def best_of_interleaved(fa, fb, repeats: int = REPEATS) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+    """Minimum wall times of fa and fb, run alternately so that load on the machine hits both."""
+    ta, tb = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+        for fn, times in ((fa, ta), (fb, tb)):
+            t0 = time.perf_counter()
+            fn()
+            times.append(time.perf_counter() - t0)
+    return min(ta), min(tb)
 
 
-def bench_batch() -> None:
-    p = RPRParams(q2_min=-1e4, q2_max=1e4)  # wide stroke: free motion, no end stops
+def bench_batch(p: RPRParams, label: str) -> None:
     t_eval = np.arange(int(DURATION * RATE) + 1) / RATE
     ours = simulate(Q0, QD0, DURATION, p, rtol=TOL, atol=TOL, sample_rate=RATE)
     ref = pin_simulate(p, t_eval)
     diff = np.abs(ours.q - ref.y[:3].T).max()
-    print(f"free motion {DURATION:g} s, DOP853, rtol = atol = {TOL:g}; "
+    print(f"{label}: free motion {DURATION:g} s, DOP853, rtol = atol = {TOL:g}; "
           f"steps ours {ours.info['nsteps']}, nfev ours {ours.info['nfev']}, "
           f"nfev pinocchio {ref.nfev}; max |q_ours - q_pin| = {diff:.2e}")
-    for label, kw, te in (("with 100 Hz samples", {"sample_rate": RATE}, t_eval),
-                          ("bare integration   ", {"t_eval": [0.0, DURATION]}, None)):
-        t_ours = best_of(lambda kw=kw: simulate(Q0, QD0, DURATION, p, rtol=TOL, atol=TOL, **kw))
-        t_pin = best_of(lambda te=te: pin_simulate(p, te))
-        print(f"  {label}: simulate {t_ours * 1e3:7.1f} ms, pinocchio-aba {t_pin * 1e3:7.1f} ms, "
+    for what, kw, te in (("with 100 Hz samples", {"sample_rate": RATE}, t_eval),
+                         ("bare integration   ", {"t_eval": [0.0, DURATION]}, None)):
+        t_ours, t_pin = best_of_interleaved(
+            lambda kw=kw: simulate(Q0, QD0, DURATION, p, rtol=TOL, atol=TOL, **kw),
+            lambda te=te: pin_simulate(p, te))
+        print(f"  {what}: simulate {t_ours * 1e3:7.1f} ms, pinocchio-aba {t_pin * 1e3:7.1f} ms, "
               f"ratio {t_ours / t_pin:.2f} (goal <= 1.0), real-time factor "
               f"{DURATION / t_ours:.0f}x")
 
@@ -116,6 +120,9 @@ def bench_live() -> None:
         "PD + gravity compensation": (RPRParams(), PDGravityCompensation(
             q_ref=[1.0, 0.3, -0.5], Kp=[60.0, 200.0, 20.0], Kd=[12.0, 40.0, 4.0])),
         "free motion with end stops": (RPRParams(), None),
+        "computed torque, sinusoid": (RPRParams(), ComputedTorque(
+            SinusoidReference([0.5, 0.2, 0.0], [0.8, 0.15, 1.5], [0.5, 1.0, 0.7]),
+            Kp=100.0, Kd=20.0)),
     }
     print(f"LiveSimulator.advance(1/60), {frames} frames, default tolerances:")
     for label, (p, torque) in cases.items():
@@ -127,11 +134,14 @@ def bench_live() -> None:
             events += len(sim.advance(1 / 60))
             cpu.append(time.thread_time() - c0)
         cpu_ms = np.array(cpu) * 1e3
-        print(f"  {label:28s}: CPU per frame mean {cpu_ms.mean():.3f} ms, median "
+        print(f"  {label:27s}: CPU per frame mean {cpu_ms.mean():.3f} ms, median "
               f"{statistics.median(cpu_ms):.3f} ms, 99th pct {np.percentile(cpu_ms, 99):.3f} ms, "
               f"max {cpu_ms.max():.3f} ms (goal <= 1 ms); {events} stroke events")
 
 
 if __name__ == "__main__":
-    bench_batch()
+    # Wide stroke: free motion, no end stops. Under gravity the slider falls; in the horizontal
+    # plane it is flung outward while link 3 spins.
+    bench_batch(RPRParams(q2_min=-1e4, q2_max=1e4), "vertical plane (g = 9.81)")
+    bench_batch(RPRParams(g=0.0, q2_min=-1e4, q2_max=1e4), "horizontal plane (g = 0)")
     bench_live()

@@ -80,34 +80,42 @@ MassAndBias = Callable[[float, float, float, float, float, float], tuple[float, 
 _last_kernel: tuple[Any, Any] = (None, None)
 
 
-def mass_and_bias_function(params: RPRParams) -> MassAndBias:
-    """``f(q1, q2, q3, qd1, qd2, qd3) -> (d11, d12, d13, d22, d23, d33, h1, h2, h3)`` in floats.
+def mass_and_bias_kernel(params: RPRParams) -> tuple[Callable[..., tuple[float, ...]], Any]:
+    """``(kernel, args)`` with ``kernel(q1, q2, q3, qd1, qd2, qd3, args)`` returning
+    ``(d11, d12, d13, d22, d23, d33, h1, h2, h3)`` in floats.
 
-    D(q) of seed eqs. (5)-(10) and h = C(q, q̇) q̇ + g(q) of eqs. (12)-(24), for one parameter
-    set: the generated kernel when it is available, else the public functions. Used by the
-    controllers here and by the simulation's right-hand side (the hot path).
+    D(q) of seed eqs. (5)-(10) and h = C(q, q̇) q̇ + g(q) of eqs. (12)-(24): the generated kernel
+    of the moment (the planar-recursion one over the parameter groups if present, else the
+    expanded one over the raw parameters), else the public functions.
     """
+    kernel, args = getattr(_generated, "mass_bias", None), getattr(params, "kernel_constants", None)
+    if kernel is None or args is None:
+        kernel = getattr(_generated, "mass_and_bias", None)
+        args = getattr(params, "kernel_args", None)
+    if kernel is not None and args is not None:
+        return kernel, args
+
+    def public(q1: float, q2: float, q3: float, v1: float, v2: float, v3: float,  # noqa: PLR0917
+               p: RPRParams) -> tuple[float, ...]:  # pragma: no cover - kernels changed
+        q, qd = [q1, q2, q3], [v1, v2, v3]
+        D = inertia_matrix(q, p)
+        h = inverse_dynamics(q, qd, _ZERO3, p)
+        return (D[0, 0], D[0, 1], D[0, 2], D[1, 1], D[1, 2], D[2, 2], *h.tolist())
+    return public, params
+
+
+def mass_and_bias_function(params: RPRParams) -> MassAndBias:
+    """``f(q1, q2, q3, qd1, qd2, qd3) -> (d11, d12, d13, d22, d23, d33, h1, h2, h3)``, see
+    :func:`mass_and_bias_kernel`; the last one built is cached."""
     global _last_kernel
     last_params, last_fn = _last_kernel
     if params is last_params:
         return last_fn
-    # The generated kernel of the moment: the planar-recursion one over the parameter groups
-    # if present, else the expanded one over the raw parameters.
-    kernel, args = getattr(_generated, "mass_bias", None), getattr(params, "kernel_constants", None)
-    if kernel is None or args is None:
-        kernel, args = getattr(_generated, "mass_and_bias", None), getattr(params, "kernel_args",
-                                                                            None)
-    if kernel is not None and args is not None:
-        def fn(q1: float, q2: float, q3: float, v1: float, v2: float, v3: float  # noqa: PLR0917
-               ) -> tuple[float, ...]:
-            return kernel(q1, q2, q3, v1, v2, v3, args)
-    else:  # pragma: no cover - only if the generated kernels change
-        def fn(q1: float, q2: float, q3: float, v1: float, v2: float, v3: float  # noqa: PLR0917
-               ) -> tuple[float, ...]:
-            q, qd = [q1, q2, q3], [v1, v2, v3]
-            D = inertia_matrix(q, params)
-            h = inverse_dynamics(q, qd, _ZERO3, params)
-            return (D[0, 0], D[0, 1], D[0, 2], D[1, 1], D[1, 2], D[2, 2], *h.tolist())
+    kernel, args = mass_and_bias_kernel(params)
+
+    def fn(q1: float, q2: float, q3: float, v1: float, v2: float, v3: float  # noqa: PLR0917
+           ) -> tuple[float, ...]:
+        return kernel(q1, q2, q3, v1, v2, v3, args)
     _last_kernel = (params, fn)
     return fn
 

@@ -31,7 +31,7 @@ from typing import Any, Callable, Optional, Union
 
 import numpy as np
 
-from rpr_core.controllers import Controller, mass_and_bias_function
+from rpr_core.controllers import Controller, mass_and_bias_function, mass_and_bias_kernel
 from rpr_core.dynamics import energy, forward_dynamics
 from rpr_core.params import RPRParams
 
@@ -234,24 +234,6 @@ def _describe(torque: Any) -> str:
 # --------------------------------------------------------------------------------------------
 
 
-def _solve3(d11: float, d12: float, d13: float, d22: float, d23: float, d33: float,  # noqa: PLR0917
-            b1: float, b2: float, b3: float) -> Vec3:
-    """Solve D x = b for the symmetric positive definite D of eqs. (5)-(10), by Cholesky."""
-    l11 = math.sqrt(d11)
-    l21 = d12 / l11
-    l31 = d13 / l11
-    l22 = math.sqrt(d22 - l21 * l21)
-    l32 = (d23 - l31 * l21) / l22
-    l33 = math.sqrt(d33 - l31 * l31 - l32 * l32)
-    y1 = b1 / l11
-    y2 = (b2 - l21 * y1) / l22
-    y3 = (b3 - l31 * y1 - l32 * y2) / l33
-    x3 = y3 / l33
-    x2 = (y2 - l32 * x3) / l22
-    x1 = (y1 - l21 * x2 - l31 * x3) / l11
-    return x1, x2, x3
-
-
 def _solve2(a: float, b: float, c: float, r1: float, r2: float) -> tuple[float, float]:
     """Solve [[a, b], [b, c]] x = r (symmetric positive definite)."""
     det = a * c - b * b
@@ -268,6 +250,7 @@ class _Model:
         self.q2_max = params.q2_max
         self.torque = torque
         self.tau_fn = self._torque_function(torque)
+        self.rhs_free = self._build_rhs_free()
 
     # -- torque source ------------------------------------------------------------------------
     def _torque_function(self, torque: TorqueSource) -> Optional[Callable[..., Vec3]]:
@@ -328,40 +311,43 @@ class _Model:
     # -- free motion: y = (q1, q2, q3, qd1, qd2, qd3, W) -------------------------------------
     def free_accel(self, t: float, q1: float, q2: float, q3: float,  # noqa: PLR0917
                    v1: float, v2: float, v3: float) -> tuple[Vec3, Vec3]:
-        """q̈ from seed eq. (25), D q̈ = τ − C q̇ − g, and the τ used."""
-        f = self.tau_fn
-        if f is None:
-            t1 = t2 = t3 = 0.0
-        else:
-            t1, t2, t3 = f(t, (q1, q2, q3), (v1, v2, v3))
-        d11, d12, d13, d22, d23, d33, h1, h2, h3 = self.mab(q1, q2, q3, v1, v2, v3)
-        a = _solve3(d11, d12, d13, d22, d23, d33, t1 - h1, t2 - h2, t3 - h3)
-        s = a[0] + a[1] + a[2]
-        if s - s != 0.0:
-            raise SimulationError(
-                f"non-finite joint acceleration {list(a)!r} at t = {t:.9g} s "
-                f"(q = {[q1, q2, q3]!r}): the state diverged or D(q) is singular")
-        return a, (t1, t2, t3)
+        """q̈ from seed eq. (25), D q̈ = τ − C q̇ − g, and the τ used (a readout)."""
+        tau = self.tau(t, (q1, q2, q3), (v1, v2, v3))
+        _, _, _, a1, a2, a3, _ = self.rhs_free(t, np.array((q1, q2, q3, v1, v2, v3, 0.0))).tolist()
+        return (a1, a2, a3), tau
 
-    def rhs_free(self, t: float, y: np.ndarray) -> np.ndarray:
-        """d/dt (q, q̇, W) = (q̇, q̈, q̇ᵀτ), q̈ from eq. (25). The solver's hot path."""
-        q1, q2, q3, v1, v2, v3, _ = y.tolist()
+    def _build_rhs_free(self) -> Callable[[float, np.ndarray], np.ndarray]:
+        """d/dt (q, q̇, W) = (q̇, q̈, q̇ᵀτ), q̈ solving eq. (25) D q̈ = τ − C q̇ − g by an LDLᵀ
+        factorisation of D. The solver's hot path: one closure over plain floats."""
+        kernel, args = mass_and_bias_kernel(self.params)
         f = self.tau_fn
-        if f is None:
-            d11, d12, d13, d22, d23, d33, h1, h2, h3 = self.mab(q1, q2, q3, v1, v2, v3)
-            a1, a2, a3 = _solve3(d11, d12, d13, d22, d23, d33, -h1, -h2, -h3)
-            p = 0.0
-        else:
-            t1, t2, t3 = f(t, (q1, q2, q3), (v1, v2, v3))
-            d11, d12, d13, d22, d23, d33, h1, h2, h3 = self.mab(q1, q2, q3, v1, v2, v3)
-            a1, a2, a3 = _solve3(d11, d12, d13, d22, d23, d33, t1 - h1, t2 - h2, t3 - h3)
-            p = v1 * t1 + v2 * t2 + v3 * t3
-        s = a1 + a2 + a3
-        if s - s != 0.0:
-            raise SimulationError(
-                f"non-finite joint acceleration {[a1, a2, a3]!r} at t = {t:.9g} s "
-                f"(q = {[q1, q2, q3]!r}): the state diverged or D(q) is singular")
-        return np.array((v1, v2, v3, a1, a2, a3, p))
+        array = np.array
+
+        def rhs(t: float, y: np.ndarray) -> np.ndarray:
+            q1, q2, q3, v1, v2, v3, _ = y.tolist()
+            if f is None:
+                t1 = t2 = t3 = 0.0
+            else:
+                t1, t2, t3 = f(t, (q1, q2, q3), (v1, v2, v3))
+            d11, d12, d13, d22, d23, d33, h1, h2, h3 = kernel(q1, q2, q3, v1, v2, v3, args)
+            l21 = d12 / d11
+            l31 = d13 / d11
+            p2 = d22 - l21 * d12
+            l32 = (d23 - l31 * d12) / p2
+            p3 = d33 - l31 * d13 - l32 * l32 * p2
+            z1 = t1 - h1
+            z2 = t2 - h2 - l21 * z1
+            a3 = (t3 - h3 - l31 * z1 - l32 * z2) / p3
+            a2 = z2 / p2 - l32 * a3
+            a1 = z1 / d11 - l21 * a2 - l31 * a3
+            s = a1 + a2 + a3
+            if s - s != 0.0:
+                raise SimulationError(
+                    f"non-finite joint acceleration {[a1, a2, a3]!r} at t = {t:.9g} s "
+                    f"(q = {[q1, q2, q3]!r}): the state diverged or D(q) is singular")
+            return array((v1, v2, v3, a1, a2, a3, v1 * t1 + v2 * t2 + v3 * t3))
+
+        return rhs
 
     # -- joint 2 on a stop: y = (q1, q3, qd1, qd3, W), q2 = L, q̇2 = 0 -------------------------
     def locked_accel(  # noqa: PLR0917
@@ -1037,6 +1023,22 @@ class LiveSimulator:
         self._E_ref += self._energy() + (self._lost - lost_old) - E_old
 
     # -- state ----------------------------------------------------------------------------
+    def snapshot(self) -> dict[str, Any]:
+        """Everything about the current state, read consistently under the lock.
+
+        Keys: ``t``, ``q``, ``qd``, ``qdd``, ``tau`` (lists of 3 floats but ``t``), ``kinetic``,
+        ``potential``, ``work``, ``dissipated``, ``energy_residual``, ``on_stop``, ``paused``,
+        ``error``.
+        """
+        with self._lock:
+            T, V = energy(self._full[:3], self._full[3:6], self._params)
+            return {"t": self._t, "q": list(self._full[:3]), "qd": list(self._full[3:6]),
+                    "qdd": list(self._cache[0]), "tau": list(self._cache[1]),
+                    "kinetic": float(T), "potential": float(V), "work": float(self._full[6]),
+                    "dissipated": float(self._lost),
+                    "energy_residual": float(T + V) - self._E_ref - self._full[6] + self._lost,
+                    "on_stop": self._mode, "paused": self._paused, "error": self._error}
+
     @property
     def t(self) -> float:
         """Simulation time [s]."""

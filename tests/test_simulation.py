@@ -586,6 +586,19 @@ def test_set_torque_and_set_state() -> None:
         sim.set_state(q=[0.0, np.nan, 0.0])
 
 
+def test_snapshot_is_consistent_with_the_properties() -> None:
+    sim = LiveSimulator([1.2, 0.2, 0.5], [-3.0, 2.0, 4.0], RPRParams())
+    for _ in range(40):
+        sim.advance(1 / 60)
+    snap = sim.snapshot()
+    assert snap["t"] == sim.t and snap["q"] == sim.q.tolist() and snap["qd"] == sim.qd.tolist()
+    assert snap["qdd"] == sim.qdd.tolist() and snap["tau"] == sim.tau.tolist()
+    assert snap["kinetic"] == sim.kinetic and snap["potential"] == sim.potential
+    assert snap["work"] == sim.work and snap["dissipated"] == sim.dissipated
+    assert snap["energy_residual"] == pytest.approx(sim.energy_residual, abs=1e-15)
+    assert snap["on_stop"] == sim.on_stop and snap["paused"] is False and snap["error"] is None
+
+
 def test_live_simulator_frame_cost() -> None:
     """A live frame must be cheap: the CPU time of 60 frames of free motion, generously bounded."""
     import time
