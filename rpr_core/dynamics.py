@@ -1,8 +1,12 @@
 """Euler-Lagrange dynamics of the RPR arm, numerically: seed eqs. (3)-(25).
 
 Every function takes a single state (shape (3,)) or any batch of states (shape (..., 3)) and a
-``RPRParams``. A single state of plain floats takes a fast path through the generated kernels
-over Python floats; batches run the same kernels over numpy arrays.
+``RPRParams``; all the arithmetic is in the generated kernels of ``rpr_core._generated``.
+
+``inverse_dynamics`` and ``forward_dynamics`` are the hot paths. For one state given as float
+arrays they run a generated straight-line function over Python floats (``*_state``), with the
+cheapest input checks there are; anything else (lists, batches, bad input) takes the general
+path, which validates, explains errors and evaluates the batch kernels chunk by chunk.
 """
 
 from __future__ import annotations
@@ -45,10 +49,9 @@ def _fast(*xs: Any) -> list[float] | None:
 
 
 def _batch(**states: Any) -> tuple[tuple[int, ...], list[np.ndarray]]:
-    """Validated, broadcast states, split into their columns q1, q2, q3, qd1, ... (contiguous,
-    which the kernels' array arithmetic runs faster on)."""
+    """Validated, broadcast states, split into their columns q1, q2, q3, qd1, ..."""
     shape, arrays = as_batch(**states)
-    return shape, [c for a in arrays for c in np.ascontiguousarray(np.moveaxis(a, -1, 0))]
+    return shape, [a[..., i] for a in arrays for i in range(3)]
 
 
 # States per kernel call on the batched path: the temporaries stay in cache and are recycled by
