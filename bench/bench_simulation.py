@@ -37,7 +37,7 @@ Q0 = np.array([0.3, 0.15, -0.2])
 QD0 = np.array([1.0, 0.3, -2.0])
 
 
-def pin_model(p: RPRParams):  # type: ignore[no-untyped-def]
+def pin_model(p: RPRParams):
     """The seed arm as a Pinocchio model (revolute z, prismatic along link 1, revolute z)."""
     import pinocchio as pin
     m = pin.Model()
@@ -55,7 +55,7 @@ def pin_model(p: RPRParams):  # type: ignore[no-untyped-def]
     return m
 
 
-def pin_simulate(p: RPRParams, t_eval: np.ndarray | None):  # type: ignore[no-untyped-def]
+def pin_simulate(p: RPRParams, t_eval: np.ndarray | None):
     """Same job as ``simulate`` with Pinocchio's ABA as the right-hand side."""
     import pinocchio as pin
     from scipy.integrate import solve_ivp
@@ -84,9 +84,10 @@ def pin_simulate(p: RPRParams, t_eval: np.ndarray | None):  # type: ignore[no-un
     return sol
 
 
-def best_of_interleaved(fa, fb, repeats: int = REPEATS) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+def best_of_interleaved(fa, fb, repeats: int = REPEATS) -> tuple[float, float]:
     """Minimum wall times of fa and fb, run alternately so that load on the machine hits both."""
-    ta, tb = [], []
+    ta: list[float] = []
+    tb: list[float] = []
     for _ in range(repeats):
         for fn, times in ((fa, ta), (fb, tb)):
             t0 = time.perf_counter()

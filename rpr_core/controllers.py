@@ -44,6 +44,9 @@ __all__ = [
 ]
 
 Vec3 = tuple[float, float, float]
+# What the constructors accept for a vector or gains: a number or 3 numbers (any sequence or
+# array). After validation the field holds a ``Vec3`` (a tuple of 3 floats).
+Vec3Like = Any
 _ZERO3 = [0.0, 0.0, 0.0]
 
 
@@ -170,8 +173,8 @@ class QuinticReference(Reference):
     ([0.5, 0.1, -0.5], [0.9375, 0.1875, -0.9375])
     """
 
-    q_start: Vec3
-    q_goal: Vec3
+    q_start: Vec3Like
+    q_goal: Vec3Like
     duration: float
     t_start: float = 0.0
 
@@ -221,10 +224,10 @@ class SinusoidReference(Reference):
     [1.0, 0.3, 0.0]
     """
 
-    center: Vec3
-    amplitude: Vec3
-    frequency: Vec3
-    phase: Vec3 = (0.0, 0.0, 0.0)
+    center: Vec3Like
+    amplitude: Vec3Like
+    frequency: Vec3Like
+    phase: Vec3Like = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _vector("center", self.center))
@@ -308,9 +311,9 @@ class PDGravityCompensation(Controller):
         The controller's model for ĝ; ``None`` uses the simulated arm's parameters.
     """
 
-    q_ref: Vec3
-    Kp: Vec3
-    Kd: Vec3
+    q_ref: Vec3Like
+    Kp: Vec3Like
+    Kd: Vec3Like
     model: RPRParams | None = None
 
     def __post_init__(self) -> None:
@@ -348,8 +351,8 @@ class ComputedTorque(Controller):
     """
 
     reference: Reference
-    Kp: Vec3
-    Kd: Vec3
+    Kp: Vec3Like
+    Kd: Vec3Like
     model: RPRParams | None = None
 
     def __post_init__(self) -> None:

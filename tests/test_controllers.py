@@ -37,11 +37,11 @@ def test_mass_and_bias_function_matches_public_dynamics() -> None:
     p = RPRParams(m3=1.7, lc3=0.3)
     f = mass_and_bias_function(p)
     for q, qd in STATES:
-        d11, d12, d13, d22, d23, d33, *h = f(*q.tolist(), *qd.tolist())
+        d11, d12, d13, d22, d23, d33, *h_ = f(*q.tolist(), *qd.tolist())
         D = inertia_matrix(q, p)
         np.testing.assert_allclose([[d11, d12, d13], [d12, d22, d23], [d13, d23, d33]], D,
                                    rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(h, inverse_dynamics(q, qd, np.zeros(3), p), rtol=1e-12,
+        np.testing.assert_allclose(h_, inverse_dynamics(q, qd, np.zeros(3), p), rtol=1e-12,
                                    atol=1e-12)
 
 
@@ -53,12 +53,12 @@ def test_gravity_compensation_is_g_of_eq_24() -> None:
         assert isinstance(tau, np.ndarray) and tau.shape == (3,)
         np.testing.assert_allclose(tau, gravity_vector(q, p), rtol=1e-12, atol=1e-12)
     # Seed eq. (24) typed in: g2 = (m2 + m3) g sin q1.
-    q = [0.7, 0.2, -0.3]
-    assert c(0.0, q, [0, 0, 0], p)[1] == pytest.approx((p.m2 + p.m3) * p.g * np.sin(0.7))
+    q1 = [0.7, 0.2, -0.3]
+    assert c(0.0, q1, [0, 0, 0], p)[1] == pytest.approx((p.m2 + p.m3) * p.g * np.sin(0.7))
     # Its own model when given one.
     other = p.replace(m2=3.0)
-    np.testing.assert_allclose(GravityCompensation(model=other)(0.0, q, [0, 0, 0], p),
-                               gravity_vector(q, other), rtol=1e-12)
+    np.testing.assert_allclose(GravityCompensation(model=other)(0.0, q1, [0, 0, 0], p),
+                               gravity_vector(q1, other), rtol=1e-12)
 
 
 def test_gravity_compensation_holds_the_arm_still() -> None:
@@ -148,16 +148,16 @@ def test_sinusoid_values() -> None:
     (lambda: PDGravityCompensation([0, np.inf, 0], Kp=1.0, Kd=1.0), "q_ref"),
     (lambda: PDGravityCompensation(0.0, Kp=1.0, Kd=1.0), "q_ref"),
     (lambda: PDGravityCompensation([0, 0, 0], Kp="x", Kd=1.0), "Kp"),
-    (lambda: ComputedTorque("not a reference", Kp=1.0, Kd=1.0), "reference"),
+    (lambda: ComputedTorque("not a reference", Kp=1.0, Kd=1.0), "reference"),  # type: ignore[arg-type]
     (lambda: ComputedTorque(QuinticReference([0] * 3, [1] * 3, 1.0), Kp=1.0, Kd=-1), "Kd"),
-    (lambda: GravityCompensation(model="arm"), "model"),
+    (lambda: GravityCompensation(model="arm"), "model"),  # type: ignore[arg-type]
     (lambda: QuinticReference([0, 0, 0], [1, 1, 1], duration=0.0), "duration"),
     (lambda: QuinticReference([0, 0], [1, 1, 1], duration=1.0), "q_start"),
     (lambda: QuinticReference([0, 0, 0], [1, 1, 1], duration=1.0, t_start=np.nan), "t_start"),
     (lambda: SinusoidReference(0.0, 1.0, frequency=-1.0), "frequency"),
     (lambda: SinusoidReference(0.0, [1.0, np.nan, 0.0], frequency=1.0), "amplitude"),
 ])
-def test_validation(make, name: str) -> None:  # type: ignore[no-untyped-def]
+def test_validation(make, name: str) -> None:
     with pytest.raises(ValueError, match=name):
         make()
 
@@ -174,11 +174,11 @@ def test_replace_validates_and_controllers_are_frozen() -> None:
 
 def test_user_subclasses() -> None:
     class Damper(Controller):
-        def __call__(self, t, q, qd, params):  # type: ignore[no-untyped-def]
+        def __call__(self, t, q, qd, params):
             return -3.0 * np.asarray(qd)
 
     class Ramp(Reference):
-        def evaluate(self, t):  # type: ignore[no-untyped-def]
+        def evaluate(self, t):
             return np.array([t, 0.2, 0.0]), np.array([1.0, 0.0, 0.0]), np.zeros(3)
 
     p = RPRParams(g=0.0, q2_min=-1e3, q2_max=1e3)

@@ -6,6 +6,7 @@ import doctest
 import math
 import subprocess
 import sys
+from typing import Any
 
 import numpy as np
 import pytest
@@ -36,7 +37,7 @@ def random_arm(rng: np.random.Generator, **kw: float) -> RPRParams:
                      lc3=u(0.05, 0.5), I1z=u(1e-3, 0.1), I2z=u(1e-3, 0.1), I3z=u(1e-3, 0.1), **kw)
 
 
-def spin_controller(p: RPRParams):  # type: ignore[no-untyped-def]
+def spin_controller(p: RPRParams):
     """Efforts that keep q̈1 = q̈3 = 0 with f2 = 0, from the public inverse dynamics, eq. (25).
 
     Row 2 of eq. (25) with q̈1 = q̈3 = 0 and f2 = 0 gives q̈2 = −h2 / d22; τ1, τ3 follow.
@@ -87,7 +88,7 @@ def test_doctests(module: str) -> None:
     ],
 )
 def test_simulate_rejects_malformed_arguments(kw: dict, name: str) -> None:
-    args = {"q0": [0.0, 0.1, 0.0], "qd0": [0.0, 0.0, 0.0], "duration": 0.1,
+    args: dict[str, Any] = {"q0": [0.0, 0.1, 0.0], "qd0": [0.0, 0.0, 0.0], "duration": 0.1,
             "params": RPRParams()}
     args.update(kw)
     with pytest.raises(ValueError, match=name):
@@ -188,7 +189,7 @@ def test_constant_torque_power_balance() -> None:
     assert np.abs(r.energy_residual).max() <= 1e-8 * np.abs(r.work).max()
 
 
-def _pin_model(p: RPRParams):  # type: ignore[no-untyped-def]
+def _pin_model(p: RPRParams):
     """The seed arm built independently as a Pinocchio model."""
     pin = pytest.importorskip("pinocchio")
     m = pin.Model()
@@ -243,7 +244,7 @@ def test_methods_agree() -> None:
 # ------------------------------------------------------------------------------------------
 
 
-def _spin_reference(p: RPRParams, w: float, q20: float, v20: float):  # type: ignore[no-untyped-def]
+def _spin_reference(p: RPRParams, w: float, q20: float, v20: float):
     """q2(t) for q̇1 = w, q3 = 0, f2 = 0: row 2 of eq. (25) gives q̈2 = w² (q2 + a)."""
     a = p.l1 + p.lc3 * p.m3 / (p.m2 + p.m3)
     A, B = q20 + a, v20 / w
@@ -251,7 +252,7 @@ def _spin_reference(p: RPRParams, w: float, q20: float, v20: float):  # type: ig
             lambda t: w * (A * math.sinh(w * t) + B * math.cosh(w * t)))
 
 
-def _root(f, lo: float, hi: float) -> float:  # type: ignore[no-untyped-def]
+def _root(f, lo: float, hi: float) -> float:
     for _ in range(200):
         mid = 0.5 * (lo + hi)
         if (f(mid) > 0) == (f(hi) > 0):
@@ -407,11 +408,11 @@ def test_non_finite_torque_names_the_cause() -> None:
 class _FailingDOP853:
     """A DOP853 that fails after t = 0.1 s, as a solver does when its step size collapses."""
 
-    def __new__(cls, *args, **kw):  # type: ignore[no-untyped-def]
+    def __new__(cls, *args, **kw):
         from scipy.integrate import DOP853
 
         class Failing(DOP853):
-            def _step_impl(self):  # type: ignore[no-untyped-def]
+            def _step_impl(self):
                 if self.t > 0.1:
                     return False, "Required step size is less than spacing between numbers."
                 return super()._step_impl()
@@ -631,7 +632,9 @@ def test_pd_with_gravity_compensation_settles() -> None:
 @pytest.mark.parametrize("kind", ["quintic", "sinusoid"])
 def test_computed_torque_tracks_its_reference(kind: str) -> None:
     from rpr_core import SinusoidReference
+    from rpr_core.controllers import Reference
     p = RPRParams()
+    ref: Reference
     if kind == "quintic":
         ref = QuinticReference([0.0, 0.05, 0.0], [1.2, 0.35, -1.0], duration=2.0)
     else:

@@ -35,7 +35,7 @@ def test_csv_header_and_rows(result: SimulationResult) -> None:
     assert values == expected
 
 
-def test_csv_round_trip_is_exact(result: SimulationResult, tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_csv_round_trip_is_exact(result: SimulationResult, tmp_path) -> None:
     path = tmp_path / "run.csv"
     text = to_csv(result, path)
     assert path.read_text() == text
@@ -44,7 +44,7 @@ def test_csv_round_trip_is_exact(result: SimulationResult, tmp_path) -> None:  #
             np.testing.assert_array_equal(back[name], getattr(result, name))
 
 
-def test_json_round_trip_is_exact(result: SimulationResult, tmp_path) -> None:  # type: ignore[no-untyped-def]
+def test_json_round_trip_is_exact(result: SimulationResult, tmp_path) -> None:
     assert result.events and result.dissipated[-1] > 0
     path = tmp_path / "run.json"
     text = result.to_json(path)
