@@ -1,0 +1,190 @@
+"""Tests for app/panels/export.py without a browser: a real viser GUI, a stand-in session."""
+
+from __future__ import annotations
+
+import io
+import json
+import zipfile
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from app.export.pack import screenshot_png, state_from_text, state_link
+from app.panels.export import ExportPanel, link_bridge_html
+from app.session import SimHistory
+from app.state import LabState
+from rpr_core import RPRParams
+
+
+class FakeClient:
+    """What the panel uses of a viser client: the GUI, downloads and renders."""
+
+    def __init__(self, gui: Any) -> None:
+        self.gui = gui
+        self.downloads: list[tuple[str, bytes]] = []
+        self.renders: list[tuple[int, int]] = []
+
+    def send_file_download(self, name: str, data: bytes, save_immediately: bool = False) -> None:
+        assert save_immediately  # a real download, not a link in a toast
+        self.downloads.append((name, data))
+
+    def get_render(self, height: int, width: int, transport_format: str = "jpeg",
+                   timeout: float | None = None) -> np.ndarray:
+        assert transport_format == "png"
+        self.renders.append((width, height))
+        img = np.zeros((height, width, 4), np.uint8)
+        img[height // 4: height // 2, width // 4: width // 2] = (31, 119, 180, 255)
+        return img
+
+
+class FakeServer:
+    url = "http://127.0.0.1:8123/"
+
+
+class FakeSession:
+    def __init__(self, gui: Any) -> None:
+        self.client = FakeClient(gui)
+        self.server = FakeServer()
+        self.state = LabState(q=(0.4, 0.1, -0.2), qd=(0.5, 0.0, -0.5))
+        self.history = SimHistory()
+        self.panels: dict[str, Any] = {}
+        self.notes: list[tuple[str, str]] = []
+
+    def register_panel(self, name: str, folder: Any) -> None:
+        self.panels[name] = folder
+
+    def camera(self) -> None:
+        return None
+
+    def apply(self, state: LabState) -> None:
+        self.state = state
+
+    def notify(self, title: str, body: str, *, color: Any = None) -> None:
+        self.notes.append((title, body))
+
+
+@pytest.fixture(scope="module")
+def gui() -> Iterator[Any]:
+    import viser
+
+    server = viser.ViserServer(port=0, verbose=False)
+    try:
+        yield server.gui
+    finally:
+        server.stop()
+
+
+@pytest.fixture
+def panel(gui: Any) -> ExportPanel:
+    return ExportPanel(FakeSession(gui))  # type: ignore[arg-type]
+
+
+def test_registers_the_export_folder(panel: ExportPanel) -> None:
+    assert "export" in panel.session.panels
+
+
+def test_screenshot_at_the_chosen_size_on_white(panel: ExportPanel) -> None:
+    panel.resolution.value = "3840 × 2160 (4K)"  # type: ignore[misc]
+    panel.background.value = "white"  # type: ignore[misc]
+    panel.screenshot()
+    client = panel.session.client
+    assert client.renders == [(3840, 2160)]
+    name, data = client.downloads[-1]
+    assert name == "rpr-lab-screenshot-3840x2160-white.png"
+    img = Image.open(io.BytesIO(data))
+    assert img.size == (3840, 2160) and img.mode == "RGB"
+    assert img.getpixel((0, 0)) == (255, 255, 255)  # transparent → white
+    assert img.getpixel((1200, 700)) == (31, 119, 180)
+
+
+def test_latex_state_and_link(panel: ExportPanel) -> None:
+    client = panel.session.client
+    panel.latex()
+    name, tex = client.downloads[-1]
+    assert name == "rpr-lab-dynamics.tex" and b"\\begin{bmatrix}" in tex
+    assert b"% q = [0.4, 0.1, -0.2]" in tex
+    panel.state_file()
+    name, data = client.downloads[-1]
+    assert name == "rpr-lab-state.json"
+    assert LabState.from_json(data) == panel.session.state
+    status = panel.make_link()
+    assert panel.link.value.startswith("http://127.0.0.1:8123/?state=")
+    assert state_from_text(panel.link.value) == panel.session.state
+    assert panel.link.value in status
+
+
+def test_plots_need_a_history(panel: ExportPanel) -> None:
+    client = panel.session.client
+    n = len(client.downloads)
+    panel._run("live plots", panel.plots)
+    assert len(client.downloads) == n  # nothing sent...
+    assert "run a simulation first" in panel.status.content  # ...and the reason is shown
+    h = panel.session.history
+    for k in range(30):
+        t = 0.05 * k
+        h.append(t, (np.sin(t), 0.1, np.cos(t)), 0.5 + t, -0.5, (0.0, 0.0, 0.0))
+    h.t.append(1.5)  # a sample half-appended by the update thread
+    panel.figure_format.value = "svg"  # type: ignore[misc]
+    panel._run("live plots", panel.plots)
+    name, data = client.downloads[-1]
+    assert name == "rpr-lab-plots.svg" and data.startswith(b"<?xml")
+
+
+def test_figure_pack(panel: ExportPanel) -> None:
+    panel.resolution.value = "1280 × 720"  # type: ignore[misc]
+    panel.figure_pack()
+    name, data = panel.session.client.downloads[-1]
+    assert name.startswith("rpr-lab-figure-pack-") and name.endswith(".zip")
+    with zipfile.ZipFile(io.BytesIO(data)) as zf:
+        names = {n.split("/", 1)[1] for n in zf.namelist()}
+        assert {"arm.svg", "arm.pdf", "arm.png", "dynamics.tex", "state.json",
+                "screenshot-1280x720.png", "state-link.txt"} <= names
+        assert "simulation.csv" not in names  # no new simulation in the app
+        assert json.loads(zf.read("rpr-lab-export/state.json"))["q"] == [0.4, 0.1, -0.2]
+
+
+def test_open_link_applies_or_explains(panel: ExportPanel) -> None:
+    target = LabState(q=(1.0, 0.3, 0.2), params=RPRParams(m1=3.0))
+    panel.open_link.value = state_link("http://elsewhere:9/", target)  # type: ignore[misc]
+    assert panel.session.state == target
+    assert panel.open_link.value == ""  # cleared once applied
+    before = panel.session.state
+    panel.open_link.value = '{"q": [0, 5, 0]}'  # type: ignore[misc]
+    assert panel.session.state == before
+    assert "outside the stroke" in panel.status.content
+    assert panel.session.notes and "outside the stroke" in panel.session.notes[-1][1]  # type: ignore[attr-defined]
+
+
+def test_one_export_at_a_time(panel: ExportPanel) -> None:
+    panel._busy.acquire()
+    try:
+        panel._run("LaTeX", panel.latex)
+        assert "Busy" in panel.status.content
+    finally:
+        panel._busy.release()
+
+
+def test_bridge_html() -> None:
+    html = link_bridge_html()
+    assert "onerror=" in html and "<script" not in html
+    assert "Open state link" in html and "state=" in html
+    assert '"' not in html.split('onerror="', 1)[1].split('">', 1)[0]  # one attribute value
+    with pytest.raises(ValueError):
+        link_bridge_html("x'); alert(1); ('")
+
+
+def test_screenshot_png_transparent_and_errors() -> None:
+    img = np.zeros((2, 3, 4), np.uint8)
+    img[0, 0] = (10, 20, 30, 128)
+    out = Image.open(io.BytesIO(screenshot_png(img, background="transparent")))
+    assert out.mode == "RGBA" and out.getpixel((0, 0)) == (10, 20, 30, 128)
+    white = Image.open(io.BytesIO(screenshot_png(img, background="white")))
+    # alpha 128/255: 10·a + 255·(1 − a) = 132.0 → 132
+    assert white.getpixel((0, 0)) == (132, 137, 142)
+    with pytest.raises(ValueError, match="background"):
+        screenshot_png(img, background="pink")
+    with pytest.raises(ValueError, match="uint8"):
+        screenshot_png(img.astype(float))
