@@ -133,7 +133,7 @@ class ArmScene:
         )
         self.tool = s.add_icosphere(**_NO_SHADOW, name="/arm/ee", radius=0.018, color=_darker(L3))
         self.stroke = s.add_line_segments(
-            "/arm/stroke", points=np.zeros((3, 2, 3)), colors=_darker(L2, 0.8), thickness=0.006
+            "/arm/stroke", points=np.zeros((5, 2, 3)), colors=_darker(L2, 0.8), thickness=0.006
         )
         self.stroke_label = s.add_label(
             "/arm/stroke_label", "stroke of q₂", font_screen_scale=0.8, anchor="top-center"
@@ -302,15 +302,21 @@ class ArmScene:
         c.set(self.axis3, "position", geo.joint3 + np.array([0.0, 0.0, 0.012]))
         c.set(self.tool, "position", geo.ee + np.array([0.0, 0.0, 0.012]))
         normal = np.array([-geo.u1[1], geo.u1[0], 0.0])
-        tick = 0.03 * normal
+        # The stroke as a dimension line beside the slider axis: where joint 3 can be.
+        side = -0.075 * normal
+        tick = 0.025 * normal
         front = np.array([0.0, 0.0, 0.045])
-        a, b = geo.stroke[0] + front, geo.stroke[1] + front
+        a, b = geo.stroke[0] + front + side, geo.stroke[1] + front + side
         c.set(
             self.stroke,
             "points",
-            np.array([[a, b], [a - tick, a + tick], [b - tick, b + tick]], dtype=np.float32),
+            np.array(
+                [[a, b], [a - tick, a + tick], [b - tick, b + tick],
+                 [geo.stroke[0] + front, a], [geo.stroke[1] + front, b]],
+                dtype=np.float32,
+            ),
         )
-        c.set(self.stroke_label, "position", (a + b) / 2 - 1.6 * tick)
+        c.set(self.stroke_label, "position", (a + b) / 2 - 1.2 * tick)
         for i in range(3):
             pc = geo.com[i] + np.array([0.0, 0.0, 0.04])
             c.set(self.coms[i], "position", pc)

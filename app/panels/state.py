@@ -119,7 +119,8 @@ def build(session: Session) -> None:
                     prev = typed_last[group]
                     typed_last[group] = vals  # do not rewrite the text being typed
                     try:
-                        session.set_state(**{group: vals})  # the sliders follow
+                        kw: dict[str, Any] = {group: vals}
+                        session.set_state(**kw)  # the sliders follow
                     except ValueError:
                         typed_last[group] = prev
                         raise
