@@ -8,6 +8,8 @@ import sys
 import textwrap
 from pathlib import Path
 
+import pytest
+
 from lessons import check_files, lesson_files, load_lesson, scene_at, solution_scene
 from lessons.lesson import SEED_EQUATIONS
 
@@ -246,3 +248,10 @@ def test_names_lists_the_quantities() -> None:
     for word in ("d12", "c112", "C21", "f2y", "u3", "drift", "eig1"):
         assert word in result.stdout
 
+
+
+@pytest.mark.parametrize("name", ["11-free-simulation.md", "12-control.md"])
+def test_simulated_solutions_run(name: str) -> None:
+    # the checker runs these solutions through the simulation engine
+    report = check_files([REPO / "lessons" / name])
+    assert report.ok, [str(p) for p in report.problems]

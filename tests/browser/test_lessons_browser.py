@@ -46,11 +46,25 @@ def step_shown(lp: Any, n: int) -> None:
     lp.page.locator(f'[data-lesson-step="{n}"]').first.wait_for(state="attached", timeout=60_000)
 
 
+def label_uid(lp: Any, label: str) -> str:
+    """The ``for`` of the <label> whose text is exactly ``label`` (waits: tabs load slowly)."""
+    found: list[str] = []
+
+    def find() -> bool:
+        uid = lp.page.evaluate(
+            "(t) => { const l = [...document.querySelectorAll('label')]"
+            ".find(x => x.textContent.trim() === t); return l ? l.htmlFor : null; }", label)
+        if uid:
+            found.append(uid)
+        return bool(uid)
+
+    lp.wait_for(find, 60, f"the input labelled {label!r}")
+    return found[-1]
+
+
 def text_input(lp: Any, label: str) -> Any:
     """The <input> of viser's text field labelled ``label`` (its id is Mantine's, not the UUID)."""
-    lp.page.locator("label", has_text=label).first.wait_for(state="attached", timeout=60_000)
-    uid = lp.label_for(label)
-    row = lp.page.locator(f'label[for="{uid}"]').locator(
+    row = lp.page.locator(f'label[for="{label_uid(lp, label)}"]').locator(
         "xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]")
     return row.locator("input").first
 
@@ -109,6 +123,7 @@ def test_walk_lesson_end_to_end_and_reload(lab_page: Any, lab_server: Any,
     click(lp, "Next step ▶")
     step_shown(lp, 4)
     wait_status(lp, "open")
+    label_uid(lp, "q₂ [m]")  # wait until the State panel's slider is there
     lp.press_slider("q₂ [m]", "ArrowRight", 42)
     wait_status(lp, "pass")
     assert lp.session.state.q[1] > 0.28
@@ -146,8 +161,7 @@ def test_walk_lesson_end_to_end_and_reload(lab_page: Any, lab_server: Any,
     session = next(s for s in lab_server.sessions if s.client_id not in before)
 
     # Pick another lesson from the list; its set-up applies; "Apply solution" solves a task.
-    page.locator("label", has_text="Lesson").first.wait_for(state="attached", timeout=60_000)
-    picker = page.locator(f'[id="{lp.label_for("Lesson")}"]').first  # the combobox input
+    picker = page.locator(f'[id="{label_uid(lp, "Lesson")}"]').first  # the combobox input
     picker.scroll_into_view_if_needed()
     picker.click()
     page.get_by_role("option", name="01 · The RPR arm and its DH frames").click()
@@ -160,4 +174,22 @@ def test_walk_lesson_end_to_end_and_reload(lab_page: Any, lab_server: Any,
     wait_status(lp, "pass")
     assert session.state.q[0] == pytest.approx(1.5707963267948966)
     lp.wait_for(lambda: progress(page) == "1/4", 60, "lesson 1 progress 1/4")
+    assert lp.errors == []
+
+
+def test_a_simulation_task_is_checked_live(lab_page: Any) -> None:
+    """Lesson 11, step 2: the check reads simulation values (end-stop events, energy lost)."""
+    from lessons import find_lesson
+
+    lp = lab_page
+    panel = lp.session.lessons_panel
+    lp.wait_for(lambda: panel.lesson is not None, 60, "--lesson (and saved progress) restored")
+    panel.open(find_lesson("11-free-simulation", panel.lessons), 1)
+    step_shown(lp, 2)
+    lp.wait_for(lambda: lp.session.state.qd == (3.0, 0.0, 0.0), 60, "the spinning set-up")
+    wait_status(lp, "open")
+    click(lp, "Show solution")
+    click(lp, "Apply solution")  # starts the free simulation: the slide is flung outward
+    wait_status(lp, "pass")
+    assert lp.session.state.q[1] == pytest.approx(lp.session.state.params.q2_max)
     assert lp.errors == []
