@@ -39,6 +39,7 @@ from matplotlib.axes import Axes  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
+from app.geometry import ROD_FRACTION  # noqa: E402  (link 2's rod, as the 3D view draws it)
 from app.state import LabState  # noqa: E402
 from app.style import LINK_COLORS, SIG_DIGITS, VECTOR_COLORS, hex_color  # noqa: E402
 from rpr_core import (  # noqa: E402
@@ -297,7 +298,6 @@ class ArmLayers:
     reach: float  # l1 + q2_max + l3, the fully extended arm [m]; sets the figure's sizes
 
 
-ROD_FRACTION = 0.8  # link 2's rod is 0.8 l1 long, ending at joint 3 (as in the app)
 
 
 def arm_layers(state: LabState) -> ArmLayers:
