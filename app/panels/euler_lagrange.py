@@ -28,9 +28,10 @@ C_UNITS = {  # C q̇ has the units of τ: rows 1, 3 [N·m], row 2 [N]
     "C23": "kg·m/s", "C31": "kg·m²/s", "C32": "kg·m/s", "C33": "kg·m²/s",
 }
 TAU_UNITS = ("N·m", "N", "N·m")
-_D_NAME = "<mrow><mi>D</mi><mo>(</mo><mi>q</mi><mo>)</mo></mrow>"
-_C_NAME = ("<mrow><mi>C</mi><mo>(</mo><mi>q</mi><mo>,</mo><mover><mi>q</mi><mo>˙</mo></mover>"
-           "<mo>)</mo></mrow>")
+_D_NAME = ('<mrow><mi>D</mi><mo stretchy="false">(</mo><mi>q</mi><mo stretchy="false">)</mo>'
+           "</mrow>")
+_C_NAME = ('<mrow><mi>C</mi><mo stretchy="false">(</mo><mi>q</mi><mo>,</mo><mover><mi>q</mi>'
+           '<mo>˙</mo></mover><mo stretchy="false">)</mo></mrow>')
 
 
 def _c_unit(key: str) -> str:
@@ -99,7 +100,8 @@ def build(session: Session) -> None:
         note = ('<div class="note">Horizontal plane: gravity off, g(q) = 0.</div>'
                 if zero_g else "")
         g_live.set(wrap('<span class="tag">(24)</span><div style="overflow-x:auto">' + math_el(
-            "<mrow><mi>g</mi><mo>(</mo><mi>q</mi><mo>)</mo><mo>=</mo>"
+            '<mrow><mi>g</mi><mo stretchy="false">(</mo><mi>q</mi><mo stretchy="false">)</mo>'
+            "<mo>=</mo>"
             + mathml_vector(g_cells, attrs=g_attrs) + "</mrow>", display=True) + "</div>" + note))
         tau_live.set(wrap(_tau_breakdown(snap, ch)))
 

@@ -181,7 +181,12 @@ class LabPage:
     def input_for(self, label: str) -> Any:
         """The text/number ``<input>`` labelled ``label``."""
         uid = self.label_for(label)
-        return self.page.locator(f'input[id="{uid}"], [id="{uid}"] input').first
+        direct = self.page.locator(f'input[id="{uid}"], [id="{uid}"] input')
+        if direct.count():
+            return direct.first
+        # Text inputs carry no id: take the input of the label's row.
+        return self.page.locator(
+            f'xpath=//label[@for="{uid}"]/ancestor::*[.//input][1]//input').first
 
     def type_into(self, label: str, text: str) -> None:
         """Replace the text of the input ``label`` and press Enter."""
@@ -213,7 +218,6 @@ class LabPage:
         if probe is not None and self.page.locator(probe).first.is_visible():
             return
         header = self.page.get_by_text(title, exact=True).first
-        header.scroll_into_view_if_needed()
         header.click()
         if probe is not None:
             self.page.locator(probe).first.wait_for(state="visible", timeout=15_000)
@@ -267,6 +271,7 @@ def parse_number(text: str) -> float:
 def _open(browser_context: Any, lab_server: Any, query: str = "") -> LabPage:
     before = {s.client_id for s in lab_server.sessions}
     page = browser_context.new_page()
+    page.set_default_timeout(90_000)  # software WebGL on a shared 2-core machine is slow
     errors: list[str] = []
     page.on("pageerror", lambda exc: errors.append(str(exc)))
     q = "fixedDpr=0.5" + (f"&{query.lstrip('?&')}" if query else "")
