@@ -10,6 +10,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from rpr_core import (
     ComputedTorque,
@@ -180,6 +182,23 @@ def test_power_balance_under_torque() -> None:
     W_simpson = h / 3 * (power[0] + power[-1] + 4 * power[1:-1:2].sum()
                          + 2 * power[2:-1:2].sum())
     assert abs(W_simpson - r.work[-1]) <= 1e-8 * scale
+
+
+@settings(max_examples=8, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**32 - 1), g=st.sampled_from([0.0, 9.81]))
+def test_power_balance_property(seed: int, g: float) -> None:
+    """Random arm, state and torque law, with the default stroke (so with impacts and locked
+    phases): E(t) − E(0) = W(t) − dissipated(t) at every sample, and no sample leaves the
+    stroke."""
+    rng = np.random.default_rng(seed)
+    p = random_arm(rng, g=g, q2_min=0.0, q2_max=0.4)
+    q0 = [rng.uniform(-3, 3), rng.uniform(0.0, 0.4), rng.uniform(-3, 3)]
+    qd0 = rng.uniform(-3, 3, 3)
+    a, w = rng.uniform(-5, 5, 3), rng.uniform(0, 6, 3)
+    r = simulate(q0, qd0, 1.0, p, torque=lambda t, q, qd: a * np.cos(w * t), sample_rate=50)
+    scale = abs(r.energy[0]) + np.abs(r.work).max() + r.dissipated[-1] + r.kinetic.max()
+    assert np.abs(r.energy_residual).max() <= 1e-8 * scale
+    assert np.all((r.q[:, 1] >= p.q2_min) & (r.q[:, 1] <= p.q2_max))
 
 
 def test_constant_torque_power_balance() -> None:
