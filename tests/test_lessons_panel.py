@@ -3,6 +3,8 @@ answers, and agreement of the lesson format's names with the app's."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import pytest
 
 from app.panels.lessons import Progress, parse_answer, render
@@ -52,3 +54,193 @@ def test_render_inline_drops_the_paragraph() -> None:
     out = render_inline("t", "Make $d_{12}$ vanish")
     assert out.startswith("Make <math") and "<p>" not in out
     assert render_inline("t", "two\n\nparagraphs").count("<p>") == 2
+
+
+# --- the panel's logic against a stand-in session (no browser) ------------------------------
+class _Handle:
+    def __init__(self, value: object = None, **props: object) -> None:
+        self.value = value
+        self.content = props.pop("content", "")
+        self.visible = props.pop("visible", True)
+        self.disabled = False
+        self.options: tuple[str, ...] = tuple(props.pop("options", ()))  # type: ignore[arg-type]
+        self.callbacks: list[object] = []
+
+    def on_update(self, cb: object) -> None:
+        self.callbacks.append(cb)
+
+    on_click = on_update
+
+    def fire(self, value: object = None) -> None:
+        if value is not None:
+            self.value = value
+        event = type("Event", (), {"client": object()})()
+        for cb in self.callbacks:
+            cb(event)  # type: ignore[operator]
+
+    def __enter__(self) -> _Handle:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+
+class _Gui:
+    def __init__(self) -> None:
+        self.by_label: dict[str, _Handle] = {}
+        self.html: list[_Handle] = []
+
+    def add_folder(self, label: str, **kw: object) -> _Handle:
+        return _Handle()
+
+    def add_dropdown(self, label: str, options: tuple[str, ...], initial_value: str,
+                     **kw: object) -> _Handle:
+        self.by_label[label] = h = _Handle(initial_value, options=options)
+        return h
+
+    def add_html(self, content: str, **kw: object) -> _Handle:
+        h = _Handle(content=content, **kw)
+        self.html.append(h)
+        return h
+
+    def add_text(self, label: str, initial: str, **kw: object) -> _Handle:
+        self.by_label[label] = h = _Handle(initial, visible=kw.get("visible", True))
+        return h
+
+    def add_button(self, label: str, **kw: object) -> _Handle:
+        self.by_label[label] = h = _Handle(visible=kw.get("visible", True))
+        return h
+
+    def add_button_group(self, label: str, options: tuple[str, ...], **kw: object) -> _Handle:
+        self.by_label[label] = h = _Handle(options=options, visible=kw.get("visible", True))
+        return h
+
+
+class _Storage:
+    def __init__(self) -> None:
+        self.items: dict[str, str] = {}
+
+    def set_item(self, key: str, value: str) -> None:
+        self.items[key] = value
+
+    def get_item(self, key: str, timeout: float | None = None) -> str | None:
+        return self.items.get(key)
+
+
+class _Session:
+    """Calls the listeners after every change, like the app's update thread does."""
+
+    def __init__(self, storage: _Storage) -> None:
+        from app.state import LabState
+
+        self.client = type("Client", (), {"gui": _Gui(), "local_storage": storage})()
+        self.server = type("Server", (), {"config": type("Config", (), {"lesson": None})()})()
+        self.state = LabState()
+        self.last_snapshot = None
+        self.listeners: list[object] = []
+        self.shown: object = None
+        self.notes: list[str] = []
+
+    def changed(self) -> None:
+        for cb in self.listeners:
+            cb(self)  # type: ignore[operator]
+
+    def add_listener(self, cb: object) -> None:
+        self.listeners.append(cb)
+
+    def register_panel(self, name: str, folder: object) -> None:
+        pass
+
+    def reset_simulation(self) -> None:
+        pass
+
+    def start_simulation(self, spec: object) -> None:
+        pass
+
+    def set_params(self, params: object) -> None:
+        self.state = self.state.replace(params=params)
+        self.changed()
+
+    def set_state(self, **kw: object) -> None:
+        self.state = self.state.replace(**{k: v for k, v in kw.items() if v is not None})
+        self.changed()
+
+    def set_view(self, **kw: object) -> None:
+        self.state = self.state.replace(view={**self.state.view, **kw})
+        self.changed()
+
+    def show_panels(self, names: object) -> None:
+        self.shown = names
+
+    def notify(self, title: str, body: str, **kw: object) -> None:
+        self.notes.append(f"{title}: {body}")
+
+
+def _panel(storage: _Storage | None = None) -> tuple[Any, _Session]:
+    from app.panels.lessons import LessonsPanel, shipped_lessons
+
+    session = _Session(storage or _Storage())
+    return LessonsPanel(session, shipped_lessons()), session  # type: ignore[arg-type]
+
+
+def _status(panel: Any) -> str:
+    return str(panel.status.content).split('data-lesson-status="')[1].split('"')[0]
+
+
+def test_panel_walks_a_lesson_and_restores_progress() -> None:
+    from lessons import find_lesson
+
+    storage = _Storage()
+    panel, session = _panel(storage)
+    gui: Any = session.client.gui
+    lesson = find_lesson("03-inertia-matrix", panel.lessons)
+    panel.open(lesson)
+    assert session.state.params.g == 0.0 and session.state.q == (0.0, 0.1, 0.0)
+    assert session.shown == {"state", "euler_lagrange", "lessons"}
+    assert _status(panel) == "open"
+    gui.by_label["Your answer"].fire("3")
+    assert _status(panel) == "wrong"
+    gui.by_label["Your answer"].fire("2,5")
+    assert _status(panel) == "pass"
+    # Step 2's set-up arrives in pieces (parameters, then q); the listener runs in between, when
+    # the old q still makes d12 = 0: that must not count as solving step 2.
+    gui.by_label["Next step ▶"].fire()
+    assert panel.index == 1 and session.state.q == (0.3, 0.1, 1.0)
+    assert _status(panel) == "open"
+    assert 1 not in panel.progress.done[lesson.name]
+    session.set_state(q=(0.3, 0.1, 0.0))
+    assert _status(panel) == "pass" and panel.progress.done[lesson.name] == {0, 1}
+    # hints one at a time; the solution for a condition task offers "Apply solution"
+    gui.by_label["Next step ▶"].fire()
+    gui.by_label["Hint"].fire()
+    assert 'data-lesson-hint="1"' in panel.hints.content and "hint=\"2\"" not in panel.hints.content
+    gui.by_label["Hint"].fire()
+    assert gui.by_label["Hint"].disabled
+    # a reload: a new panel on the same browser storage comes back to step 3 with 2 tasks done
+    panel2, session2 = _panel(storage)
+    panel2.restore(None)
+    assert panel2.lesson.name == lesson.name and panel2.index == 2
+    assert panel2.progress.done[lesson.name] == {0, 1}
+    assert session2.state.q == (0.0, 0.1, 0.0)  # step 3's set-up
+
+
+def test_panel_choice_and_apply_solution_and_bad_lesson_name() -> None:
+    from lessons import find_lesson
+
+    panel, session = _panel()
+    gui: Any = session.client.gui
+    panel.open(find_lesson("01", panel.lessons), 2)
+    assert gui.by_label["Your choice"].visible and gui.by_label["Your choice"].options == (
+        "1", "2", "3")
+    gui.by_label["Your choice"].fire("2")
+    assert _status(panel) == "wrong"
+    gui.by_label["Your choice"].fire("1")
+    assert _status(panel) == "pass"
+    panel.go(+1)
+    assert _status(panel) == "open"
+    gui.by_label["Show solution"].fire()
+    assert gui.by_label["Apply solution"].visible
+    gui.by_label["Apply solution"].fire()
+    assert _status(panel) == "pass" and session.state.q == (0.0, 0.1, 0.0)
+    panel.restore("no-such-lesson")
+    assert session.notes and "matches no lesson" in session.notes[-1]
