@@ -32,7 +32,7 @@ from rpr_core import (  # noqa: E402
 DURATION = 10.0
 TOL = 1e-10
 RATE = 100.0
-REPEATS = 7
+REPEATS = 15
 Q0 = np.array([0.3, 0.15, -0.2])
 QD0 = np.array([1.0, 0.3, -2.0])
 
@@ -84,16 +84,16 @@ def pin_simulate(p: RPRParams, t_eval: np.ndarray | None):
     return sol
 
 
-def best_of_interleaved(fa, fb, repeats: int = REPEATS) -> tuple[float, float]:
-    """Minimum wall times of fa and fb, run alternately so that load on the machine hits both."""
-    ta: list[float] = []
-    tb: list[float] = []
+def best_of_interleaved(fa, fb, repeats: int = REPEATS):
+    """Minimum wall and CPU times of fa and fb, run alternately so that load on the (shared)
+    machine hits both alike: ((wall_a, cpu_a), (wall_b, cpu_b))."""
+    out: list[list[tuple[float, float]]] = [[], []]
     for _ in range(repeats):
-        for fn, times in ((fa, ta), (fb, tb)):
-            t0 = time.perf_counter()
+        for k, fn in enumerate((fa, fb)):
+            w0, c0 = time.perf_counter(), time.process_time()
             fn()
-            times.append(time.perf_counter() - t0)
-    return min(ta), min(tb)
+            out[k].append((time.perf_counter() - w0, time.process_time() - c0))
+    return [(min(w for w, _ in o), min(c for _, c in o)) for o in out]
 
 
 def bench_batch(p: RPRParams, label: str) -> None:
@@ -106,12 +106,12 @@ def bench_batch(p: RPRParams, label: str) -> None:
           f"nfev pinocchio {ref.nfev}; max |q_ours - q_pin| = {diff:.2e}")
     for what, kw, te in (("with 100 Hz samples", {"sample_rate": RATE}, t_eval),
                          ("bare integration   ", {"t_eval": [0.0, DURATION]}, None)):
-        t_ours, t_pin = best_of_interleaved(
+        (w_ours, c_ours), (w_pin, c_pin) = best_of_interleaved(
             lambda kw=kw: simulate(Q0, QD0, DURATION, p, rtol=TOL, atol=TOL, **kw),
             lambda te=te: pin_simulate(p, te))
-        print(f"  {what}: simulate {t_ours * 1e3:7.1f} ms, pinocchio-aba {t_pin * 1e3:7.1f} ms, "
-              f"ratio {t_ours / t_pin:.2f} (goal <= 1.0), real-time factor "
-              f"{DURATION / t_ours:.0f}x")
+        print(f"  {what}: wall simulate {w_ours * 1e3:6.1f} ms vs pinocchio-aba "
+              f"{w_pin * 1e3:6.1f} ms, ratio {w_ours / w_pin:.2f}; CPU ratio "
+              f"{c_ours / c_pin:.2f} (goal <= 1.0); real-time factor {DURATION / w_ours:.0f}x")
 
 
 def bench_live() -> None:
