@@ -238,14 +238,15 @@ class SinusoidReference(Reference):
 
     def _eval(self, t: float) -> tuple[Vec3, Vec3, Vec3]:
         """Reference position [rad, m, rad], velocity and acceleration at time ``t`` [s]."""
-        q, qd, qdd = [], [], []
-        for c, A, f, ph in zip(self.center, self.amplitude, self.frequency, self.phase):
-            w = 2.0 * math.pi * f
-            s, co = math.sin(w * t + ph), math.cos(w * t + ph)
-            q.append(c + A * s)
-            qd.append(A * w * co)
-            qdd.append(-A * w * w * s)
-        return _floats3(tuple(q)), _floats3(tuple(qd)), _floats3(tuple(qdd))
+        (c1, c2, c3), (A1, A2, A3) = self.center, self.amplitude
+        f1, f2, f3 = self.frequency
+        p1, p2, p3 = self.phase
+        w1, w2, w3 = 2.0 * math.pi * f1, 2.0 * math.pi * f2, 2.0 * math.pi * f3
+        s1, s2, s3 = math.sin(w1 * t + p1), math.sin(w2 * t + p2), math.sin(w3 * t + p3)
+        k1, k2, k3 = math.cos(w1 * t + p1), math.cos(w2 * t + p2), math.cos(w3 * t + p3)
+        return ((c1 + A1 * s1, c2 + A2 * s2, c3 + A3 * s3),
+                (A1 * w1 * k1, A2 * w2 * k2, A3 * w3 * k3),
+                (-A1 * w1 * w1 * s1, -A2 * w2 * w2 * s2, -A3 * w3 * w3 * s3))
 
 
 # --------------------------------------------------------------------------------------------
@@ -365,9 +366,11 @@ class ComputedTorque(Controller):
         _check_model(self.model)
 
     def _law(self, t: float, q: Vec3, qd: Vec3, params: RPRParams) -> Vec3:
-        q_r, qd_r, qdd_r = self.reference._eval(t)
-        v1, v2, v3 = (a + kd * (vr - v) + kp * (qr - x) for a, kd, vr, v, kp, qr, x in
-                      zip(qdd_r, self.Kd, qd_r, qd, self.Kp, q_r, q))
+        (r1, r2, r3), (u1, u2, u3), (a1, a2, a3) = self.reference._eval(t)
+        (p1, p2, p3), (k1, k2, k3) = self.Kp, self.Kd
+        v1 = a1 + k1 * (u1 - qd[0]) + p1 * (r1 - q[0])
+        v2 = a2 + k2 * (u2 - qd[1]) + p2 * (r2 - q[1])
+        v3 = a3 + k3 * (u3 - qd[2]) + p3 * (r3 - q[2])
         d11, d12, d13, d22, d23, d33, h1, h2, h3 = mass_and_bias_function(
             self.model or params)(q[0], q[1], q[2], qd[0], qd[1], qd[2])
         return (d11 * v1 + d12 * v2 + d13 * v3 + h1,

@@ -369,14 +369,28 @@ class _Model:
         return a1, a3, lam, (t1, t2, t3)
 
     def rhs_locked(self, L: float) -> Callable[[float, np.ndarray], np.ndarray]:
-        """d/dt (q1, q3, q̇1, q̇3, W, J) on the stop at q2 = L; J = ∫λ dt, the stop's impulse,
-        is integrated so that the step size also resolves how fast λ changes."""
-        accel = self.locked_accel
+        """d/dt (q1, q3, q̇1, q̇3, W, J) on the stop at q2 = L, from rows 1 and 3 of eq. (25) with
+        q̇2 = q̈2 = 0. J = ∫λ dt, the stop's impulse, is integrated so that the step size also
+        resolves how fast the stop's force λ changes."""
+        kernel, args = mass_and_bias_kernel(self.params)
+        f = self.tau_fn
+        array = np.array
 
         def rhs(t: float, y: np.ndarray) -> np.ndarray:
             q1, q3, v1, v3, _, _ = y.tolist()
-            a1, a3, lam, (t1, _, t3) = accel(t, q1, L, q3, v1, v3)
-            return np.array((v1, v3, a1, a3, v1 * t1 + v3 * t3, lam))
+            if f is None:
+                t1 = t2 = t3 = 0.0
+            else:
+                t1, t2, t3 = f(t, (q1, L, q3), (v1, 0.0, v3))
+            d11, d12, d13, _, d23, d33, h1, h2, h3 = kernel(q1, L, q3, v1, 0.0, v3, args)
+            r1, r3 = t1 - h1, t3 - h3
+            det = d11 * d33 - d13 * d13
+            a1 = (d33 * r1 - d13 * r3) / det
+            a3 = (d11 * r3 - d13 * r1) / det
+            if (a1 + a3) - (a1 + a3) != 0.0:
+                raise SimulationError(
+                    f"non-finite joint acceleration at t = {t:.9g} s (q = {[q1, L, q3]!r})")
+            return array((v1, v3, a1, a3, v1 * t1 + v3 * t3, d12 * a1 + d23 * a3 + h2 - t2))
 
         return rhs
 

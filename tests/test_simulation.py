@@ -369,6 +369,14 @@ def test_energy_lost_at_impacts_balances_free_motion() -> None:
     E = r.energy
     assert abs(E[-1] - E[0] + total) < 1e-8 * (abs(E[0]) + total)
     assert np.abs(r.energy_residual).max() < 1e-8 * (abs(E[0]) + total)
+    # On a stop (q2 at a limit, q̇2 = 0) q̈1, q̈3 solve rows 1 and 3 of eq. (25) with q̈2 = 0.
+    on_stop = ((r.q[:, 1] == p.q2_min) | (r.q[:, 1] == p.q2_max)) & (r.qd[:, 1] == 0.0)
+    assert on_stop.sum() > 10
+    for k in np.nonzero(on_stop)[0]:
+        D = inertia_matrix(r.q[k], p)
+        h = inverse_dynamics(r.q[k], r.qd[k], np.zeros(3), p)
+        a13 = np.linalg.solve(D[np.ix_([0, 2], [0, 2])], (r.tau[k] - h)[[0, 2]])
+        np.testing.assert_allclose(r.qdd[k], [a13[0], 0.0, a13[1]], rtol=1e-9, atol=1e-9)
 
 
 def test_stroke_is_never_left() -> None:
