@@ -248,6 +248,9 @@ class _Model:
         self.mab = mass_and_bias_function(params)
         self.q2_min = params.q2_min
         self.q2_max = params.q2_max
+        # The slack beyond each stop, at least a few ulps of the limit itself.
+        self.slack_min = max(_STOP_SLACK, 8 * np.spacing(abs(self.q2_min)))
+        self.slack_max = max(_STOP_SLACK, 8 * np.spacing(abs(self.q2_max)))
         self.torque = torque
         self.tau_fn = self._torque_function(torque)
         self.rhs_free = self._build_rhs_free()
@@ -568,7 +571,7 @@ class _Stepper:
     def _find_impact(self, t_old: float, y_old: np.ndarray, t_new: float, y_new: np.ndarray,
                      interp: Any) -> tuple[Optional[tuple[float, str]], Any]:
         m = self.model
-        hi, lo = m.q2_max + _STOP_SLACK, m.q2_min - _STOP_SLACK
+        hi, lo = m.q2_max + m.slack_max, m.q2_min - m.slack_min
         end = t_new
         limit: Optional[str] = None
         v2o, v2n = y_old[4], y_new[4]
