@@ -45,7 +45,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "LECTURER", "MAX_SIGN_IN_ATTEMPTS", "PUSH_RATE", "STUDENT", "ClassroomHub",
-    "CoalescingExecutor", "choose_lan_address", "fair_message_consumer", "hub_for",
+    "CoalescingExecutor", "choose_lan_address", "close_hub", "fair_message_consumer", "hub_for",
     "install_input_coalescing", "interface_addresses", "join_host", "join_url", "lan_address",
     "lecturer_url", "make_token", "qr_svg", "qr_terminal", "startup_lines", "token_matches",
 ]
@@ -802,3 +802,11 @@ def hub_for(server: Any) -> ClassroomHub:
             hub = ClassroomHub(server)
             _HUBS[server] = hub
         return hub
+
+
+def close_hub(server: Any) -> None:
+    """Stop and forget ``server``'s hub, if it has one (server shutdown)."""
+    with _HUBS_LOCK:
+        hub = _HUBS.pop(server, None)
+    if hub is not None:
+        hub.close()
