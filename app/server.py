@@ -115,6 +115,9 @@ class LabServer:
 
         self.viser = viser.ViserServer(host=self.config.host, port=self.config.port,
                                        label="RPR Dynamics Lab", verbose=False)
+        from app.classroom import install_input_coalescing
+
+        install_input_coalescing(self.viser)  # bounded work per tab under input storms
         self.viser.gui.configure_theme(control_width="large", show_share_button=False,
                                        dark_mode=self.config.theme == "dark")
         self.viser.scene.set_up_direction("+y")
@@ -137,6 +140,9 @@ class LabServer:
             self._sessions.clear()
         for s in sessions:
             s.close()
+        from app.classroom import close_hub
+
+        close_hub(self)
         if self.viser is not None:
             self.viser.stop()
             self.viser = None
@@ -222,7 +228,9 @@ def main(argv: list[str] | None = None) -> None:
     """Run the lab until Ctrl-C."""
     config = parse_args(sys.argv[1:] if argv is None else list(argv))
     lab = LabServer(config).start()
-    print(f"RPR Dynamics Lab: open {lab.url} in a browser (Ctrl-C to stop)", flush=True)
+    from app.classroom import startup_lines  # URL, student URL, lecturer link (+ QR code)
+
+    print("\n".join(startup_lines(lab)), flush=True)
     try:
         while True:
             time.sleep(3600)
