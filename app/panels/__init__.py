@@ -19,6 +19,7 @@ __all__ = ["ORDER", "build_all"]
 
 # (module, panel name) in display order.
 ORDER = (
+    ("classroom", "classroom"),  # follow the lecturer / lecturer's controls (issue 7)
     ("state", "state"),
     ("params", "params"),
     ("euler_lagrange", "euler_lagrange"),
