@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import doctest
+import random
 
 import sympy as sp
 
@@ -11,9 +12,25 @@ from rpr_core.newton_euler import dh_rotations
 
 
 def zero(expr: sp.Expr) -> bool:
-    """True when ``expr`` is identically 0 (angle sums expanded first, then ``sp.simplify``)."""
+    """True when ``expr`` is identically 0: angle sums expanded first, then ``sp.simplify``.
+
+    A difference that is not zero shows at a random point, and ``simplify`` on a large non-zero
+    expression can take minutes, so a numeric look decides those first.
+    """
     e = sp.expand(sp.expand_trig(sp.sympify(expr)))
-    return e == 0 or sp.simplify(e) == 0
+    if e == 0:
+        return True
+    q = symbolic.symbols().q
+    e = sp.expand(e.subs({sp.sin(qi) ** 2: 1 - sp.cos(qi) ** 2 for qi in q}))  # s² + c² = 1
+    if e == 0:
+        return True
+    rng = random.Random(0)
+    symbols = sorted(e.free_symbols, key=str)
+    for _ in range(3):
+        value = e.evalf(subs={x: rng.uniform(0.3, 1.7) for x in symbols})
+        if abs(value) > 1e-9:
+            return False
+    return bool(sp.simplify(e) == 0)
 
 
 def same(a: sp.Matrix, b: sp.Matrix) -> bool:
