@@ -421,3 +421,10 @@ def test_watchers_hear_about_changes(hub: ClassroomHub) -> None:
     hub.detach(stu)
     hub.unregister(stu)
     assert seen == [(1, 1), (1, 0), (0, 0)]
+
+
+def test_docstring_examples() -> None:
+    import doctest
+
+    result = doctest.testmod(classroom)
+    assert result.attempted >= 6 and result.failed == 0
