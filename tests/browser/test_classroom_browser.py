@@ -24,12 +24,12 @@ P = rpr_core.RPRParams()
 Q3 = "q₃ [rad]"
 
 
-def mode_of(lp) -> str | None:  # type: ignore[no-untyped-def]
+def mode_of(lp) -> str | None:
     loc = lp.page.locator("[data-classroom-mode]")
     return loc.first.get_attribute("data-classroom-mode") if loc.count() else None
 
 
-def counts_of(lp) -> tuple[int, int] | None:  # type: ignore[no-untyped-def]
+def counts_of(lp) -> tuple[int, int] | None:
     loc = lp.page.locator("[data-classroom-students]")
     if not loc.count():
         return None
@@ -39,7 +39,7 @@ def counts_of(lp) -> tuple[int, int] | None:  # type: ignore[no-untyped-def]
 
 
 @pytest.mark.browser
-def test_classroom_follow_me(new_lab_page, lab_server, artifacts_dir):  # type: ignore[no-untyped-def]
+def test_classroom_follow_me(new_lab_page, lab_server, artifacts_dir):
     hub = hub_for(lab_server)
     lec = new_lab_page(f"token={hub.token}")
     lec.wait_for(lambda: lec.button(START_LABEL).is_visible(), 30, "the lecturer's controls")
