@@ -244,3 +244,34 @@ def test_panel_choice_and_apply_solution_and_bad_lesson_name() -> None:
     assert _status(panel) == "pass" and session.state.q == (0.0, 0.1, 0.0)
     panel.restore("no-such-lesson")
     assert session.notes and "matches no lesson" in session.notes[-1]
+
+
+def test_unreadable_storage_is_never_overwritten() -> None:
+    from lessons import find_lesson
+
+    class Broken(_Storage):
+        def get_item(self, key: str, timeout: float | None = None) -> str | None:
+            raise TimeoutError("the browser did not answer")
+
+    storage = Broken()
+    panel, _ = _panel(storage)
+    panel.restore(None)
+    panel.open(find_lesson("02", panel.lessons))
+    assert storage.items == {}  # progress that may still be in the browser stays untouched
+
+
+def test_build_reads_progress_and_opens_the_saved_lesson() -> None:
+    import time
+
+    from app.panels.lessons import STORAGE_KEY, Progress, build
+
+    storage = _Storage()
+    storage.set_item(STORAGE_KEY, Progress(current="06-gravity", steps={"06-gravity": 2}).to_json())
+    session = _Session(storage)
+    build(session)  # type: ignore[arg-type]
+    panel: Any = session.lessons_panel  # type: ignore[attr-defined]
+    deadline = time.monotonic() + 10
+    while panel.lesson is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert panel.lesson.name == "06-gravity" and panel.index == 2
+    assert session.state.q == (0.7, 0.1, 0.4)  # the state that lesson's step 3 builds

@@ -31,6 +31,7 @@ __all__ = ["STORAGE_KEY", "LessonsPanel", "Progress", "build", "parse_answer"]
 
 STORAGE_KEY = "rpr-lab.lessons"
 NO_LESSON = "Choose a lesson…"
+_UNREAD = object()  # saved progress not read (yet, or the browser did not answer)
 
 _cache_lock = threading.Lock()
 _lessons_cache: list[Lesson] | None = None
@@ -155,6 +156,7 @@ class LessonsPanel:
         # While a step's set-up is being applied the state is half old, half new: no checking
         # (a check could pass on the previous step's state and mark the new task done).
         self.applying = 0
+        self.can_save = True
         gui = session.client.gui
         with gui.add_folder("Lessons", expand_by_default=expand) as folder:
             self.folder = folder
@@ -545,20 +547,30 @@ class LessonsPanel:
     # --- persistence --------------------------------------------------------------------
     def save(self) -> None:
         with self.lock:
+            if not self.can_save:
+                return
             data = self.progress.to_json()
         try:
             self.session.client.local_storage.set_item(STORAGE_KEY, data)
         except Exception as e:  # a closing tab; progress is best effort
             print(f"[rpr-lab] lessons: could not save progress: {e!r}", file=sys.stderr)
 
-    def restore(self, wanted: str | None) -> None:
-        """Read saved progress from the browser, then open ``wanted`` or the saved lesson."""
+    def restore(self, wanted: str | None, stored: Any = _UNREAD) -> None:
+        """Read saved progress from the browser, then open ``wanted`` or the saved lesson.
+
+        ``stored`` is the saved JSON if the caller has read it already (``_UNREAD`` if not).
+        If the browser cannot be read, nothing is saved from this tab either: saving would
+        overwrite progress that is still there.
+        """
         from lessons import find_lesson
 
-        try:
-            stored = self.session.client.local_storage.get_item(STORAGE_KEY, timeout=10.0)
-        except Exception:  # localStorage blocked, or the tab left already
-            stored = None
+        if stored is _UNREAD:
+            try:
+                stored = self.session.client.local_storage.get_item(STORAGE_KEY, timeout=30.0)
+            except Exception:  # localStorage blocked, or the tab left already
+                stored = None
+                with self.lock:
+                    self.can_save = False
         progress = Progress.from_json(stored)
         with self.lock:
             self.progress = progress
@@ -574,10 +586,25 @@ class LessonsPanel:
             self.open(target)
 
 
+def _read_stored(session: Session, timeout: float) -> Any:
+    """The saved progress JSON from the tab's localStorage (None if absent), or ``_UNREAD``."""
+    try:
+        return session.client.local_storage.get_item(STORAGE_KEY, timeout=timeout)
+    except Exception:
+        return _UNREAD
+
+
 def build(session: Session) -> None:
-    """Add the Lessons folder; restore saved progress (and ``--lesson``) in the background."""
+    """Add the Lessons folder; restore saved progress (and ``--lesson``) in the background.
+
+    Without ``--lesson`` the saved progress is read first (briefly: a viser folder can only be
+    expanded when it is made), so that a tab reloaded in the middle of a lesson shows the
+    Lessons panel open.
+    """
     wanted = getattr(getattr(session.server, "config", None), "lesson", None)
-    panel = LessonsPanel(session, shipped_lessons(), expand=bool(wanted))
+    stored: Any = _UNREAD if wanted else _read_stored(session, timeout=3.0)
+    resuming = stored is not _UNREAD and Progress.from_json(stored).current is not None
+    panel = LessonsPanel(session, shipped_lessons(), expand=bool(wanted) or resuming)
     session.lessons_panel = panel  # type: ignore[attr-defined]
-    threading.Thread(target=panel.restore, args=(wanted,), name="lessons-restore",
+    threading.Thread(target=panel.restore, args=(wanted, stored), name="lessons-restore",
                      daemon=True).start()
