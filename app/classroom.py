@@ -632,18 +632,19 @@ class CoalescingExecutor:
 
     viser queues one callback run per incoming GUI message, in one pool shared by every tab: a
     client that sends thousands of slider updates a second fills the queue, and every other tab's
-    callbacks wait behind it. Wrapped by this class, a callback that is already *waiting* for the
-    same (callback, tab, input) is not queued again: when it runs it reads the input's latest
-    value (the app's callbacks read ``handle.value``, never a value carried by the event). Each tab
-    thus has at most one waiting run per input: its work is bounded, and the last value always
-    arrives (the key is released before the run, so a later message queues a new run).
+    callbacks wait behind it. Wrapped by this class, runs of one (callback, tab, input) never
+    overlap and never pile up: a run asked for while one is waiting is dropped, and one asked for
+    while one is running makes that run go again when it ends. The app's callbacks read the
+    input's latest value (``handle.value``, never a value carried by the event), so the last run
+    always starts after the last message and sees the final value; each tab has at most one
+    waiting run per input.
     """
 
     def __init__(self, inner: Any) -> None:
         self._inner = inner
-        self._pending: set[tuple[Any, ...]] = set()
+        self._state: dict[tuple[Any, ...], str] = {}  # key -> "queued" | "running" | "again"
         self._lock = threading.Lock()
-        self.coalesced = 0  # runs not queued because one was waiting already
+        self.coalesced = 0  # runs not queued because one was waiting or running already
 
     @staticmethod
     def _key(fn: Any, args: tuple[Any, ...], kwargs: dict[str, Any]) -> tuple[Any, ...] | None:
@@ -663,26 +664,39 @@ class CoalescingExecutor:
         if key is None:
             return self._inner.submit(fn, *args, **kwargs)
         with self._lock:
-            if key in self._pending:
+            st = self._state.get(key)
+            if st is not None:
+                if st == "running":
+                    self._state[key] = "again"
                 self.coalesced += 1
                 from concurrent.futures import Future
 
                 done: Future[Any] = Future()
                 done.set_result(None)
                 return done
-            self._pending.add(key)
+            self._state[key] = "queued"
 
-        def run() -> Any:
-            with self._lock:
-                self._pending.discard(key)
-            return fn(*args, **kwargs)
+        def run() -> None:
+            while True:
+                with self._lock:
+                    self._state[key] = "running"
+                try:
+                    fn(*args)
+                except BaseException:
+                    with self._lock:
+                        self._state.pop(key, None)
+                    raise
+                with self._lock:
+                    if self._state.get(key) != "again":
+                        self._state.pop(key, None)
+                        return
 
         return self._inner.submit(run)
 
     @property
     def pending(self) -> int:
         with self._lock:
-            return len(self._pending)
+            return len(self._state)
 
     def shutdown(self, wait: bool = True, **kwargs: Any) -> None:
         self._inner.shutdown(wait=wait, **kwargs)

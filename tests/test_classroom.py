@@ -428,3 +428,37 @@ def test_docstring_examples() -> None:
 
     result = doctest.testmod(classroom)
     assert result.attempted >= 6 and result.failed == 0
+
+
+def test_coalescing_executor_runs_the_latest_value_without_overlap() -> None:
+    from concurrent.futures import ThreadPoolExecutor
+
+    import viser
+
+    class Handle:
+        value = 0
+
+    h = Handle()
+    seen: list[int] = []
+    running = [0, 0]  # now, most at once
+
+    def callback(event: Any) -> None:
+        running[0] += 1
+        running[1] = max(running[1], running[0])
+        time.sleep(0.005)
+        seen.append(event.target.value)
+        running[0] -= 1
+
+    other: list[int] = []
+    with ThreadPoolExecutor(max_workers=8) as pool:
+        ex = classroom.CoalescingExecutor(pool)
+        for k in range(1, 301):
+            h.value = k
+            ex.submit(callback, viser.GuiEvent(None, 1, h))
+            time.sleep(0.0002)
+        ex.submit(other.append, 5)  # anything else goes straight through
+        assert wait_until(lambda: ex.pending == 0, 10)
+    assert seen[-1] == 300  # the final value always arrives
+    assert len(seen) < 300 and ex.coalesced >= 300 - len(seen)
+    assert running[1] == 1  # runs for one input never overlap
+    assert seen == sorted(seen) and other == [5]

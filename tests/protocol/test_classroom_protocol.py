@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from viser_client import ProtocolClient
 
-from app.classroom import LECTURER, STUDENT, hub_for, install_input_coalescing
+from app.classroom import LECTURER, STUDENT, CoalescingExecutor, hub_for
 from app.panels.classroom import (
     ATTACH_LABEL,
     DETACH_LABEL,
@@ -32,15 +32,9 @@ Q3 = "q₃ [rad]"
 
 @pytest.fixture(scope="module")
 def lab() -> Iterator[Any]:
-    from app import panels
     from app.server import LabServer, ServerConfig
 
     server = LabServer(ServerConfig(port=0, instructor_token=TOKEN)).start()
-    install_input_coalescing(server.viser)  # (a no-op once LabServer.start installs it)
-    if not any(module == "classroom" for module, _ in panels.ORDER):  # pragma: no cover
-        from app.panels import classroom as classroom_panel
-
-        server.on_session(classroom_panel.build)
     try:
         yield server
     finally:
@@ -232,6 +226,12 @@ def _display_latency(tab: Tab, value: float) -> float:
 
 
 def test_a_storm_from_one_client_does_not_starve_another(lab: Any, tabs: Any) -> None:
+    from viser.infra import _infra
+
+    from app.classroom import fair_message_consumer
+
+    assert isinstance(lab.viser._thread_executor, CoalescingExecutor)  # LabServer installs both
+    assert _infra._message_consumer is fair_message_consumer
     calm, storm = tabs(), tabs()
     quiet = [_display_latency(calm, v) for v in (0.1, 0.2, 0.3)]
     stop = threading.Event()
@@ -325,11 +325,4 @@ def test_disconnect_mid_simulation_leaves_nothing_behind(lab: Any, tabs: Any) ->
         gc.collect()
         time.sleep(0.1)
     alive = [r() for r in refs if r() is not None]
-    if alive:
-        from app.panels import export
-
-        held = getattr(export, "_PANELS", {})
-        if all(a in held for a in alive):  # a known leak outside the classroom code
-            pytest.xfail("app.panels.export._PANELS (a WeakKeyDictionary whose values hold "
-                         "their session) keeps closed sessions alive")
     assert not alive, [type(r).__name__ for a in alive for r in gc.get_referrers(a)]
