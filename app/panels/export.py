@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import threading
 import time
-import weakref
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -256,14 +255,13 @@ class ExportPanel:
         self._run("state link", load)
 
 
-_PANELS: weakref.WeakKeyDictionary[Any, ExportPanel] = weakref.WeakKeyDictionary()
-
-
 def build(session: Session) -> None:
     """Add the Export folder to the tab of ``session``."""
-    _PANELS[session] = ExportPanel(session)
+    # Kept on the session (a cycle the GC frees with the tab): a WeakKeyDictionary whose value
+    # holds its session never lets a closed tab go.
+    session.export_panel = ExportPanel(session)  # type: ignore[attr-defined]
 
 
 def panel_of(session: Session) -> ExportPanel | None:
     """The Export panel of ``session`` (tests drive it directly)."""
-    return _PANELS.get(session)
+    return getattr(session, "export_panel", None)
