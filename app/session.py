@@ -120,6 +120,8 @@ class Session:
         self._state = initial
         self._push: set[str] = set(PUSH_ALL)
         self._wake = threading.Event()
+        self._gen = 0  # bumped by every change; the display has caught up when rendered == gen
+        self._rendered_gen = -1
         self._closed = False
         self._ready = False
         self._thread: threading.Thread | None = None
@@ -163,12 +165,12 @@ class Session:
             self._thread = threading.Thread(target=self._loop, name=f"session-{self.client_id}",
                                             daemon=True)
             self._thread.start()
-            self._wake.set()
+            self._kick()
 
     def close(self) -> None:
         """Stop the update thread; the tab is gone."""
         self._closed = True
-        self._wake.set()
+        self._wake.set()  # close
         t = self._thread
         if t is not None and t is not threading.current_thread():
             t.join(timeout=2.0)
@@ -234,7 +236,7 @@ class Session:
             self._state = new
             if not _from_widget:
                 self._push.update(changes)
-        self._wake.set()
+        self._kick()
         return new
 
     def set_component(self, name: str, index: int, value: float, *,
@@ -268,7 +270,7 @@ class Session:
                     self._sim_running = False
                     push.add("sim")
             self._push.update(push)
-        self._wake.set()
+        self._kick()
         return new
 
     def set_view(self, _from_widget: bool = False, **options: Any) -> LabState:
@@ -286,7 +288,7 @@ class Session:
             from app import theme
 
             theme.apply(self, new.view)
-        self._wake.set()
+        self._kick()
         return new
 
     def apply(self, lab_state: LabState) -> None:
@@ -308,7 +310,7 @@ class Session:
             theme.apply(self, lab_state.view)
         if lab_state.camera is not None and self.scene is not None:
             self.scene.set_camera(lab_state.camera)
-        self._wake.set()
+        self._kick()
 
     def camera(self) -> Camera | None:
         """The tab's current camera pose, if the browser has reported one."""
@@ -339,9 +341,15 @@ class Session:
         except Exception as e:  # a closed tab
             print(f"[rpr-lab] notification failed: {e!r}", file=sys.stderr)
 
+    def _kick(self) -> None:
+        """Note a change and wake the update thread."""
+        with self._lock:
+            self._gen += 1
+        self._wake.set()
+
     def refresh(self) -> None:
         """Ask for a display update (e.g. after a panel changed what it shows)."""
-        self._wake.set()
+        self._kick()
 
     # --- simulation ---------------------------------------------------------------------
     @property
@@ -389,7 +397,7 @@ class Session:
             self._sim_error = None
             self.history.clear()
             self._push.add("sim")
-        self._wake.set()
+        self._kick()
 
     def set_torque(self, spec: dict[str, Any]) -> None:
         """Change the torque source of the running (or paused) simulation."""
@@ -404,13 +412,13 @@ class Session:
             self._sim.set_torque(torque)
             self._sim_spec = spec
             self._push.add("sim")
-        self._wake.set()
+        self._kick()
 
     def pause_simulation(self) -> None:
         with self._lock:
             self._sim_running = False
             self._push.add("sim")
-        self._wake.set()
+        self._kick()
 
     def resume_simulation(self) -> None:
         """Play again; if the state was edited meanwhile, continue from the edited state."""
@@ -431,7 +439,7 @@ class Session:
             self._sim_running = True
             self._sim_error = None
             self._push.add("sim")
-        self._wake.set()
+        self._kick()
 
     def step_simulation(self, frames: int = 1) -> None:
         """Advance a paused simulation by ``frames`` display frames."""
@@ -445,7 +453,7 @@ class Session:
             self.pause_simulation()
         with self._lock:
             self._sim_step_request += int(frames)
-        self._wake.set()
+        self._kick()
 
     def reset_simulation(self) -> None:
         """Stop and put the arm back where the simulation started; clear plots and trace."""
@@ -461,7 +469,7 @@ class Session:
                 self._state = self._state.replace(q=start[0], qd=start[1], qdd=(0.0, 0.0, 0.0))
                 self._push.update({"q", "qd", "qdd"})
             self._push.add("sim")
-        self._wake.set()
+        self._kick()
 
     def set_speed(self, speed: float) -> None:
         """Simulated seconds per wall-clock second (0.05 ... 4)."""
@@ -506,6 +514,7 @@ class Session:
             q2 = min(max(q[1], params.q2_min), params.q2_max)  # round-off at the stop
             self._state = self._state.replace(q=(q[0], q2, q[2]), qd=qd, qdd=qdd)
             self._push.update({"q", "qd", "qdd"})
+            self._gen += 1
             for ev in events:
                 self._sim_events += 1
                 self._sim_lost += float(getattr(ev, "energy_lost", 0.0))
@@ -565,6 +574,7 @@ class Session:
             pushed = frozenset(self._push)
             self._push.clear()
             info = self._sim_info()
+            gen = self._gen
         snap = compute_snapshot(state, info)
         for renderer in list(self._renderers):
             try:
@@ -574,6 +584,7 @@ class Session:
                 print(f"[rpr-lab] renderer failed: {e!r}", file=sys.stderr)
                 traceback.print_exc()
         self.last_snapshot = snap
+        self._rendered_gen = gen
         self.render_count += 1
         for listener in list(self._listeners):
             try:
@@ -583,14 +594,13 @@ class Session:
                 print(f"[rpr-lab] listener failed: {e!r}", file=sys.stderr)
 
     def wait_idle(self, timeout: float = 10.0) -> Snapshot:
-        """Block until the display shows the current state (tests)."""
+        """Block until the display shows every change made so far (tests)."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
-            snap = self.last_snapshot
             with self._lock:
-                pending = bool(self._push) or self._wake.is_set()
-                current = self._state
-            if snap is not None and not pending and snap.state == current:
+                done = self._rendered_gen == self._gen and not self._push
+                snap = self.last_snapshot
+            if done and snap is not None:
                 return snap
             time.sleep(0.01)
         raise TimeoutError("the session did not settle")

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from app.format import fmt, math_el, mathml_block, mathml_vector, mi
+from app.format import fmt, math_el, mathml_block, mathml_vector
 from app.panels._live import Changes, Live, matrix_html, num, wrap
 from app.snapshot import Snapshot
 from rpr_core import _generated
@@ -109,32 +109,29 @@ def build(session: Session) -> None:
 
 
 def _tau_breakdown(snap: Snapshot, ch: Changes) -> str:
-    """τ = D q̈ + C q̇ + g: the three vectors and their sum side by side, dominant term bold."""
+    """τ = D q̈ + C q̇ + g as a table: the three vectors and their sum side by side, one row per
+    joint, the dominant term of each row in bold (narrow enough for the control panel)."""
     terms = np.stack([snap.Dqdd, snap.Cqd, snap.g])  # (3 terms, 3 joints)
     dominant = np.argmax(np.abs(terms), axis=0)
-    names = ("Dqdd", "Cqd", "gq")
-
-    def vec(values: np.ndarray, keyname: str, term: int | None) -> str:
-        cells, attrs = [], []
-        for i, v in enumerate(values):
-            key = f"{keyname}{i + 1}"
-            cells.append(fmt(float(v)))
-            bold = term is not None and dominant[i] == term and abs(float(v)) > 0
-            cls = "changed" if ch.changed(key, float(v)) else ""
-            style = ' style="font-weight:bold"' if bold else ""
-            attrs.append(f' class="{cls}"{style} data-k="{key}" data-v="{float(v)!r}"')
-        return mathml_vector(cells, attrs=attrs)
-
     q_dd = "<mover><mi>q</mi><mo>¨</mo></mover>"
     q_d = "<mover><mi>q</mi><mo>˙</mo></mover>"
-    head = (f"<mrow><mi>D</mi>{q_dd}</mrow>", f"<mrow><mi>C</mi>{q_d}</mrow>",
-            "<mrow><mi>g</mi></mrow>")
-    inner = ("<mrow><mi>τ</mi><mo>=</mo>"
-             f"<munder>{vec(terms[0], names[0], 0)}{head[0]}</munder><mo>+</mo>"
-             f"<munder>{vec(terms[1], names[1], 1)}{head[1]}</munder><mo>+</mo>"
-             f"<munder>{vec(terms[2], names[2], 2)}{head[2]}</munder><mo>=</mo>"
-             f"<munder>{vec(snap.tau, 'tau', None)}<mrow>{mi('τ')}</mrow></munder></mrow>")
-    units = ('<div class="note">Rows: τ₁ [N·m], f₂ [N], τ₃ [N·m]. Bold: the term that '
-             "dominates each row.</div>")
-    return ('<span class="tag">(25)</span><div style="overflow-x:auto">'
-            + math_el(inner, display=True) + "</div>" + units)
+    heads = (math_el(f"<mrow><mi>D</mi>{q_dd}</mrow>"),
+             math_el(f"<mrow><mo>+</mo><mi>C</mi>{q_d}</mrow>"),
+             math_el("<mrow><mo>+</mo><mi>g</mi></mrow>"),
+             math_el("<mrow><mo>=</mo><mi>τ</mi></mrow>"))
+    rows_label = ("τ₁ [N·m]", "f₂ [N]", "τ₃ [N·m]")
+    out = ['<span class="tag">(25)</span><table><tr><th></th>'
+           + "".join(f'<th style="text-align:right">{h}</th>' for h in heads) + "</tr>"]
+    for i in range(3):
+        cells = [f'<th class="rpr-l{i + 1}">{rows_label[i]}</th>']
+        for t, key in enumerate(("Dqdd", "Cqd", "gq", "tau")):
+            v = float(terms[t, i]) if t < 3 else float(snap.tau[i])
+            k = f"{key}{i + 1}"
+            cls = "num" + (" changed" if ch.changed(k, v) else "")
+            bold = t < 3 and dominant[i] == t and abs(v) > 0
+            style = ' style="font-weight:700"' if bold or t == 3 else ""
+            cells.append(f'<td class="{cls}"{style} data-k="{k}" data-v="{v!r}">{fmt(v)}</td>')
+        out.append("<tr>" + "".join(cells) + "</tr>")
+    out.append('</table><div class="note">Bold: the term that dominates each row, and the '
+               "sum τ (joint torques and the force of joint 2).</div>")
+    return "".join(out)

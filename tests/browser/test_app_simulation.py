@@ -60,7 +60,8 @@ def test_end_stop_notification_and_energy_balance(shared_lab_page):
     s.set_params(s.state.params.replace(g=0.0))
     s.set_state(q=(0.0, 0.2, 0.0), qd=(4.0, 0.0, 0.0))
     s.start_simulation({"source": "free"})
-    lp.wait_for(lambda: lp.page.get_by_text("End stop").count() > 0, timeout=20,
+    lp.wait_for(lambda: s.last_snapshot.sim.events >= 1, timeout=30, what="an end-stop event")
+    lp.wait_for(lambda: lp.page.get_by_text("q2 hit its outer stop").count() > 0, timeout=30,
                 what="the end-stop notification")
     s.pause_simulation()
     snap = s.wait_idle()

@@ -1,0 +1,151 @@
+"""app/session.py without a browser: state ownership, bursts from many threads, simulation."""
+
+from __future__ import annotations
+
+import threading
+from concurrent.futures import ThreadPoolExecutor
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+import pytest
+
+import rpr_core
+from app.server import ServerConfig
+from app.session import Session
+from app.state import LabState
+from rpr_core import RPRParams
+
+
+class _Client:
+    """Just enough of a viser ClientHandle for the state logic (no GUI is built)."""
+
+    client_id = 7
+
+    def __init__(self) -> None:
+        self.notes: list[tuple[str, str]] = []
+
+    def add_notification(self, title: str, body: str, **kw: Any) -> None:
+        self.notes.append((title, body))
+
+
+@pytest.fixture
+def session():
+    s = Session(SimpleNamespace(config=ServerConfig()), _Client())  # type: ignore[arg-type]
+    seen: list[Any] = []
+    s.on_render(lambda snap, pushed: seen.append((snap, pushed)))
+    s.seen = seen  # type: ignore[attr-defined]
+    s.start()
+    yield s
+    s.close()
+
+
+def test_first_update_pushes_everything(session):
+    snap = session.wait_idle()
+    assert snap.state == LabState()
+    first_pushed = session.seen[0][1]
+    assert {"q", "qd", "qdd", "params", "view"} <= first_pushed
+
+
+def test_burst_from_many_threads_ends_on_the_final_state(session):
+    # 32 threads (viser's pool size) each set one component many times; the last write of each
+    # component is known, so the final state is known.
+    def work(k: int) -> None:
+        name, i = ("q", "qd", "qdd")[k % 3], (k // 3) % 3
+        for n in range(40):
+            session.set_component(name, i, 0.001 * n + 0.01 * i, _from_widget=True)
+
+    with ThreadPoolExecutor(max_workers=32) as pool:
+        list(pool.map(work, range(32)))
+    snap = session.wait_idle()
+    expected = tuple(0.039 + 0.01 * i for i in range(3))
+    assert snap.state.q == pytest.approx(expected)
+    assert snap.state.qd == pytest.approx(expected)
+    assert snap.state.qdd == pytest.approx(expected)
+    # What is displayed is computed from exactly that state.
+    q, qd, qdd = (np.array(v) for v in (snap.state.q, snap.state.qd, snap.state.qdd))
+    np.testing.assert_allclose(snap.tau, rpr_core.inverse_dynamics(q, qd, qdd, RPRParams()),
+                               rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(snap.D, rpr_core.inertia_matrix(q, RPRParams()), rtol=1e-14)
+    # Far fewer display updates than writes: updates coalesce to the latest state.
+    assert session.render_count < 32 * 40
+    # Widget writes are not pushed back into the widgets.
+    assert all("q" not in pushed for _, pushed in session.seen[1:])
+
+
+def test_invalid_input_raises_and_keeps_the_previous_state(session):
+    session.set_state(q=(0.3, 0.1, -0.2))
+    before = session.state
+    for bad in ({"q": (0.0, 9.0, 0.0)}, {"qd": (np.nan, 0, 0)}, {"qdd": (1, 2)},
+                {"q": "abc"}):
+        with pytest.raises(ValueError):
+            session.set_state(**bad)
+        assert session.state == before
+    with pytest.raises(ValueError):
+        session.set_view(theme="sepia")
+    with pytest.raises(ValueError):
+        session.set_view(warp_drive=True)
+    with pytest.raises(ValueError):
+        session.set_params({"m1": 1.0})
+    with pytest.raises(ValueError):
+        session.show_panels(["state", "secrets"])
+    assert session.state == before
+    assert session.wait_idle().state == before
+    assert session.errors == []
+
+
+def test_changing_the_stroke_clamps_q2(session):
+    session.set_state(q=(0.0, 0.35, 0.0))
+    session.set_params(RPRParams(q2_max=0.2))
+    snap = session.wait_idle()
+    assert snap.state.q[1] == 0.2
+    assert "q" in set().union(*(p for _, p in session.seen))
+
+
+def test_listeners_run_after_updates(session):
+    calls = []
+    remove = session.add_listener(lambda s: calls.append(s.last_snapshot.state.q))
+    session.set_state(q=(0.1, 0.0, 0.0))
+    session.wait_idle()
+    assert calls and calls[-1] == (0.1, 0.0, 0.0)
+    remove()
+    n = len(calls)
+    session.set_state(q=(0.2, 0.0, 0.0))
+    session.wait_idle()
+    assert len(calls) == n
+
+
+def test_simulation_runs_pauses_resets(session):
+    pytest.importorskip("rpr_core.simulation")
+    session.set_state(q=(0.0, 0.1, 0.0))
+    session.start_simulation({"source": "free"})
+    assert session.simulating
+    deadline = threading.Event()
+    deadline.wait(0.4)
+    session.pause_simulation()
+    snap = session.wait_idle()
+    assert not session.simulating and snap.sim.active and snap.sim.t > 0
+    assert snap.state.q[0] < 0  # it fell under gravity
+    # Energy is accounted for: free motion conserves it except for end-stop impacts.
+    assert snap.sim.work == 0.0
+    assert snap.E - snap.sim.energy0 == pytest.approx(-snap.sim.energy_lost, abs=1e-6)
+    t = snap.sim.t
+    session.step_simulation()
+    assert session.wait_idle().sim.t > t
+    session.reset_simulation()
+    snap = session.wait_idle()
+    assert snap.state.q == (0.0, 0.1, 0.0) and snap.state.qd == (0.0, 0.0, 0.0)
+    assert not snap.sim.active
+    with pytest.raises(ValueError):
+        session.start_simulation({"source": "pd", "q_ref": [0, 0, 0], "Kp": [1, 1, 1]})
+    assert session.errors == []
+
+
+def test_close_stops_the_thread():
+    s = Session(SimpleNamespace(config=ServerConfig()), _Client())  # type: ignore[arg-type]
+    s.start()
+    s.wait_idle()
+    thread = s._thread
+    assert thread is not None and thread.is_alive()
+    s.close()
+    assert not thread.is_alive()
