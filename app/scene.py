@@ -53,6 +53,20 @@ def _darker(rgb: tuple[int, int, int], f: float = 0.6) -> tuple[int, int, int]:
     return (int(rgb[0] * f), int(rgb[1] * f), int(rgb[2] * f))
 
 
+def _grid_segments(*, half: float, cell: float, every: int, z: float
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """Line segments of a square grid in the x0-y0 plane: (cell lines, section lines), each of
+    shape (N, 2, 3) [m]."""
+    n = int(round(half / cell))
+    cells: list[Any] = []
+    sections: list[Any] = []
+    for k in range(-n, n + 1):
+        v = k * cell
+        pair = ([[v, -half, z], [v, half, z]], [[-half, v, z], [half, v, z]])
+        (sections if k % every == 0 else cells).extend(pair)
+    return np.array(cells, dtype=np.float32), np.array(sections, dtype=np.float32)
+
+
 class _Cache:
     """Assign a handle property only when its value changes (each assignment is a message)."""
 
@@ -97,18 +111,13 @@ class ArmScene:
         s.configure_default_lights(enabled=True, cast_shadow=False)  # shadows cost a lot in
         # software rendering and add nothing to a planar arm
         L1, L2, L3 = LINK_COLORS
-        self.grid = s.add_grid(
-            "/grid",
-            width=8.0,
-            height=8.0,
-            plane="xy",
-            cell_size=0.1,
-            section_size=0.5,
-            position=(0.0, 0.0, -0.08),
-            cell_color=(228, 228, 228),
-            section_color=(185, 185, 185),
-            shadow_opacity=0.0,
-        )
+        # Graph paper behind the plane of motion: plain line segments (a shader grid covers every
+        # pixel and costs much more in software rendering). 10 cm cells, 50 cm sections.
+        cells, sections = _grid_segments(half=3.0, cell=0.1, every=5, z=-0.08)
+        self.grid = s.add_line_segments("/grid/cells", points=cells, colors=(228, 228, 228),
+                                        thickness=0.0025)
+        self.grid_sections = s.add_line_segments("/grid/sections", points=sections,
+                                                 colors=(185, 185, 185), thickness=0.004)
         self.pedestal = s.add_box(
             **_NO_SHADOW,
             name="/arm/pedestal",
@@ -259,8 +268,10 @@ class ArmScene:
         self._theme = theme
         self._presentation = presentation
         dark = theme == "dark"
-        self._c.set(self.grid, "cell_color", (55, 55, 60) if dark else (228, 228, 228))
-        self._c.set(self.grid, "section_color", (95, 95, 100) if dark else (185, 185, 185))
+        self._c.set(self.grid, "colors", np.array((55, 55, 60) if dark else (228, 228, 228),
+                                                  dtype=np.uint8))
+        self._c.set(self.grid_sections, "colors",
+                    np.array((95, 95, 100) if dark else (185, 185, 185), dtype=np.uint8))
         k = 1.6 if presentation else 1.0
         for h, shaft, head, hl in (
             (self.forces, 0.008, 0.022, 0.05),

@@ -142,3 +142,16 @@ def test_default_camera_is_face_on_like_the_book():
     assert cam.position[:2] == cam.look_at[:2]  # face-on, not oblique
     far = default_camera(RPRParams(l1=1.0, l3=1.0))
     assert far.position[2] > cam.position[2]  # a bigger arm is seen from farther away
+
+
+def test_grid_lines_cover_the_square_with_sections_every_fifth_line():
+    from app.scene import _grid_segments
+
+    cells, sections = _grid_segments(half=1.0, cell=0.1, every=5, z=-0.08)
+    # 21 positions per direction: x = -1.0 ... 1.0; every 5th (5 of them) is a section line.
+    assert sections.shape == (2 * 5, 2, 3) and cells.shape == (2 * 16, 2, 3)
+    allpts = np.concatenate([cells, sections]).reshape(-1, 3)
+    np.testing.assert_allclose(allpts[:, 2], -0.08)
+    assert allpts[:, :2].min() == pytest.approx(-1.0) and allpts[:, :2].max() == pytest.approx(1.0)
+    xs = sorted({round(float(s[0, 0]), 6) for s in sections if s[0, 0] == s[1, 0]})
+    assert xs == [-1.0, -0.5, 0.0, 0.5, 1.0]
