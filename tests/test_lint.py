@@ -17,7 +17,8 @@ def _run(*cmd: str) -> subprocess.CompletedProcess[str]:
                           check=False)
 
 
-@pytest.mark.skipif(shutil.which("ruff") is None, reason="ruff is not installed (pip install '.[test]')")
+@pytest.mark.skipif(shutil.which("ruff") is None,
+                    reason="ruff is not installed (pip install '.[test]')")
 def test_ruff_is_clean() -> None:
     r = _run("ruff", "check", ".")
     assert r.returncode == 0, r.stdout + r.stderr
