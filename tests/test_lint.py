@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -17,10 +16,9 @@ def _run(*cmd: str) -> subprocess.CompletedProcess[str]:
                           check=False)
 
 
-@pytest.mark.skipif(shutil.which("ruff") is None,
-                    reason="ruff is not installed (pip install '.[test]')")
 def test_ruff_is_clean() -> None:
-    r = _run("ruff", "check", ".")
+    pytest.importorskip("ruff", reason="ruff is not installed (pip install '.[test]')")
+    r = _run(sys.executable, "-m", "ruff", "check", ".")
     assert r.returncode == 0, r.stdout + r.stderr
 
 
