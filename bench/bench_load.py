@@ -29,6 +29,7 @@ import tempfile
 import threading
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -143,14 +144,15 @@ def main(argv: list[str] | None = None) -> int:
     server = start_server(port, args.log)
     clients: list[ProtocolClient] = []
     movers = Movers(max_seconds=3600)
-    rows = []
+    rows: list[tuple[Any, ...]] = []
+    errors: list[str] = []
+    stopped = ""
     try:
         with sync_playwright() as pw:
             ctx = pw.chromium.launch_persistent_context(
                 tempfile.mkdtemp(prefix="rpr-load-"), executable_path=CHROMIUM, headless=True,
                 args=CHROMIUM_ARGS, viewport={"width": 1200, "height": 820})
             page = ctx.new_page()
-            errors: list[str] = []
             page.on("pageerror", lambda e: errors.append(str(e)))
             page.goto(url + "?fixedDpr=0.5")
             page.locator('[data-k="d12"]').first.wait_for(state="attached", timeout=120_000)
@@ -159,28 +161,13 @@ def main(argv: list[str] | None = None) -> int:
             probe.find("q₁ [rad]", timeout=120)
             probe.click(probe.find("Detach: explore on my own"))
             for n in counts:
-                t_conn = time.perf_counter()
-                while len(clients) < n:
-                    c = ProtocolClient(url)
-                    c.find("Run", timeout=300)
-                    if args.mode in ("sim", "both"):
-                        c.set_value(c.find("Run"), "Play")
-                    if args.mode in ("slider", "both"):
-                        movers.add(c, len(clients))
-                    clients.append(c)
-                t_conn = time.perf_counter() - t_conn
-                time.sleep(args.settle)
-                cpu0, w0 = cpu_seconds(server.pid), time.perf_counter()
-                lat_b = browser_latency(page, args.presses)
-                lat_p = protocol_latency(probe, args.probes)
-                cpu = (cpu_seconds(server.pid) - cpu0) / (time.perf_counter() - w0)
-                row = (n, statistics.median(lat_b), max(lat_b), statistics.median(lat_p),
-                       max(lat_p), cpu, t_conn)
-                rows.append(row)
-                print(f"  N = {n:3d}: browser median {1e3 * row[1]:7.1f} ms (max "
-                      f"{1e3 * row[2]:7.1f}), protocol median {1e3 * row[3]:7.1f} ms (max "
-                      f"{1e3 * row[4]:7.1f}), server CPU {100 * cpu:4.0f}% of a core"
-                      f"{f', connected in {t_conn:.0f} s' if t_conn > 1 else ''}", flush=True)
+                try:
+                    rows.append(measure_step(n, args, url, clients, movers, server=server,
+                                             page=page, probe=probe))
+                except (Exception, KeyboardInterrupt) as e:  # report what was measured
+                    stopped = f"stopped while adding clients for N = {n}: {e!r}"
+                    print("  " + stopped, flush=True)
+                    break
             ctx.close()
     finally:
         movers.stop()
@@ -191,6 +178,43 @@ def main(argv: list[str] | None = None) -> int:
             server.wait(timeout=15)
         except Exception:
             server.kill()
+    report(rows, args, movers, errors, stopped)
+    return 0
+
+
+def measure_step(n: int, args: argparse.Namespace, url: str, clients: list[ProtocolClient],
+                 movers: Movers, *, server: Any, page: Any,
+                 probe: ProtocolClient) -> tuple[Any, ...]:
+    """Add clients up to ``n``, let them run, measure; one row of the table."""
+    t_conn = time.perf_counter()
+    while len(clients) < n:
+        c = ProtocolClient(url, connect_timeout=120)
+        c.find("Run", timeout=300)
+        if args.mode in ("sim", "both"):
+            c.set_value(c.find("Run"), "Play")
+        if args.mode in ("slider", "both"):
+            movers.add(c, len(clients))
+        clients.append(c)
+    t_conn = time.perf_counter() - t_conn
+    time.sleep(args.settle)
+    cpu0, w0 = cpu_seconds(server.pid), time.perf_counter()
+    lat_b = browser_latency(page, args.presses)
+    lat_p = protocol_latency(probe, args.probes)
+    cpu = (cpu_seconds(server.pid) - cpu0) / (time.perf_counter() - w0)
+    row = (n, statistics.median(lat_b), max(lat_b), statistics.median(lat_p),
+           max(lat_p), cpu, t_conn)
+    print(f"  N = {n:3d}: browser median {1e3 * row[1]:7.1f} ms (max "
+          f"{1e3 * row[2]:7.1f}), protocol median {1e3 * row[3]:7.1f} ms (max "
+          f"{1e3 * row[4]:7.1f}), server CPU {100 * cpu:4.0f}% of a core"
+          f"{f', connected in {t_conn:.0f} s' if t_conn > 1 else ''}", flush=True)
+    return row
+
+
+def report(rows: list[tuple[Any, ...]], args: argparse.Namespace, movers: Movers,
+           errors: list[str], stopped: str) -> None:
+    if not rows:
+        print("no measurement")
+        return
     base_b, base_p = rows[0][1], rows[0][3]
     print(f"\nload ({args.mode}), one run; latencies are medians of {args.presses} browser key "
           f"presses / {args.probes} protocol probes (timer resolution < 1 µs; the browser "
@@ -212,7 +236,8 @@ def main(argv: list[str] | None = None) -> int:
         print("   ", ln)
     if args.mode in ("slider", "both"):
         print(f"slider updates sent: {movers.sent}")
-    return 0
+    if stopped:
+        print(stopped)
 
 
 if __name__ == "__main__":
