@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from app.geometry import arc_points, arm_geometry, arrow_scale, nice_ceil, quat_from_matrix
+from app.geometry import arc_points, arm_geometry, arrow_scale, nice_ceil
 from app.geometry import segment_pose as _segment_pose
 from app.snapshot import Snapshot
 from app.state import Camera
@@ -31,6 +31,12 @@ ACCEL_SCALE = 10.0  # [m/s²] per metre of arrow
 SUBSCRIPT = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
 Z_FRONT = 0.05  # arrows and labels sit this far in front of the links [m]
 _NO_SHADOW: dict[str, Any] = {"cast_shadow": False, "receive_shadow": False}
+_CYL: dict[str, Any] = {**_NO_SHADOW, "radial_segments": 16}  # thin links: 16 sides look round
+_SPHERE: dict[str, Any] = {**_NO_SHADOW, "subdivisions": 2}
+GRID_HALF = 2.0  # the graph paper spans ±GRID_HALF in x0 and y0 [m]
+FRAME0_LENGTH = 0.22  # axis arrows of frame 0 [m]
+DH_LENGTH = 0.1  # axis arrows of the DH frames 1-3 [m]
+AXIS_COLORS = [(220, 40, 40), (30, 160, 60), (40, 80, 220)]  # x, y, z
 
 
 def moment_scale(params: RPRParams) -> float:
@@ -47,6 +53,14 @@ def default_camera(params: RPRParams) -> Camera:
     # sits right of the base so that the arm (q = 0 points along +x0) clears the control panel.
     cx, cy = 0.42 * reach, 0.05 * reach
     return Camera(position=(cx, cy, 1.1 * reach), look_at=(cx, cy, 0.0), up=(0.0, 1.0, 0.0))
+
+
+def _frame_arrows(T: np.ndarray, length: float) -> np.ndarray:
+    """Arrows along the x, y, z axes of frames T (N, 4, 4): shape (3·N, 2, 3) [m]."""
+    origin = T[:, :3, 3]
+    tips = origin[:, None, :] + length * np.swapaxes(T[:, :3, :3], 1, 2)  # row k: axis k
+    pts = np.stack([np.repeat(origin, 3, axis=0), tips.reshape(-1, 3)], axis=1)
+    return np.asarray(pts, dtype=np.float32)
 
 
 def _darker(rgb: tuple[int, int, int], f: float = 0.6) -> tuple[int, int, int]:
@@ -110,14 +124,22 @@ class ArmScene:
         s.set_up_direction("+y")
         s.configure_default_lights(enabled=True, cast_shadow=False)  # shadows cost a lot in
         # software rendering and add nothing to a planar arm
+        # No image-based lighting: viser's default environment map is sampled for every pixel of
+        # every mesh (and prefiltered on the main thread); an ambient light fills the shadow side
+        # of the links instead, at the cost of one uniform.
+        s.configure_environment_map(hdri=None)
+        self.ambient = s.add_light_ambient("/lights/ambient", intensity=1.2)
         L1, L2, L3 = LINK_COLORS
         # Graph paper behind the plane of motion: plain line segments (a shader grid covers every
         # pixel and costs much more in software rendering). 10 cm cells, 50 cm sections.
-        cells, sections = _grid_segments(half=3.0, cell=0.1, every=5, z=-0.08)
+        # Hairlines in screen units (the world-unit line shader costs far more per pixel), and
+        # only as far as a face-on view of the arm can show.
+        cells, sections = _grid_segments(half=GRID_HALF, cell=0.1, every=5, z=-0.08)
         self.grid = s.add_line_segments("/grid/cells", points=cells, colors=(228, 228, 228),
-                                        thickness=0.0025)
+                                        thickness=1.0, thickness_units="screen")
         self.grid_sections = s.add_line_segments("/grid/sections", points=sections,
-                                                 colors=(185, 185, 185), thickness=0.004)
+                                                 colors=(185, 185, 185), thickness=1.5,
+                                                 thickness_units="screen")
         self.pedestal = s.add_box(
             **_NO_SHADOW,
             name="/arm/pedestal",
@@ -126,21 +148,21 @@ class ArmScene:
             position=(0.0, 0.0, -0.09),
         )
         self.axis1 = s.add_cylinder(
-            **_NO_SHADOW, name="/arm/axis1", radius=0.045, height=0.11, color=(60, 60, 60)
+            **_CYL, name="/arm/axis1", radius=0.045, height=0.11, color=(60, 60, 60)
         )
         self.sleeve = s.add_cylinder(
-            **_NO_SHADOW, name="/arm/link1", radius=0.034, height=0.5, color=L1, opacity=0.55
+            **_CYL, name="/arm/link1", radius=0.034, height=0.5, color=L1, opacity=0.55
         )
         self.rod = s.add_cylinder(
-            **_NO_SHADOW, name="/arm/link2", radius=0.017, height=0.4, color=L2
+            **_CYL, name="/arm/link2", radius=0.017, height=0.4, color=L2
         )
         self.axis3 = s.add_cylinder(
-            **_NO_SHADOW, name="/arm/axis3", radius=0.03, height=0.1, color=(60, 60, 60)
+            **_CYL, name="/arm/axis3", radius=0.03, height=0.1, color=(60, 60, 60)
         )
         self.link3 = s.add_cylinder(
-            **_NO_SHADOW, name="/arm/link3", radius=0.02, height=0.4, color=L3
+            **_CYL, name="/arm/link3", radius=0.02, height=0.4, color=L3
         )
-        self.tool = s.add_icosphere(**_NO_SHADOW, name="/arm/ee", radius=0.018, color=_darker(L3))
+        self.tool = s.add_icosphere(**_SPHERE, name="/arm/ee", radius=0.018, color=_darker(L3))
         self.stroke = s.add_line_segments(
             "/arm/stroke", points=np.zeros((5, 2, 3)), colors=_darker(L2, 0.8), thickness=0.006
         )
@@ -148,7 +170,7 @@ class ArmScene:
             "/arm/stroke_label", "stroke of q₂", font_screen_scale=0.8, anchor="top-center"
         )
         self.coms = [
-            s.add_icosphere(**_NO_SHADOW, name=f"/arm/com{i + 1}", radius=0.026, color=_darker(c))
+            s.add_icosphere(**_SPHERE, name=f"/arm/com{i + 1}", radius=0.026, color=_darker(c))
             for i, c in enumerate(LINK_COLORS)
         ]
         self.com_labels = [
@@ -160,9 +182,13 @@ class ArmScene:
             )
             for i in range(3)
         ]
-        # Frames: 0 at the base, 1-3 of the DH table.
-        self.frame0 = s.add_frame(
-            "/frames/0", axes_length=0.22, axes_radius=0.007, origin_radius=0.012
+        # Frames: 0 at the base, 1-3 of the DH table, each drawn as three arrows (x red, y green,
+        # z blue); one instanced handle for frame 0 and one for the three DH frames (4 draw
+        # calls instead of 16 for viser's frame meshes).
+        self.frame0 = s.add_arrows(
+            "/frames/0", points=_frame_arrows(np.eye(4)[None], FRAME0_LENGTH),
+            colors=np.array(AXIS_COLORS, dtype=np.uint8),
+            shaft_radius=0.007, head_radius=0.018, head_length=0.04,
         )
         self.frame0_labels = [
             s.add_label(
@@ -170,12 +196,11 @@ class ArmScene:
             )
             for a, p in (("x", (0.26, 0.0, 0.0)), ("y", (0.0, 0.26, 0.0)), ("z", (0.0, 0.0, 0.26)))
         ]
-        self.dh_frames = [
-            s.add_frame(
-                f"/frames/dh{i + 1}", axes_length=0.1, axes_radius=0.004, origin_radius=0.008
-            )
-            for i in range(3)
-        ]
+        self.dh_frames = s.add_arrows(
+            "/frames/dh", points=_frame_arrows(np.tile(np.eye(4), (3, 1, 1)), DH_LENGTH),
+            colors=np.array(AXIS_COLORS * 3, dtype=np.uint8),
+            shaft_radius=0.004, head_radius=0.011, head_length=0.025,
+        )
         self.dh_labels = [
             s.add_label(
                 f"/frames/dh{i + 1}_label", f"{i + 1}", font_screen_scale=0.8, anchor="top-right"
@@ -336,11 +361,11 @@ class ArmScene:
         show_frames = bool(view["show_frames"])
         for i in range(3):
             T = geo.frames[i]
-            c.set(self.dh_frames[i], "visible", show_frames)
             c.set(self.dh_labels[i], "visible", show_frames)
-            c.set(self.dh_frames[i], "position", T[:3, 3].copy())
-            c.set(self.dh_frames[i], "wxyz", quat_from_matrix(T[:3, :3]))
             c.set(self.dh_labels[i], "position", T[:3, 3] + np.array([-0.01, -0.01, 0.0]))
+        c.set(self.dh_frames, "visible", show_frames)
+        if show_frames:
+            c.set(self.dh_frames, "points", _frame_arrows(np.asarray(geo.frames), DH_LENGTH))
         # Gravity arrow: −y0, to the left of the base, or a note that it is off.
         reach = p.l1 + p.q2_max + p.l3
         g_at = np.array([-0.55 * reach, 0.5 * reach, 0.0])

@@ -7,6 +7,7 @@ would not run). Presentation mode scales the root font size, which Mantine's rem
 
 from __future__ import annotations
 
+import html
 from typing import TYPE_CHECKING, Any
 
 from app.style import LINK_COLORS, VECTOR_COLORS, hex_color
@@ -14,7 +15,7 @@ from app.style import LINK_COLORS, VECTOR_COLORS, hex_color
 if TYPE_CHECKING:
     from app.session import Session
 
-__all__ = ["BRAND", "css", "apply"]
+__all__ = ["BRAND", "KEY_GUARD", "css", "apply"]
 
 BRAND = (31, 119, 180)
 
@@ -24,6 +25,20 @@ _PALETTE = {
     "dark": {"fg": "#f2f2f2", "muted": "#a8a8a8", "changed": "#6b5a00", "changed_fg": "#ffffff",
              "rule": "#4a4a4a", "ok": "#6fdc7f", "bad": "#ff8a80", "panel": "#25262b"},
 }
+
+
+# Arrow keys on a focused slider thumb move the slider, but they also reach viser's keyboard camera
+# controls (a listener on ``document`` that skips only form inputs, and the thumb is a <div>).
+# A listener on <body>, which runs after React's (on #root) and before the document's, stops
+# those key presses there. An <img onerror> handler installs it once per page (add_html content
+# runs inline handlers, not <script>).
+_GUARD_JS = (
+    "(function(){if(window.__rprKeyGuard){return;}window.__rprKeyGuard=1;"
+    "document.body.addEventListener('keydown',function(e){var t=e.target;"
+    "if(t&&t.getAttribute&&t.getAttribute('role')==='slider'&&/^(Arrow|Page|Home|End)/"
+    ".test(e.key)){e.stopPropagation();}});})()"
+)
+KEY_GUARD = f'<img alt="" src="data:," style="display:none" onerror="{html.escape(_GUARD_JS)}">'
 
 
 def css(theme: str, presentation: bool) -> str:
@@ -75,6 +90,7 @@ def apply(session: Session, view: dict[str, Any]) -> None:
     handle = getattr(session, "_style_handle", None)
     if handle is None:
         session._style_handle = gui.add_html(content, order=-1e9)  # type: ignore[attr-defined]
+        session._key_guard = gui.add_html(KEY_GUARD, order=-1e9)  # type: ignore[attr-defined]
     elif handle.content != content:
         handle.content = content
     if session.scene is not None:
