@@ -33,8 +33,9 @@ Z_FRONT = 0.05  # arrows and labels sit this far in front of the links [m]
 _NO_SHADOW: dict[str, Any] = {"cast_shadow": False, "receive_shadow": False}
 _CYL: dict[str, Any] = {**_NO_SHADOW, "radial_segments": 16}  # thin links: 16 sides look round
 _SPHERE: dict[str, Any] = {**_NO_SHADOW, "subdivisions": 2}
-GRID_HALF = 2.0  # the graph paper spans ±GRID_HALF in x0 and y0 [m]
+GRID_HALF = 3.0  # the graph paper spans ±GRID_HALF in x0 and y0 [m]
 FRAME0_LENGTH = 0.22  # axis arrows of frame 0 [m]
+LABEL_OUT = 0.09  # moment labels sit this far outside the end of their arc [m]
 DH_LENGTH = 0.1  # axis arrows of the DH frames 1-3 [m]
 AXIS_COLORS = [(220, 40, 40), (30, 160, 60), (40, 80, 220)]  # x, y, z
 
@@ -194,7 +195,8 @@ class ArmScene:
             s.add_label(
                 f"/frames/0_{a}", f"{a}₀", position=p, font_screen_scale=1.0, anchor="center-center"
             )
-            for a, p in (("x", (0.26, 0.0, 0.0)), ("y", (0.0, 0.26, 0.0)), ("z", (0.0, 0.0, 0.26)))
+            for a, p in (("x", (0.26, 0.0, 0.0)), ("y", (-0.05, 0.24, 0.0)),
+                         ("z", (0.0, 0.0, 0.26)))
         ]
         self.dh_frames = s.add_arrows(
             "/frames/dh", points=_frame_arrows(np.tile(np.eye(4), (3, 1, 1)), DH_LENGTH),
@@ -228,7 +230,7 @@ class ArmScene:
         )
         self.force_labels = [
             s.add_label(
-                f"/vectors/f{i + 1}", f"f{i + 1}".translate(SUBSCRIPT), anchor="bottom-left"
+                f"/vectors/f{i + 1}", f"f{i + 1}".translate(SUBSCRIPT), anchor="center-left"
             )
             for i in range(3)
         ]
@@ -247,7 +249,8 @@ class ArmScene:
             head_length=0.04,
         )
         self.moment_labels = [
-            s.add_label(f"/vectors/tau{i + 1}", f"τ{i + 1}".translate(SUBSCRIPT), anchor="top-left")
+            s.add_label(f"/vectors/tau{i + 1}", f"τ{i + 1}".translate(SUBSCRIPT),
+                        anchor="center-center")
             for i in range(3)
         ]
         self.velocities = s.add_arrows(
@@ -394,7 +397,7 @@ class ArmScene:
         for i in range(3):
             mag = float(np.linalg.norm(fw[i]))
             c.set(self.force_labels[i], "visible", show_f)
-            c.set(self.force_labels[i], "position", ends[i] + np.array([0.01, 0.01, 0.0]))
+            c.set(self.force_labels[i], "position", ends[i] + np.array([0.035, 0.0, 0.0]))
             c.set(self.force_labels[i], "text", f"f{i + 1}".translate(SUBSCRIPT) + f" {mag:.3g} N")
         # Moments τ_i about z0: arcs (quarter turn = moment_scale), τ_1, τ_2 about the base.
         mscale = moment_scale(p)
@@ -422,7 +425,11 @@ class ArmScene:
             heads.append([end - 0.04 * tangent, end + 0.005 * tangent])
             lab = self.moment_labels[i]
             c.set(lab, "visible", show_m)
-            c.set(lab, "position", end + np.array([0.01, -0.01, 0.0]))
+            # Outside the arc, on the ray through its end: clear of the joint and the base.
+            out = np.array([math.cos(ang), math.sin(ang), 0.0])
+            c.set(lab, "position", end + LABEL_OUT * out)
+            c.set(lab, "anchor", "center-right" if out[0] < -0.3 else
+                  "center-left" if out[0] > 0.3 else "center-center")
             c.set(lab, "text", f"τ{i + 1}".translate(SUBSCRIPT) + f" {tz[i]:+.3g} N·m")
         c.set(self.arcs, "visible", show_m)
         c.set(self.arc_heads, "visible", show_m)

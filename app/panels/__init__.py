@@ -19,7 +19,6 @@ __all__ = ["ORDER", "build_all"]
 
 # (module, panel name) in display order.
 ORDER = (
-    ("classroom", "classroom"),  # follow the lecturer / lecturer's controls (issue 7)
     ("state", "state"),
     ("params", "params"),
     ("euler_lagrange", "euler_lagrange"),
@@ -28,6 +27,8 @@ ORDER = (
     ("simulation", "simulation"),
     ("lessons", "lessons"),
     ("export", "export"),
+    ("classroom", "classroom"),  # follow the lecturer / lecturer's controls (issue 7); after
+    # the design's order so that students see the arm's State panel first
 )
 
 
