@@ -482,10 +482,14 @@ class ClassroomHub:
                 m.expected = None
                 detached = True
         if detached:
-            session.notify("Exploring on your own",
-                           "You changed the arm, so you no longer follow the lecturer. "
-                           "Press “Re-attach to the lecturer” to follow again.", color="blue")
+            self._took_over(session)
             self._notify_all()
+
+    @staticmethod
+    def _took_over(session: Any) -> None:
+        session.notify("Exploring on your own",
+                       "You changed the arm, so you no longer follow the lecturer. "
+                       "Press “Re-attach to the lecturer” to follow again.", color="blue")
 
     def _ensure_thread(self) -> None:
         if self._thread is None or not self._thread.is_alive():
@@ -535,26 +539,40 @@ class ClassroomHub:
             state = state.replace(camera=None)
         lesson = _lesson_of(src.session)
         changed = 0
+        took_over: list[Member] = []
         for m in targets:
-            if self._push_to(m, state, full):
-                changed += 1
+            result = self._push_to(m, state, full)
+            if result == "took over":
+                took_over.append(m)
+                continue
+            changed += result == "pushed"
             if lesson is not None:
                 _sync_lesson(m.session, lesson)
+        for m in took_over:
+            self._took_over(m.session)
+        if took_over:
+            self._notify_all()
         return changed
 
-    def _push_to(self, m: Member, state: LabState, full: bool) -> bool:
+    def _push_to(self, m: Member, state: LabState, full: bool) -> str:
+        """"pushed", "same", "gone" or "took over" (the student changed something since the
+        last push, and keeps it: their change is never overwritten)."""
         f = m.session
         with self._lock:
             if not m.attached or self._members.get(f.client_id) is not m:
-                return False
+                return "gone"
             cur = f.state
+            if not full and m.expected is not None and _key(cur) != m.expected:
+                m.attached = False
+                m.expected = None
+                return "took over"
             view = dict(state.view)
             for k in LOCAL_VIEW_KEYS:
                 view[k] = cur.view[k]
             target = state.replace(view=view)
             key = _key(target)
             if not full and key == _key(cur) and m.expected == key:
-                return False
+                return "same"
             if getattr(f, "simulating", False):
                 f.reset_simulation()  # the lecturer drives now; no half-advanced frame after
             m.expected = key
@@ -562,7 +580,7 @@ class ClassroomHub:
                 f.apply(target)
             else:
                 f.set_state(q=target.q, qd=target.qd, qdd=target.qdd)
-            return True
+            return "pushed"
 
     # --- notifications, shutdown ----------------------------------------------------------
     def _notify_all(self) -> None:

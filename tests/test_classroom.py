@@ -462,3 +462,14 @@ def test_coalescing_executor_runs_the_latest_value_without_overlap() -> None:
     assert len(seen) < 300 and ex.coalesced >= 300 - len(seen)
     assert running[1] == 1  # runs for one input never overlap
     assert seen == sorted(seen) and other == [5]
+
+
+def test_a_push_never_overwrites_a_students_fresh_change(hub: ClassroomHub) -> None:
+    lec, stu = lecturer_of(hub), FakeSession()
+    hub.register(stu)
+    hub.start_broadcast(lec)
+    stu.set_state(q=(0.0, 0.0, 1.0))  # the student moves a slider; no display update yet
+    lec.set_state(q=(0.4, 0.0, 0.0))
+    hub.push()  # the lecturer's next push comes first
+    assert stu.state.q == (0.0, 0.0, 1.0) and not hub.attached(stu)
+    assert "Exploring on your own" in stu.notes
