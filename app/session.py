@@ -53,6 +53,9 @@ PUSH_ALL = frozenset({"q", "qd", "qdd", "params", "view", "sim", "camera"})
 
 FRAME_DT = 1.0 / 30.0  # display period while a simulation plays [s]
 MAX_FRAME_ADVANCE = 0.1  # never advance more than this per frame (slow machine) [s]
+# Share of one core that the displays of all playing simulations may use together: with many tabs
+# simulating at once each display slows down instead of the whole server (issue 7).
+FRAME_BUDGET = 0.5
 HISTORY_LEN = 1800  # samples kept for the live plots
 
 
@@ -135,6 +138,7 @@ class Session:
         # Simulation.
         self._sim: Any = None
         self._sim_running = False
+        self._frame_cost = 0.0  # [s] CPU per playing frame, see _frame_period
         self._sim_spec: dict[str, Any] = {"source": "free"}
         self._sim_start: tuple[tuple[float, ...], tuple[float, ...]] | None = None
         self._sim_stale = False  # the state was edited while paused: restart from it on resume
@@ -534,14 +538,22 @@ class Session:
         if error is not None:
             self.notify("Simulation stopped", error, color="red", auto_close_seconds=None)
 
+    def _frame_period(self) -> float:
+        """Display period while playing: ``FRAME_DT``, stretched when many tabs play at once so
+        that their frames together use at most ``FRAME_BUDGET`` of one core."""
+        playing = sum(1 for s in self.server.sessions if s._sim_running)
+        return max(FRAME_DT, playing * self._frame_cost / FRAME_BUDGET)
+
     def _loop(self) -> None:
         last = time.perf_counter()
+        period = FRAME_DT
         while not self._closed:
             with self._lock:
                 running = self._sim_running
                 stepping = self._sim_step_request > 0
             if running:
-                self._wake.wait(timeout=max(0.0, FRAME_DT - (time.perf_counter() - last)))
+                period = self._frame_period()
+                self._wake.wait(timeout=max(0.0, period - (time.perf_counter() - last)))
             elif not stepping:
                 self._wake.wait()
             if self._closed:
@@ -554,13 +566,16 @@ class Session:
                     steps = self._sim_step_request
                     self._sim_step_request = 0
                     speed = self._sim_speed
+                cpu = time.thread_time()
                 if running:
-                    self._advance(min(now - last, MAX_FRAME_ADVANCE) * speed)
+                    self._advance(min(now - last, max(MAX_FRAME_ADVANCE, 1.5 * period)) * speed)
                 elif steps:
                     for _ in range(steps):
                         self._advance(FRAME_DT * speed)
                 last = now
                 self._render_once()
+                if running:  # CPU cost of a playing frame, smoothed
+                    self._frame_cost += 0.2 * (time.thread_time() - cpu - self._frame_cost)
             except Exception as e:  # never let one bad update kill the tab's thread
                 self.errors.append(f"{e!r}")
                 print(f"[rpr-lab] session {self.client_id}: update failed: {e!r}",

@@ -31,7 +31,7 @@ class _Client:
 
 @pytest.fixture
 def session():
-    s = Session(SimpleNamespace(config=ServerConfig()), _Client())  # type: ignore[arg-type]
+    s = Session(SimpleNamespace(config=ServerConfig(), sessions=[]), _Client())  # type: ignore[arg-type]
     seen: list[Any] = []
     s.on_render(lambda snap, pushed: seen.append((snap, pushed)))
     s.seen = seen  # type: ignore[attr-defined]
@@ -142,10 +142,22 @@ def test_simulation_runs_pauses_resets(session):
 
 
 def test_close_stops_the_thread():
-    s = Session(SimpleNamespace(config=ServerConfig()), _Client())  # type: ignore[arg-type]
+    s = Session(SimpleNamespace(config=ServerConfig(), sessions=[]), _Client())  # type: ignore[arg-type]
     s.start()
     s.wait_idle()
     thread = s._thread
     assert thread is not None and thread.is_alive()
     s.close()
     assert not thread.is_alive()
+
+
+def test_frame_period_shares_one_core_budget_among_playing_tabs():
+    from app.session import FRAME_BUDGET, FRAME_DT
+
+    server = SimpleNamespace(config=ServerConfig(), sessions=[])
+    s = Session(server, _Client())  # type: ignore[arg-type]
+    s._frame_cost = 0.01  # 10 ms of CPU per frame
+    server.sessions = [SimpleNamespace(_sim_running=True)]
+    assert s._frame_period() == FRAME_DT  # one tab: full display rate
+    server.sessions = [SimpleNamespace(_sim_running=running) for running in [True] * 40 + [False]]
+    assert s._frame_period() == pytest.approx(40 * 0.01 / FRAME_BUDGET)  # 40 tabs share the budget
