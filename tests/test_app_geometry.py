@@ -155,3 +155,25 @@ def test_grid_lines_cover_the_square_with_sections_every_fifth_line():
     assert allpts[:, :2].min() == pytest.approx(-1.0) and allpts[:, :2].max() == pytest.approx(1.0)
     xs = sorted({round(float(s[0, 0]), 6) for s in sections if s[0, 0] == s[1, 0]})
     assert xs == [-1.0, -0.5, 0.0, 0.5, 1.0]
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.floats(-3.0, 3.0), st.floats(0.0, 0.4), st.floats(-3.0, 3.0))
+def test_frame_arrows_point_along_the_dh_axes(q1, q2, q3):
+    # Independent route: the DH table's transforms multiplied out by rpr_core, not arm_geometry.
+    from app.scene import DH_LENGTH, _frame_arrows
+    from rpr_core import dh_table, dh_transform
+
+    p = RPRParams()
+    T = np.eye(4)
+    frames = []
+    for row in np.asarray(dh_table(np.array([q1, q2, q3]), p)):
+        T = T @ np.asarray(dh_transform(*row))
+        frames.append(T.copy())
+    arrows = _frame_arrows(np.array(frames), DH_LENGTH)
+    assert arrows.shape == (9, 2, 3)
+    for i, F in enumerate(frames):
+        for k in range(3):
+            start, tip = arrows[3 * i + k].astype(float)
+            np.testing.assert_allclose(start, F[:3, 3], atol=1e-6)
+            np.testing.assert_allclose((tip - start) / DH_LENGTH, F[:3, k], atol=1e-5)

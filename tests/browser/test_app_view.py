@@ -51,3 +51,27 @@ def test_tablet_viewport_stays_usable(shared_lab_page, artifacts_dir):
         page.screenshot(path=str(artifacts_dir / "app-tablet.png"))
     finally:
         page.set_viewport_size(old)
+
+
+def test_arrow_keys_on_a_slider_do_not_orbit_the_camera(shared_lab_page):
+    lp = shared_lab_page
+    cam = lp.session.client.camera
+    lp.page.wait_for_timeout(500)
+    before = np.array(cam.position, dtype=float)
+    thumb = lp.slider_thumb("q₃ [rad]")
+    thumb.focus()
+    for _ in range(3):
+        thumb.press("ArrowRight")  # held keys would orbit viser's camera every frame
+        lp.page.wait_for_timeout(60)
+    lp.wait_for(lambda: abs(lp.session.state.q[2] - 0.03) < 1e-9, what="q3 moved 3 steps")
+    lp.page.wait_for_timeout(600)  # a camera change would have reached the server by now
+    np.testing.assert_allclose(np.array(cam.position, dtype=float), before, atol=1e-9)
+    # Away from the sliders the keyboard still moves the camera (viser's own controls).
+    lp.page.evaluate("() => document.activeElement && document.activeElement.blur()")
+    lp.page.keyboard.down("ArrowRight")
+    lp.page.wait_for_timeout(400)
+    lp.page.keyboard.up("ArrowRight")
+    lp.wait_for(lambda: np.linalg.norm(np.array(cam.position, dtype=float) - before) > 1e-6,
+                what="camera orbits on ArrowRight over the 3D view")
+    lp.session.scene.reset_camera()
+    assert lp.errors == []
