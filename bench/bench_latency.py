@@ -11,8 +11,12 @@ One key press (ArrowRight) on a slider, timed until the page shows the new numbe
 Presses alternate between the two pages (both open the whole time, each in its own Chromium
 process so that neither waits on the other's WebGL); medians are compared. Goal: ratio <= 1.2.
 
-Run: ``python3 bench/bench_latency.py [presses]`` (from the repository root). Needs Playwright and
-/usr/bin/chromium.
+The lab stops arrow keys on a focused slider from also orbiting viser's camera (``app.theme``);
+a bare viser app does not, so each of its presses also moves its camera. ``--bare-key-guard``
+gives the bare app the same guard, for a like-for-like comparison of the rest.
+
+Run: ``python3 bench/bench_latency.py [presses] [--bare-key-guard]`` (from the repository root).
+Needs Playwright and /usr/bin/chromium.
 """
 
 from __future__ import annotations
@@ -33,7 +37,9 @@ ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-f
 VIEWPORT: Any = {"width": 1200, "height": 820}
 GOAL = 1.2
 
-def bare_server() -> Any:
+def bare_server(key_guard: bool = False) -> Any:
+    """The reference app; ``key_guard`` adds the lab's arrow-key guard (``app.theme.KEY_GUARD``)
+    so that its slider's key presses, like the lab's, no longer also orbit viser's camera."""
     import viser
 
     server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
@@ -45,6 +51,10 @@ def bare_server() -> Any:
                                        initial_value=0.0)
         md = client.gui.add_markdown("x = 0.000")
         box = client.scene.add_box("/box", color=(31, 119, 180), dimensions=(0.2, 0.2, 0.2))
+        if key_guard:
+            from app.theme import KEY_GUARD
+
+            client.gui.add_html(KEY_GUARD)
 
         @slider.on_update
         def _(_: Any) -> None:
@@ -84,13 +94,13 @@ def one_press(page: Any, th: Any, sel: str) -> float:
     return (time.perf_counter() - t0) * 1e3
 
 
-def main(presses: int = 15) -> None:
+def main(presses: int = 15, key_guard: bool = False) -> None:
     from playwright.sync_api import sync_playwright
 
     from app.server import LabServer, ServerConfig
 
     lab = LabServer(ServerConfig(port=0)).start()
-    bare = bare_server()
+    bare = bare_server(key_guard)
     try:
         with sync_playwright() as pw:
             ctxs = [pw.chromium.launch_persistent_context(
@@ -122,7 +132,8 @@ def main(presses: int = 15) -> None:
         bare.stop()
     lab_med, bare_med = statistics.median(lab_ms), statistics.median(bare_ms)
     ratio = lab_med / bare_med
-    print(f"slider key press → new number on screen, median of {presses} alternating presses")
+    print(f"slider key press → new number on screen, median of {presses} alternating presses"
+          f" (bare app {'with' if key_guard else 'without'} the lab's arrow-key guard)")
     print(f"  rpr-lab (q1 → g2):           {lab_med:7.1f} ms   "
           f"(min {min(lab_ms):.0f}, max {max(lab_ms):.0f})")
     print(f"  bare viser (slider → text):  {bare_med:7.1f} ms   "
@@ -132,4 +143,5 @@ def main(presses: int = 15) -> None:
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 15)
+    args = [a for a in sys.argv[1:] if a != "--bare-key-guard"]
+    main(int(args[0]) if args else 15, key_guard="--bare-key-guard" in sys.argv[1:])
