@@ -80,6 +80,13 @@ def parse_args(argv: list[str]) -> ServerConfig:
     """Parse command-line arguments into a ``ServerConfig`` (``SystemExit`` on bad input)."""
     parser = build_parser()
     ns = parser.parse_args(argv)
+    if ns.lesson is not None:  # fail at start-up, not in every tab
+        from lessons import find_lesson
+
+        try:
+            find_lesson(ns.lesson, None)
+        except ValueError as e:
+            parser.error(f"--lesson: {e}")
     try:
         return ServerConfig(host=ns.host, port=ns.port, lesson=ns.lesson,
                             instructor_token=ns.instructor_token,

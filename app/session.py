@@ -55,7 +55,7 @@ FRAME_DT = 1.0 / 30.0  # display period while a simulation plays [s]
 MAX_FRAME_ADVANCE = 0.1  # never advance more than this per frame (slow machine) [s]
 # Share of one core that the displays of all playing simulations may use together: with many tabs
 # simulating at once each display slows down instead of the whole server (issue 7).
-FRAME_BUDGET = 0.5
+FRAME_BUDGET = 0.3
 HISTORY_LEN = 1800  # samples kept for the live plots
 
 
@@ -468,6 +468,8 @@ class Session:
             self._sim_stale = False
             self._sim_error = None
             self._sim_step_request = 0
+            self._sim_lost = 0.0
+            self._sim_events = 0
             self.history.clear()
             if start is not None:
                 self._state = self._state.replace(q=start[0], qd=start[1], qdd=(0.0, 0.0, 0.0))

@@ -70,3 +70,10 @@ def test_python_m_app_help():
     for flag in ("--host", "--port", "--lesson", "--instructor-token", "--presentation",
                  "--theme"):
         assert flag in out
+
+
+def test_lesson_names_are_checked_at_start_up(capsys):
+    assert parse_args(["--lesson", "3"]).lesson == "3"  # lesson 03, found by number
+    with pytest.raises(SystemExit):
+        parse_args(["--lesson", "no-such-lesson"])
+    assert "matches no lesson" in capsys.readouterr().err

@@ -59,10 +59,13 @@ def test_end_stop_notification_and_energy_balance(shared_lab_page):
     # Horizontal plane, spinning: q2 is flung outward onto its outer stop.
     s.set_params(s.state.params.replace(g=0.0))
     s.set_state(q=(0.0, 0.2, 0.0), qd=(4.0, 0.0, 0.0))
+    # Settle first, so that no snapshot or notification of an earlier simulation is read below.
+    assert s.wait_idle().sim.events == 0
+    shown_before = lp.page.get_by_text("q2 hit its outer stop").count()
     s.start_simulation({"source": "free"})
     lp.wait_for(lambda: s.last_snapshot.sim.events >= 1, timeout=30, what="an end-stop event")
-    lp.wait_for(lambda: lp.page.get_by_text("q2 hit its outer stop").count() > 0, timeout=30,
-                what="the end-stop notification")
+    lp.wait_for(lambda: lp.page.get_by_text("q2 hit its outer stop").count() > shown_before,
+                timeout=30, what="the end-stop notification")
     s.pause_simulation()
     snap = s.wait_idle()
     assert snap.sim.events >= 1 and snap.sim.energy_lost > 0
