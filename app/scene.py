@@ -253,24 +253,13 @@ class ArmScene:
                         anchor="center-center")
             for i in range(3)
         ]
-        self.velocities = s.add_arrows(
-            "/vectors/velocities",
-            points=np.zeros((3, 2, 3)),
-            colors=VECTOR_COLORS["velocity"],
-            shaft_radius=0.006,
-            head_radius=0.016,
-            head_length=0.035,
-            visible=False,
-        )
-        self.accelerations = s.add_arrows(
-            "/vectors/accelerations",
-            points=np.zeros((3, 2, 3)),
-            colors=VECTOR_COLORS["acceleration"],
-            shaft_radius=0.006,
-            head_radius=0.016,
-            head_length=0.035,
-            visible=False,
-        )
+        def com_arrows(kind: str) -> Any:  # one arrow per COM, hidden until asked for
+            return s.add_arrows(f"/vectors/{kind}s", points=np.zeros((3, 2, 3)),
+                                colors=VECTOR_COLORS[kind], shaft_radius=0.006,
+                                head_radius=0.016, head_length=0.035, visible=False)
+
+        self.velocities = com_arrows("velocity")
+        self.accelerations = com_arrows("acceleration")
         self.trace = s.add_line_segments(
             "/trace",
             points=np.zeros((1, 2, 3)),
