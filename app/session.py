@@ -412,7 +412,7 @@ class Session:
             if self._sim is None:
                 self._sim_spec = spec
                 return
-            torque = torque_from_spec(spec, q_start=self._state.q)
+            torque = torque_from_spec(spec, q_start=self._state.q, t_start=float(self._sim.t))
             self._sim.set_torque(torque)
             self._sim_spec = spec
             self._push.add("sim")

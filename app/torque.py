@@ -121,7 +121,7 @@ def validate_spec(spec: Any) -> dict[str, Any]:
     return out
 
 
-def torque_from_spec(spec: Any, *, q_start: Any = None) -> Any:
+def torque_from_spec(spec: Any, *, q_start: Any = None, t_start: float = 0.0) -> Any:
     """The rpr_core torque for ``spec``: None (free), a constant 3-vector, or a controller.
 
     Parameters
@@ -130,6 +130,9 @@ def torque_from_spec(spec: Any, *, q_start: Any = None) -> Any:
         A torque-source spec (module docstring).
     q_start : array_like, shape (3,), optional
         Start of a quintic reference when the spec does not give one (the current q) [rad, m, rad].
+    t_start : float
+        Simulation time at which a quintic reference starts (the current time when a source is
+        chosen mid-run) [s].
 
     Raises
     ------
@@ -157,7 +160,7 @@ def torque_from_spec(spec: Any, *, q_start: Any = None) -> Any:
             raise ValueError("a quintic reference needs q_start (or the current q)")
         q0 = _vec3("q_start", [float(v) for v in start])
         reference: Any = controllers.QuinticReference((q0[0], q0[1], q0[2]), ref["q_goal"],
-                                                      ref["duration"])
+                                                      ref["duration"], t_start=t_start)
     else:
         reference = controllers.SinusoidReference(ref["center"], ref["amplitude"],
                                                   ref["frequency"])

@@ -77,3 +77,14 @@ def test_every_source_has_a_valid_example():
     assert set(examples) == set(SOURCES)
     for spec in examples.values():
         assert validate_spec(spec)["source"] == spec["source"]
+
+
+def test_a_quintic_chosen_mid_run_starts_then():
+    spec = {"source": "computed_torque",
+            "reference": {"kind": "quintic", "q_goal": [1.0, 0.2, 0.0], "duration": 2.0}, **GAINS}
+    ct = torque_from_spec(spec, q_start=[0.0, 0.0, 0.0], t_start=5.0)
+    q_r, qd_r, _ = ct.reference.evaluate(5.0)
+    np.testing.assert_array_equal(q_r, [0.0, 0.0, 0.0])  # the move begins at t_start ...
+    q_mid, qd_mid, _ = ct.reference.evaluate(6.0)
+    assert 0.0 < q_mid[0] < 1.0 and qd_mid[0] > 0.0  # ... is under way one second later ...
+    np.testing.assert_allclose(ct.reference.evaluate(7.0)[0], [1.0, 0.2, 0.0])  # ... and ends
