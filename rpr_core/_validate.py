@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 
+from rpr_core.params import RPRParams
+
 __all__ = ["all_finite", "as_batch", "as_state", "check_params", "single_state"]
 
 
@@ -60,12 +62,11 @@ def as_batch(**arrays: Any) -> tuple[tuple[int, ...], list[np.ndarray]]:
     return shape[:-1], [np.broadcast_to(a, shape) for a in checked]
 
 
-def check_params(params: Any) -> tuple[float, ...]:
-    """The kernel arguments of an ``RPRParams``; a clear error for anything else."""
-    try:
-        return params.kernel_args
-    except AttributeError:
-        raise ValueError(f"params must be an RPRParams, got {type(params).__name__}") from None
+def check_params(params: Any) -> RPRParams:
+    """``params`` itself if it is an ``RPRParams``; a clear ``ValueError`` for anything else."""
+    if not isinstance(params, RPRParams):
+        raise ValueError(f"params must be an RPRParams, got {type(params).__name__}")
+    return params
 
 
 def all_finite(values: list[float]) -> bool:

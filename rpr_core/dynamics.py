@@ -115,7 +115,7 @@ def inertia_matrix(q: Any, params: RPRParams) -> np.ndarray:
     >>> float(inertia_matrix([0.0, 0.1, 0.0], p)[1, 1]) == p.m2 + p.m3  # eq. (8)
     True
     """
-    p = check_params(params)
+    p = check_params(params).kernel_args
     shape, cols = _batch(q=q)
     return _symmetric(_k.inertia(*cols, p, **_NP), shape)
 
@@ -128,7 +128,7 @@ def christoffel_symbols(q: Any, params: RPRParams) -> np.ndarray:
     c : ndarray, shape (..., 3, 3, 3)
         ``c[..., i, j, k]`` = c_ijk (0-based) = ½ (∂d_kj/∂q_i + ∂d_ki/∂q_j − ∂d_ij/∂q_k).
     """
-    p = check_params(params)
+    p = check_params(params).kernel_args
     shape, cols = _batch(q=q)
     flat = _k.christoffel(*cols, p, **_NP)
     c = np.empty(shape + (27,))
@@ -144,7 +144,7 @@ def coriolis_matrix(q: Any, qd: Any, params: RPRParams) -> np.ndarray:
     -------
     C : ndarray, shape (..., 3, 3)
     """
-    p = check_params(params)
+    p = check_params(params).kernel_args
     shape, cols = _batch(q=q, qd=qd)
     C = np.empty(shape + (9,))
     for n, v in enumerate(_k.coriolis(*cols, p, **_NP)):
@@ -160,7 +160,7 @@ def gravity_vector(q: Any, params: RPRParams) -> np.ndarray:
     g : ndarray, shape (..., 3)
         [N·m, N, N·m]; zero in the horizontal plane (``params.g == 0``).
     """
-    p = check_params(params)
+    p = check_params(params).kernel_args
     shape, cols = _batch(q=q)
     return _stack(_k.gravity(*cols, p, **_NP), shape)
 
@@ -173,7 +173,7 @@ def energy(q: Any, qd: Any, params: RPRParams) -> tuple[Any, Any]:
     T, V : float or ndarray, shape (...)
         [J]. Floats for a single state.
     """
-    p = check_params(params)
+    p = check_params(params).kernel_args
     flat = _fast(q, qd)
     if flat is not None:
         return _k.kinetic(*flat, p)[0], _k.potential(*flat[:3], p)[0]
@@ -188,15 +188,6 @@ def _stack(values: tuple[Any, ...], shape: tuple[int, ...]) -> np.ndarray:
     for n, v in enumerate(values):
         out[..., n] = v
     return out
-
-
-def _constants(params: Any) -> tuple[float, ...]:
-    """The planar kernels' parameter groups of an ``RPRParams``; a clear error for anything else."""
-    try:
-        k: tuple[float, ...] = params.kernel_constants
-    except AttributeError:
-        raise ValueError(f"params must be an RPRParams, got {type(params).__name__}") from None
-    return k
 
 
 def inverse_dynamics(q: Any, qd: Any, qdd: Any, params: RPRParams) -> np.ndarray:
@@ -225,7 +216,7 @@ def inverse_dynamics(q: Any, qd: Any, qdd: Any, params: RPRParams) -> np.ndarray
     try:
         k = params.kernel_constants
     except AttributeError:
-        k = _constants(params)  # raises the explanatory ValueError
+        k = check_params(params).kernel_constants  # raises the explanatory ValueError
     tau = _k.inverse_dynamics_state(q, qd, qdd, k)  # one plain float state, else None
     if tau is not None:
         return tau
@@ -265,7 +256,7 @@ def forward_dynamics(q: Any, qd: Any, tau: Any, params: RPRParams) -> np.ndarray
     try:
         k = params.kernel_constants
     except AttributeError:
-        k = _constants(params)  # raises the explanatory ValueError
+        k = check_params(params).kernel_constants  # raises the explanatory ValueError
     qdd = _k.forward_dynamics_state(q, qd, tau, k)  # one plain float state, else None
     if qdd is not None:
         return qdd
@@ -288,6 +279,6 @@ def inertia_matrix_dot(q: Any, qd: Any, params: RPRParams) -> np.ndarray:
     -------
     D_dot : ndarray, shape (..., 3, 3)
     """
-    p = check_params(params)
+    p = check_params(params).kernel_args
     shape, cols = _batch(q=q, qd=qd)
     return _symmetric(_k.inertia_dot(*cols, p, **_NP), shape)

@@ -31,6 +31,7 @@ from typing import Any, Callable, Optional, Union
 
 import numpy as np
 
+from rpr_core._validate import check_params
 from rpr_core.controllers import Controller, mass_and_bias_function, mass_and_bias_kernel
 from rpr_core.dynamics import energy, forward_dynamics
 from rpr_core.params import RPRParams
@@ -199,12 +200,6 @@ def _positive(name: str, x: Any, *, allow_zero: bool = False) -> float:
         rule = ">= 0" if allow_zero else "> 0"
         raise ValueError(f"{name} must be finite and {rule} (got {x!r})")
     return v
-
-
-def _check_params(params: Any) -> RPRParams:
-    if not isinstance(params, RPRParams):
-        raise ValueError(f"params must be an RPRParams, got {type(params).__name__}")
-    return params
 
 
 def _check_stroke(q0: Vec3, params: RPRParams) -> None:
@@ -815,7 +810,7 @@ def simulate(q0: Any, qd0: Any, duration: float, params: RPRParams, *,
     """
     q0_, qd0_ = _state3("q0", q0), _state3("qd0", qd0)
     duration = _positive("duration", duration, allow_zero=True)
-    params = _check_params(params)
+    params = check_params(params)
     _check_stroke(q0_, params)
     rtol, atol = _positive("rtol", rtol), _positive("atol", atol)
     times = _sample_times(duration, sample_rate, t_eval)
@@ -894,7 +889,7 @@ class LiveSimulator:
         import threading
         self._lock = threading.RLock()
         q0_, qd0_ = _state3("q0", q0), _state3("qd0", qd0)
-        params = _check_params(params)
+        params = check_params(params)
         _check_stroke(q0_, params)
         self._rtol, self._atol = _positive("rtol", rtol), _positive("atol", atol)
         _solver_class(method)
@@ -1009,7 +1004,7 @@ class LiveSimulator:
         continuous. Returns the events this caused.
         """
         with self._lock:
-            params = _check_params(params)
+            params = check_params(params)
             full = list(self._full)
             full[1] = min(max(full[1], params.q2_min), params.q2_max)
             self._rebase(lambda: self._restart(params, self._torque, self._t, tuple(full),
