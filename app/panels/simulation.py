@@ -135,18 +135,16 @@ def build(session: Session) -> None:
         what = controls.value
         try:
             msg.set("")
-            if what == "Play":
+            if what in ("Play", "Step"):  # both run with the torque source chosen now
                 spec = current_spec()
                 if session.simulation_spec != spec:
                     session.set_torque(spec)
-                session.resume_simulation()
+                if what == "Play":
+                    session.resume_simulation()
+                else:
+                    session.step_simulation()
             elif what == "Pause":
                 session.pause_simulation()
-            elif what == "Step":
-                spec = current_spec()
-                if session.simulation_spec != spec:
-                    session.set_torque(spec)
-                session.step_simulation()
             elif what == "Reset":
                 session.reset_simulation()
         except (ValueError, RuntimeError, ImportError) as e:
