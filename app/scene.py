@@ -37,6 +37,7 @@ GRID_HALF = 3.0  # the graph paper spans ±GRID_HALF in x0 and y0 [m]
 FRAME0_LENGTH = 0.22  # axis arrows of frame 0 [m]
 LABEL_OUT = 0.09  # moment labels sit this far outside the end of their arc [m]
 DH_LENGTH = 0.1  # axis arrows of the DH frames 1-3 [m]
+MOMENT_PX = 3.0  # width of the moment arcs [screen px]
 AXIS_COLORS = [(220, 40, 40), (30, 160, 60), (40, 80, 220)]  # x, y, z
 
 
@@ -117,7 +118,7 @@ class ArmScene:
         self._build()
         view = session.state.view
         self.set_theme(str(view["theme"]), bool(view["presentation"]))
-        session.on_render(self.update)
+        session.on_render(self.update, scene=True)
 
     # --- construction -------------------------------------------------------------------
     def _build(self) -> None:
@@ -132,10 +133,11 @@ class ArmScene:
         self.ambient = s.add_light_ambient("/lights/ambient", intensity=1.2)
         L1, L2, L3 = LINK_COLORS
         # Graph paper behind the plane of motion: plain line segments (a shader grid covers every
-        # pixel and costs much more in software rendering). 10 cm cells, 50 cm sections.
-        # Hairlines in screen units (the world-unit line shader costs far more per pixel), and
-        # only as far as a face-on view of the arm can show.
-        cells, sections = _grid_segments(half=GRID_HALF, cell=0.1, every=5, z=-0.08)
+        # pixel and costs much more in software rendering). 25 cm cells, 50 cm sections: 10 cm
+        # cells cost 6 of a 33 ms software-rendered frame.
+        # Hairlines in screen units (the world-unit line shader draws each line twice), and only
+        # as far as a face-on view of the arm can show.
+        cells, sections = _grid_segments(half=GRID_HALF, cell=0.25, every=2, z=-0.08)
         self.grid = s.add_line_segments("/grid/cells", points=cells, colors=(228, 228, 228),
                                         thickness=1.0, thickness_units="screen")
         self.grid_sections = s.add_line_segments("/grid/sections", points=sections,
@@ -165,7 +167,8 @@ class ArmScene:
         )
         self.tool = s.add_icosphere(**_SPHERE, name="/arm/ee", radius=0.018, color=_darker(L3))
         self.stroke = s.add_line_segments(
-            "/arm/stroke", points=np.zeros((5, 2, 3)), colors=_darker(L2, 0.8), thickness=0.006
+            "/arm/stroke", points=np.zeros((5, 2, 3)), colors=_darker(L2, 0.8), thickness=2.0,
+            thickness_units="screen",
         )
         self.stroke_label = s.add_label(
             "/arm/stroke_label", "stroke of q₂", font_screen_scale=0.8, anchor="top-center"
@@ -238,7 +241,8 @@ class ArmScene:
             "/vectors/moments",
             points=np.zeros((3, 2, 3)),
             colors=VECTOR_COLORS["moment"],
-            thickness=0.01,
+            thickness=MOMENT_PX,
+            thickness_units="screen",
         )
         self.arc_heads = s.add_arrows(
             "/vectors/moment_heads",
@@ -300,7 +304,7 @@ class ArmScene:
             self._c.set(h, "shaft_radius", shaft * k)
             self._c.set(h, "head_radius", head * k)
             self._c.set(h, "head_length", hl * k)
-        self._c.set(self.arcs, "thickness", 0.01 * k)
+        self._c.set(self.arcs, "thickness", MOMENT_PX * k)
         text = 1.45 if presentation else 1.0
         sizes = [(lab, 1.15) for lab in self.force_labels + self.moment_labels]
         sizes += [(lab, 0.9) for lab in self.com_labels + self.dh_labels + [self.stroke_label]]

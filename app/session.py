@@ -6,6 +6,11 @@ the latest state, computes a ``Snapshot`` and assigns handle properties. A burst
 thus always ends with the display showing the final state, and two callbacks can never
 interleave their drawing. While a simulation plays, the same thread advances it frame by frame.
 
+Each display update goes out as two message windows: the panels' numbers first, the 3D scene
+``SCENE_LAG`` later. viser's client applies a window of GUI-only messages at once but holds a
+window that touches the scene until its next WebGL frame; with software rendering (no GPU) that
+frame takes tens of milliseconds, and the numbers would wait for it.
+
 Public API (used by the lessons, exports and classroom code)::
 
     session.client, session.server, session.state
@@ -57,6 +62,10 @@ MAX_FRAME_ADVANCE = 0.1  # never advance more than this per frame (slow machine)
 # simulating at once each display slows down instead of the whole server (issue 7).
 FRAME_BUDGET = 0.3
 HISTORY_LEN = 1800  # samples kept for the live plots
+# Delay between the panels' window and the scene's window of one display update [s]: long enough
+# for the browser to paint the numbers before a scene window makes it render a WebGL frame
+# (about one 60 Hz frame), short enough that the arm follows within a frame or two.
+SCENE_LAG = 0.02
 
 
 def _vec3(name: str, value: Any) -> tuple[float, float, float]:
@@ -128,7 +137,8 @@ class Session:
         self._closed = False
         self._ready = False
         self._thread: threading.Thread | None = None
-        self._renderers: list[Renderer] = []
+        self._renderers: list[Renderer] = []  # the panels
+        self._scene_renderers: list[Renderer] = []  # the 3D view
         self._listeners: list[Callable[[Session], None]] = []
         self.panels: dict[str, Any] = {}  # name -> viser folder handle
         self.scene: Any = None  # app.scene.ArmScene
@@ -188,14 +198,15 @@ class Session:
         return int(self.client.client_id)
 
     # --- registration (panels, scene, lessons) ------------------------------------------
-    def on_render(self, renderer: Renderer) -> None:
+    def on_render(self, renderer: Renderer, *, scene: bool = False) -> None:
         """Register ``renderer(snapshot, pushed)``, called on every display update.
 
         ``pushed`` names the groups ("q", "qd", "qdd", "params", "view", "sim", "camera") changed
         by something other than their own input widgets since the last update: widgets of those
-        groups must be set from the snapshot.
+        groups must be set from the snapshot. ``scene=True`` for renderers of the 3D view: they
+        run after the panels' messages have been sent (module docstring).
         """
-        self._renderers.append(renderer)
+        (self._scene_renderers if scene else self._renderers).append(renderer)
 
     def register_panel(self, name: str, folder: Any) -> None:
         self.panels[name] = folder
@@ -593,13 +604,10 @@ class Session:
             info = self._sim_info()
             gen = self._gen
         snap = compute_snapshot(state, info)
-        for renderer in list(self._renderers):
-            try:
-                renderer(snap, pushed)
-            except Exception as e:
-                self.errors.append(f"{renderer!r}: {e!r}")
-                print(f"[rpr-lab] renderer failed: {e!r}", file=sys.stderr)
-                traceback.print_exc()
+        self._send(self._renderers, snap, pushed)
+        if self._scene_renderers:
+            time.sleep(SCENE_LAG)
+            self._send(self._scene_renderers, snap, pushed)
         self.last_snapshot = snap
         self._rendered_gen = gen
         self.render_count += 1
@@ -609,6 +617,18 @@ class Session:
             except Exception as e:
                 self.errors.append(f"listener: {e!r}")
                 print(f"[rpr-lab] listener failed: {e!r}", file=sys.stderr)
+
+    def _send(self, renderers: list[Renderer], snap: Snapshot, pushed: frozenset[str]) -> None:
+        """Run ``renderers`` and send what they changed as one message window, now."""
+        with self.client.atomic():
+            for renderer in list(renderers):
+                try:
+                    renderer(snap, pushed)
+                except Exception as e:
+                    self.errors.append(f"{renderer!r}: {e!r}")
+                    print(f"[rpr-lab] renderer failed: {e!r}", file=sys.stderr)
+                    traceback.print_exc()
+        self.client.flush()
 
     def wait_idle(self, timeout: float = 10.0) -> Snapshot:
         """Block until the display shows every change made so far (tests)."""

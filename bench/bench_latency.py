@@ -1,6 +1,7 @@
 """Slider-to-screen latency in headless Chromium (one run; prints the ratio to a reference).
 
-One key press (ArrowRight) on a slider, timed until the page shows the new number:
+One key press (ArrowRight) on a slider, timed (on the page's clock) until the page shows the new
+number, and until the 3D view has been redrawn with the moved arm (or box):
 
 * the lab: the q1 slider of the State panel → the g2 entry of g(q) (∝ sin q1, so it changes
   at every step) in the Euler-Lagrange panel (the whole chain: session update thread, every
@@ -9,7 +10,9 @@ One key press (ArrowRight) on a slider, timed until the page shows the new numbe
   value and one box that moves with it.
 
 Presses alternate between the two pages (both open the whole time, each in its own Chromium
-process so that neither waits on the other's WebGL); medians are compared. Goal: ratio <= 1.2.
+process so that neither waits on the other's WebGL); medians are compared. Goal: ratio <= 1.2
+for the numbers. The lab sends its numbers one display frame before its scene
+(``app.session.SCENE_LAG``), so the second figure, the arm, is printed too.
 
 The lab stops arrow keys on a focused slider from also orbiting viser's camera (``app.theme``);
 a bare viser app does not, so each of its presses also moves its camera. ``--bare-key-guard``
@@ -24,7 +27,6 @@ from __future__ import annotations
 import statistics
 import sys
 import tempfile
-import time
 from pathlib import Path
 from typing import Any
 
@@ -81,17 +83,29 @@ _FIND = """(sel) => sel.startsWith('xpath:')
   : document.querySelector(sel)"""
 
 
-def one_press(page: Any, th: Any, sel: str) -> float:
-    """Milliseconds from the key press to the new text on screen."""
-    old = page.evaluate(f"(sel) => ({_FIND})(sel).textContent.trim()", sel)
+# Where the scene's meshes are: changes when the arm (or the bare app's box) moves. Three.js
+# updates world matrices inside ``render()``, so a changed signature means the frame showing the
+# new pose has been drawn.
+_SIGNATURE = """() => { let s = 0; window.__viserMutable.scene.traverse((o) => {
+  if (o.isMesh) { const e = o.matrixWorld.elements; s += e[12] * 1.3 + e[13] * 1.7 + e[14] + e[0]; }
+}); return s; }"""
+
+
+def one_press(page: Any, th: Any, sel: str) -> tuple[float, float]:
+    """Milliseconds from the key press to (the new number on screen, the 3D view redrawn)."""
+    page.evaluate(f"""(sel) => {{ window.__p = {{ old: ({_FIND})(sel).textContent.trim(),
+        sig: ({_SIGNATURE})(), text: null, scene: null }}; }}""", sel)
     th.focus()
-    t0 = time.perf_counter()
+    page.evaluate("() => { window.__p.t0 = performance.now(); }")
     th.press("ArrowRight")
     page.wait_for_function(
-        f"([sel, old]) => {{ const el = ({_FIND})(sel);"
-        " return el && el.textContent.trim() !== old; }",
-        arg=[sel, old], polling="raf", timeout=60_000)
-    return (time.perf_counter() - t0) * 1e3
+        f"""(sel) => {{ const p = window.__p, now = performance.now(), el = ({_FIND})(sel);
+        if (p.text === null && el && el.textContent.trim() !== p.old) p.text = now - p.t0;
+        if (p.scene === null && ({_SIGNATURE})() !== p.sig) p.scene = now - p.t0;
+        return p.text !== null && p.scene !== null; }}""",
+        arg=sel, polling="raf", timeout=60_000)
+    text, scene = page.evaluate("() => [window.__p.text, window.__p.scene]")
+    return float(text), float(scene)
 
 
 def main(presses: int = 15, key_guard: bool = False) -> None:
@@ -119,27 +133,31 @@ def main(presses: int = 15, key_guard: bool = False) -> None:
             for _ in range(2):  # warm-up presses, not counted
                 one_press(lab_page, lab_th, lab_sel)
                 one_press(bare_page, bare_th, bare_sel)
-            lab_ms, bare_ms = [], []
+            lab_t, bare_t = [], []
             for _ in range(presses):
-                lab_ms.append(one_press(lab_page, lab_th, lab_sel))
+                lab_t.append(one_press(lab_page, lab_th, lab_sel))
                 lab_page.wait_for_timeout(150)
-                bare_ms.append(one_press(bare_page, bare_th, bare_sel))
+                bare_t.append(one_press(bare_page, bare_th, bare_sel))
                 bare_page.wait_for_timeout(150)
             for c in ctxs:
                 c.close()
     finally:
         lab.stop()
         bare.stop()
-    lab_med, bare_med = statistics.median(lab_ms), statistics.median(bare_ms)
-    ratio = lab_med / bare_med
-    print(f"slider key press → new number on screen, median of {presses} alternating presses"
+    print(f"slider key press → screen, median of {presses} alternating presses"
           f" (bare app {'with' if key_guard else 'without'} the lab's arrow-key guard)")
-    print(f"  rpr-lab (q1 → g2):           {lab_med:7.1f} ms   "
-          f"(min {min(lab_ms):.0f}, max {max(lab_ms):.0f})")
-    print(f"  bare viser (slider → text):  {bare_med:7.1f} ms   "
-          f"(min {min(bare_ms):.0f}, max {max(bare_ms):.0f})")
-    print(f"  ratio lab / bare: {ratio:.2f}  "
-          f"(goal <= {GOAL}: {'met' if ratio <= GOAL else 'NOT met'})")
+    ratios = []
+    for k, what in ((0, "new number on screen"), (1, "3D view redrawn")):
+        lab_ms, bare_ms = [x[k] for x in lab_t], [x[k] for x in bare_t]
+        lab_med, bare_med = statistics.median(lab_ms), statistics.median(bare_ms)
+        ratios.append(lab_med / bare_med)
+        print(f"  {what}:")
+        print(f"    rpr-lab (q1 → g2, the arm):  {lab_med:7.1f} ms   "
+              f"(min {min(lab_ms):.0f}, max {max(lab_ms):.0f})")
+        print(f"    bare viser (text, box):      {bare_med:7.1f} ms   "
+              f"(min {min(bare_ms):.0f}, max {max(bare_ms):.0f})")
+        print(f"    ratio lab / bare: {ratios[-1]:.2f}")
+    print(f"  goal (numbers) <= {GOAL}: {'met' if ratios[0] <= GOAL else 'NOT met'}")
 
 
 if __name__ == "__main__":

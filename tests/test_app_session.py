@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import threading
+import time
 from concurrent.futures import ThreadPoolExecutor
 from types import SimpleNamespace
 from typing import Any
@@ -24,9 +26,16 @@ class _Client:
 
     def __init__(self) -> None:
         self.notes: list[tuple[str, str]] = []
+        self.flushes: list[float] = []
 
     def add_notification(self, title: str, body: str, **kw: Any) -> None:
         self.notes.append((title, body))
+
+    def atomic(self) -> contextlib.nullcontext[None]:
+        return contextlib.nullcontext()
+
+    def flush(self) -> None:
+        self.flushes.append(time.perf_counter())
 
 
 @pytest.fixture
@@ -45,6 +54,27 @@ def test_first_update_pushes_everything(session):
     assert snap.state == LabState()
     first_pushed = session.seen[0][1]
     assert {"q", "qd", "qdd", "params", "view"} <= first_pushed
+
+
+def test_numbers_are_sent_before_the_scene_of_the_same_update():
+    from app import session as session_module
+
+    s = Session(SimpleNamespace(config=ServerConfig(), sessions=[]), _Client())  # type: ignore[arg-type]
+    calls: list[tuple[str, float, Any]] = []
+    s.on_render(lambda snap, pushed: calls.append(("scene", time.perf_counter(), snap)),
+                scene=True)
+    s.on_render(lambda snap, pushed: calls.append(("panel", time.perf_counter(), snap)))
+    s.start()
+    try:
+        s.wait_idle()
+    finally:
+        s.close()
+    (panel, t_panel, snap_a), (scene, t_scene, snap_b) = calls[:2]
+    assert (panel, scene) == ("panel", "scene")  # registration order does not matter
+    assert snap_a is snap_b  # one snapshot, two windows
+    first_flush, second_flush = s.client.flushes[:2]
+    assert t_panel < first_flush < t_scene < second_flush  # each window sent when drawn
+    assert t_scene - first_flush >= session_module.SCENE_LAG * 0.9
 
 
 def test_burst_from_many_threads_ends_on_the_final_state(session):
