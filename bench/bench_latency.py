@@ -91,19 +91,24 @@ _SIGNATURE = """() => { let s = 0; window.__viserMutable.scene.traverse((o) => {
 }); return s; }"""
 
 
-def one_press(page: Any, th: Any, sel: str) -> tuple[float, float]:
-    """Milliseconds from the key press to (the new number on screen, the 3D view redrawn)."""
-    page.evaluate(f"""(sel) => {{ window.__p = {{ old: ({_FIND})(sel).textContent.trim(),
-        sig: ({_SIGNATURE})(), text: null, scene: null }}; }}""", sel)
+def one_press(page: Any, th: Any, sel: str, *, key: str = "ArrowRight",
+              attr: str | None = None) -> tuple[float, float]:
+    """Milliseconds from the key press to (the new number on screen, the 3D view redrawn).
+
+    The number is the text of ``sel``, or its attribute ``attr`` if given."""
+    read = (f"(el) => el.getAttribute({attr!r})" if attr else "(el) => el.textContent.trim()")
+    page.evaluate(f"""(sel) => {{ window.__read = {read};
+        window.__p = {{ old: window.__read(({_FIND})(sel)), sig: ({_SIGNATURE})(),
+                        text: null, scene: null }}; }}""", sel)
     th.focus()
     page.evaluate("() => { window.__p.t0 = performance.now(); }")
-    th.press("ArrowRight")
+    th.press(key)
     page.wait_for_function(
         f"""(sel) => {{ const p = window.__p, now = performance.now(), el = ({_FIND})(sel);
-        if (p.text === null && el && el.textContent.trim() !== p.old) p.text = now - p.t0;
+        if (p.text === null && el && window.__read(el) !== p.old) p.text = now - p.t0;
         if (p.scene === null && ({_SIGNATURE})() !== p.sig) p.scene = now - p.t0;
         return p.text !== null && p.scene !== null; }}""",
-        arg=sel, polling="raf", timeout=60_000)
+        arg=sel, polling="raf", timeout=120_000)
     text, scene = page.evaluate("() => [window.__p.text, window.__p.scene]")
     return float(text), float(scene)
 

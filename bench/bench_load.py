@@ -7,7 +7,8 @@ The server runs as its own process (``python -m app``, loopback only). For each 
   ``--mode``, each press Play and run their own live simulation (``sim``), move sliders at 10 Hz
   (``slider``), or both (``both``);
 - measures a headless-Chromium tab's slider-to-screen latency: ArrowRight on its q3 slider until
-  the page shows the new d12 (``data-v`` of the live number changes);
+  the page shows the new d12 (``data-v`` of the live number changes), and until its 3D view has
+  been redrawn with the moved arm (``bench_latency.one_press``);
 - measures the server's update latency as a protocol client sees it: q1 moved, until the tau1
   it is sent equals tau1 computed here with rpr_core (the same state);
 - reads the server's CPU time (/proc) over the measuring window.
@@ -38,6 +39,7 @@ sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "tests" / "protocol"))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from bench_latency import one_press  # noqa: E402
 from bench_soak import cpu_seconds, free_port, server_errors, start_server  # noqa: E402
 from viser_client import ProtocolClient  # noqa: E402
 
@@ -87,23 +89,17 @@ class Movers:
         self._thread.join(timeout=5)
 
 
-def browser_latency(page: object, presses: int) -> list[float]:
-    """Seconds from an ArrowRight on q3 to the page showing the new d12, ``presses`` times."""
+def browser_latency(page: object, presses: int) -> list[tuple[float, float]]:
+    """Seconds from an ArrowRight on q3 to (the page showing the new d12, the 3D view redrawn
+    with the moved arm), ``presses`` times (``bench_latency.one_press``)."""
     label = page.locator("label").filter(has_text="q₃ [rad]").first  # type: ignore[attr-defined]
     uid = label.get_attribute("for")
     thumb = page.locator(f'[id="{uid}"] [role="slider"]').first  # type: ignore[attr-defined]
     out = []
     for i in range(presses):
         key = "ArrowRight" if (i // 10) % 2 == 0 else "ArrowLeft"
-        prev = page.evaluate(  # type: ignore[attr-defined]
-            "() => document.querySelector('[data-k=\"d12\"]').getAttribute('data-v')")
-        thumb.focus()
-        t0 = time.perf_counter()
-        thumb.press(key)
-        page.wait_for_function(  # type: ignore[attr-defined]
-            "(p) => document.querySelector('[data-k=\"d12\"]').getAttribute('data-v') !== p",
-            arg=prev, timeout=120_000, polling="raf")
-        out.append(time.perf_counter() - t0)
+        text, scene = one_press(page, thumb, '[data-k="d12"]', key=key, attr="data-v")
+        out.append((text / 1e3, scene / 1e3))
         page.wait_for_timeout(150)  # type: ignore[attr-defined]
     return out
 
@@ -201,10 +197,12 @@ def measure_step(n: int, args: argparse.Namespace, url: str, clients: list[Proto
     lat_b = browser_latency(page, args.presses)
     lat_p = protocol_latency(probe, args.probes)
     cpu = (cpu_seconds(server.pid) - cpu0) / (time.perf_counter() - w0)
-    row = (n, statistics.median(lat_b), max(lat_b), statistics.median(lat_p),
-           max(lat_p), cpu, t_conn)
+    lat_n, lat_s = [t for t, _ in lat_b], [s for _, s in lat_b]
+    row = (n, statistics.median(lat_n), max(lat_n), statistics.median(lat_p),
+           max(lat_p), cpu, t_conn, statistics.median(lat_s))
     print(f"  N = {n:3d}: browser median {1e3 * row[1]:7.1f} ms (max "
-          f"{1e3 * row[2]:7.1f}), protocol median {1e3 * row[3]:7.1f} ms (max "
+          f"{1e3 * row[2]:7.1f}; 3D view {1e3 * row[7]:.1f} ms), protocol median "
+          f"{1e3 * row[3]:7.1f} ms (max "
           f"{1e3 * row[4]:7.1f}), server CPU {100 * cpu:4.0f}% of a core"
           f"{f', connected in {t_conn:.0f} s' if t_conn > 1 else ''}", flush=True)
     return row
@@ -215,21 +213,22 @@ def report(rows: list[tuple[Any, ...]], args: argparse.Namespace, movers: Movers
     if not rows:
         print("no measurement")
         return
-    base_b, base_p = rows[0][1], rows[0][3]
+    base_b, base_p, base_s = rows[0][1], rows[0][3], rows[0][7]
     print(f"\nload ({args.mode}), one run; latencies are medians of {args.presses} browser key "
           f"presses / {args.probes} protocol probes (timer resolution < 1 µs; the browser "
           "figure includes Playwright's round trip and polling once per animation frame)")
-    print("   N   browser [ms]  ×N=0   protocol [ms]  ×N=0   server CPU")
-    for n, mb, _, mp, _, cpu, _ in rows:
-        print(f"{n:4d}   {1e3 * mb:11.1f}  {mb / base_b:4.2f}   {1e3 * mp:12.1f}  "
-              f"{mp / base_p:4.2f}   {100 * cpu:5.0f}%")
+    print("   N   browser [ms]  ×N=0   3D view [ms]  ×N=0   protocol [ms]  ×N=0   server CPU")
+    for n, mb, _, mp, _, cpu, _, ms in rows:
+        print(f"{n:4d}   {1e3 * mb:11.1f}  {mb / base_b:4.2f}   {1e3 * ms:11.1f}  "
+              f"{ms / base_s:4.2f}   {1e3 * mp:12.1f}  {mp / base_p:4.2f}   {100 * cpu:5.0f}%")
     doubled = next((n for n, mb, *_ in rows if mb >= 2 * base_b), None)
     print("browser latency doubles at: " + (f"N = {doubled} clients (first measured count)"
                                             if doubled is not None else
                                             f"not reached up to N = {rows[-1][0]}"))
     worst = rows[-1]
     print(f"goal (N = {worst[0]} within 2x of N = 0): {worst[1] / base_b:.2f}x "
-          f"{'OK' if worst[1] <= 2 * base_b else 'NOT MET'}")
+          f"{'OK' if worst[1] <= 2 * base_b else 'NOT MET'}; the 3D view: "
+          f"{worst[7] / base_s:.2f}x")
     errs = server_errors(args.log)
     print(f"server log: {len(errs)} error lines ({args.log}); page errors: {len(errors)}")
     for ln in errs[:10]:
