@@ -300,6 +300,7 @@ class ClassroomHub:
             m = Member(session)
             self._members[session.client_id] = m
         m.remove_listener = session.add_listener(self._on_update)
+        session.history_provider = lambda: self._followed_history(m)
         self._notify_all()
         return m
 
@@ -319,11 +320,23 @@ class ClassroomHub:
         if m.remove_listener is not None:
             m.remove_listener()
             m.remove_listener = None
+        session.history_provider = None
         if was_broadcaster:
             for f in left_behind:
                 f.session.notify("Lecturer left", "The lecturer's tab closed; you can explore "
                                  "on your own.", color="yellow")
         self._notify_all()
+
+    def _followed_history(self, m: Member) -> Any:
+        """The broadcaster's simulation history while ``m`` follows a broadcaster who has one
+        (the student's plots and trace show it), else None."""
+        with self._lock:
+            src = self._broadcaster
+            if (src is None or src is m or m.role != STUDENT or not m.attached
+                    or self._members.get(m.session.client_id) is not m):
+                return None
+        history = getattr(src.session, "history", None)
+        return history if history is not None and len(history) > 0 else None
 
     def watch(self, session: Any, callback: Callable[[], None]) -> None:
         """Call ``callback()`` whenever roles, attachment, counts or the broadcast change."""

@@ -449,12 +449,13 @@ class ArmScene:
                 np.stack([com, com + acc / ACCEL_SCALE], axis=1).astype(np.float32),
             )
         # End-effector trace of the simulation.
-        hist = self.session.history
-        n = len(hist.ee)
-        show_t = bool(view["show_trace"]) and snap.sim.active and n >= 2
+        hist = self.session.shown_history()  # a followed lecturer's, while following
+        n = len(hist)
+        show_t = (bool(view["show_trace"]) and n >= 2
+                  and (snap.sim.active or hist is not self.session.history))
         c.set(self.trace, "visible", show_t)
         if show_t:
-            pts = np.array(hist.ee[-900:], dtype=np.float32)
+            pts = hist.end_effector(900)
             c.set(self.trace, "points", np.stack([pts[:-1], pts[1:]], axis=1))
         # Legend: the scales of every arrow layer.
         parts = []

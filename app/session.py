@@ -20,6 +20,7 @@ Public API (used by the lessons, exports and classroom code)::
     session.start_simulation(spec)  .pause_simulation()  .resume_simulation()
     session.step_simulation()       .reset_simulation()  .simulating
     session.add_listener(callback)  session.notify(title, body, color=...)
+    session.history, session.shown_history()
     session.close()
 
 Invalid input raises ``ValueError`` (the caller shows it inline); the previous state is kept.
@@ -82,36 +83,49 @@ def _vec3(name: str, value: Any) -> tuple[float, float, float]:
 
 @dataclass
 class SimHistory:
-    """Samples of the running simulation for the live plots (one row per display frame)."""
+    """Samples of the running simulation for the live plots (one row per display frame).
+
+    Written by its session's update thread; read by it and, for students who follow a
+    lecturer's simulation, by theirs: each method takes the lock.
+    """
 
     t: list[float] = field(default_factory=list)
     q: list[tuple[float, float, float]] = field(default_factory=list)
     T: list[float] = field(default_factory=list)
     V: list[float] = field(default_factory=list)
     ee: list[tuple[float, float, float]] = field(default_factory=list)
+    _lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
+
+    def __len__(self) -> int:
+        return len(self.t)
 
     def clear(self) -> None:
-        self.t.clear()
-        self.q.clear()
-        self.T.clear()
-        self.V.clear()
-        self.ee.clear()
+        with self._lock:
+            for lst in (self.t, self.q, self.T, self.V, self.ee):
+                lst.clear()
 
     def append(self, t: float, q: tuple[float, float, float], T: float, V: float,
                ee: tuple[float, float, float]) -> None:
-        self.t.append(t)
-        self.q.append(q)
-        self.T.append(T)
-        self.V.append(V)
-        self.ee.append(ee)
-        if len(self.t) > HISTORY_LEN:
-            for lst in (self.t, self.q, self.T, self.V, self.ee):
-                del lst[: len(lst) - HISTORY_LEN]
+        with self._lock:
+            self.t.append(t)
+            self.q.append(q)
+            self.T.append(T)
+            self.V.append(V)
+            self.ee.append(ee)
+            if len(self.t) > HISTORY_LEN:
+                for lst in (self.t, self.q, self.T, self.V, self.ee):
+                    del lst[: len(lst) - HISTORY_LEN]
+
+    def end_effector(self, last: int) -> np.ndarray:
+        """The last ``last`` end-effector positions, shape (n, 3) [m]."""
+        with self._lock:
+            return np.array(self.ee[-last:], dtype=np.float32).reshape(-1, 3)
 
     def arrays(self) -> dict[str, np.ndarray]:
-        return {"t": np.array(self.t), "q": np.array(self.q).reshape(-1, 3),
-                "T": np.array(self.T), "V": np.array(self.V),
-                "ee": np.array(self.ee).reshape(-1, 3)}
+        with self._lock:
+            return {"t": np.array(self.t), "q": np.array(self.q).reshape(-1, 3),
+                    "T": np.array(self.T), "V": np.array(self.V),
+                    "ee": np.array(self.ee).reshape(-1, 3)}
 
 
 Renderer = Callable[[Snapshot, frozenset[str]], None]
@@ -159,6 +173,9 @@ class Session:
         self._sim_error: str | None = None
         self._sim_step_request = 0
         self.history = SimHistory()
+        # Set by the classroom hub: the history to show instead of ours (a followed lecturer's
+        # simulation), or None.
+        self.history_provider: Callable[[], SimHistory | None] | None = None
 
     # --- construction -------------------------------------------------------------------
     def build(self) -> None:
@@ -494,6 +511,13 @@ class Session:
             raise ValueError(f"speed must be in (0, 10] (got {speed!r})")
         with self._lock:
             self._sim_speed = float(speed)
+
+    def shown_history(self) -> SimHistory:
+        """What the live plots and the trace show: this tab's simulation or, while it follows a
+        lecturer's simulation, the lecturer's."""
+        provider = self.history_provider
+        other = provider() if provider is not None else None
+        return other if other is not None else self.history
 
     # --- the update thread --------------------------------------------------------------
     def _sim_info(self) -> SimInfo:

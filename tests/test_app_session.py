@@ -77,6 +77,17 @@ def test_numbers_are_sent_before_the_scene_of_the_same_update():
     assert t_scene - first_flush >= session_module.SCENE_LAG * 0.9
 
 
+def test_shown_history_is_our_own_unless_a_provider_gives_another(session):
+    from app.session import SimHistory
+
+    assert session.shown_history() is session.history
+    other = SimHistory()
+    session.history_provider = lambda: other
+    assert session.shown_history() is other
+    session.history_provider = lambda: None
+    assert session.shown_history() is session.history
+
+
 def test_burst_from_many_threads_ends_on_the_final_state(session):
     # 32 threads (viser's pool size) each set one component many times; the last write of each
     # component is known, so the final state is known.

@@ -298,6 +298,30 @@ def test_followers_see_the_lecturer_move_live_and_detached_ones_do_not(
     assert hub.counts() == (2, 2)
 
 
+def test_followers_plot_the_lecturers_simulation_history(hub: ClassroomHub) -> None:
+    from app.session import SimHistory
+
+    lec = lecturer_of(hub)
+    lec.history = SimHistory()  # type: ignore[attr-defined]
+    a, b = FakeSession(), FakeSession()
+    hub.register(a)
+    hub.register(b)
+    hub.detach(b)
+    assert a.history_provider() is None  # type: ignore[attr-defined]  # no broadcast yet
+    hub.start_broadcast(lec)
+    assert a.history_provider() is None  # type: ignore[attr-defined]  # nothing simulated yet
+    lec.history.append(0.0, (0.0, 0.0, 0.0), 0.0, 0.0, (0.9, 0.0, 0.0))  # type: ignore[attr-defined]
+    assert a.history_provider() is lec.history  # type: ignore[attr-defined]
+    assert b.history_provider() is None  # type: ignore[attr-defined]  # detached: its own
+    assert lec.history_provider() is None  # type: ignore[attr-defined]
+    hub.attach(b)
+    assert b.history_provider() is lec.history  # type: ignore[attr-defined]
+    hub.stop_broadcast(lec)
+    assert a.history_provider() is None  # type: ignore[attr-defined]
+    hub.unregister(a)
+    assert a.history_provider is None  # type: ignore[attr-defined]
+
+
 def test_a_following_student_who_changes_something_detaches(hub: ClassroomHub) -> None:
     lec, stu = lecturer_of(hub), FakeSession()
     hub.register(stu)

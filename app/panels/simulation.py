@@ -176,7 +176,7 @@ def build(session: Session) -> None:
         h.on_update(on_torque_input)
 
     frame = [0]
-    plotted = [-1]
+    plotted: list[tuple[int, int] | None] = [None]
 
     def render(snap: Snapshot, pushed: frozenset[str]) -> None:
         sim = snap.sim
@@ -193,10 +193,12 @@ def build(session: Session) -> None:
             f'{num("sim_time", sim.t, unit="s")} · {src}'
             f' · end-stop impacts: <span data-k="sim_events">{sim.events}</span></div>{err}'))
         frame[0] += 1
-        n = len(session.history.t)
-        if n != plotted[0] and (frame[0] % PLOT_EVERY == 0 or not sim.running or n < 3):
-            plotted[0] = n
-            h = session.history.arrays()
+        hist = session.shown_history()  # a followed lecturer's, while following
+        n = len(hist)
+        busy = sim.running or hist is not session.history
+        if (id(hist), n) != plotted[0] and (frame[0] % PLOT_EVERY == 0 or not busy or n < 3):
+            plotted[0] = (id(hist), n)
+            h = hist.arrays()
             if n == 0:
                 q_plot.data = empty
                 e_plot.data = empty
