@@ -39,6 +39,10 @@ LABEL_OUT = 0.09  # moment labels sit this far outside the end of their arc [m]
 DH_LENGTH = 0.1  # axis arrows of the DH frames 1-3 [m]
 MOMENT_PX = 3.0  # width of the moment arcs [screen px]
 AXIS_COLORS = [(220, 40, 40), (30, 160, 60), (40, 80, 220)]  # x, y, z
+PORTRAIT_ASPECT = 1.3  # views narrower than this (width / height) get the portrait framing
+PORTRAIT_FREE = 0.6  # share of a portrait view's width left of the control panel
+PORTRAIT_LEFT, PORTRAIT_RIGHT = -0.8, 1.05  # x0 shown there, gravity arrow and legend to the
+# arm's outstretched tip [reach]
 
 
 def moment_scale(params: RPRParams) -> float:
@@ -48,13 +52,23 @@ def moment_scale(params: RPRParams) -> float:
     return nice_ceil(weight * reach / 2.5)
 
 
-def default_camera(params: RPRParams) -> Camera:
-    """Face-on view of the plane of motion, as in the book: x0 right, y0 up, z0 to the viewer."""
+def default_camera(params: RPRParams, aspect: float = 16 / 9) -> Camera:
+    """Face-on view of the plane of motion, as in the book: x0 right, y0 up, z0 to the viewer.
+
+    ``aspect`` is the view's width / height. The control panel floats over the right of the
+    view; on a landscape screen it covers about a quarter of it, on a portrait tablet about 40 %,
+    so there the camera steps back until the arm, the gravity arrow and the legend fit in the
+    left 60 %.
+    """
     reach = params.l1 + max(abs(params.q2_max), abs(params.q2_min)) + params.l3
     # Vertical field of view 75°: a distance of 1.1·reach shows ±0.84·reach. The look-at point
     # sits right of the base so that the arm (q = 0 points along +x0) clears the control panel.
-    cx, cy = 0.42 * reach, 0.05 * reach
-    return Camera(position=(cx, cy, 1.1 * reach), look_at=(cx, cy, 0.0), up=(0.0, 1.0, 0.0))
+    cx, cy, dist = 0.42 * reach, 0.05 * reach, 1.1 * reach
+    if 0 < aspect < PORTRAIT_ASPECT:
+        half_width = (PORTRAIT_RIGHT - PORTRAIT_LEFT) * reach / (2 * PORTRAIT_FREE)
+        dist = half_width / (math.tan(math.radians(75 / 2)) * aspect)
+        cx = PORTRAIT_LEFT * reach + half_width
+    return Camera(position=(cx, cy, dist), look_at=(cx, cy, 0.0), up=(0.0, 1.0, 0.0))
 
 
 def _frame_arrows(T: np.ndarray, length: float) -> np.ndarray:
@@ -116,6 +130,11 @@ class ArmScene:
         self._presentation = False
         self._params: RPRParams | None = None
         self._build()
+        self._framed = False
+        try:
+            session.client.camera.on_update(self._on_first_camera)
+        except AttributeError:  # a client without a camera (tests)
+            self._framed = True
         view = session.state.view
         self.set_theme(str(view["theme"]), bool(view["presentation"]))
         session.on_render(self.update, scene=True)
@@ -282,8 +301,23 @@ class ArmScene:
             c.look_at = cam.look_at
 
     def reset_camera(self) -> None:
-        """The book's face-on view for this tab's parameters."""
-        self.set_camera(default_camera(self.session.state.params))
+        """The book's face-on view for this tab's parameters and screen shape."""
+        self.set_camera(default_camera(self.session.state.params, self._aspect()))
+
+    def _aspect(self) -> float:
+        try:
+            return float(self.session.client.camera.aspect)
+        except (AssertionError, ZeroDivisionError, AttributeError):  # not reported yet
+            return 16 / 9
+
+    def _on_first_camera(self, camera: Any) -> None:
+        """The browser's first camera report gives the view's shape: a portrait tablet gets the
+        portrait framing, unless the tab was opened on a given camera (a shared state)."""
+        if self._framed:
+            return
+        self._framed = True
+        if self.session.state.camera is None and self._aspect() < PORTRAIT_ASPECT:
+            self.reset_camera()
 
     def set_theme(self, theme: str, presentation: bool) -> None:
         self._theme = theme
