@@ -295,13 +295,16 @@ class Session:
                 push.add("q")
             new = self._state.replace(params=params, q=tuple(q))
             self._state = new
+            events = []
             if self._sim is not None:
-                self._sim.set_params(params)
+                events = self._sim.set_params(params)
+                self._count_events(events)
                 if moved:
                     self._sim_stale = True
                     self._sim_running = False
                     push.add("sim")
             self._push.update(push)
+        self._notify_events(events)
         self._kick()
         return new
 
@@ -556,15 +559,24 @@ class Session:
             self._state = self._state.replace(q=(q[0], q2, q[2]), qd=qd, qdd=qdd)
             self._push.update({"q", "qd", "qdd"})
             self._gen += 1
-            for ev in events:
-                self._sim_events += 1
-                self._sim_lost += float(getattr(ev, "energy_lost", 0.0))
+            self._count_events(events)
             from rpr_core import end_effector_position, energy
 
             T, V = energy(np.array(self._state.q), np.array(qd), params)
             ee = end_effector_position(np.array(self._state.q), params)
             self.history.append(float(sim.t), self._state.q, float(T), float(V),
                                 (float(ee[0]), float(ee[1]), float(ee[2])))
+        self._notify_events(events)
+        if error is not None:
+            self.notify("Simulation stopped", error, color="red", auto_close_seconds=None)
+
+    def _count_events(self, events: list[Any]) -> None:
+        """Add end-stop impacts to the simulation's tally (under the lock)."""
+        for ev in events:
+            self._sim_events += 1
+            self._sim_lost += float(getattr(ev, "energy_lost", 0.0))
+
+    def _notify_events(self, events: list[Any]) -> None:
         for ev in events:
             limit = getattr(ev, "limit", "?")
             where = "inner" if limit == "q2_min" else "outer"
@@ -572,8 +584,6 @@ class Session:
                         f"q2 hit its {where} stop ({limit}) at t = {ev.t:.3f} s; "
                         f"{ev.energy_lost:.3g} J of kinetic energy lost in the impact.",
                         color="orange")
-        if error is not None:
-            self.notify("Simulation stopped", error, color="red", auto_close_seconds=None)
 
     def _frame_period(self) -> float:
         """Display period while playing: ``FRAME_DT``, stretched when many tabs play at once so

@@ -143,6 +143,17 @@ def test_changing_the_stroke_clamps_q2(session):
     assert "q" in set().union(*(p for _, p in session.seen))
 
 
+def test_a_stroke_narrowed_under_a_moving_slider_counts_and_reports_the_impact(session):
+    session.set_params(RPRParams(g=0.0))
+    session.set_state(q=(0.0, 0.3, 0.0), qd=(0.0, 1.0, 0.0))
+    session.start_simulation({"source": "free"})
+    session.pause_simulation()
+    session.set_params(RPRParams(g=0.0, q2_max=0.2))  # q2 = 0.3 moving outward: onto the stop
+    snap = session.wait_idle()
+    assert snap.sim.events == 1 and snap.sim.energy_lost > 0
+    assert [title for title, _ in session.client.notes] == ["End stop"]
+
+
 def test_listeners_run_after_updates(session):
     calls = []
     remove = session.add_listener(lambda s: calls.append(s.last_snapshot.state.q))
