@@ -638,10 +638,9 @@ class Session:
             info = self._sim_info()
             gen = self._gen
         snap = compute_snapshot(state, info)
-        self._send(self._renderers, snap, pushed)
+        sent = self._send(self._renderers, snap, pushed)
         if self._scene_renderers:
-            time.sleep(SCENE_LAG)
-            self._send(self._scene_renderers, snap, pushed)
+            self._send(self._scene_renderers, snap, pushed, not_before=sent + SCENE_LAG)
         self.last_snapshot = snap
         self._rendered_gen = gen
         self.render_count += 1
@@ -652,9 +651,12 @@ class Session:
                 self.errors.append(f"listener: {e!r}")
                 print(f"[rpr-lab] listener failed: {e!r}", file=sys.stderr)
 
-    def _send(self, renderers: list[Renderer], snap: Snapshot, pushed: frozenset[str]) -> None:
-        """Run ``renderers`` and send what they changed as one message window, now."""
-        with self.client.atomic():
+    def _send(self, renderers: list[Renderer], snap: Snapshot, pushed: frozenset[str],
+              not_before: float = 0.0) -> float:
+        """Run ``renderers`` and send what they changed as one message window, at
+        ``time.perf_counter()`` = ``not_before`` or as soon as they are done; returns when it
+        was sent."""
+        with self.client.atomic():  # nothing leaves until the block ends
             for renderer in list(renderers):
                 try:
                     renderer(snap, pushed)
@@ -662,7 +664,11 @@ class Session:
                     self.errors.append(f"{renderer!r}: {e!r}")
                     print(f"[rpr-lab] renderer failed: {e!r}", file=sys.stderr)
                     traceback.print_exc()
+            wait = not_before - time.perf_counter()
+            if wait > 0:
+                time.sleep(wait)
         self.client.flush()
+        return time.perf_counter()
 
     def wait_idle(self, timeout: float = 10.0) -> Snapshot:
         """Block until the display shows every change made so far (tests)."""
