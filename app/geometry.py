@@ -22,7 +22,11 @@ __all__ = [
     "arc_points",
     "arm_geometry",
     "arrow_scale",
+    "LinkGeometry",
+    "link_geometry",
+    "link_poses",
     "nice_ceil",
+    "quat_about_z",
     "quat_from_matrix",
     "quat_z_to",
     "segment_pose",
@@ -72,6 +76,55 @@ def arm_geometry(q: Any, params: RPRParams) -> ArmGeometry:
         u1=u1,
         u13=u13,
     )
+
+
+@dataclass(frozen=True)
+class LinkGeometry:
+    """The arm's parts in their own links' frames [m], each point shape (3,).
+
+    The scene draws the arm as a kinematic tree: link 1's frame is frame 0 turned by q1 about z0;
+    link 2's is link 1's slid by q2 along its x axis (the slider axis); link 3's sits at x = l1
+    in link 2's (joint 3) turned by q3 about z. At q = 0 all three coincide with frame 0 up to
+    that shift, so each part is where ``arm_geometry`` puts it at q = 0.
+    """
+
+    sleeve: tuple[np.ndarray, np.ndarray]  # link 1
+    stroke: tuple[np.ndarray, np.ndarray]  # link 1: where joint 3 can be
+    rod: tuple[np.ndarray, np.ndarray]  # link 2
+    joint3: np.ndarray  # link 2
+    bar3: tuple[np.ndarray, np.ndarray]  # link 3: joint 3 to the end effector
+    com: tuple[np.ndarray, np.ndarray, np.ndarray]  # COM i in link i's frame
+    dh_origin: tuple[np.ndarray, np.ndarray, np.ndarray]  # origin of DH frame i in link i's
+
+
+def link_geometry(params: RPRParams) -> LinkGeometry:
+    """Where each part sits in its link's frame (``LinkGeometry``)."""
+    g = arm_geometry((0.0, 0.0, 0.0), params)
+    to3 = -g.joint3  # frame 0 at q = 0 → link 3's frame
+    return LinkGeometry(
+        sleeve=(g.base, g.sleeve_end),
+        stroke=g.stroke,
+        rod=(g.rod_start, g.joint3),
+        joint3=g.joint3,
+        bar3=(g.joint3 + to3, g.ee + to3),
+        com=(g.com[0], g.com[1], g.com[2] + to3),
+        dh_origin=(g.frames[0][:3, 3], g.frames[1][:3, 3], g.frames[2][:3, 3] + to3),
+    )
+
+
+def link_poses(q: Any, params: RPRParams) -> tuple[tuple[np.ndarray, np.ndarray], ...]:
+    """(position, wxyz) of the three link frames of ``LinkGeometry``, each in its parent's frame
+    (frame 0, link 1, link 2) at ``q``."""
+    q1, q2, q3 = (float(v) for v in q)
+    still = np.array([1.0, 0.0, 0.0, 0.0])
+    return ((np.zeros(3), quat_about_z(q1)),
+            (np.array([q2, 0.0, 0.0]), still),
+            (np.array([params.l1, 0.0, 0.0]), quat_about_z(q3)))
+
+
+def quat_about_z(angle: float) -> np.ndarray:
+    """Quaternion (w, x, y, z) of a turn by ``angle`` [rad] about z."""
+    return np.array([math.cos(angle / 2), 0.0, 0.0, math.sin(angle / 2)])
 
 
 def quat_from_matrix(R: np.ndarray) -> np.ndarray:

@@ -14,7 +14,14 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from app.geometry import arc_points, arm_geometry, arrow_scale, nice_ceil
+from app.geometry import (
+    arc_points,
+    arm_geometry,
+    arrow_scale,
+    link_geometry,
+    link_poses,
+    nice_ceil,
+)
 from app.geometry import segment_pose as _segment_pose
 from app.snapshot import Snapshot
 from app.state import Camera
@@ -172,34 +179,43 @@ class ArmScene:
         self.axis1 = s.add_cylinder(
             **_CYL, name="/arm/axis1", radius=0.045, height=0.11, color=(60, 60, 60)
         )
+        # The arm as a kinematic tree: each link's parts are drawn once in its own frame, and a
+        # change of q moves three frames (link 1 turns by q1 about z0, link 2 slides q2 along
+        # link 1, link 3 turns by q3 about joint 3) instead of every part.
+        self.link1 = s.add_frame("/arm/link1", show_axes=False)
+        self.link2 = s.add_frame("/arm/link1/link2", show_axes=False)
+        self.link3 = s.add_frame("/arm/link1/link2/link3", show_axes=False)
+        frames = ("/arm/link1", "/arm/link1/link2", "/arm/link1/link2/link3")
         self.sleeve = s.add_cylinder(
-            **_CYL, name="/arm/link1", radius=0.034, height=0.5, color=L1, opacity=0.55
+            **_CYL, name="/arm/link1/sleeve", radius=0.034, height=0.5, color=L1, opacity=0.55
         )
         self.rod = s.add_cylinder(
-            **_CYL, name="/arm/link2", radius=0.017, height=0.4, color=L2
+            **_CYL, name="/arm/link1/link2/rod", radius=0.017, height=0.4, color=L2
         )
         self.axis3 = s.add_cylinder(
-            **_CYL, name="/arm/axis3", radius=0.03, height=0.1, color=(60, 60, 60)
+            **_CYL, name="/arm/link1/link2/axis3", radius=0.03, height=0.1, color=(60, 60, 60)
         )
-        self.link3 = s.add_cylinder(
-            **_CYL, name="/arm/link3", radius=0.02, height=0.4, color=L3
+        self.bar3 = s.add_cylinder(
+            **_CYL, name="/arm/link1/link2/link3/bar", radius=0.02, height=0.4, color=L3
         )
-        self.tool = s.add_icosphere(**_SPHERE, name="/arm/ee", radius=0.018, color=_darker(L3))
+        self.tool = s.add_icosphere(**_SPHERE, name="/arm/link1/link2/link3/ee", radius=0.018,
+                                    color=_darker(L3))
         self.stroke = s.add_line_segments(
-            "/arm/stroke", points=np.zeros((5, 2, 3)), colors=_darker(L2, 0.8), thickness=2.0,
-            thickness_units="screen",
+            "/arm/link1/stroke", points=np.zeros((5, 2, 3)), colors=_darker(L2, 0.8),
+            thickness=2.0, thickness_units="screen",
         )
         self.stroke_label = s.add_label(
-            "/arm/stroke_label", "stroke of q₂", font_screen_scale=0.8, anchor="top-center"
+            "/arm/link1/stroke_label", "stroke of q₂", font_screen_scale=0.8, anchor="top-center"
         )
         self.coms = [
-            s.add_icosphere(**_SPHERE, name=f"/arm/com{i + 1}", radius=0.026, color=_darker(c))
+            s.add_icosphere(**_SPHERE, name=f"{frames[i]}/com", radius=0.026, color=_darker(c))
             for i, c in enumerate(LINK_COLORS)
         ]
         self.com_labels = [
             s.add_label(
-                f"/arm/com{i + 1}_label",
+                f"{frames[i]}/com/label",
                 f"c{i + 1}".translate(SUBSCRIPT),
+                position=(0.015, 0.015, 0.0),
                 font_screen_scale=0.8,
                 anchor="bottom-left",
             )
@@ -225,9 +241,9 @@ class ArmScene:
             colors=np.array(AXIS_COLORS * 3, dtype=np.uint8),
             shaft_radius=0.004, head_radius=0.011, head_length=0.025,
         )
-        self.dh_labels = [
+        self.dh_labels = [  # each DH frame i is fixed in link i
             s.add_label(
-                f"/frames/dh{i + 1}_label", f"{i + 1}", font_screen_scale=0.8, anchor="top-right"
+                f"{frames[i]}/dh_label", f"{i + 1}", font_screen_scale=0.8, anchor="top-right"
             )
             for i in range(3)
         ]
@@ -355,44 +371,51 @@ class ArmScene:
         self._c.set(handle, "wxyz", wxyz)
         self._c.set(handle, "height", max(length, 1e-4))
 
+    def _draw_links(self, g: Any) -> None:
+        """The parts of each link in its own frame (they change only with the parameters)."""
+        c = self._c
+        self._segment(self.sleeve, g.sleeve[0], g.sleeve[1])
+        self._segment(self.rod, g.rod[0], g.rod[1])
+        self._segment(self.bar3, g.bar3[0], g.bar3[1], z=0.012)
+        c.set(self.axis3, "position", g.joint3 + np.array([0.0, 0.0, 0.012]))
+        c.set(self.tool, "position", g.bar3[1] + np.array([0.0, 0.0, 0.012]))
+        for i in range(3):
+            c.set(self.coms[i], "position", g.com[i] + np.array([0.0, 0.0, 0.04]))
+            c.set(self.dh_labels[i], "position", g.dh_origin[i] + np.array([-0.01, -0.01, 0.0]))
+        # The stroke as a dimension line beside the slider axis: where joint 3 can be.
+        side = np.array([0.0, -0.075, 0.0])
+        tick = np.array([0.0, 0.025, 0.0])
+        front = np.array([0.0, 0.0, 0.045])
+        a, b = g.stroke[0] + front + side, g.stroke[1] + front + side
+        c.set(
+            self.stroke,
+            "points",
+            np.array(
+                [[a, b], [a - tick, a + tick], [b - tick, b + tick],
+                 [g.stroke[0] + front, a], [g.stroke[1] + front, b]],
+                dtype=np.float32,
+            ),
+        )
+        c.set(self.stroke_label, "position", (a + b) / 2 - 1.2 * tick)
+
     def update(self, snap: Snapshot, pushed: frozenset[str]) -> None:
         st = snap.state
         p = st.params
         view = st.view
         geo = arm_geometry(st.q, p)
         c = self._c
-        # Links, joints, COMs.
-        self._segment(self.sleeve, geo.base, geo.sleeve_end)
-        self._segment(self.rod, geo.rod_start, geo.joint3, z=0.0)
-        self._segment(self.link3, geo.joint3, geo.ee, z=0.012)
-        c.set(self.axis3, "position", geo.joint3 + np.array([0.0, 0.0, 0.012]))
-        c.set(self.tool, "position", geo.ee + np.array([0.0, 0.0, 0.012]))
-        normal = np.array([-geo.u1[1], geo.u1[0], 0.0])
-        # The stroke as a dimension line beside the slider axis: where joint 3 can be.
-        side = -0.075 * normal
-        tick = 0.025 * normal
-        front = np.array([0.0, 0.0, 0.045])
-        a, b = geo.stroke[0] + front + side, geo.stroke[1] + front + side
-        c.set(
-            self.stroke,
-            "points",
-            np.array(
-                [[a, b], [a - tick, a + tick], [b - tick, b + tick],
-                 [geo.stroke[0] + front, a], [geo.stroke[1] + front, b]],
-                dtype=np.float32,
-            ),
-        )
-        c.set(self.stroke_label, "position", (a + b) / 2 - 1.2 * tick)
-        for i in range(3):
-            pc = geo.com[i] + np.array([0.0, 0.0, 0.04])
-            c.set(self.coms[i], "position", pc)
-            c.set(self.com_labels[i], "position", pc + np.array([0.015, 0.015, 0.0]))
+        # The three link frames, then each part in its link's frame (``link_geometry``).
+        for frame, (position, wxyz) in zip((self.link1, self.link2, self.link3),
+                                           link_poses(st.q, p)):
+            c.set(frame, "position", position)
+            c.set(frame, "wxyz", wxyz)
+        if p != self._params:
+            self._params = p
+            self._draw_links(link_geometry(p))
         # DH frames.
         show_frames = bool(view["show_frames"])
-        for i in range(3):
-            T = geo.frames[i]
-            c.set(self.dh_labels[i], "visible", show_frames)
-            c.set(self.dh_labels[i], "position", T[:3, 3] + np.array([-0.01, -0.01, 0.0]))
+        for lab in self.dh_labels:
+            c.set(lab, "visible", show_frames)
         c.set(self.dh_frames, "visible", show_frames)
         if show_frames:
             c.set(self.dh_frames, "points", _frame_arrows(np.asarray(geo.frames), DH_LENGTH))

@@ -13,6 +13,8 @@ from app.geometry import (
     arc_points,
     arm_geometry,
     arrow_scale,
+    link_geometry,
+    link_poses,
     nice_ceil,
     quat_from_matrix,
     quat_z_to,
@@ -73,6 +75,40 @@ def test_points_agree_with_the_dh_frames(q1, q2, q3):
     # The slider axis is z1 of the DH table; link 3 runs along x3.
     np.testing.assert_allclose(g.frames[0, :3, 2], g.u1, atol=1e-12)
     np.testing.assert_allclose(g.frames[2, :3, 0], g.u13, atol=1e-12)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.floats(-math.pi, math.pi), st.floats(0.0, 0.6), st.floats(-math.pi, math.pi),
+       st.floats(0.2, 1.5), st.floats(0.1, 1.0))
+def test_the_kinematic_tree_puts_every_part_where_the_arm_is(q1, q2, q3, l1, l3):
+    # The scene draws each part once in its link's frame and moves only the three frames;
+    # composing those frames must give the points computed directly from the DH table.
+    p = RPRParams(l1=l1, lc1=l1 / 2, l3=l3, lc3=l3 / 2, q2_max=0.6)
+    g, local = arm_geometry([q1, q2, q3], p), link_geometry(p)
+    world = []
+    R, t = np.eye(3), np.zeros(3)
+    for position, wxyz in link_poses([q1, q2, q3], p):  # parent → child
+        t = t + R @ position
+        R = R @ np.column_stack([_rotate(wxyz, e) for e in np.eye(3)])
+        world.append((R, t))
+
+    def at(link: int, point: np.ndarray) -> np.ndarray:
+        R_, t_ = world[link]
+        return R_ @ point + t_
+
+    close = dict(atol=1e-12)
+    np.testing.assert_allclose(at(0, local.sleeve[0]), g.base, **close)
+    np.testing.assert_allclose(at(0, local.sleeve[1]), g.sleeve_end, **close)
+    for k in range(2):
+        np.testing.assert_allclose(at(0, local.stroke[k]), g.stroke[k], **close)
+    np.testing.assert_allclose(at(1, local.rod[0]), g.rod_start, **close)
+    np.testing.assert_allclose(at(1, local.rod[1]), g.joint3, **close)
+    np.testing.assert_allclose(at(1, local.joint3), g.joint3, **close)
+    np.testing.assert_allclose(at(2, local.bar3[0]), g.joint3, **close)
+    np.testing.assert_allclose(at(2, local.bar3[1]), g.ee, **close)
+    for i in range(3):
+        np.testing.assert_allclose(at(i, local.com[i]), g.com[i], **close)
+        np.testing.assert_allclose(at(i, local.dh_origin[i]), g.frames[i, :3, 3], **close)
 
 
 @settings(max_examples=80, deadline=None)
