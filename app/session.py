@@ -638,9 +638,12 @@ class Session:
             info = self._sim_info()
             gen = self._gen
         snap = compute_snapshot(state, info)
-        sent = self._send(self._renderers, snap, pushed)
+        self._send(self._renderers, snap, pushed)
         if self._scene_renderers:
-            self._send(self._scene_renderers, snap, pushed, not_before=sent + SCENE_LAG)
+            # Not drawn during the lag: an open atomic block would hold back the numbers'
+            # window too, if viser's sender has not taken it yet.
+            time.sleep(SCENE_LAG)
+            self._send(self._scene_renderers, snap, pushed)
         self.last_snapshot = snap
         self._rendered_gen = gen
         self.render_count += 1
@@ -651,12 +654,9 @@ class Session:
                 self.errors.append(f"listener: {e!r}")
                 print(f"[rpr-lab] listener failed: {e!r}", file=sys.stderr)
 
-    def _send(self, renderers: list[Renderer], snap: Snapshot, pushed: frozenset[str],
-              not_before: float = 0.0) -> float:
-        """Run ``renderers`` and send what they changed as one message window, at
-        ``time.perf_counter()`` = ``not_before`` or as soon as they are done; returns when it
-        was sent."""
-        with self.client.atomic():  # nothing leaves until the block ends
+    def _send(self, renderers: list[Renderer], snap: Snapshot, pushed: frozenset[str]) -> None:
+        """Run ``renderers`` and send what they changed as one message window, now."""
+        with self.client.atomic():  # nothing of this client's leaves until the block ends
             for renderer in list(renderers):
                 try:
                     renderer(snap, pushed)
@@ -664,11 +664,7 @@ class Session:
                     self.errors.append(f"{renderer!r}: {e!r}")
                     print(f"[rpr-lab] renderer failed: {e!r}", file=sys.stderr)
                     traceback.print_exc()
-            wait = not_before - time.perf_counter()
-            if wait > 0:
-                time.sleep(wait)
         self.client.flush()
-        return time.perf_counter()
 
     def wait_idle(self, timeout: float = 10.0) -> Snapshot:
         """Block until the display shows every change made so far (tests)."""

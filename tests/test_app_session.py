@@ -73,8 +73,9 @@ def test_numbers_are_sent_before_the_scene_of_the_same_update():
     assert (panel, scene) == ("panel", "scene")  # registration order does not matter
     assert snap_a is snap_b  # one snapshot, two windows
     first_flush, second_flush = s.client.flushes[:2]
-    assert t_panel < first_flush < t_scene < second_flush  # each window sent after it is drawn
-    assert second_flush - first_flush >= session_module.SCENE_LAG * 0.99  # one frame apart
+    assert t_panel < first_flush < t_scene < second_flush  # each window sent when drawn
+    # Drawn only after the lag: the scene's atomic block must not hold back the numbers.
+    assert t_scene - first_flush >= session_module.SCENE_LAG * 0.99
 
 
 def test_shown_history_is_our_own_unless_a_provider_gives_another(session):
