@@ -64,9 +64,10 @@ MAX_FRAME_ADVANCE = 0.1  # never advance more than this per frame (slow machine)
 FRAME_BUDGET = 0.3
 HISTORY_LEN = 1800  # samples kept for the live plots
 # Delay between the panels' window and the scene's window of one display update [s]: long enough
-# for the browser to paint the numbers before a scene window makes it render a WebGL frame
-# (about one 60 Hz frame), short enough that the arm follows within a frame or two.
-SCENE_LAG = 0.02
+# for the browser to take the numbers' window on its own before a scene window makes it wait for
+# a WebGL frame, short enough that the arm follows within a frame. Measured in headless Chromium
+# (bench/bench_latency.py): 5, 10, 15 and 20 ms all keep the numbers first, no delay does not.
+SCENE_LAG = 0.01
 
 
 def _vec3(name: str, value: Any) -> tuple[float, float, float]:
