@@ -641,8 +641,9 @@ class Session:
         snap = compute_snapshot(state, info)
         self._send(self._renderers, snap, pushed)
         if self._scene_renderers:
-            # Not drawn during the lag: an open atomic block would hold back the numbers'
-            # window too, if viser's sender has not taken it yet.
+            # The scene's atomic block must not start before viser's sender has taken the
+            # numbers' window: it would hold that back too (a busy server is slow to take it).
+            self._wait_taken()
             time.sleep(SCENE_LAG)
             self._send(self._scene_renderers, snap, pushed)
         self.last_snapshot = snap
@@ -666,6 +667,22 @@ class Session:
                     print(f"[rpr-lab] renderer failed: {e!r}", file=sys.stderr)
                     traceback.print_exc()
         self.client.flush()
+
+    def _wait_taken(self, timeout: float = 0.25) -> None:
+        """Wait until viser's sender has taken every message queued so far for this tab.
+
+        Reads the message buffer's per-connection cursor (viser 1.x internals); without it,
+        or once the tab is gone, returns at once."""
+        try:
+            buffer = self.client._websock_connection.get_message_buffer()
+            last = buffer.message_counter - 1
+            cursors = buffer.generator_cursors
+            client_id = self.client.client_id
+        except AttributeError:
+            return
+        deadline = time.perf_counter() + timeout
+        while cursors.get(client_id, last) < last and time.perf_counter() < deadline:
+            time.sleep(0.001)
 
     def wait_idle(self, timeout: float = 10.0) -> Snapshot:
         """Block until the display shows every change made so far (tests)."""

@@ -89,6 +89,21 @@ def test_shown_history_is_our_own_unless_a_provider_gives_another(session):
     assert session.shown_history() is session.history
 
 
+def test_the_scene_waits_until_the_numbers_window_is_taken(session):
+    # viser's message buffer: the sender's cursor reaches the last queued message id late.
+    buffer = SimpleNamespace(message_counter=10, generator_cursors={7: 3})
+    session.client._websock_connection = SimpleNamespace(get_message_buffer=lambda: buffer)
+    threading.Timer(0.05, lambda: buffer.generator_cursors.update({7: 9})).start()
+    t0 = time.perf_counter()
+    session._wait_taken()
+    assert 0.04 <= time.perf_counter() - t0 < 0.2
+    t0 = time.perf_counter()
+    buffer.generator_cursors.clear()  # the tab is gone: no cursor, no wait
+    buffer.message_counter = 20
+    session._wait_taken()
+    assert time.perf_counter() - t0 < 0.01
+
+
 def test_burst_from_many_threads_ends_on_the_final_state(session):
     # 32 threads (viser's pool size) each set one component many times; the last write of each
     # component is known, so the final state is known.
