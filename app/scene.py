@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from app.geometry import (
+    LinkGeometry,
     arc_points,
     arm_geometry,
     arrow_scale,
@@ -371,7 +372,7 @@ class ArmScene:
         self._c.set(handle, "wxyz", wxyz)
         self._c.set(handle, "height", max(length, 1e-4))
 
-    def _draw_links(self, g: Any) -> None:
+    def _draw_links(self, g: LinkGeometry) -> None:
         """The parts of each link in its own frame (they change only with the parameters)."""
         c = self._c
         self._segment(self.sleeve, g.sleeve[0], g.sleeve[1])
