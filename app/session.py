@@ -668,7 +668,7 @@ class Session:
                     traceback.print_exc()
         self.client.flush()
 
-    def _wait_taken(self, timeout: float = 0.25) -> None:
+    def _wait_taken(self, timeout: float = 0.1) -> None:
         """Wait until viser's sender has taken every message queued so far for this tab.
 
         Reads the message buffer's per-connection cursor (viser 1.x internals); without it,
