@@ -50,6 +50,7 @@ CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic"
                  "--no-first-run", "--disable-background-networking",
                  "--disable-component-update", "--disable-sync"]
 SLIDERS = ("q₁ [rad]", "q₃ [rad]", "q̇₁ [rad/s]")
+GOAL_N = 40  # clients at which the browser latency must stay within 2x of N = 0
 
 
 class Movers:
@@ -225,7 +226,8 @@ def report(rows: list[tuple[Any, ...]], args: argparse.Namespace, movers: Movers
     print("browser latency doubles at: " + (f"N = {doubled} clients (first measured count)"
                                             if doubled is not None else
                                             f"not reached up to N = {rows[-1][0]}"))
-    worst = rows[-1]
+    # The goal is stated at 40 clients; without that count, the largest measured.
+    worst = next((r for r in rows if r[0] == GOAL_N), rows[-1])
     print(f"goal (N = {worst[0]} within 2x of N = 0): {worst[1] / base_b:.2f}x "
           f"{'OK' if worst[1] <= 2 * base_b else 'NOT MET'}; the 3D view: "
           f"{worst[7] / base_s:.2f}x")
