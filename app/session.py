@@ -95,6 +95,7 @@ class SimHistory:
     T: list[float] = field(default_factory=list)
     V: list[float] = field(default_factory=list)
     ee: list[tuple[float, float, float]] = field(default_factory=list)
+    appended: int = 0  # samples ever appended: changes even when the lists are full
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
 
     def __len__(self) -> int:
@@ -108,6 +109,7 @@ class SimHistory:
     def append(self, t: float, q: tuple[float, float, float], T: float, V: float,
                ee: tuple[float, float, float]) -> None:
         with self._lock:
+            self.appended += 1
             self.t.append(t)
             self.q.append(q)
             self.T.append(T)

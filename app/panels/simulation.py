@@ -176,7 +176,7 @@ def build(session: Session) -> None:
         h.on_update(on_torque_input)
 
     frame = [0]
-    plotted: list[tuple[int, int] | None] = [None]
+    plotted: list[tuple[int, int, int] | None] = [None]
 
     def render(snap: Snapshot, pushed: frozenset[str]) -> None:
         sim = snap.sim
@@ -196,8 +196,9 @@ def build(session: Session) -> None:
         hist = session.shown_history()  # a followed lecturer's, while following
         n = len(hist)
         busy = sim.running or hist is not session.history
-        if (id(hist), n) != plotted[0] and (frame[0] % PLOT_EVERY == 0 or not busy or n < 3):
-            plotted[0] = (id(hist), n)
+        key = (id(hist), hist.appended, n)  # n alone stops changing once the history is full
+        if key != plotted[0] and (frame[0] % PLOT_EVERY == 0 or not busy or n < 3):
+            plotted[0] = key
             h = hist.arrays()
             if n == 0:
                 q_plot.data = empty
