@@ -22,29 +22,12 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 import pinocchio as pin  # noqa: E402
+from pinocchio_arm import pinocchio_arm  # noqa: E402
 
 from rpr_core import RPRParams, forward_dynamics, inverse_dynamics  # noqa: E402
-
-
-def pin_model(p: RPRParams) -> tuple[object, object]:
-    """The seed's arm in Pinocchio (as in tests/test_pinocchio.py)."""
-    model = pin.Model()
-
-    def inertia(m: float, x: float, Iz: float) -> object:
-        return pin.Inertia(m, np.array([x, 0.0, 0.0]), np.diag([0.0, 0.0, Iz]))
-
-    j1 = model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "theta1")
-    model.appendBodyToJoint(j1, inertia(p.m1, p.lc1, p.I1z), pin.SE3.Identity())
-    j2 = model.addJoint(j1, pin.JointModelPX(),
-                        pin.SE3(np.eye(3), np.array([p.l1, 0.0, 0.0])), "d2")
-    model.appendBodyToJoint(j2, inertia(p.m2, 0.0, p.I2z), pin.SE3.Identity())
-    j3 = model.addJoint(j2, pin.JointModelRZ(), pin.SE3.Identity(), "theta3")
-    model.appendBodyToJoint(j3, inertia(p.m3, p.lc3, p.I3z), pin.SE3.Identity())
-    model.gravity.linear = np.array([0.0, -p.g, 0.0])
-    return model, model.createData()
-
 
 # CPU time of this process, not wall time: on a machine shared with other jobs it counts only
 # the time the measured code ran, for rpr_core and Pinocchio alike (both run in this thread).
@@ -75,7 +58,8 @@ def main() -> None:
     n_batch = 10_000 if args.quick else 100_000
 
     p = RPRParams()
-    model, data = pin_model(p)
+    model = pinocchio_arm(p)
+    data = model.createData()
     rng = np.random.default_rng(0)
     q, qd, qdd = (rng.uniform(-1.0, 1.0, 3) for _ in range(3))
     tau = inverse_dynamics(q, qd, qdd, p)

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
 from rpr_core import (  # noqa: E402
     ComputedTorque,
@@ -37,29 +38,12 @@ Q0 = np.array([0.3, 0.15, -0.2])
 QD0 = np.array([1.0, 0.3, -2.0])
 
 
-def pin_model(p: RPRParams):
-    """The seed arm as a Pinocchio model (revolute z, prismatic along link 1, revolute z)."""
-    import pinocchio as pin
-    m = pin.Model()
-    small = 1e-3  # inertia about x and y: irrelevant for planar motion about z
-    j1 = m.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "q1")
-    m.appendBodyToJoint(j1, pin.Inertia(p.m1, np.array([p.lc1, 0.0, 0.0]),
-                                        np.diag([small, small, p.I1z])), pin.SE3.Identity())
-    j2 = m.addJoint(j1, pin.JointModelPX(), pin.SE3.Identity(), "q2")
-    m.appendBodyToJoint(j2, pin.Inertia(p.m2, np.array([p.l1, 0.0, 0.0]),
-                                        np.diag([small, small, p.I2z])), pin.SE3.Identity())
-    j3 = m.addJoint(j2, pin.JointModelRZ(), pin.SE3(np.eye(3), np.array([p.l1, 0.0, 0.0])), "q3")
-    m.appendBodyToJoint(j3, pin.Inertia(p.m3, np.array([p.lc3, 0.0, 0.0]),
-                                        np.diag([small, small, p.I3z])), pin.SE3.Identity())
-    m.gravity.linear = np.array([0.0, -p.g, 0.0])
-    return m
-
-
 def pin_simulate(p: RPRParams, t_eval: np.ndarray | None):
     """Same job as ``simulate`` with Pinocchio's ABA as the right-hand side."""
     import pinocchio as pin
+    from pinocchio_arm import pinocchio_arm
     from scipy.integrate import solve_ivp
-    model = pin_model(p)
+    model = pinocchio_arm(p)
     data = model.createData()
     tau = np.zeros(3)
 

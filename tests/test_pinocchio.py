@@ -1,9 +1,6 @@
 """rpr_core against Pinocchio (``pin`` on PyPI), an independent rigid-body engine.
 
-The seed's arm as a Pinocchio model: joint 1 revolute about z at the base; joint 2 prismatic
-along link 1's x axis, placed at l1 so that its frame (joint 3's position) is at l1 + q2; body 2's
-COM at that point; joint 3 revolute about z there; body 3's COM at lc3 along its x axis. Inertias
-are about each COM, about z. Gravity is −y.
+The seed's arm as a Pinocchio model: ``pinocchio_arm.py``.
 """
 
 from __future__ import annotations
@@ -11,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hypothesis import given
+from pinocchio_arm import pinocchio_arm
 from strategies import arms, states
 
 from rpr_core import (
@@ -27,19 +25,7 @@ pin = pytest.importorskip("pinocchio")
 
 
 def pin_model(p: RPRParams):
-    model = pin.Model()
-    I3 = np.eye(3)
-
-    def inertia(m, x, Iz):
-        return pin.Inertia(m, np.array([x, 0.0, 0.0]), np.diag([0.0, 0.0, Iz]))
-
-    j1 = model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "theta1")
-    model.appendBodyToJoint(j1, inertia(p.m1, p.lc1, p.I1z), pin.SE3.Identity())
-    j2 = model.addJoint(j1, pin.JointModelPX(), pin.SE3(I3, np.array([p.l1, 0.0, 0.0])), "d2")
-    model.appendBodyToJoint(j2, inertia(p.m2, 0.0, p.I2z), pin.SE3.Identity())
-    j3 = model.addJoint(j2, pin.JointModelRZ(), pin.SE3.Identity(), "theta3")
-    model.appendBodyToJoint(j3, inertia(p.m3, p.lc3, p.I3z), pin.SE3.Identity())
-    model.gravity.linear = np.array([0.0, -p.g, 0.0])
+    model = pinocchio_arm(p)
     return model, model.createData()
 
 

@@ -208,31 +208,15 @@ def test_constant_torque_power_balance() -> None:
     assert np.abs(r.energy_residual).max() <= 1e-8 * np.abs(r.work).max()
 
 
-def _pin_model(p: RPRParams):
-    """The seed arm built independently as a Pinocchio model."""
-    pin = pytest.importorskip("pinocchio")
-    m = pin.Model()
-    s = 1e-3  # inertia about x, y: no effect on motion about z
-    j1 = m.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "q1")
-    m.appendBodyToJoint(j1, pin.Inertia(p.m1, np.array([p.lc1, 0.0, 0.0]),
-                                        np.diag([s, s, p.I1z])), pin.SE3.Identity())
-    j2 = m.addJoint(j1, pin.JointModelPX(), pin.SE3.Identity(), "q2")
-    m.appendBodyToJoint(j2, pin.Inertia(p.m2, np.array([p.l1, 0.0, 0.0]),
-                                        np.diag([s, s, p.I2z])), pin.SE3.Identity())
-    j3 = m.addJoint(j2, pin.JointModelRZ(), pin.SE3(np.eye(3), np.array([p.l1, 0.0, 0.0])),
-                    "q3")
-    m.appendBodyToJoint(j3, pin.Inertia(p.m3, np.array([p.lc3, 0.0, 0.0]),
-                                        np.diag([s, s, p.I3z])), pin.SE3.Identity())
-    m.gravity.linear = np.array([0.0, -p.g, 0.0])
-    return pin, m
-
-
 @pytest.mark.parametrize("tau", [None, [2.0, -5.0, 0.3]])
 def test_agrees_with_pinocchio_aba_at_2s(tau: list | None) -> None:
     from scipy.integrate import solve_ivp
     p = RPRParams(m1=1.7, m2=1.1, m3=0.8, l1=0.6, lc1=0.3, lc3=0.25, I1z=0.05, I2z=0.03,
                   I3z=0.02, **WIDE)
-    pin, model = _pin_model(p)
+    pin = pytest.importorskip("pinocchio")
+    from pinocchio_arm import pinocchio_arm
+
+    model = pinocchio_arm(p)  # built independently of rpr_core
     data = model.createData()
     u = np.zeros(3) if tau is None else np.array(tau)
 
