@@ -1,4 +1,4 @@
-"""Small helpers shared by the panels: live HTML blocks and live number cells.
+"""Small helpers shared by the panels: live HTML blocks, live number cells and page scripts.
 
 Every live number carries ``data-k`` (its name, e.g. ``d11``) and ``data-v`` (the full-precision
 value), so tests and lessons can find it; the text is the formatted value.
@@ -13,7 +13,8 @@ import numpy as np
 
 from app.format import fmt, math_el, mathml_matrix
 
-__all__ = ["Changes", "Live", "matrix_html", "num", "wrap"]
+__all__ = ["Changes", "Live", "check_labels", "fill_input_js", "matrix_html", "num",
+           "page_script_html", "wrap"]
 
 
 class Live:
@@ -82,3 +83,33 @@ def matrix_html(name_html: str, keys: list[list[str]], values: np.ndarray,
     inner = f"<mrow>{name_html}<mo>=</mo>{mathml_matrix(rows, attrs=attrs)}</mrow>"
     t = f'<span class="tag">{html.escape(tag)}</span>' if tag else ""
     return f'{t}<div style="overflow-x:auto">{math_el(inner, display=True)}</div>'
+
+
+def check_labels(*labels: str) -> None:
+    """GUI labels a page script looks for go into its JavaScript: letters, digits, spaces only."""
+    for text in labels:
+        if not all(ch.isalnum() or ch == " " for ch in text):
+            raise ValueError(f"labels must be letters, digits and spaces (got {text!r})")
+
+
+def fill_input_js(label: str, value: str, then: str = "") -> str:
+    """JavaScript that waits (up to 15 s) for the text input labelled ``label``, puts the value
+    of the JS expression ``value`` in it so that React notices (the native setter plus an
+    ``input`` event), then runs the statements ``then``."""
+    return (
+        "var n=0;(function t(){"
+        "var l=Array.prototype.find.call(document.getElementsByTagName('label'),"
+        f"function(e){{return e.textContent.trim()==='{label}';}});"
+        "var b=l;while(b&&!b.querySelector('input')){b=b.parentElement;}"
+        "var i=b?b.querySelector('input'):null;"
+        "if(!i){if(n++<150){setTimeout(t,100);}return;}"
+        "var s=Object.getOwnPropertyDescriptor(HTMLInputElement.prototype,'value').set;"
+        f"s.call(i,{value});i.dispatchEvent(new Event('input',{{bubbles:true}}));{then}}})();"
+    )
+
+
+def page_script_html(js: str, marker: str) -> str:
+    """HTML that runs ``js`` when the page shows it (viser's HTML runs no ``<script>``: an image
+    that fails to load runs its ``onerror``), with a hidden ``marker`` text."""
+    return (f'<img alt="" src="data:," style="display:none" onerror="{html.escape(js)}">'
+            f'<span style="display:none">{html.escape(marker)}</span>')

@@ -21,6 +21,7 @@ import threading
 from typing import TYPE_CHECKING, Any
 
 from app.classroom import ClassroomHub, hub_for, join_url, qr_svg
+from app.panels._live import check_labels, fill_input_js, page_script_html
 
 if TYPE_CHECKING:
     from app.session import Session
@@ -43,9 +44,7 @@ def token_bridge_html(field: str = TOKEN_LABEL, button: str = SIGN_IN_LABEL) -> 
     ``field`` (native setter + ``input`` event, which React notices) and, once that update has
     reached the server, clicks the button ``button``.
     """
-    for text in (field, button):
-        if not all(ch.isalnum() or ch == " " for ch in text):
-            raise ValueError(f"labels must be letters, digits and spaces (got {text!r})")
+    check_labels(field, button)
     js = (
         "(function(){if(window.__rprLabToken){return;}window.__rprLabToken=1;"
         "var m=/[?&]token=([^&#]*)/.exec(window.location.search);if(!m){return;}"
@@ -56,18 +55,11 @@ def token_bridge_html(field: str = TOKEN_LABEL, button: str = SIGN_IN_LABEL) -> 
         "}catch(e){}"
         "var find=function(tag,text){return Array.prototype.find.call("
         "document.getElementsByTagName(tag),function(e){return e.textContent.trim()===text;});};"
-        "var n=0;(function t(){"
-        f"var l=find('label','{field}');"
-        "var b=l;while(b&&!b.querySelector('input')){b=b.parentElement;}"
-        "var i=b?b.querySelector('input'):null;"
-        "if(!i){if(n++<150){setTimeout(t,100);}return;}"
-        "var s=Object.getOwnPropertyDescriptor(HTMLInputElement.prototype,'value').set;"
-        "s.call(i,tok);i.dispatchEvent(new Event('input',{bubbles:true}));"
-        f"setTimeout(function(){{var k=find('button','{button}');if(k){{k.click();}}}},400);"
-        "})();})()"
+        + fill_input_js(field, "tok", then=(
+            f"setTimeout(function(){{var k=find('button','{button}');if(k){{k.click();}}}},400);"))
+        + "})()"
     )
-    return (f'<img alt="" src="data:," style="display:none" onerror="{html.escape(js)}">'
-            '<span style="display:none">token bridge</span>')
+    return page_script_html(js, "token bridge")
 
 
 class ClassroomPanel:

@@ -22,6 +22,8 @@ from typing import TYPE_CHECKING, Any
 
 from viser import Icon
 
+from app.panels._live import check_labels, fill_input_js, page_script_html
+
 if TYPE_CHECKING:
     from app.session import Session
     from app.state import LabState
@@ -49,22 +51,13 @@ def link_bridge_html(label: str = OPEN_LINK_LABEL) -> str:
     React only notices a programmatic value through the native setter plus an ``input`` event;
     the handler retries until the field is in the page, and runs once per page load.
     """
-    if not all(ch.isalnum() or ch == " " for ch in label):
-        raise ValueError(f"the label must be letters, digits and spaces (got {label!r})")
+    check_labels(label)
     js = (
         "(function(){if(window.__rprLabLink){return;}window.__rprLabLink=1;"
         "var h=window.location.href;if(window.location.search.indexOf('state=')<0){return;}"
-        "var n=0;(function t(){"
-        "var l=Array.prototype.find.call(document.getElementsByTagName('label'),"
-        f"function(e){{return e.textContent.trim()==='{label}';}});"
-        "var b=l;while(b&&!b.querySelector('input')){b=b.parentElement;}"
-        "var i=b?b.querySelector('input'):null;"
-        "if(!i){if(n++<150){setTimeout(t,100);}return;}"
-        "var s=Object.getOwnPropertyDescriptor(HTMLInputElement.prototype,'value').set;"
-        "s.call(i,h);i.dispatchEvent(new Event('input',{bubbles:true}));})();})()"
+        + fill_input_js(label, "h") + "})()"
     )
-    return (f'<img alt="" src="data:," style="display:none" onerror="{js}">'
-            '<span style="display:none">state-link bridge</span>')
+    return page_script_html(js, "state-link bridge")
 
 
 class ExportPanel:
