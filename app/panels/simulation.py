@@ -118,10 +118,11 @@ def build(session: Session) -> None:
 
     def show_inputs() -> None:
         src = current_source()
-        wanted = set(per_source.get(src, ()))
+        # By identity: viser 1.1 handles are unhashable dataclasses whose == compares fields.
+        wanted = [id(h) for h in per_source.get(src, ())]
         for handles in per_source.values():
             for h in handles:
-                h.visible = h in wanted
+                h.visible = id(h) in wanted
         if src == "computed_torque":
             quintic = reference.value == "quintic"
             q_goal.visible = duration.visible = quintic
