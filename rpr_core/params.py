@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from rpr_core import _generated
+from rpr_core._excerpt import excerpt
 
 __all__ = ["RPRParams"]
 
@@ -80,10 +81,14 @@ class RPRParams:
                 continue
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise ValueError(f"{f.name} must be a real number (got {value!r})")
+                raise ValueError(f"{f.name} must be a real number (got {excerpt(value)})")
+            try:
+                value = float(value)  # an int too large for a float raises OverflowError
+            except OverflowError:
+                raise ValueError(f"{f.name} is too large (got {excerpt(value)})") from None
             if not math.isfinite(value):
                 raise ValueError(f"{f.name} must be finite (got {value!r})")
-            object.__setattr__(self, f.name, float(value))
+            object.__setattr__(self, f.name, value)
         for name in _POSITIVE:
             if getattr(self, name) <= 0.0:
                 raise ValueError(f"{name} must be > 0 (got {getattr(self, name)!r})")
