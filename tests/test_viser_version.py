@@ -1,0 +1,214 @@
+"""The viser the app was written against, and each viser internal the app reaches.
+
+The app goes past viser's public API in a few places (``git grep -n "_infra\\|_thread_executor\\|
+_websock_connection\\|generator_cursors\\|_connected_clients" app``):
+
+- ``app/session.py`` ``Session._wait_taken``: the per-connection message-buffer cursor
+  (``client._websock_connection.get_message_buffer()``, ``AsyncMessageBuffer.message_counter``
+  and ``.generator_cursors[client_id]``). It swallows ``AttributeError``, so a renamed
+  attribute would silently bring back the slow numbers the wait exists to prevent.
+- ``app/classroom.py`` ``install_input_coalescing``: ``viser.infra._infra._message_consumer``
+  (replaced by ``fair_message_consumer``, same signature, looked up by name when a client
+  connects), ``Message.deserialize``, and ``ViserServer._thread_executor`` (wrapped by
+  ``CoalescingExecutor``, read by each ``ClientHandle`` when it is created);
+  ``CoalescingExecutor._key`` reads ``GuiEvent.client_id`` / ``.target``.
+- The screenshot request (``request_render``): ``ClientHandle._websock_connection``
+  (``register_handler``, ``unregister_handler``, ``queue_message``), ``ClientHandle._viser_server
+  ._connected_clients``, ``viser._messages.GetRenderRequestMessage`` / ``GetRenderResponseMessage``.
+
+pyproject.toml pins viser to exactly the version these were tested against. When a test here
+fails after an upgrade: re-read each internal named in the failure in the new viser, adapt the
+app code that uses it, run tests/protocol and tests/browser, then move ``TESTED_VISER`` and the
+pin together.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import re
+import time
+from pathlib import Path
+
+import pytest
+
+viser = pytest.importorskip("viser")
+
+TESTED_VISER = "1.1.1"
+REPO = Path(__file__).resolve().parents[1]
+RECHECK = ("re-check the viser internals listed in tests/test_viser_version.py (app/session.py "
+           "_wait_taken, app/classroom.py install_input_coalescing / CoalescingExecutor, the "
+           "screenshot request) against this viser before moving the pin")
+
+
+def _pinned() -> str:
+    text = (REPO / "pyproject.toml").read_text(encoding="utf-8")
+    m = re.search(r'^\s*"viser==([^"]+)"', text, re.M)
+    assert m, "pyproject.toml must pin viser exactly (\"viser==X.Y.Z\"): the app uses its internals"
+    return m.group(1)
+
+
+def test_pyproject_pins_the_tested_viser() -> None:
+    assert _pinned() == TESTED_VISER, (
+        f"pyproject.toml pins viser {_pinned()} but the internals were checked against "
+        f"{TESTED_VISER}: {RECHECK}, then update TESTED_VISER")
+
+
+def test_installed_viser_is_the_pinned_one() -> None:
+    assert viser.__version__ == TESTED_VISER, (
+        f"viser {viser.__version__} is installed; the app was written and tested against viser "
+        f"{TESTED_VISER} (pip install 'viser=={TESTED_VISER}'), or {RECHECK}")
+
+
+def _params(fn: object) -> list[str]:
+    return list(inspect.signature(fn).parameters)  # type: ignore[arg-type]
+
+
+def _fields(cls: type) -> set[str]:
+    assert dataclasses.is_dataclass(cls), f"{cls.__qualname__} is no longer a dataclass: {RECHECK}"
+    return {f.name for f in dataclasses.fields(cls)}
+
+
+# --- app/classroom.py: the message consumer and the thread executor ---------------------------
+def test_message_consumer_is_there_with_its_signature() -> None:
+    import ast
+
+    from viser.infra import _infra
+
+    from app.classroom import fair_message_consumer
+
+    assert getattr(_infra, "_message_consumer", None) is not None, (
+        f"viser.infra._infra._message_consumer is gone (app/classroom.py "
+        f"install_input_coalescing replaces it): {RECHECK}")
+    # Read viser's own definition from its source: a LabServer started earlier in this process
+    # may have replaced the module attribute already.
+    tree = ast.parse(inspect.getsource(_infra))
+    defs = [n for n in tree.body
+            if isinstance(n, ast.AsyncFunctionDef) and n.name == "_message_consumer"]
+    assert defs, f"viser.infra._infra defines no async _message_consumer any more: {RECHECK}"
+    args = [a.arg for a in defs[0].args.args]
+    assert args == ["websocket", "handle_message", "message_class"], (
+        f"viser.infra._infra._message_consumer{tuple(args)} changed its signature "
+        f"(fair_message_consumer is a drop-in for it): {RECHECK}")
+    assert _params(fair_message_consumer) == args
+
+
+def test_message_consumer_is_looked_up_by_name_for_each_connection() -> None:
+    """Replacing the module attribute only works if viser's server calls it by its global name
+    (not through a reference taken at import time)."""
+    from viser.infra import _infra
+
+    src = inspect.getsource(_infra.WebsockServer)
+    assert re.search(r"\b_message_consumer\(\s*connection\s*,", src), (
+        "viser's WebsockServer no longer calls _message_consumer(connection, ...) by name: "
+        f"app/classroom.py install_input_coalescing would have no effect. {RECHECK}")
+
+
+def test_message_deserialize_is_a_classmethod_taking_bytes() -> None:
+    from viser.infra._messages import Message
+
+    assert _params(Message.deserialize) == ["message"], (
+        f"viser Message.deserialize{inspect.signature(Message.deserialize)} changed "
+        f"(fair_message_consumer calls message_class.deserialize(raw)): {RECHECK}")
+
+
+def test_gui_event_fields_read_by_the_coalescing_executor() -> None:
+    missing = {"client", "client_id", "target"} - _fields(viser.GuiEvent)
+    assert not missing, f"viser.GuiEvent lost {missing} (CoalescingExecutor._key): {RECHECK}"
+    assert isinstance(viser.CameraHandle, type)
+
+
+def test_thread_executor_is_taken_by_each_client_when_it_is_created() -> None:
+    """ViserServer._thread_executor exists, and a client created after
+    install_input_coalescing runs its callbacks through the CoalescingExecutor."""
+    import sys
+
+    sys.path.insert(0, str(REPO / "tests" / "protocol"))
+    from viser_client import ProtocolClient
+
+    from app.classroom import CoalescingExecutor, install_input_coalescing
+
+    server = viser.ViserServer(port=0, verbose=False)
+    try:
+        ex = getattr(server, "_thread_executor", None)
+        assert ex is not None and callable(getattr(ex, "submit", None)), (
+            f"ViserServer._thread_executor is gone or no executor: {RECHECK}")
+        wrapped = install_input_coalescing(server)
+        assert isinstance(wrapped, CoalescingExecutor)
+        assert server._thread_executor is wrapped
+        src = inspect.getsource(viser.ClientHandle.__init__)
+        assert "server._thread_executor" in src, (
+            f"ClientHandle no longer takes server._thread_executor: {RECHECK}")
+        with ProtocolClient(f"http://127.0.0.1:{server.get_port()}/"):
+            deadline = time.monotonic() + 20
+            while not server.get_clients() and time.monotonic() < deadline:
+                time.sleep(0.02)
+            clients = list(server.get_clients().values())
+            assert clients, "no client connected"
+            client = clients[0]
+            gui_ex = getattr(client.gui, "_thread_executor", None)
+            assert gui_ex is wrapped, (
+                f"a client's GUI does not run its callbacks in server._thread_executor "
+                f"(got {gui_ex!r}): {RECHECK}")
+            _check_message_buffer(client)
+            _check_render_internals(client, server)
+    finally:
+        server.stop()
+
+
+# --- app/session.py: the message-buffer cursor ------------------------------------------------
+def _check_message_buffer(client: viser.ClientHandle) -> None:
+    conn = getattr(client, "_websock_connection", None)
+    assert conn is not None, f"ClientHandle._websock_connection is gone: {RECHECK}"
+    get = getattr(conn, "get_message_buffer", None)
+    assert callable(get), (
+        f"WebsockClientConnection.get_message_buffer is gone (Session._wait_taken): {RECHECK}")
+    buffer = get()
+    assert {"message_counter", "generator_cursors"} <= _fields(type(buffer)), (
+        f"{type(buffer).__qualname__} lost message_counter or generator_cursors "
+        f"(Session._wait_taken): {RECHECK}")
+    assert isinstance(buffer.message_counter, int)
+    cursors = buffer.generator_cursors
+    assert isinstance(cursors, dict)
+    # The cursor is keyed by client id and catches up with the counter once the sender has
+    # taken the queued messages (what _wait_taken waits for).
+    client.gui.add_markdown("probe")
+    client.flush()
+    last = buffer.message_counter - 1
+    deadline = time.monotonic() + 10
+    while cursors.get(client.client_id, -1) < last and time.monotonic() < deadline:
+        time.sleep(0.005)
+    assert cursors.get(client.client_id, -1) >= last, (
+        f"generator_cursors[client_id] no longer follows message_counter "
+        f"({dict(cursors)} vs {last}; Session._wait_taken): {RECHECK}")
+
+
+# --- the screenshot request -------------------------------------------------------------------
+def _check_render_internals(client: viser.ClientHandle, server: viser.ViserServer) -> None:
+    from viser import _messages
+
+    conn = client._websock_connection
+    assert _params(conn.register_handler) == ["message_cls", "callback"], RECHECK
+    assert _params(conn.unregister_handler) == ["message_cls", "callback"], RECHECK
+    assert _params(conn.queue_message) == ["message"], RECHECK
+    assert getattr(client, "_viser_server", None) is server, (
+        f"ClientHandle._viser_server is gone: {RECHECK}")
+    assert client.client_id in server._connected_clients, (
+        f"ViserServer._connected_clients is no longer keyed by client id: {RECHECK}")
+    req = _fields(_messages.GetRenderRequestMessage)
+    assert {"format", "height", "width", "quality", "wxyz", "position", "fov",
+            "render_uuid"} <= req, f"GetRenderRequestMessage fields changed ({req}): {RECHECK}"
+    resp = _fields(_messages.GetRenderResponseMessage)
+    assert {"payload", "render_uuid"} <= resp, (
+        f"GetRenderResponseMessage fields changed ({resp}): {RECHECK}")
+
+
+# --- the fact the app works around ------------------------------------------------------------
+def test_gui_handles_are_unhashable_as_the_app_assumes() -> None:
+    """viser 1.1.1's handles are dataclasses with ``eq``: unhashable, and ``==`` compares fields,
+    so two handles with the same label and options are "equal". The app keeps handles in lists
+    or dicts keyed by name and compares them by ``id``; if this changes, that is still safe."""
+    from viser._gui_handles import GuiDropdownHandle, GuiVector3Handle
+
+    for cls in (GuiDropdownHandle, GuiVector3Handle):
+        assert cls.__hash__ is None
