@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from app.export.pack import screenshot_png, state_from_text, state_link
+from app.export.pack import decode_render, screenshot_png, state_from_text, state_link
 from app.panels.export import ExportPanel, link_bridge_html
 from app.session import SimHistory
 from app.state import LabState
@@ -31,13 +31,14 @@ class FakeClient:
         assert save_immediately  # a real download, not a link in a toast
         self.downloads.append((name, data))
 
-    def get_render(self, height: int, width: int, transport_format: str = "jpeg",
-                   timeout: float | None = None) -> np.ndarray:
-        assert transport_format == "png"
+    def render_png(self, width: int, height: int) -> bytes:
+        """What the browser sends for a screenshot (``app.viser_compat.request_render``)."""
         self.renders.append((width, height))
         img = np.zeros((height, width, 4), np.uint8)
         img[height // 4: height // 2, width // 4: width // 2] = (31, 119, 180, 255)
-        return img
+        buf = io.BytesIO()
+        Image.fromarray(img, "RGBA").save(buf, format="PNG")
+        return buf.getvalue()
 
 
 class FakeServer:
@@ -75,6 +76,16 @@ def gui() -> Iterator[Any]:
         yield server.gui
     finally:
         server.stop()
+
+
+@pytest.fixture(autouse=True)
+def fake_browser_render(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Screenshots come from ``FakeClient.render_png`` instead of a browser."""
+    def render(client: FakeClient, *, width: int, height: int, timeout: float) -> bytes:
+        assert timeout > 0
+        return client.render_png(width, height)
+
+    monkeypatch.setattr("app.panels.export.request_render", render)
 
 
 @pytest.fixture
@@ -188,3 +199,86 @@ def test_screenshot_png_transparent_and_errors() -> None:
         screenshot_png(img, background="pink")
     with pytest.raises(ValueError, match="uint8"):
         screenshot_png(img.astype(float))
+
+
+def _png_header(width: int, height: int) -> bytes:
+    """A PNG that declares ``width`` × ``height`` RGBA pixels and holds almost nothing."""
+    import struct
+    import zlib
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        body = kind + data
+        return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body))
+
+    ihdr = struct.pack(">IIBBBBB", width, height, 8, 6, 0, 0, 0)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", zlib.compress(b""))
+            + chunk(b"IEND", b""))
+
+
+@pytest.mark.parametrize("size", [(1281, 720), (5000, 5000), (100_000, 100_000)])
+def test_a_render_of_another_size_is_refused_before_decoding(size: tuple[int, int]) -> None:
+    import tracemalloc
+
+    tracemalloc.start()
+    try:
+        with pytest.raises(ValueError, match="1280 × 720 px asked for"):
+            decode_render(_png_header(*size), width=1280, height=720)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < 1_000_000  # nothing of the declared size was allocated [bytes]
+
+
+@pytest.mark.parametrize("payload", [b"", b"GIF89a" + b"\0" * 20, b"\x89PNG\r\n\x1a\n"])
+def test_a_render_that_is_no_png_is_refused(payload: bytes) -> None:
+    with pytest.raises(ValueError, match="not a PNG"):
+        decode_render(payload, width=4, height=3)
+
+
+def test_decode_render_gives_rgba() -> None:
+    img = np.arange(4 * 3 * 4, dtype=np.uint8).reshape(3, 4, 4)
+    buf = io.BytesIO()
+    Image.fromarray(img, "RGBA").save(buf, format="PNG")
+    out = decode_render(buf.getvalue(), width=4, height=3)
+    assert out.dtype == np.uint8 and np.array_equal(out, img)
+
+
+def test_white_compositing_matches_the_float_formula() -> None:
+    rng = np.random.default_rng(7)
+    img = rng.integers(0, 256, (64, 48, 4), dtype=np.uint8)
+    a = img[..., 3:4] / 255.0
+    expected = np.rint(img[..., :3] * a + 255.0 * (1.0 - a)).astype(np.uint8)
+    out = np.asarray(Image.open(io.BytesIO(screenshot_png(img, background="white"))))
+    assert np.array_equal(out, expected)
+
+
+def test_heavy_exports_share_a_server_wide_limit(gui: Any) -> None:
+    from app.panels import export
+
+    a, b = (ExportPanel(FakeSession(gui)) for _ in range(2))  # type: ignore[arg-type]
+    held = [export._HEAVY.acquire(blocking=False) for _ in range(export.MAX_HEAVY_EXPORTS)]
+    assert all(held)
+    try:
+        a._run("screenshot", a.screenshot, heavy=True)
+        assert "busy with other students' exports" in a.status.content
+        assert a.session.client.downloads == []
+        b._run("LaTeX", b.latex)  # a light export is not held back
+        assert b.session.client.downloads[-1][0] == "rpr-lab-dynamics.tex"
+    finally:
+        for _ in held:
+            export._HEAVY.release()
+    a._run("screenshot", a.screenshot, heavy=True)
+    assert a.session.client.downloads[-1][0].startswith("rpr-lab-screenshot-")
+
+
+def test_an_oversized_state_file_is_refused(panel: ExportPanel) -> None:
+    from viser import UploadedFile
+
+    from app.panels.export import MAX_STATE_FILE_BYTES
+
+    before = panel.session.state
+    big = UploadedFile(name="big.json", content=b" " * (MAX_STATE_FILE_BYTES + 1))
+    panel.upload._impl.value = big  # as viser sets it before the callback
+    panel._run("state file", panel.load_upload)
+    assert panel.session.state == before
+    assert "at most" in panel.status.content

@@ -20,6 +20,7 @@ from app.style import SIG_DIGITS
 __all__ = [
     "BACKGROUNDS",
     "DEFAULT_DURATION",
+    "decode_render",
     "export_files",
     "history_plot",
     "screenshot_png",
@@ -115,8 +116,41 @@ def history_plot(t: Any, q: Any, kinetic: Any, potential: Any, state: LabState) 
                              params=state.params, title="Simulation (live plots)")
 
 
+def decode_render(png: bytes, *, width: int, height: int) -> Any:
+    """The browser's PNG screenshot as an (H, W, 4) uint8 RGBA array, checked before decoding.
+
+    The reply comes from the client: its declared size is read from the PNG header first and
+    must be the size asked for, so a PNG that declares a huge image is never decoded.
+
+    Raises
+    ------
+    ValueError
+        Not a PNG, or not ``width`` × ``height`` pixels.
+    """
+    import numpy as np
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        img = Image.open(io.BytesIO(png), formats=("PNG",))  # reads the header only
+    except Image.DecompressionBombError:
+        raise ValueError(f"the browser's screenshot declares far more than the {width} × "
+                         f"{height} px asked for") from None
+    except (UnidentifiedImageError, OSError) as e:
+        raise ValueError(f"the browser's screenshot is not a PNG ({type(e).__name__})") from None
+    with img:
+        if img.size != (width, height):
+            raise ValueError(f"the browser's screenshot is {img.size[0]} × {img.size[1]} px, "
+                             f"not the {width} × {height} px asked for")
+        try:
+            rgba = np.asarray(img.convert("RGBA"))
+        except (OSError, ValueError) as e:
+            raise ValueError(f"the browser's screenshot could not be decoded "
+                             f"({type(e).__name__})") from None
+    return rgba
+
+
 def screenshot_png(rgba: Any, *, background: str = "white") -> bytes:
-    """A rendered frame (``client.get_render(..., transport_format="png")``) as PNG bytes.
+    """A rendered frame (``decode_render``) as PNG bytes.
 
     Parameters
     ----------
@@ -139,10 +173,12 @@ def screenshot_png(rgba: Any, *, background: str = "white") -> bytes:
         out = Image.fromarray(img, "RGB")
     elif background == "transparent":
         out = Image.fromarray(img, "RGBA")
-    else:
-        alpha = img[..., 3:4].astype(np.float64) / 255.0
-        rgb = img[..., :3].astype(np.float64) * alpha + 255.0 * (1.0 - alpha)
-        out = Image.fromarray(np.rint(rgb).astype(np.uint8), "RGB")
+    else:  # onto white, in integers: rgb·a/255 + 255·(1 − a/255), rounded (2 bytes a value)
+        alpha = img[..., 3:4].astype(np.uint16)
+        rgb = img[..., :3] * alpha
+        rgb += 255 * (255 - alpha) + 127
+        rgb //= 255
+        out = Image.fromarray(rgb.astype(np.uint8), "RGB")
     buf = io.BytesIO()
     out.save(buf, format="PNG", optimize=False)
     return buf.getvalue()

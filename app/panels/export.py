@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 from viser import Icon
 
 from app.panels._live import check_labels, fill_input_js, page_script_html
+from app.viser_compat import request_render
 
 if TYPE_CHECKING:
     from app.session import Session
@@ -40,6 +41,12 @@ RESOLUTIONS: dict[str, tuple[int, int]] = {  # label -> (width, height) [px]
 DEFAULT_RESOLUTION = "1920 × 1080 (Full HD)"
 FIGURE_FORMATS = ("svg", "pdf", "png")
 RENDER_TIMEOUT = 60.0  # [s] a 4K software render on a slow machine takes a while
+# Exports that take a core and up to ~100 MB for a while (screenshots, figures, the pack): at
+# most this many at once on the whole server, so a room of students exporting 4K screenshots
+# cannot exhaust the lecturer's laptop. A click beyond it is refused with a message.
+MAX_HEAVY_EXPORTS = 2
+_HEAVY = threading.BoundedSemaphore(MAX_HEAVY_EXPORTS)
+MAX_STATE_FILE_BYTES = 64 * 1024  # a state file is about 1 KB
 
 
 OPEN_LINK_LABEL = "Open state link"
@@ -102,13 +109,15 @@ class ExportPanel:
             gui.add_html(link_bridge_html())
         session.register_panel("export", folder)
 
-        self.screenshot_button.on_click(lambda _: self._run("screenshot", self.screenshot))
-        self.arm_button.on_click(lambda _: self._run("arm figure", self.arm_figure))
-        self.plots_button.on_click(lambda _: self._run("live plots", self.plots))
+        self.screenshot_button.on_click(
+            lambda _: self._run("screenshot", self.screenshot, heavy=True))
+        self.arm_button.on_click(lambda _: self._run("arm figure", self.arm_figure, heavy=True))
+        self.plots_button.on_click(lambda _: self._run("live plots", self.plots, heavy=True))
         self.latex_button.on_click(lambda _: self._run("LaTeX", self.latex))
         self.state_button.on_click(lambda _: self._run("state file", self.state_file))
         self.link_button.on_click(lambda _: self._run("state link", self.make_link))
-        self.pack_button.on_click(lambda _: self._run("figure pack", self.figure_pack))
+        self.pack_button.on_click(
+            lambda _: self._run("figure pack", self.figure_pack, heavy=True))
         self.upload.on_upload(lambda _: self._run("state file", self.load_upload))
         self.open_link.on_update(lambda _: self._open_link())
 
@@ -116,10 +125,18 @@ class ExportPanel:
     def _say(self, text: str) -> None:
         self.status.content = text
 
-    def _run(self, what: str, action: Callable[[], str]) -> None:
-        """Run one export; a second click while one runs is refused, errors are shown."""
+    def _run(self, what: str, action: Callable[[], str], *, heavy: bool = False) -> None:
+        """Run one export; a second click while one runs is refused, errors are shown.
+
+        A ``heavy`` one also needs one of the server's ``MAX_HEAVY_EXPORTS`` places.
+        """
         if not self._busy.acquire(blocking=False):
             self._say(f"*Busy with another export; {what} not started.*")
+            return
+        if heavy and not _HEAVY.acquire(blocking=False):
+            self._busy.release()
+            self._say(f"*The server is busy with other students' exports; {what} not "
+                      "started. Try again in a moment.*")
             return
         try:
             self._say(f"*Preparing the {what}…*")
@@ -132,6 +149,8 @@ class ExportPanel:
             self.session.notify(f"Export: {what} failed", f"{type(e).__name__}: {e}",
                                 color="red")
         finally:
+            if heavy:
+                _HEAVY.release()
             self._busy.release()
 
     def _send(self, name: str, data: bytes) -> None:
@@ -144,11 +163,13 @@ class ExportPanel:
         return state if cam is None else state.replace(camera=cam)
 
     def _render(self) -> tuple[bytes, str]:
-        from app.export.pack import screenshot_png
+        from app.export.pack import decode_render, screenshot_png
 
         width, height = RESOLUTIONS[self.resolution.value]
-        rgba = self.session.client.get_render(height=height, width=width,
-                                              transport_format="png", timeout=RENDER_TIMEOUT)
+        png = request_render(self.session.client, width=width, height=height,
+                             timeout=RENDER_TIMEOUT)
+        rgba = decode_render(png, width=width, height=height)
+        del png
         background = self.background.value
         return screenshot_png(rgba, background=background), f"{width}x{height}"
 
@@ -228,6 +249,9 @@ class ExportPanel:
         from app.state import LabState
 
         f = self.upload.value
+        if len(f.content) > MAX_STATE_FILE_BYTES:
+            raise ValueError(f"the file is {len(f.content)} bytes; a state file is at most "
+                             f"{MAX_STATE_FILE_BYTES} bytes")
         state = LabState.from_json(f.content)
         self.session.apply(state)
         return f"Loaded **{f.name}**."
