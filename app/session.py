@@ -42,6 +42,7 @@ import numpy as np
 from app.snapshot import SimInfo, Snapshot, compute_snapshot
 from app.state import VIEW_DEFAULTS, Camera, LabState
 from rpr_core import RPRParams
+from rpr_core._excerpt import excerpt
 
 if TYPE_CHECKING:
     import viser
@@ -73,12 +74,12 @@ SCENE_LAG = 0.01
 def _vec3(name: str, value: Any) -> tuple[float, float, float]:
     try:
         arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be 3 numbers (got {value!r})") from None
+    except (TypeError, ValueError, OverflowError):  # OverflowError: an int too large for a float
+        raise ValueError(f"{name} must be 3 numbers (got {excerpt(value)})") from None
     if arr.shape != (3,):
-        raise ValueError(f"{name} must be 3 numbers (got {value!r})")
+        raise ValueError(f"{name} must be 3 numbers (got {excerpt(value)})")
     if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite (got {value!r})")
+        raise ValueError(f"{name} must be finite (got {excerpt(value)})")
     return (float(arr[0]), float(arr[1]), float(arr[2]))
 
 
@@ -310,6 +311,17 @@ class Session:
         self._notify_events(events)
         self._kick()
         return new
+
+    def update_params(self, *, _from_widget: bool = False, **changes: Any) -> LabState:
+        """Change some parameters, e.g. ``update_params(m1=2.0)``, atomically.
+
+        The current parameters are read, changed and set under the session's lock: two fields
+        edited at once (viser runs their callbacks concurrently) both keep their change. Raises
+        ``ValueError`` (state unchanged) for an unknown field or an invalid value.
+        """
+        with self._lock:  # re-entrant: set_params takes it again
+            return self.set_params(self._state.params.replace(**changes),
+                                   _from_widget=_from_widget)
 
     def set_view(self, _from_widget: bool = False, **options: Any) -> LabState:
         """Change view options (keys of ``app.state.VIEW_DEFAULTS``)."""

@@ -15,6 +15,7 @@ from typing import Any
 from urllib.parse import parse_qsl, urlencode
 
 from rpr_core import RPRParams
+from rpr_core._excerpt import excerpt
 
 __all__ = ["VIEW_DEFAULTS", "Camera", "LabState"]
 
@@ -36,15 +37,38 @@ VIEW_DEFAULTS: dict[str, Any] = {
 _THEMES = ("light", "dark")
 
 
+def _finite(v: Any) -> float | None:
+    """``v`` as a float if it is a finite real number (not a bool), else ``None``.
+
+    An int too large for a float (JSON ``1`` followed by 400 zeros) is not one: ``float`` and
+    ``math.isfinite`` raise ``OverflowError`` on it.
+    """
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return None
+    try:
+        f = float(v)
+    except OverflowError:
+        return None
+    return f if math.isfinite(f) else None
+
+
 def _vec3(name: str, value: Any) -> tuple[float, float, float]:
     if not isinstance(value, (list, tuple)) or len(value) != 3:
-        raise ValueError(f"{name} must be a list of 3 numbers (got {value!r})")
+        raise ValueError(f"{name} must be a list of 3 numbers (got {excerpt(value)})")
     out = []
     for v in value:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise ValueError(f"{name} must hold 3 finite numbers (got {value!r})")
-        out.append(float(v))
+        f = _finite(v)
+        if f is None:
+            raise ValueError(f"{name} must hold 3 finite numbers (got {excerpt(value)})")
+        out.append(f)
     return (out[0], out[1], out[2])
+
+
+def _names(keys: Any) -> str:
+    """Field names a client sent, each as a short excerpt (a name can be a megabyte long)."""
+    names = sorted(map(str, keys))
+    shown = ", ".join(excerpt(n) for n in names[:5])
+    return shown + (f" and {len(names) - 5} more" if len(names) > 5 else "")
 
 
 @dataclass(frozen=True)
@@ -61,7 +85,7 @@ class Camera:
             raise ValueError("camera must be an object with position, look_at and up")
         unknown = set(data) - {"position", "look_at", "up"}
         if unknown:
-            raise ValueError(f"unknown camera field(s): {', '.join(sorted(unknown))}")
+            raise ValueError(f"unknown camera field(s): {_names(unknown)}")
         for key in ("position", "look_at"):
             if key not in data:
                 raise ValueError(f"camera.{key} is missing")
@@ -102,13 +126,15 @@ class LabState:
         view = dict(VIEW_DEFAULTS)
         for key, value in dict(self.view).items():
             if key not in VIEW_DEFAULTS:
-                raise ValueError(f"unknown view option {key!r}; known: {', '.join(VIEW_DEFAULTS)}")
+                raise ValueError(f"unknown view option {excerpt(key)}; "
+                                 f"known: {', '.join(VIEW_DEFAULTS)}")
             if type(value) is not type(VIEW_DEFAULTS[key]):
                 raise ValueError(f"view option {key} must be a "
-                                 f"{type(VIEW_DEFAULTS[key]).__name__} (got {value!r})")
+                                 f"{type(VIEW_DEFAULTS[key]).__name__} (got {excerpt(value)})")
             view[key] = value
         if view["theme"] not in _THEMES:
-            raise ValueError(f"view option theme must be one of {_THEMES} (got {view['theme']!r})")
+            raise ValueError(f"view option theme must be one of {_THEMES} "
+                             f"(got {excerpt(view['theme'])})")
         object.__setattr__(self, "view", view)
 
     def replace(self, **changes: Any) -> LabState:
@@ -133,11 +159,11 @@ class LabState:
         known = {"format", "version", "q", "qd", "qdd", "params", "view", "camera"}
         unknown = set(data) - known
         if unknown:
-            raise ValueError(f"unknown state field(s): {', '.join(sorted(map(str, unknown)))}")
+            raise ValueError(f"unknown state field(s): {_names(unknown)}")
         if data.get("format", FORMAT) != FORMAT:
-            raise ValueError(f"format must be {FORMAT!r} (got {data.get('format')!r})")
+            raise ValueError(f"format must be {FORMAT!r} (got {excerpt(data.get('format'))})")
         if data.get("version", VERSION) != VERSION:
-            raise ValueError(f"unsupported state version {data.get('version')!r}")
+            raise ValueError(f"unsupported state version {excerpt(data.get('version'))}")
         kwargs: dict[str, Any] = {}
         for name in ("q", "qd", "qdd"):
             if name in data:
@@ -166,6 +192,10 @@ class LabState:
             data = json.loads(text)
         except (json.JSONDecodeError, UnicodeDecodeError) as e:
             raise ValueError(f"not valid JSON: {e}") from None
+        except ValueError:  # an integer of more than 4300 digits (sys.get_int_max_str_digits)
+            raise ValueError("not valid JSON: a number has too many digits") from None
+        except RecursionError:  # [[[[...]]]] nested deeper than the interpreter's stack
+            raise ValueError("not valid JSON: nested too deeply") from None
         return cls.from_dict(data)
 
     # --- URL query ----------------------------------------------------------------------------

@@ -20,6 +20,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from rpr_core._excerpt import excerpt
+
 __all__ = ["SOURCES", "torque_from_spec", "validate_spec"]
 
 SOURCES = ("free", "constant", "gravity", "pd", "computed_torque")
@@ -36,24 +38,34 @@ _REF_KEYS: dict[str, set[str]] = {
 }
 
 
+def _finite(v: Any) -> bool:
+    """A finite real number, not a bool (an int too large for a float is not one)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return False
+    try:
+        return math.isfinite(v)
+    except OverflowError:
+        return False
+
+
 def _vec3(where: str, value: Any, *, non_negative: bool = False) -> list[float]:
     if not isinstance(value, (list, tuple)) or len(value) != 3:
-        raise ValueError(f"{where} must be a list of 3 numbers (got {value!r})")
+        raise ValueError(f"{where} must be a list of 3 numbers (got {excerpt(value)})")
     out = []
     for v in value:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise ValueError(f"{where} must hold 3 finite numbers (got {value!r})")
+        if not _finite(v):
+            raise ValueError(f"{where} must hold 3 finite numbers (got {excerpt(value)})")
         if non_negative and v < 0:
-            raise ValueError(f"{where} must be >= 0 (got {value!r})")
+            raise ValueError(f"{where} must be >= 0 (got {excerpt(value)})")
         out.append(float(v))
     return out
 
 
 def _number(where: str, value: Any, *, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise ValueError(f"{where} must be a finite number (got {value!r})")
+    if not _finite(value):
+        raise ValueError(f"{where} must be a finite number (got {excerpt(value)})")
     if positive and value <= 0:
-        raise ValueError(f"{where} must be > 0 (got {value!r})")
+        raise ValueError(f"{where} must be > 0 (got {excerpt(value)})")
     return float(value)
 
 
@@ -63,7 +75,8 @@ def _exact_keys(where: str, data: dict[str, Any], required: set[str], extra: set
         raise ValueError(f"{where} is missing {', '.join(sorted(missing))}")
     unknown = set(data) - required - extra
     if unknown:
-        raise ValueError(f"{where} has unknown field(s): {', '.join(sorted(map(str, unknown)))}")
+        names = ", ".join(excerpt(n) for n in sorted(map(str, unknown)))
+        raise ValueError(f"{where} has unknown field(s): {names}")
 
 
 def validate_spec(spec: Any) -> dict[str, Any]:
@@ -84,10 +97,10 @@ def validate_spec(spec: Any) -> dict[str, Any]:
     ValueError: Kp must be >= 0 (got [1, 1, -1])
     """
     if not isinstance(spec, dict):
-        raise ValueError(f"a torque source must be an object with a 'source' (got {spec!r})")
+        raise ValueError(f"a torque source must be an object with a 'source' (got {excerpt(spec)})")
     source = spec.get("source")
     if source not in SOURCES:
-        raise ValueError(f"source must be one of {', '.join(SOURCES)} (got {source!r})")
+        raise ValueError(f"source must be one of {', '.join(SOURCES)} (got {excerpt(source)})")
     _exact_keys(f"torque source {source!r}", spec, _KEYS[source] | {"source"}, set())
     out: dict[str, Any] = {"source": source}
     if source == "constant":
@@ -100,7 +113,7 @@ def validate_spec(spec: Any) -> dict[str, Any]:
         ref = spec["reference"]
         if not isinstance(ref, dict) or ref.get("kind") not in _REF_KEYS:
             raise ValueError("reference must be an object with kind 'quintic' or 'sinusoid' "
-                             f"(got {ref!r})")
+                             f"(got {excerpt(ref)})")
         kind = ref["kind"]
         _exact_keys(f"reference {kind!r}", ref, _REF_KEYS[kind] | {"kind"}, {"q_start"})
         r: dict[str, Any] = {"kind": kind}

@@ -134,7 +134,7 @@ def test_default_state_without_simulation(tmp_path: Path,
 def _bad_states(tmp: Path) -> list[tuple[str, str]]:
     cases = {
         "invalid.json": ('{"q": [0, 0, 0],', "not valid JSON"),
-        "unknown.json": ('{"q": [0, 0, 0], "colour": "red"}', "unknown state field(s): colour"),
+        "unknown.json": ('{"q": [0, 0, 0], "colour": "red"}', "unknown state field(s): 'colour'"),
         "mass.json": ('{"params": {"m2": -1.5}}', "m2 must be > 0"),
         "unknown_param.json": ('{"params": {"mass": 1}}', "unknown parameter(s): mass"),
         "stroke.json": ('{"q": [0, 0.9, 0]}', "outside the stroke"),
