@@ -161,6 +161,39 @@ def test_invalid_input_raises_and_keeps_the_previous_state(session):
     assert session.errors == []
 
 
+def test_two_parameter_fields_edited_at_once_both_keep_their_change(session, monkeypatch):
+    # Each set_params dawdles (as a busy machine might) so that the two edits overlap.
+    real = session.set_params
+    entered = threading.Event()
+
+    def slow_set_params(params: RPRParams, **kw: Any) -> LabState:
+        entered.set()
+        time.sleep(0.05)
+        return real(params, **kw)
+
+    monkeypatch.setattr(session, "set_params", slow_set_params)
+    a = threading.Thread(target=lambda: session.update_params(m1=5.0, _from_widget=True))
+    b = threading.Thread(target=lambda: session.update_params(m2=6.0, _from_widget=True))
+    a.start()
+    assert entered.wait(10)
+    b.start()
+    a.join(10)
+    b.join(10)
+    p = session.state.params
+    assert (p.m1, p.m2) == (5.0, 6.0)
+    assert session.wait_idle().state.params == p
+
+
+def test_update_params_validates_and_keeps_the_previous_state(session):
+    session.update_params(m3=2.5)
+    before = session.state
+    for bad in ({"m1": -1.0}, {"m1": "x"}, {"m1": 10**400}, {"m1": True}, {"warp": 1.0}):
+        with pytest.raises(ValueError):
+            session.update_params(**bad)
+        assert session.state == before
+    assert before.params.m3 == 2.5
+
+
 def test_changing_the_stroke_clamps_q2(session):
     session.set_state(q=(0.0, 0.35, 0.0))
     session.set_params(RPRParams(q2_max=0.2))

@@ -56,19 +56,19 @@ def build(session: Session) -> None:
             def _on(event: Any, name: str = name, h: Any = h) -> None:
                 if event.client is None:
                     return
-                old = session.state.params
                 try:
-                    new = old.replace(**{name: float(h.value)})
+                    # Read, change and set in one step: another field's callback may run now.
+                    new = session.update_params(_from_widget=True, **{name: h.value}).params
                 except (ValueError, TypeError) as e:
+                    kept = getattr(session.state.params, name)
                     msg.content = (f'<div class="rpr"><div class="msg" data-param-error="{name}">'
                                    f"{html.escape(str(e))}; kept {name} = "
-                                   f"{getattr(old, name):g}</div></div>")
-                    h.value = getattr(old, name)  # put the previous value back
+                                   f"{kept:g}</div></div>")
+                    h.value = kept  # put the previous value back
                     return
                 msg.content = ""
                 if name == "g" and new.g > 0:
                     last_g[0] = new.g
-                session.set_params(new, _from_widget=True)
 
             h.on_update(_on)
         reset = gui.add_button("Default parameters")
@@ -83,9 +83,9 @@ def build(session: Session) -> None:
                 return
             if horizontal:
                 last_g[0] = old.g
-                session.set_params(old.replace(g=0.0))
+                session.update_params(g=0.0)
             else:
-                session.set_params(old.replace(g=last_g[0] if last_g[0] > 0 else STANDARD_GRAVITY))
+                session.update_params(g=last_g[0] if last_g[0] > 0 else STANDARD_GRAVITY)
 
         @reset.on_click
         def _(_: Any) -> None:
