@@ -779,10 +779,16 @@ async def fair_message_consumer(websocket: Any, handle_message: Callable[[Any], 
     pending: dict[Any, bytes] = {}
     wake = asyncio.Event()
 
+    from app.viser_compat import WireGuard
+
+    guard = WireGuard()
+
     async def reader() -> None:
         serial = 0
         while True:
             raw = await websocket.recv()
+            if not guard.admit(raw):  # too large for its kind, or an upload over the cap
+                continue
             serial += 1
             pending[_wire_key(raw, serial)] = raw  # an existing key keeps its place
             wake.set()
