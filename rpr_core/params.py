@@ -131,7 +131,8 @@ class RPRParams:
                 f"parameters must be a mapping of field names (got {type(data).__name__})")
         unknown = set(data) - set(cls.field_names())
         if unknown:
-            raise ValueError(f"unknown parameter(s): {', '.join(sorted(map(str, unknown)))}")
+            names = ", ".join(excerpt(n) for n in sorted(map(str, unknown)))  # client text
+            raise ValueError(f"unknown parameter(s): {names}")
         return cls(**data)
 
     @property

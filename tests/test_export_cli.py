@@ -20,6 +20,7 @@ from app.state import Camera, LabState
 from rpr_core import RPRParams, energy, gravity_vector, inertia_matrix, inverse_dynamics
 
 ROOT = Path(__file__).resolve().parents[1]
+HUGE = "1" + "0" * 400  # a JSON integer too large for a float
 FILES = ("arm.svg", "arm.pdf", "arm.png", "dynamics.tex", "simulation.svg", "simulation.pdf",
          "simulation.png", "simulation.csv", "state.json")
 # Floats that do not survive a careless round trip (0.1 + 0.2, a long mantissa, a tiny value).
@@ -136,12 +137,22 @@ def _bad_states(tmp: Path) -> list[tuple[str, str]]:
         "invalid.json": ('{"q": [0, 0, 0],', "not valid JSON"),
         "unknown.json": ('{"q": [0, 0, 0], "colour": "red"}', "unknown state field(s): 'colour'"),
         "mass.json": ('{"params": {"m2": -1.5}}', "m2 must be > 0"),
-        "unknown_param.json": ('{"params": {"mass": 1}}', "unknown parameter(s): mass"),
+        "unknown_param.json": ('{"params": {"mass": 1}}', "unknown parameter(s): 'mass'"),
         "stroke.json": ('{"q": [0, 0.9, 0]}', "outside the stroke"),
         "short_q.json": ('{"q": [0, 0]}', "q must be a list of 3 numbers"),
         "nan.json": ('{"qd": [0, NaN, 0]}', "qd must hold 3 finite numbers"),
         "list.json": ("[1, 2, 3]", "a state must be a JSON object"),
         "binary.json": ("\udcff", "not valid JSON"),
+        # integers too large for a float: the same message as other bad numbers
+        "huge_q.json": (f'{{"q": [0, {HUGE}, 0]}}', "q must hold 3 finite numbers"),
+        "huge_param.json": (f'{{"params": {{"m1": {HUGE}}}}}', "m1 is too large"),
+        "huge_camera.json": (f'{{"camera": {{"position": [{HUGE}, 0, 0], "look_at": [0, 0, 0]}}}}',
+                             "camera.position must hold 3 finite numbers"),
+        "digits.json": ('{"q": [1' + "0" * 5000 + ', 0, 0]}', "a number has too many digits"),
+        "deep.json": ("[" * 100_000 + "]" * 100_000, "nested too deeply"),
+        "newline_name.json": ('{"params": {"m\\nx": 1}}', "unknown parameter(s): 'm\\nx'"),
+        "long_theme.json": (json.dumps({"view": {"theme": "<b>" + "x" * 100_000}}),
+                            "view option theme must be one of"),
     }
     out = []
     for name, (text, message) in cases.items():
@@ -166,6 +177,8 @@ def test_bad_state_files_fail_cleanly(tmp_path: Path, capsys: pytest.CaptureFixt
             code, stdout, err = run(["--state", path, "--out", str(out)], capsys)
             assert code == 2, path
             assert message in err and path in err, (path, err)
+            assert err.count("\n") == 1 and err.endswith("\n"), err  # one line
+            assert len(err) < 400 + len(path), err  # an excerpt of a bad value, never all of it
             assert stdout == ""
             assert sorted(p.name for p in work.iterdir()) == ["existing"], path
             assert [p.name for p in keep.iterdir()] == ["notes.txt"]
@@ -239,3 +252,10 @@ def test_rpr_lab_export_command(tmp_path: Path) -> None:
     assert r.returncode == 2
     assert "l1 must be > 0" in r.stderr
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.json"]
+    bad.write_text(f'{{"q": [{HUGE}, 0, 0], "qd": [0, 0, 0]}}')
+    r = subprocess.run([sys.executable, "-m", "app", "export", "--state", str(bad), "--out",
+                        str(tmp_path / "out")], check=False, cwd=ROOT, capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 2 and r.stdout == ""
+    assert r.stderr.startswith("rpr-lab export: error: ") and r.stderr.count("\n") == 1, r.stderr
+    assert "q must hold 3 finite numbers" in r.stderr and "Traceback" not in r.stderr

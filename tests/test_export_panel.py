@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import html
 import io
 import json
+import urllib.parse
 import zipfile
 from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
 import pytest
+from hostile_text import LONG, PAYLOADS, assert_inert
 from PIL import Image
 
 from app.export.pack import decode_render, screenshot_png, state_from_text, state_link
@@ -282,3 +285,75 @@ def test_an_oversized_state_file_is_refused(panel: ExportPanel) -> None:
     panel._run("state file", panel.load_upload)
     assert panel.session.state == before
     assert "at most" in panel.status.content
+
+
+# --- untrusted text (issue 11): links, pasted JSON, files and their names stay text ----------
+def _hostile_inputs(payload: str) -> list[str]:
+    """What a student could paste into "Open state link" that quotes ``payload`` back."""
+    bad_theme = LabState().to_dict()
+    bad_theme["view"]["theme"] = payload
+    return [
+        state_link("http://127.0.0.1:8123/", LabState()).split("state=")[0]
+        + "state=" + urllib.parse.quote(json.dumps(bad_theme)),
+        json.dumps(bad_theme),
+        json.dumps({payload: 1}),  # an unknown field named like markup
+        json.dumps({"params": {payload: 1}}),
+        json.dumps({"q": [payload, 0, 0]}),
+        payload,  # not a link at all
+        "{" + payload,  # not JSON
+    ]
+
+
+def test_the_status_line_is_html_not_markdown(panel: ExportPanel) -> None:
+    from viser import GuiHtmlHandle
+
+    assert isinstance(panel.status, GuiHtmlHandle)  # markdown renders raw HTML
+
+
+@pytest.mark.parametrize("name", list(PAYLOADS))
+def test_open_link_shows_quoted_values_as_text(panel: ExportPanel, name: str) -> None:
+    before = panel.session.state
+    for text in _hostile_inputs(PAYLOADS[name]):
+        panel.session.notes.clear()  # type: ignore[attr-defined]
+        panel.open_link.value = text  # type: ignore[misc]
+        assert panel.session.state == before
+        assert 'class="msg"' in panel.status.content and "Could not load" in panel.status.content
+        assert_inert(panel.status.content)
+        # notifications are plain text in viser 1.1.1: the message as is, but short
+        (title, body), = panel.session.notes  # type: ignore[attr-defined]
+        assert html.unescape(panel.status.content).count(body) == 1
+        assert len(body) < 400
+
+
+@pytest.mark.parametrize("name", list(PAYLOADS))
+def test_uploaded_file_name_and_content_stay_text(panel: ExportPanel, name: str) -> None:
+    from viser import UploadedFile
+
+    payload = PAYLOADS[name]
+    good = LabState(q=(0.2, 0.1, 0.3)).to_json().encode()
+    panel.upload._impl.value = UploadedFile(name=payload + ".json", content=good)
+    panel._run("state file", panel.load_upload)
+    assert panel.session.state.q == (0.2, 0.1, 0.3)
+    assert "Loaded" in panel.status.content and html.escape(payload[:20]) in panel.status.content
+    assert_inert(panel.status.content)
+    bad = json.dumps({"view": {"theme": payload}}).encode()
+    panel.upload._impl.value = UploadedFile(name=payload, content=bad)
+    panel._run("state file", panel.load_upload)
+    assert panel.session.state.q == (0.2, 0.1, 0.3)
+    assert "Could not load" in panel.status.content
+    assert_inert(panel.status.content)
+
+
+def test_an_unexpected_error_is_escaped_and_short(panel: ExportPanel) -> None:
+    def boom() -> str:
+        raise KeyError(PAYLOADS["svg script"] + LONG)
+
+    panel._run("LaTeX", boom)
+    assert "The LaTeX failed: KeyError" in panel.status.content
+    assert_inert(panel.status.content)
+    assert len(panel.session.notes[-1][1]) <= 400  # type: ignore[attr-defined]
+
+
+def test_the_link_is_an_escaped_anchor(panel: ExportPanel) -> None:
+    status = panel.make_link()
+    assert status.startswith(f'<a href="{html.escape(panel.link.value)}">')

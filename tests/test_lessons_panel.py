@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 import pytest
+from hostile_text import LONG, PAYLOADS, assert_inert
 
 from app.panels.lessons import Progress, parse_answer, render
 from app.state import VIEW_DEFAULTS
@@ -275,3 +276,33 @@ def test_build_reads_progress_and_opens_the_saved_lesson() -> None:
         time.sleep(0.01)
     assert panel.lesson.name == "06-gravity" and panel.index == 2
     assert session.state.q == (0.7, 0.1, 0.4)  # the state that lesson's step 3 builds
+
+
+@pytest.mark.parametrize("name", list(PAYLOADS))
+def test_typed_answers_stay_text(name: str) -> None:
+    """Issue 11: an answer is quoted back escaped, and only an excerpt of a long one."""
+    from lessons import find_lesson
+
+    panel, session = _panel()
+    gui: Any = session.client.gui
+    panel.open(find_lesson("03-inertia-matrix", panel.lessons))
+    for text in (PAYLOADS[name], "1" + "0" * 400, "0." + "0" * 100_000 + "1"):
+        gui.by_label["Your answer"].fire(text)
+        assert _status(panel) == "wrong"
+        assert_inert(panel.status.content)
+        assert len(panel.status.content) < 600
+
+
+def test_parse_answer_quotes_an_excerpt() -> None:
+    with pytest.raises(ValueError, match="is not a finite number") as info:
+        parse_answer("1" + "0" * 400)  # a float too large: the same error as "inf"
+    assert len(str(info.value)) < 100
+    with pytest.raises(ValueError, match="is not a number") as info:
+        parse_answer(LONG)
+    assert len(str(info.value)) < 100
+
+
+@pytest.mark.parametrize("stored", ['{"steps": {"a": 1e400}}', '{"done": {"a": [1e400]}}',
+                                    "[" * 100_000, '{"steps": {"a": 1' + "0" * 5000 + "}}"])
+def test_hostile_progress_is_empty(stored: str) -> None:
+    assert Progress.from_json(stored) == Progress()

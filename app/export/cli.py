@@ -5,8 +5,9 @@ figure (``arm.svg``, ``arm.pdf``, ``arm.png``), D, C, g and τ as LaTeX (``dynam
 simulation of free motion from that state (``simulation.svg/.pdf/.png``, ``simulation.csv``) and
 the state it used (``state.json``). The same state gives the same files.
 
-A bad state file (missing, not JSON, unknown fields, non-physical parameters) is reported on
-stderr naming the problem, the exit status is 2, and nothing is written. Files are built in memory
+A bad state file (missing, not JSON, unknown fields, non-physical parameters, numbers too large
+for a float) is reported on stderr in one line naming the problem, the exit status is 2, and
+nothing is written. Files are built in memory
 and in a temporary directory beside ``DIR``, and moved into place only when all of them exist.
 """
 
@@ -114,6 +115,11 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _complain(message: str) -> None:
+    """One line on stderr, whatever the message holds (a file's field name may hold a newline)."""
+    print("rpr-lab export: " + " ".join(message.splitlines()), file=sys.stderr)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run ``rpr-lab export``; returns the exit status (0 ok, 2 bad input, 1 failure)."""
     args = _parser().parse_args(sys.argv[1:] if argv is None else argv)
@@ -133,7 +139,7 @@ def main(argv: list[str] | None = None) -> int:
         if out.exists() and not out.is_dir():
             raise ExportError(f"--out {str(out)!r} exists and is not a directory")
     except ExportError as e:
-        print(f"rpr-lab export: error: {e}", file=sys.stderr)
+        _complain(f"error: {e}")
         return EXIT_BAD_INPUT
     try:
         files = export_files(state, duration=duration, digits=args.digits, dpi=args.dpi,
@@ -142,10 +148,10 @@ def main(argv: list[str] | None = None) -> int:
             files["figure-pack.zip"] = zip_bytes(files)
         written = write_files(files, out)
     except ExportError as e:
-        print(f"rpr-lab export: error: {e}", file=sys.stderr)
+        _complain(f"error: {e}")
         return EXIT_BAD_INPUT
     except Exception as e:  # a failure while building the files: report it, write nothing
-        print(f"rpr-lab export: failed: {type(e).__name__}: {e}", file=sys.stderr)
+        _complain(f"failed: {type(e).__name__}: {e}")
         return EXIT_FAILED
     for path in written:
         print(path)

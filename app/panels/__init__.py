@@ -7,6 +7,7 @@ registers it with ``session.register_panel(name, folder)`` and draws through
 
 from __future__ import annotations
 
+import html
 import importlib
 import sys
 import traceback
@@ -40,4 +41,6 @@ def build_all(session: Session) -> None:
         except Exception as e:
             print(f"[rpr-lab] panel {name} failed to build: {e!r}", file=sys.stderr)
             traceback.print_exc()
-            session.client.gui.add_markdown(f"**{name}** panel unavailable: `{e}`")
+            # HTML, escaped: the error may quote text from the tab (markdown would render it)
+            session.client.gui.add_html(f'<div class="rpr"><div class="msg">{html.escape(name)} '
+                                        f"panel unavailable: {html.escape(str(e))}</div></div>")

@@ -11,10 +11,15 @@ bridge: an ``<img onerror>`` handler (``gui.add_html`` content runs inline handl
 ``<script>``) copies ``location.href`` into the panel's "Open state link" field once per load
 when it holds ``state=``; that field's callback parses it and applies the state. The same field
 accepts a pasted link or state JSON.
+
+Untrusted text: the status line is HTML (``gui.add_html``; markdown would render raw HTML and has
+syntax of its own), built here from fixed text and ``html.escape``d values: an error message, a
+file name. Notifications get plain text: viser 1.1.1 shows their title and body as text.
 """
 
 from __future__ import annotations
 
+import html
 import threading
 import time
 from collections.abc import Callable
@@ -22,8 +27,9 @@ from typing import TYPE_CHECKING, Any
 
 from viser import Icon
 
-from app.panels._live import check_labels, fill_input_js, page_script_html
+from app.panels._live import check_labels, fill_input_js, page_script_html, wrap
 from app.viser_compat import request_render
+from rpr_core._excerpt import excerpt
 
 if TYPE_CHECKING:
     from app.session import Session
@@ -105,7 +111,7 @@ class ExportPanel:
             gui.add_markdown("**Everything at once**")
             self.pack_button = gui.add_button("Download figure pack (zip)", icon=Icon.FILE_ZIP,
                                               color="blue")
-            self.status = gui.add_markdown("")
+            self.status = gui.add_html("")
             gui.add_html(link_bridge_html())
         session.register_panel("export", folder)
 
@@ -122,8 +128,9 @@ class ExportPanel:
         self.open_link.on_update(lambda _: self._open_link())
 
     # --- plumbing -----------------------------------------------------------------------
-    def _say(self, text: str) -> None:
-        self.status.content = text
+    def _say(self, html_text: str) -> None:
+        """Show the status line ``html_text``: markup from this module, values escaped."""
+        self.status.content = wrap(html_text) if html_text else ""
 
     def _run(self, what: str, action: Callable[[], str], *, heavy: bool = False) -> None:
         """Run one export; a second click while one runs is refused, errors are shown.
@@ -131,23 +138,26 @@ class ExportPanel:
         A ``heavy`` one also needs one of the server's ``MAX_HEAVY_EXPORTS`` places.
         """
         if not self._busy.acquire(blocking=False):
-            self._say(f"*Busy with another export; {what} not started.*")
+            self._say(f"<em>Busy with another export; {html.escape(what)} not started.</em>")
             return
         if heavy and not _HEAVY.acquire(blocking=False):
             self._busy.release()
-            self._say(f"*The server is busy with other students' exports; {what} not "
-                      "started. Try again in a moment.*")
+            self._say(f"<em>The server is busy with other students' exports; "
+                      f"{html.escape(what)} not started. Try again in a moment.</em>")
             return
         try:
-            self._say(f"*Preparing the {what}…*")
+            self._say(f"<em>Preparing the {html.escape(what)}…</em>")
             self._say(action())
-        except ValueError as e:
-            self._say(f"**Could not load the {what}:** {e}")
-            self.session.notify(f"Export: {what}", str(e), color="red")
+        except ValueError as e:  # the message quotes an excerpt of the bad value: escape it
+            text = _cap(str(e))
+            self._say(f'<div class="msg">Could not load the {html.escape(what)}: '
+                      f"{html.escape(text)}</div>")
+            self.session.notify(f"Export: {what}", text, color="red")
         except Exception as e:  # never let an export take the tab down
-            self._say(f"**The {what} failed:** {type(e).__name__}: {e}")
-            self.session.notify(f"Export: {what} failed", f"{type(e).__name__}: {e}",
-                                color="red")
+            text = _cap(f"{type(e).__name__}: {e}")
+            self._say(f'<div class="msg">The {html.escape(what)} failed: '
+                      f"{html.escape(text)}</div>")
+            self.session.notify(f"Export: {what} failed", text, color="red")
         finally:
             if heavy:
                 _HEAVY.release()
@@ -186,7 +196,7 @@ class ExportPanel:
         png, size = self._render()
         name = f"rpr-lab-screenshot-{size}-{self.background.value}.png"
         self._send(name, png)
-        return f"Sent **{name}** ({len(png) // 1024} KiB)."
+        return f"Sent <strong>{html.escape(name)}</strong> ({len(png) // 1024} KiB)."
 
     def arm_figure(self) -> str:
         from app.export.figures import arm_figure, figure_bytes
@@ -194,7 +204,7 @@ class ExportPanel:
         fmt = self.figure_format.value
         data = figure_bytes(arm_figure(self.current_state()), fmt)
         self._send(f"rpr-lab-arm.{fmt}", data)
-        return f"Sent **rpr-lab-arm.{fmt}**."
+        return f"Sent <strong>rpr-lab-arm.{html.escape(fmt)}</strong>."
 
     def plots(self) -> str:
         from app.export.figures import figure_bytes
@@ -205,24 +215,26 @@ class ExportPanel:
                              "(Simulation panel)")
         fmt = self.figure_format.value
         self._send(f"rpr-lab-plots.{fmt}", figure_bytes(fig, fmt))
-        return f"Sent **rpr-lab-plots.{fmt}**."
+        return f"Sent <strong>rpr-lab-plots.{html.escape(fmt)}</strong>."
 
     def latex(self) -> str:
         from app.export.latex import dynamics_latex
 
         self._send("rpr-lab-dynamics.tex", dynamics_latex(self.session.state).encode("utf-8"))
-        return "Sent **rpr-lab-dynamics.tex** (needs `\\usepackage{amsmath}`)."
+        return ("Sent <strong>rpr-lab-dynamics.tex</strong> "
+                "(needs <code>\\usepackage{amsmath}</code>).")
 
     def state_file(self) -> str:
         self._send("rpr-lab-state.json", self.current_state().to_json().encode("utf-8"))
-        return "Sent **rpr-lab-state.json**; load it back with *Load a state file*."
+        return ("Sent <strong>rpr-lab-state.json</strong>; load it back with "
+                "<em>Load a state file</em>.")
 
     def make_link(self) -> str:
         from app.export.pack import state_link
 
         link = state_link(self.session.server.url, self.current_state())
         self.link.value = link  # type: ignore[misc]
-        return f"[Open this state]({link}) — or copy the link above."
+        return f'<a href="{html.escape(link)}">Open this state</a> — or copy the link above.'
 
     def figure_pack(self) -> str:
         from app.export.figures import figure_bytes
@@ -243,7 +255,7 @@ class ExportPanel:
         stamp = time.strftime("%Y%m%d-%H%M%S")
         self._send(f"rpr-lab-figure-pack-{stamp}.zip", data)
         return (f"Sent the figure pack ({len(files)} files, {len(data) // 1024} KiB): "
-                + ", ".join(files) + ".")
+                + html.escape(", ".join(files)) + ".")
 
     def load_upload(self) -> str:
         from app.state import LabState
@@ -254,7 +266,7 @@ class ExportPanel:
                              f"{MAX_STATE_FILE_BYTES} bytes")
         state = LabState.from_json(f.content)
         self.session.apply(state)
-        return f"Loaded **{f.name}**."
+        return f"Loaded <strong>{html.escape(excerpt(f.name))}</strong>."
 
     def _open_link(self) -> None:
         text = self.open_link.value.strip()
@@ -270,6 +282,11 @@ class ExportPanel:
             return "Opened the state of the link."
 
         self._run("state link", load)
+
+
+def _cap(text: str, limit: int = 400) -> str:
+    """A message as shown: at most ``limit`` characters (an unexpected error can quote anything)."""
+    return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
 def build(session: Session) -> None:

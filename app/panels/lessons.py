@@ -23,6 +23,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+from rpr_core._excerpt import EXCERPT_CHARS, excerpt
+
 if TYPE_CHECKING:
     from app.session import Session
     from lessons import Lesson, Task
@@ -79,15 +81,24 @@ def parse_answer(text: str) -> float:
 
     >>> parse_answer(" −1,5 ")
     -1.5
+    >>> parse_answer("1" + "0" * 400)
+    Traceback (most recent call last):
+    ...
+    ValueError: '10000000000000000000000000000000000000… (403 characters) is not a finite number
     """
     t = text.strip().replace("\u2212", "-").replace(",", ".").replace(" ", "")
     try:
         v = float(t)
     except ValueError:
-        raise ValueError(f"{text.strip()!r} is not a number") from None
+        raise ValueError(f"{excerpt(text.strip())} is not a number") from None
     if not math.isfinite(v):
-        raise ValueError(f"{text.strip()!r} is not a finite number")
+        raise ValueError(f"{excerpt(text.strip())} is not a finite number")
     return v
+
+
+def _shown(answer: str) -> str:
+    """A typed answer as the feedback quotes it: as typed, or an excerpt when it is long."""
+    return answer if len(answer) <= EXCERPT_CHARS else excerpt(answer)
 
 
 @dataclass
@@ -115,8 +126,8 @@ class Progress:
             done = {str(k): {int(i) for i in v} for k, v in dict(data.get("done", {})).items()}
             if current is not None and not isinstance(current, str):
                 raise ValueError("current")
-        except (ValueError, TypeError, AttributeError):
-            return cls()
+        except (ValueError, TypeError, AttributeError, OverflowError, RecursionError):
+            return cls()  # OverflowError: int(1e400); RecursionError: [[[[...]]]]
         return cls(current=current, steps=steps, done=done)
 
 
@@ -465,10 +476,11 @@ class LessonsPanel:
         except (ValueError, ExpressionError) as e:
             self._answered(False, f'<span class="bad">{html.escape(str(e))}</span>')
             return
+        shown = html.escape(_shown(text.strip()))
         if task.accepts(value, expected):
-            self._answered(True, f"— {html.escape(text.strip())} is right.")
+            self._answered(True, f"— {shown} is right.")
         else:
-            self._answered(False, f'<span class="bad">✗ {html.escape(text.strip())} is not '
+            self._answered(False, f'<span class="bad">✗ {shown} is not '
                                   'right</span> — try again, or ask for a hint.')
 
     def _on_choice(self, event: Any) -> None:

@@ -1,12 +1,17 @@
-"""State panel: sliders for q, q̇, q̈ (q2 within its stroke), typed values, reset, view toggles."""
+"""State panel: sliders for q, q̇, q̈ (q2 within its stroke), typed values, reset, view toggles.
+
+A refused value's message goes into HTML escaped: it quotes (an excerpt of) what was typed.
+"""
 
 from __future__ import annotations
 
+import html
 import math
 import re
 from typing import TYPE_CHECKING, Any
 
 from app.snapshot import Snapshot
+from rpr_core._excerpt import excerpt
 
 if TYPE_CHECKING:
     from app.session import Session
@@ -50,6 +55,10 @@ def parse_triple(text: str) -> tuple[float, float, float]:
     Traceback (most recent call last):
     ...
     ValueError: type 3 numbers separated by commas (got 2)
+    >>> parse_triple("1, 2, 1" + "0" * 400)  # no int is too large: float() gives inf
+    Traceback (most recent call last):
+    ...
+    ValueError: '10000000000000000000000000000000000000… (403 characters) is not a finite number
     """
     parts = [p for p in re.split(r"[,\s;]+", text.strip().strip("()[]")) if p]
     if len(parts) != 3:
@@ -59,9 +68,9 @@ def parse_triple(text: str) -> tuple[float, float, float]:
         try:
             v = float(p.replace("−", "-"))
         except ValueError:
-            raise ValueError(f"{p!r} is not a number") from None
+            raise ValueError(f"{excerpt(p)} is not a number") from None
         if not math.isfinite(v):
-            raise ValueError(f"{p!r} is not a finite number")
+            raise ValueError(f"{excerpt(p)} is not a finite number")
         out.append(v)
     return (out[0], out[1], out[2])
 
@@ -100,7 +109,8 @@ def build(session: Session) -> None:
                         session.set_component(group, i, float(h.value), _from_widget=True)
                         msg.content = ""
                     except ValueError as e:
-                        msg.content = f'<div class="rpr"><div class="msg">{e}</div></div>'
+                        msg.content = (f'<div class="rpr"><div class="msg">'
+                                       f"{html.escape(str(e))}</div></div>")
 
                 h.on_update(_on)
         typed: Any = gui.add_text("Type q", _fmt_triple(st.q),
@@ -127,8 +137,9 @@ def build(session: Session) -> None:
                     msg.content = ""
                 except ValueError as e:
                     name = {"q": "q", "qd": "q̇", "qdd": "q̈"}[group]
-                    msg.content = (f'<div class="rpr"><div class="msg">{name}: {e}; '
-                                   f"the previous value is kept</div></div>")
+                    msg.content = (f'<div class="rpr"><div class="msg">{name}: '
+                                   f"{html.escape(str(e))}; the previous value is kept"
+                                   "</div></div>")
 
             th.on_update(_on_typed)
         reset = gui.add_button("Reset state to rest", hint="q = q̇ = q̈ = 0 (q2 into the stroke)")
