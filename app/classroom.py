@@ -4,8 +4,10 @@ One ``ClassroomHub`` per ``LabServer`` (``hub_for(server)``) knows every tab's r
 
 - The **lecturer** proves who they are with the token the server prints at start-up
   (``secrets.token_urlsafe``, or ``rpr-lab --instructor-token``); tokens are compared with
-  ``hmac.compare_digest``. Everyone else is a **student**. A session has a small, fixed number of
-  sign-in attempts.
+  ``hmac.compare_digest``. Everyone else is a **student**. Each client address (the device, not
+  the tab: a reload or a reconnect does not reset it) has ``MAX_SIGN_IN_ATTEMPTS`` wrong tokens,
+  then waits ``SIGN_IN_LOCKOUT``. A signed-in tab is given a per-run resume credential for the
+  browser's storage, with which a reconnecting lecturer's tab signs in again by itself.
 - Only a lecturer can broadcast ("follow me"). While a lecturer broadcasts, the hub pushes their
   joint state, parameters, view options (not the student's own theme or presentation size) and
   lesson step to every attached student. A running simulation is pushed as the stream of its
@@ -14,6 +16,14 @@ One ``ClassroomHub`` per ``LabServer`` (``hub_for(server)``) knows every tab's r
   the lecturer's update rate, so the cost per student is bounded.
 - A student detaches (explicitly, or by changing anything themselves while following) and
   re-attaches with one call, which gives them the lecturer's current state at once.
+
+Locks: the hub's lock guards only the hub's own data (members, roles, attempts, the broadcast);
+it is never held while a session is read or changed, nor while anything is sent. A push into a
+follower is a compare-and-set under that follower's own lock (``Session.hold``), taken without
+waiting: a busy follower is retried on the next push, and never holds up the others. The rule
+between a push and the student's own edit is exact: an edit made since the last push into that
+tab always wins (the student keeps it and detaches), otherwise the push wins; the only push that
+overrides the student is the one they ask for by re-attaching.
 
 Every lecturer action checks the caller's role on the server (``PermissionError`` otherwise); the
 student's panel never even creates the lecturer's controls. Nothing a client sends becomes a path
@@ -28,15 +38,19 @@ from __future__ import annotations
 
 import hmac
 import ipaddress
+import os
 import secrets
 import socket
+import stat
 import struct
 import sys
+import tempfile
 import threading
 import time
 import weakref
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 from urllib.parse import quote
 
@@ -44,17 +58,21 @@ if TYPE_CHECKING:
     from app.state import LabState
 
 __all__ = [
-    "LECTURER", "MAX_SIGN_IN_ATTEMPTS", "PUSH_RATE", "STUDENT", "ClassroomHub",
-    "CoalescingExecutor", "choose_lan_address", "close_hub", "fair_message_consumer", "hub_for",
+    "LECTURER", "MAX_SIGN_IN_ATTEMPTS", "MIN_TOKEN_LENGTH", "PUSH_RATE", "SIGN_IN_LOCKOUT",
+    "STUDENT", "ClassroomHub", "CoalescingExecutor", "check_token_strength",
+    "choose_lan_address", "client_address", "close_hub", "fair_message_consumer", "hub_for",
     "install_input_coalescing", "interface_addresses", "join_host", "join_url", "lan_address",
     "lecturer_url", "make_token", "qr_svg", "qr_terminal", "startup_lines", "token_matches",
+    "write_lecturer_link",
 ]
 
 LECTURER = "lecturer"
 STUDENT = "student"
 PUSH_RATE = 30.0  # most pushes per second to the followers [1/s]
-MAX_SIGN_IN_ATTEMPTS = 10  # wrong tokens one tab may try
+MAX_SIGN_IN_ATTEMPTS = 10  # wrong tokens one client address may try ...
+SIGN_IN_LOCKOUT = 600.0  # ... before it waits this long after the last one [s]
 MAX_TOKEN_LENGTH = 256
+MIN_TOKEN_LENGTH = 12  # shortest token --instructor-token accepts
 TOKEN_BYTES = 16  # 128 random bits
 LOCAL_VIEW_KEYS = ("theme", "presentation")  # the student's own display, never pushed
 
@@ -63,6 +81,46 @@ LOCAL_VIEW_KEYS = ("theme", "presentation")  # the student's own display, never 
 def make_token() -> str:
     """A fresh random lecturer token (URL-safe, 128 bits)."""
     return secrets.token_urlsafe(TOKEN_BYTES)
+
+
+def check_token_strength(token: str) -> str:
+    """``token`` without surrounding blanks, or ``ValueError`` if it is too weak to guard the
+    lecturer's controls (fewer than ``MIN_TOKEN_LENGTH`` characters, or longer than can be
+    typed in).
+
+    >>> check_token_strength(" correct-horse-battery ")
+    'correct-horse-battery'
+    """
+    t = token.strip()
+    if len(t) < MIN_TOKEN_LENGTH:
+        raise ValueError(f"the instructor token must have at least {MIN_TOKEN_LENGTH} characters "
+                         f"(got {len(t)}): anyone in the room could guess a short one. Leave "
+                         "--instructor-token out for a random one")
+    if len(t) > MAX_TOKEN_LENGTH:
+        raise ValueError(f"the instructor token must have at most {MAX_TOKEN_LENGTH} characters")
+    return t
+
+
+def client_address(client: Any) -> str | None:
+    """The IP address a viser client connected from, or None if it cannot be told.
+
+    viser 1.1.1 does not expose it: its websocket server keeps each client's
+    ``websockets`` connection in ``WebsockServer._live_connections[client_id]``, whose
+    ``remote_address`` is the peer's (host, port, ...). An IPv4-mapped IPv6 address is given as
+    IPv4. (tests/protocol checks this against a real connection.)
+    """
+    try:
+        conn = client._viser_server._websock_server._live_connections[client.client_id]
+        host = str(conn.remote_address[0])
+    except (AttributeError, KeyError, TypeError, IndexError):
+        return None
+    try:
+        ip = ipaddress.ip_address(host.split("%", 1)[0])
+    except ValueError:
+        return host
+    if isinstance(ip, ipaddress.IPv6Address) and ip.ipv4_mapped is not None:
+        return str(ip.ipv4_mapped)
+    return str(ip)
 
 
 def token_matches(expected: str, given: object) -> bool:
@@ -215,9 +273,57 @@ def qr_terminal(url: str) -> str:
     return buf.getvalue()
 
 
-def startup_lines(server: Any) -> list[str]:
-    """What ``rpr-lab`` prints when it starts: the student URL, the lecturer link (and a QR code
-    when students can reach the server from other machines)."""
+def _private_dir() -> Path:
+    """A directory only this user can read: ``$XDG_RUNTIME_DIR`` (0700 by specification) when it
+    is set and ours, else a fresh ``tempfile.mkdtemp`` directory (0700)."""
+    runtime = os.environ.get("XDG_RUNTIME_DIR")
+    if runtime:
+        d = Path(runtime)
+        try:
+            st = d.lstat()
+            getuid = getattr(os, "getuid", None)
+            if (stat.S_ISDIR(st.st_mode) and (getuid is None or st.st_uid == getuid())
+                    and not st.st_mode & 0o077):
+                return d
+        except OSError:
+            pass
+    return Path(tempfile.mkdtemp(prefix="rpr-lab-"))
+
+
+def write_lecturer_link(server: Any, directory: Path | None = None) -> Path:
+    """Write the lecturer's link(s) to a file only this user can read (mode 0600); its path.
+
+    First line: the link for this machine's browser; second line, when students join over the
+    network: the same link on the LAN address (for the lecturer's tablet). The file is
+    ``rpr-lab-lecturer-PORT.url`` in ``directory`` (default: ``_private_dir()``).
+    """
+    hub = hub_for(server)
+    d = _private_dir() if directory is None else Path(directory)
+    path = d / f"rpr-lab-lecturer-{int(server.port)}.url"
+    lines = [lecturer_url(server.url, hub.token)]
+    lan = join_url(server.config.host, server.port)
+    if lan != server.url:
+        lines.append(lecturer_url(lan, hub.token))
+    flags = os.O_WRONLY | os.O_CREAT | os.O_TRUNC | getattr(os, "O_NOFOLLOW", 0)
+    fd = os.open(path, flags, 0o600)
+    try:
+        if hasattr(os, "fchmod"):
+            os.fchmod(fd, 0o600)  # an older file of ours may have had another mode
+        os.write(fd, ("\n".join(lines) + "\n").encode("utf-8"))
+    finally:
+        os.close(fd)
+    hub.link_file = path
+    return path
+
+
+def startup_lines(server: Any, *, link_dir: Path | None = None) -> list[str]:
+    """What ``rpr-lab`` prints when it starts: the student URL, and how the lecturer signs in.
+
+    On this machine only, the lecturer link is printed. When students can reach the server
+    from other machines, a QR code of the students' URL is printed and the lecturer link is NOT
+    (a projector may show this terminal): it goes to a file only this user can read
+    (``write_lecturer_link``, in ``link_dir``), whose path is printed instead.
+    """
     hub = hub_for(server)
     host = server.config.host
     students = join_url(host, server.port)
@@ -226,12 +332,14 @@ def startup_lines(server: Any) -> list[str]:
     if local_only:
         lines.append(f"  Students:  {students}   (this machine only; "
                      "use --host 0.0.0.0 to let a classroom join)")
-    else:
-        lines.append(f"  Students:  {students}")
-    lines.append(f"  Lecturer:  {lecturer_url(server.url, hub.token)}   "
-                 "(keep this link to yourself)")
-    if not local_only:
-        lines.append(qr_terminal(students).rstrip("\n"))
+        lines.append(f"  Lecturer:  {lecturer_url(server.url, hub.token)}   "
+                     "(keep this link to yourself)")
+        return lines
+    lines.append(f"  Students:  {students}")
+    path = write_lecturer_link(server, link_dir)
+    lines.append(f"  Lecturer:  your link is in {path} (readable only by you); "
+                 f'open it on this machine: xdg-open "$(head -n1 {path})"')
+    lines.append(qr_terminal(students).rstrip("\n"))
     return lines
 
 
@@ -244,15 +352,24 @@ def _key(state: LabState) -> tuple[Any, ...]:
 
 @dataclass(eq=False)
 class Member:
-    """One tab as the hub sees it."""
+    """One tab as the hub sees it (fields guarded by the hub's lock)."""
 
     session: Any
+    address: str  # where sign-in attempts are counted: the client's IP, else the tab
     role: str = STUDENT
     attached: bool = True
-    attempts: int = 0
     expected: tuple[Any, ...] | None = None  # _key of what the hub last put into this tab
+    pushing: int = 0  # pushes into this tab under way (between their two locked sections)
+    version: int = 0  # pushes into this tab ever started
+    recheck: bool = False  # a take-over check was skipped during a push: redo it after
+    pending_full: bool = False  # a full push found the tab busy: the next push is full
     watchers: list[Callable[[], None]] = field(default_factory=list)
     remove_listener: Callable[[], None] | None = None
+
+
+def _address_of(session: Any) -> str:
+    addr = client_address(getattr(session, "client", None))
+    return addr if addr is not None else f"tab {session.client_id}"
 
 
 class ClassroomHub:
@@ -278,9 +395,13 @@ class ClassroomHub:
             raise ValueError("the instructor token must not be empty")
         self.token: str = chosen.strip() if chosen is not None else make_token()
         self.token_generated = chosen is None
+        # Stored in a signed-in lecturer's browser (this run only): signs a reconnecting tab in.
+        self.resume_secret = make_token()
+        self.link_file: Path | None = None  # where write_lecturer_link put the lecturer's link
         self.period = 1.0 / float(push_rate)
         self._lock = threading.RLock()
         self._members: dict[int, Member] = {}
+        self._attempts: dict[str, tuple[int, float]] = {}  # address -> (wrong tokens, last)
         self._broadcaster: Member | None = None
         self._wake = threading.Event()
         self._stop = threading.Event()
@@ -291,13 +412,17 @@ class ClassroomHub:
             server.on_session_closed(self.unregister)
 
     # --- membership -----------------------------------------------------------------------
-    def register(self, session: Any) -> Member:
-        """Add a tab (as a student) and follow its updates; idempotent."""
+    def register(self, session: Any, *, address: str | None = None) -> Member:
+        """Add a tab (as a student) and follow its updates; idempotent.
+
+        ``address`` is where its sign-in attempts count (default: the client's IP address,
+        ``client_address``, else the tab alone)."""
+        addr = address if address is not None else _address_of(session)
         with self._lock:
             m = self._members.get(session.client_id)
             if m is not None and m.session is session:
                 return m
-            m = Member(session)
+            m = Member(session, addr)
             self._members[session.client_id] = m
         m.remove_listener = session.add_listener(self._on_update)
         session.history_provider = lambda: self._followed_history(m)
@@ -394,21 +519,31 @@ class ClassroomHub:
                     and self._broadcaster is not None)
 
     # --- roles ----------------------------------------------------------------------------
-    def sign_in(self, session: Any, token: object) -> bool:
+    def sign_in(self, session: Any, token: object, *, resume: bool = False) -> bool:
         """Make ``session`` the lecturer if ``token`` is right; False if it is wrong.
 
-        Raises ``PermissionError`` once the tab has used its ``MAX_SIGN_IN_ATTEMPTS``.
+        ``resume=True`` checks the browser's stored ``resume_secret`` instead of the token.
+        Wrong values count per client address, across tabs and reconnects: after
+        ``MAX_SIGN_IN_ATTEMPTS`` of them, ``PermissionError`` until ``SIGN_IN_LOCKOUT`` seconds
+        have passed since the last one.
         """
+        now = time.monotonic()
         with self._lock:
             m = self._member(session)
             if m.role == LECTURER:
                 return True
-            if m.attempts >= MAX_SIGN_IN_ATTEMPTS:
-                raise PermissionError("too many wrong tokens from this tab; reload the page to "
-                                      "try again")
-            if not token_matches(self.token, token):
-                m.attempts += 1
+            wrong, last = self._attempts.get(m.address, (0, 0.0))
+            if wrong >= MAX_SIGN_IN_ATTEMPTS:
+                wait = SIGN_IN_LOCKOUT - (now - last)
+                if wait > 0:
+                    raise PermissionError(
+                        f"too many wrong tokens from this device; try again in "
+                        f"{max(1, round(wait / 60))} min")
+                wrong = 0
+            if not token_matches(self.resume_secret if resume else self.token, token):
+                self._attempts[m.address] = (wrong + 1, now)
                 return False
+            self._attempts.pop(m.address, None)
             m.role = LECTURER
             m.attached = False
             m.expected = None
@@ -460,15 +595,17 @@ class ClassroomHub:
         self._notify_all()
 
     def attach(self, session: Any) -> None:
-        """The student follows the lecturer again, getting the lecturer's state at once."""
+        """The student follows the lecturer again, getting the lecturer's state at once (the
+        one push that overrides what the student has: they asked for it)."""
         with self._lock:
             m = self._member(session)
             if m.role != STUDENT:
                 return
             m.attached = True
+            m.expected = None
             live = self._broadcaster is not None
         if live:
-            self.push(full=True, only=session)
+            self.push(full=True, only=session, force=True)
         self._notify_all()
 
     # --- the stream -----------------------------------------------------------------------
@@ -479,8 +616,13 @@ class ClassroomHub:
             return [m for m in self._members.values() if m.role == STUDENT and m.attached]
 
     def _on_update(self, session: Any) -> None:
-        """Session listener (its update thread, after each display update)."""
-        detached = False
+        """Session listener (its update thread, after each display update): a following
+        student who changed something themselves takes over.
+
+        The state is read without the hub's lock. A push into this tab that starts or is under
+        way meanwhile makes the check moot (that push's compare-and-set decides, and the check
+        is redone after it), so only a change that no push made can detach the student.
+        """
         with self._lock:
             m = self._members.get(session.client_id)
             if m is None or m.session is not session:
@@ -488,15 +630,23 @@ class ClassroomHub:
             if m is self._broadcaster:
                 self._wake.set()
                 return
-            if (m.role == STUDENT and m.attached and self._broadcaster is not None
-                    and m.expected is not None and _key(session.state) != m.expected):
-                # The student changed something themselves: they take over.
-                m.attached = False
-                m.expected = None
-                detached = True
-        if detached:
-            self._took_over(session)
-            self._notify_all()
+            if not (m.role == STUDENT and m.attached and self._broadcaster is not None
+                    and m.expected is not None):
+                return
+            if m.pushing:
+                m.recheck = True
+                return
+            expected, version = m.expected, m.version
+        if _key(session.state) == expected:
+            return
+        with self._lock:
+            if (m.pushing or m.version != version or not m.attached or m.expected is not expected
+                    or self._members.get(session.client_id) is not m):
+                return  # a push came in between; it (or the check after it) decides
+            m.attached = False
+            m.expected = None
+        self._took_over(session)
+        self._notify_all()
 
     @staticmethod
     def _took_over(session: Any) -> None:
@@ -528,11 +678,14 @@ class ClassroomHub:
             except Exception as e:  # never let one push kill the stream
                 print(f"[rpr-lab] classroom push failed: {e!r}", file=sys.stderr)
 
-    def push(self, *, full: bool = False, only: Any = None) -> int:
+    def push(self, *, full: bool = False, only: Any = None, force: bool = False) -> int:
         """Put the broadcaster's latest state into the followers (or into ``only``).
 
         ``full`` also sends the camera and re-syncs every follower, even an unchanged one.
-        Returns how many tabs were changed.
+        ``force`` overrides a student's own change (re-attach only); without it a student who
+        changed something since the last push keeps it and detaches. A follower that is busy
+        (another thread holds its lock) is skipped and retried by the hub's thread. Returns how
+        many tabs were changed.
         """
         with self._lock:
             src = self._broadcaster
@@ -543,57 +696,104 @@ class ClassroomHub:
                 targets = [m for m in targets if m.session is only]
             self._last_push = time.monotonic()
             self.push_count += 1
-        state = src.session.state
-        if full:
-            cam = src.session.camera() if hasattr(src.session, "camera") else None
-            if cam is not None:
-                state = state.replace(camera=cam)
-        else:
-            state = state.replace(camera=None)
+        base = src.session.state
+        full_state: LabState | None = None
         lesson = _lesson_of(src.session)
         changed = 0
         took_over: list[Member] = []
+        busy = False
         for m in targets:
-            result = self._push_to(m, state, full)
+            with self._lock:
+                as_full = full or m.pending_full
+            if as_full and full_state is None:
+                cam = src.session.camera() if hasattr(src.session, "camera") else None
+                full_state = base.replace(camera=cam) if cam is not None else base
+            state = full_state if as_full and full_state is not None else base.replace(
+                camera=None)
+            result = self._push_to(m, state, as_full, force)
             if result == "took over":
                 took_over.append(m)
-                continue
-            changed += result == "pushed"
-            if lesson is not None:
-                _sync_lesson(m.session, lesson)
+            elif result == "busy":
+                busy = True
+            elif result in ("pushed", "same"):
+                changed += result == "pushed"
+                if lesson is not None:
+                    _sync_lesson(m.session, lesson)
         for m in took_over:
             self._took_over(m.session)
         if took_over:
             self._notify_all()
+        if busy:
+            with self._lock:
+                if self._broadcaster is not None:
+                    self._wake.set()  # the hub's thread tries the busy ones again
+                    self._ensure_thread()
         return changed
 
-    def _push_to(self, m: Member, state: LabState, full: bool) -> str:
-        """"pushed", "same", "gone" or "took over" (the student changed something since the
-        last push, and keeps it: their change is never overwritten)."""
+    def _push_to(self, m: Member, state: LabState, full: bool, force: bool) -> str:
+        """"pushed", "same", "gone", "busy" (the follower's lock is taken: try again later) or
+        "took over" (the student changed something since the last push, and keeps it: their
+        change is never overwritten).
+
+        Two short sections under the hub's lock frame a compare-and-set under the follower's
+        lock, taken without waiting (module docstring).
+        """
         f = m.session
         with self._lock:
             if not m.attached or self._members.get(f.client_id) is not m:
                 return "gone"
-            cur = f.state
-            if not full and m.expected is not None and _key(cur) != m.expected:
-                m.attached = False
-                m.expected = None
-                return "took over"
-            view = dict(state.view)
-            for k in LOCAL_VIEW_KEYS:
-                view[k] = cur.view[k]
-            target = state.replace(view=view)
-            key = _key(target)
-            if not full and key == _key(cur) and m.expected == key:
-                return "same"
-            if getattr(f, "simulating", False):
-                f.reset_simulation()  # the lecturer drives now; no half-advanced frame after
-            m.expected = key
-            if full or cur.params != target.params or _key(cur)[4] != key[4]:
-                f.apply(target)
-            else:
-                f.set_state(q=target.q, qd=target.qd, qdd=target.qdd)
-            return "pushed"
+            expected = None if force else m.expected
+            m.pushing += 1
+            m.version += 1
+        result, key = "error", None
+        try:
+            with f.hold(wait=False) as got:
+                if not got:
+                    result = "busy"
+                else:
+                    cur = f.state
+                    if expected is not None and _key(cur) != expected:
+                        result = "took over"
+                    else:
+                        view = dict(state.view)
+                        for k in LOCAL_VIEW_KEYS:
+                            view[k] = cur.view[k]
+                        target = state.replace(view=view)
+                        key = _key(target)
+                        if not full and key == _key(cur) and expected == key:
+                            result = "same"
+                        else:
+                            if getattr(f, "simulating", False):
+                                f.reset_simulation()  # the lecturer drives now
+                            if full or cur.params != target.params or _key(cur)[4] != key[4]:
+                                f.apply(target)
+                            else:
+                                f.set_state(q=target.q, qd=target.qd, qdd=target.qdd)
+                            result = "pushed"
+        finally:
+            with self._lock:
+                m.pushing -= 1
+                recheck = m.recheck and not m.pushing
+                if recheck:
+                    m.recheck = False
+                current = self._members.get(f.client_id) is m
+                if not current:
+                    result = "gone"
+                elif result == "took over":
+                    if m.attached:
+                        m.attached = False
+                        m.expected = None
+                    else:
+                        result = "gone"  # detached meanwhile: nothing to tell
+                elif result in ("pushed", "same"):
+                    if m.attached:
+                        m.expected = key
+                    m.pending_full = False
+                elif result == "busy":
+                    m.pending_full = m.pending_full or full
+        if recheck and result in ("pushed", "same"):
+            self._on_update(f)  # a change the student made during the push
+        return result
 
     # --- notifications, shutdown ----------------------------------------------------------
     def _notify_all(self) -> None:
@@ -776,11 +976,10 @@ async def fair_message_consumer(websocket: Any, handle_message: Callable[[Any], 
     """
     import asyncio
 
-    pending: dict[Any, bytes] = {}
-    wake = asyncio.Event()
-
     from app.viser_compat import WireGuard
 
+    pending: dict[Any, bytes] = {}
+    wake = asyncio.Event()
     guard = WireGuard()
 
     async def reader() -> None:

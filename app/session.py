@@ -28,12 +28,13 @@ Invalid input raises ``ValueError`` (the caller shows it inline); the previous s
 
 from __future__ import annotations
 
+import contextlib
 import math
 import sys
 import threading
 import time
 import traceback
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -311,6 +312,19 @@ class Session:
         self._notify_events(events)
         self._kick()
         return new
+
+    @contextlib.contextmanager
+    def hold(self, *, wait: bool = True) -> Iterator[bool]:
+        """Hold this tab's state lock for a block: what the block reads and changes through the
+        session's methods (re-entrant) is one atomic step with respect to every other change,
+        e.g. a compare-and-set (the classroom hub's push). Yields True; with ``wait=False`` it
+        yields False at once, holding nothing, while another thread holds the lock."""
+        got = self._lock.acquire(blocking=wait)
+        try:
+            yield got
+        finally:
+            if got:
+                self._lock.release()
 
     def update_params(self, *, _from_widget: bool = False, **changes: Any) -> LabState:
         """Change some parameters, e.g. ``update_params(m1=2.0)``, atomically.

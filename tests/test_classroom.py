@@ -4,9 +4,11 @@ tests/protocol/, the browser test in tests/browser/test_classroom_browser.py."""
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 import xml.etree.ElementTree as ET
+from collections.abc import Iterator
 from typing import Any
 from urllib.parse import parse_qs, urlsplit
 
@@ -40,7 +42,7 @@ class FakeSession:
         FakeSession._next += 1
         self.client_id = FakeSession._next
         self._state = state or LabState()
-        self._lock = threading.Lock()
+        self._lock = threading.RLock()
         self.listeners: list[Any] = []
         self.notes: list[str] = []
         self.applied = 0
@@ -62,6 +64,15 @@ class FakeSession:
         with self._lock:
             ch = {k: tuple(v) for k, v in (("q", q), ("qd", qd), ("qdd", qdd)) if v is not None}
             self._state = self._state.replace(**ch)
+
+    @contextlib.contextmanager
+    def hold(self, *, wait: bool = True) -> Iterator[bool]:
+        got = self._lock.acquire(blocking=wait)
+        try:
+            yield got
+        finally:
+            if got:
+                self._lock.release()
 
     def add_listener(self, cb: Any) -> Any:
         self.listeners.append(cb)
@@ -204,7 +215,7 @@ def test_qr_svg_is_an_svg_of_the_right_size() -> None:
 def test_startup_lines() -> None:
     class Cfg:
         host = "127.0.0.1"
-        instructor_token = "tok-123"
+        instructor_token = "tok-1234567890"
 
     class Srv:
         config = Cfg()
@@ -216,7 +227,7 @@ def test_startup_lines() -> None:
 
     srv = Srv()
     text = "\n".join(classroom.startup_lines(srv))
-    assert "http://127.0.0.1:8123/?token=tok-123" in text
+    assert "http://127.0.0.1:8123/?token=tok-1234567890" in text
     assert "Students:  http://127.0.0.1:8123/" in text and "--host 0.0.0.0" in text
     assert classroom.hub_for(srv) is classroom.hub_for(srv)
 
@@ -497,3 +508,194 @@ def test_a_push_never_overwrites_a_students_fresh_change(hub: ClassroomHub) -> N
     hub.push()  # the lecturer's next push comes first
     assert stu.state.q == (0.0, 0.0, 1.0) and not hub.attached(stu)
     assert "Exploring on your own" in stu.notes
+
+
+# --- locks: the hub never waits for a follower --------------------------------------------
+def test_a_busy_follower_does_not_hold_up_the_hub(hub: ClassroomHub) -> None:
+    lec = lecturer_of(hub)
+    busy, free = FakeSession(), FakeSession()
+    hub.register(busy)
+    hub.register(free)
+    hub.start_broadcast(lec)
+    held, release = threading.Event(), threading.Event()
+
+    def hog() -> None:  # e.g. a long solve under the follower's lock
+        with busy._lock:
+            held.set()
+            release.wait(30)
+
+    th = threading.Thread(target=hog)
+    th.start()
+    try:
+        assert held.wait(10)
+        lec.set_state(q=(0.6, 0.0, 0.0))
+        lec.render()
+        assert wait_until(lambda: free.state.q == (0.6, 0.0, 0.0), 10)  # the others are served
+        other = FakeSession()
+        hub.register(other)  # joining, signing in and counting need only the hub's lock
+        assert hub.sign_in(other, TOKEN)
+        assert hub.counts() == (2, 2)
+        hub.push_now(lec)  # a lecturer's push returns too
+        assert busy._state.q == (0.0, 0.0, 0.0)  # (not .state: that waits for the lock)
+    finally:
+        release.set()
+        th.join(10)
+    # Once free, the busy follower is brought up to date by the hub's thread.
+    assert wait_until(lambda: busy.state.q == (0.6, 0.0, 0.0), 10)
+    assert hub.following(busy)
+
+
+class SlowReadFollower(FakeSession):
+    """A follower whose state read by the hub's push dawdles (a busy machine): a student's edit
+    can come in between the push's check and its write."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.slow = False
+        self.in_push = threading.Event()
+
+    @property
+    def state(self) -> LabState:
+        with self._lock:
+            s = self._state
+            if self.slow and threading.current_thread() is not threading.main_thread():
+                self.slow = False
+                self.in_push.set()
+                time.sleep(0.2)
+            return s
+
+
+def test_a_students_edit_during_a_push_is_kept_and_detaches(hub: ClassroomHub) -> None:
+    lec, stu = lecturer_of(hub), SlowReadFollower()
+    hub.register(stu)
+    hub.start_broadcast(lec)
+    stu.render()
+    assert hub.following(stu)
+    lec.set_state(q=(0.5, 0.0, 0.0))
+    stu.slow = True
+    t = threading.Thread(target=hub.push)
+    t.start()
+    assert stu.in_push.wait(10)
+    stu.set_state(q=(0.0, 0.0, 1.0))  # the student's own edit, while the push is under way
+    t.join(10)
+    stu.render()  # the student's display update
+    assert stu.state.q == (0.0, 0.0, 1.0)  # never silently overwritten ...
+    assert not hub.attached(stu)  # ... and they explore on their own from now on
+    lec.set_state(q=(0.9, 0.0, 0.0))
+    hub.push()
+    assert stu.state.q == (0.0, 0.0, 1.0)
+
+
+def test_push_and_edit_race_never_loses_the_edit(hub: ClassroomHub) -> None:
+    lec = lecturer_of(hub)
+    stop = threading.Event()
+
+    def lecturer_moves() -> None:
+        k = 0
+        while not stop.is_set():
+            k += 1
+            lec.set_state(q=(1e-3 * (k % 500), 0.0, 0.0))
+            lec.render()
+            hub.push()
+
+    th = threading.Thread(target=lecturer_moves)
+    hub.start_broadcast(lec)
+    th.start()
+    try:
+        for n in range(20):
+            stu = FakeSession()
+            hub.register(stu)
+            assert wait_until(lambda: hub.push_count > 0 and stu.state.q[0] != 0.0, 10)
+            time.sleep(0.001 * (n % 7))
+            stu.set_state(q=(0.0, 0.0, 2.0 + n * 0.01))
+            stu.render()
+            time.sleep(0.01)
+            stu.render()
+            assert stu.state.q[2] == 2.0 + n * 0.01 and not hub.attached(stu), n
+            hub.unregister(stu)
+    finally:
+        stop.set()
+        th.join(10)
+
+
+# --- sign-in across reconnects, resume, the token ----------------------------------------
+def test_the_attempt_cap_is_per_address_across_reconnects(hub: ClassroomHub,
+                                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    first = FakeSession()
+    hub.register(first, address="10.0.0.7")
+    for _ in range(MAX_SIGN_IN_ATTEMPTS - 1):
+        assert hub.sign_in(first, "guess") is False
+    hub.unregister(first)  # reload: a new tab from the same device
+    again = FakeSession()
+    hub.register(again, address="10.0.0.7")
+    assert hub.sign_in(again, "guess") is False
+    with pytest.raises(PermissionError, match="this device"):
+        hub.sign_in(again, TOKEN)
+    elsewhere = FakeSession()
+    hub.register(elsewhere, address="10.0.0.8")  # another device is not locked out
+    assert hub.sign_in(elsewhere, TOKEN)
+    monkeypatch.setattr(classroom, "SIGN_IN_LOCKOUT", 0.05)
+    time.sleep(0.1)
+    assert hub.sign_in(again, TOKEN)  # after the lock-out, the right token works again
+
+
+def test_a_resume_credential_signs_in_and_a_wrong_one_counts(hub: ClassroomHub) -> None:
+    s = FakeSession()
+    hub.register(s, address="10.0.0.9")
+    assert hub.resume_secret != hub.token
+    assert hub.sign_in(s, hub.token, resume=True) is False  # the token is not the credential
+    assert hub.sign_in(s, hub.resume_secret, resume=True)
+    assert hub.role(s) == LECTURER
+    assert ClassroomHub(token=TOKEN).resume_secret != hub.resume_secret  # per run
+
+
+@pytest.mark.parametrize("weak", ["", "short", "12345678901", "   abcdefghijk   "])
+def test_weak_tokens_are_refused(weak: str) -> None:
+    with pytest.raises(ValueError, match="at least 12"):
+        classroom.check_token_strength(weak)
+    assert classroom.check_token_strength("abcdefghijkl") == "abcdefghijkl"
+
+
+def test_on_all_interfaces_the_lecturer_link_goes_to_a_private_file(
+        tmp_path: Any, monkeypatch: pytest.MonkeyPatch) -> None:
+    import os
+    import stat
+
+    monkeypatch.setattr(classroom, "interface_addresses",
+                        lambda: [("lo", "127.0.0.1"), ("wlan0", "192.168.1.23")])
+    token = "lecturer-only-token-42"
+
+    class Cfg:
+        host = "0.0.0.0"
+        instructor_token = token
+
+    class Srv:
+        config = Cfg()
+        port = 8124
+        url = "http://localhost:8124/"
+
+        def on_session_closed(self, hook: Any) -> None:
+            pass
+
+    runtime = tmp_path / "run"
+    runtime.mkdir(mode=0o700)
+    monkeypatch.setenv("XDG_RUNTIME_DIR", str(runtime))
+    srv = Srv()
+    text = "\n".join(classroom.startup_lines(srv))
+    assert token not in text and "token=" not in text  # nothing a projector could show
+    assert "Students:  http://192.168.1.23:8124/" in text
+    path = runtime / "rpr-lab-lecturer-8124.url"
+    assert str(path) in text and classroom.hub_for(srv).link_file == path
+    assert stat.S_IMODE(os.stat(path).st_mode) == 0o600
+    links = path.read_text().split()
+    assert links == ["http://localhost:8124/?token=" + token,
+                     "http://192.168.1.23:8124/?token=" + token]
+    # A runtime directory others can read is not used: a fresh private one is.
+    runtime.chmod(0o755)
+    other = classroom.write_lecturer_link(srv)
+    assert other.parent != runtime
+    assert stat.S_IMODE(os.stat(other.parent).st_mode) == 0o700
+    assert stat.S_IMODE(os.stat(other).st_mode) == 0o600
+    other.unlink()
+    other.parent.rmdir()
+
