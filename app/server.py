@@ -20,7 +20,12 @@ if TYPE_CHECKING:
 
     from app.session import Session
 
-__all__ = ["LabServer", "ServerConfig", "build_parser", "main", "parse_args"]
+__all__ = ["DEFAULT_MAX_SESSIONS", "LabServer", "ServerConfig", "build_parser", "main",
+           "parse_args"]
+
+# Tabs served at once (each has its own update thread, scene and panels); a tab beyond it is
+# told the lab is full and costs one message. A lecture hall of 40 with spare tabs fits easily.
+DEFAULT_MAX_SESSIONS = 200
 
 
 @dataclass(frozen=True)
@@ -41,6 +46,8 @@ class ServerConfig:
         Larger text and arrows, for a projector.
     theme : str
         ``"light"`` or ``"dark"``.
+    max_sessions : int
+        Most tabs served at once; one more is shown "the lab is full" instead of the lab.
     """
 
     host: str = "127.0.0.1"
@@ -49,12 +56,19 @@ class ServerConfig:
     instructor_token: str | None = None
     presentation: bool = False
     theme: str = "light"
+    max_sessions: int = DEFAULT_MAX_SESSIONS
 
     def __post_init__(self) -> None:
         if self.theme not in ("light", "dark"):
             raise ValueError(f"theme must be 'light' or 'dark' (got {self.theme!r})")
         if not 0 <= self.port <= 65535:
             raise ValueError(f"port must be in 0..65535 (got {self.port})")
+        if not 1 <= self.max_sessions <= 10_000:
+            raise ValueError(f"max-sessions must be in 1..10000 (got {self.max_sessions})")
+        if self.instructor_token is not None:
+            from app.classroom import check_token_strength
+
+            check_token_strength(self.instructor_token)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -68,11 +82,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="port (default 8080; if taken, the next free one)")
     p.add_argument("--lesson", metavar="NAME", default=None, help="open this lesson in every tab")
     p.add_argument("--instructor-token", metavar="TOKEN", default=None,
-                   help="secret that unlocks the lecturer's controls")
+                   help="secret that unlocks the lecturer's controls (at least 12 characters; "
+                        "default: a random one)")
     p.add_argument("--presentation", action="store_true",
                    help="larger text and arrows, for a projector")
     p.add_argument("--theme", choices=("light", "dark"), default="light",
                    help="colour theme (default light)")
+    p.add_argument("--max-sessions", metavar="N", type=int, default=DEFAULT_MAX_SESSIONS,
+                   help=f"most browser tabs served at once (default {DEFAULT_MAX_SESSIONS}); "
+                        "one more is told the lab is full")
     return p
 
 
@@ -90,7 +108,8 @@ def parse_args(argv: list[str]) -> ServerConfig:
     try:
         return ServerConfig(host=ns.host, port=ns.port, lesson=ns.lesson,
                             instructor_token=ns.instructor_token,
-                            presentation=ns.presentation, theme=ns.theme)
+                            presentation=ns.presentation, theme=ns.theme,
+                            max_sessions=ns.max_sessions)
     except ValueError as e:
         parser.error(str(e))
         raise  # pragma: no cover (parser.error exits)
@@ -112,6 +131,9 @@ class LabServer:
         self.config = config or ServerConfig()
         self.viser: viser.ViserServer | None = None
         self._sessions: dict[int, Session] = {}
+        self._building: set[int] = set()  # client ids whose session's panels are being built
+        self._departed: set[int] = set()  # client ids that left before their session was made
+        self._refused: set[int] = set()  # client ids told that the lab is full
         self._lock = threading.Lock()
         self._session_hooks: list[Callable[[Session], None]] = []
         self._closing_hooks: list[Callable[[Session], None]] = []
@@ -201,34 +223,88 @@ class LabServer:
             time.sleep(0.02)
         raise TimeoutError(f"{n} session(s) not ready after {timeout} s")
 
+    @property
+    def refused_count(self) -> int:
+        """Tabs connected now that were told the lab is full."""
+        with self._lock:
+            return len(self._refused)
+
     def _on_connect(self, client: viser.ClientHandle) -> None:
+        """Build the tab's session (viser's thread pool; ``_on_disconnect`` may run meanwhile).
+
+        A tab over ``config.max_sessions`` gets a message instead. A tab that leaves while its
+        panels are built is closed once they are (the hooks that registered it, e.g. with the
+        classroom hub, have run by then), so nothing of it stays behind.
+        """
         from app.session import Session
 
-        session = Session(self, client)
+        cid = client.client_id
         with self._lock:
-            self._sessions[client.client_id] = session
+            if cid in self._departed:  # it left before we got here
+                self._departed.discard(cid)
+                return
+            full = len(self._sessions) >= self.config.max_sessions
+            if full:
+                self._refused.add(cid)
+            else:
+                session = Session(self, client)
+                self._sessions[cid] = session
+                self._building.add(cid)
+        if full:
+            self._refuse(client)
+            return
         try:
             session.build()
             for hook in self._session_hooks:
                 hook(session)
         except Exception as e:  # one tab's failure must not take the server down
-            print(f"[rpr-lab] session {client.client_id} failed to build: {e!r}",
-                  file=sys.stderr)
+            print(f"[rpr-lab] session {cid} failed to build: {e!r}", file=sys.stderr)
             import traceback
 
             traceback.print_exc()
-        session.start()
+        with self._lock:
+            self._building.discard(cid)
+            left = self._sessions.get(cid) is not session
+        if left:
+            self._close_session(session)
+        else:
+            session.start()
+
+    def _refuse(self, client: viser.ClientHandle) -> None:
+        """Tell a tab over the cap that the lab is full: one message, no session."""
+        n = self.config.max_sessions
+        try:
+            client.gui.add_html(
+                '<div style="padding:1em;font-size:1.1em" data-lab-full="1">'
+                "<strong>The lab is full.</strong><br>"
+                f"This server already serves {n} tab{'s' if n != 1 else ''}, the most it "
+                "takes. Close a tab you do not need, or reload this page in a minute.</div>")
+            client.flush()
+        except Exception as e:  # it left already
+            print(f"[rpr-lab] could not tell tab {client.client_id} the lab is full: {e!r}",
+                  file=sys.stderr)
+
+    def _close_session(self, session: Session) -> None:
+        for hook in self._closing_hooks:
+            try:
+                hook(session)
+            except Exception as e:
+                print(f"[rpr-lab] close hook failed: {e!r}", file=sys.stderr)
+        session.close()
 
     def _on_disconnect(self, client: viser.ClientHandle) -> None:
+        cid = client.client_id
         with self._lock:
-            session = self._sessions.pop(client.client_id, None)
-        if session is not None:
-            for hook in self._closing_hooks:
-                try:
-                    hook(session)
-                except Exception as e:
-                    print(f"[rpr-lab] close hook failed: {e!r}", file=sys.stderr)
-            session.close()
+            if cid in self._refused:
+                self._refused.discard(cid)
+                return
+            session = self._sessions.pop(cid, None)
+            if session is None:
+                self._departed.add(cid)  # _on_connect has not run yet: it makes nothing
+                return
+            if cid in self._building:
+                return  # _on_connect closes it once its panels are built
+        self._close_session(session)
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -237,11 +313,21 @@ def main(argv: list[str] | None = None) -> None:
     lab = LabServer(config).start()
     from app.classroom import startup_lines  # URL, student URL, lecturer link (+ QR code)
 
-    print("\n".join(startup_lines(lab)), flush=True)
     try:
+        print("\n".join(startup_lines(lab)), flush=True)
         while True:
             time.sleep(3600)
     except KeyboardInterrupt:
         pass
     finally:
+        from app.classroom import hub_for
+
+        link = hub_for(lab).link_file
         lab.stop()
+        if link is not None:  # the lecturer's link is only good while this server runs
+            link.unlink(missing_ok=True)
+            if link.parent.name.startswith("rpr-lab-"):  # our own temporary directory
+                try:
+                    link.parent.rmdir()
+                except OSError:
+                    pass

@@ -8,7 +8,7 @@ import urllib.request
 
 import pytest
 
-from app.server import LabServer, ServerConfig, parse_args
+from app.server import DEFAULT_MAX_SESSIONS, LabServer, ServerConfig, parse_args
 
 
 def test_defaults():
@@ -19,13 +19,27 @@ def test_defaults():
 
 def test_every_option():
     cfg = parse_args(["--host", "0.0.0.0", "--port", "9001", "--lesson", "03-inertia",
-                      "--instructor-token", "s3cret", "--presentation", "--theme", "dark"])
+                      "--instructor-token", "s3cret-s3cret", "--presentation", "--theme", "dark",
+                      "--max-sessions", "60"])
     assert cfg.host == "0.0.0.0" and cfg.port == 9001 and cfg.lesson == "03-inertia"
-    assert cfg.instructor_token == "s3cret" and cfg.presentation and cfg.theme == "dark"
+    assert cfg.instructor_token == "s3cret-s3cret" and cfg.presentation and cfg.theme == "dark"
+    assert cfg.max_sessions == 60
+    assert parse_args([]).max_sessions == DEFAULT_MAX_SESSIONS == 200
+
+
+@pytest.mark.parametrize("token", ["s3cret", "12345678901", "   short   ", ""])
+def test_a_weak_instructor_token_is_refused(token, capsys):
+    with pytest.raises(SystemExit) as e:
+        parse_args(["--instructor-token", token])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert "usage: rpr-lab" in err and "at least 12 characters" in err
+    assert parse_args(["--instructor-token", "123456789012"]).instructor_token == "123456789012"
 
 
 @pytest.mark.parametrize("argv", [["--theme", "blue"], ["--port", "x"], ["--port", "70000"],
-                                  ["--bogus"]])
+                                  ["--bogus"], ["--max-sessions", "0"],
+                                  ["--max-sessions", "many"]])
 def test_bad_arguments_exit_with_usage(argv, capsys):
     with pytest.raises(SystemExit) as e:
         parse_args(argv)
@@ -68,7 +82,7 @@ def test_python_m_app_help():
     out = subprocess.run([sys.executable, "-m", "app", "--help"], capture_output=True,
                          text=True, check=True).stdout
     for flag in ("--host", "--port", "--lesson", "--instructor-token", "--presentation",
-                 "--theme"):
+                 "--theme", "--max-sessions"):
         assert flag in out
 
 
@@ -77,3 +91,16 @@ def test_lesson_names_are_checked_at_start_up(capsys):
     with pytest.raises(SystemExit):
         parse_args(["--lesson", "no-such-lesson"])
     assert "matches no lesson" in capsys.readouterr().err
+
+
+def test_a_tab_that_left_before_its_session_was_made_gets_none():
+    """viser runs the connect and disconnect callbacks in its thread pool: the disconnect can
+    run first. Then no session is made at all (no ghost)."""
+
+    class Client:
+        client_id = 41
+
+    lab = LabServer(ServerConfig(port=0))
+    lab._on_disconnect(Client())  # type: ignore[arg-type]
+    lab._on_connect(Client())  # type: ignore[arg-type]  # would fail building without viser
+    assert lab.sessions == [] and lab._departed == set()
