@@ -19,6 +19,34 @@ _NON_NEGATIVE = ("lc1", "lc3", "I1z", "I2z", "I3z", "g")
 STANDARD_GRAVITY = 9.81  # [m/s²]
 
 
+def _check_inertia(p: RPRParams) -> None:
+    """Refuse parameters for which D(q) (seed eqs. (5)-(10)) is singular somewhere in the stroke.
+
+    q̇ᵀ D q̇ = 2T is a sum of squares, eq. (3) term by term, with a = l1 + q2:
+
+        (m1 lc1² + I1z + I2z) q̇1² + m2 (q̇2² + a² q̇1²) + m3 |v_c3|² + I3z (q̇1 + q̇3)²,
+
+    where v_c3 = q̇2 e_r + a q̇1 e_t + lc3 (q̇1 + q̇3) e_t13. As m2 > 0, 2T = 0 needs q̇2 = 0 and
+    a q̇1 = 0. With q̇1 = 0 and q̇3 ≠ 0, 2T = d33 q̇3², d33 = I3z + m3 lc3² (eq. (10)). With
+    q̇1 ≠ 0, a = 0 and q̇3 = −q̇1 leave 2T = (m1 lc1² + I1z + I2z) q̇1². So D(q) is singular exactly
+    when d33 = 0 (at every q), or when m1 lc1² + I1z + I2z = 0 and q2 = −l1 lies in the stroke
+    (joint 3 on the base axis). Both sums are evaluated in floats as the kernels do, so that
+    an underflow (lc3 = 1e-170) is refused too.
+    """
+    if not p.I3z + p.m3 * p.lc3 * p.lc3 > 0.0:
+        raise ValueError(
+            f"I3z and lc3 cannot both be 0 (got I3z={p.I3z!r}, lc3={p.lc3!r}): link 3 would "
+            f"have no inertia about joint 3, d33 = I3z + m3·lc3² = 0 (seed eq. (10)), and D(q) "
+            f"would be singular")
+    if (not p.I1z + p.I2z + p.m1 * p.lc1 * p.lc1 > 0.0
+            and p.q2_min <= -p.l1 <= p.q2_max):
+        raise ValueError(
+            f"lc1, I1z and I2z cannot all be 0 while the stroke [q2_min, q2_max] = "
+            f"[{p.q2_min!r}, {p.q2_max!r}] reaches q2 = -l1 = {-p.l1!r}: with joint 3 on the "
+            f"base axis nothing would resist q̇1 = -q̇3, and D(q) would be singular there "
+            f"(seed eqs. (5)-(10)); make one of lc1, I1z, I2z > 0 or keep q2_min > -l1")
+
+
 @dataclass(frozen=True)
 class RPRParams:
     """Parameters of the planar RPR arm (seed, problem statement and DH table).
@@ -99,6 +127,7 @@ class RPRParams:
             raise ValueError(
                 f"q2_min must be < q2_max (got q2_min={self.q2_min!r}, q2_max={self.q2_max!r})"
             )
+        _check_inertia(self)
         object.__setattr__(
             self,
             "kernel_args",

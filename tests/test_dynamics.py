@@ -172,11 +172,11 @@ def test_power_balance(p, state):
     assert dE == pytest.approx(qd @ tau, rel=1e-6, abs=1e-6 * (1 + np.abs(tau).max()))
 
 
-def test_forward_dynamics_without_inertia_at_joint_3_is_an_error():
-    p = RPRParams(I3z=0.0, lc3=0.0)
-    for q in ([0.1, 0.2, 0.3], [[0.1, 0.2, 0.3]]):
-        with pytest.raises(ValueError, match="not positive definite"):
-            forward_dynamics(np.array(q), np.zeros(3), np.zeros(3), p)
+def test_an_arm_without_inertia_at_joint_3_is_refused():
+    # d33 = I3z + m3·lc3² = 0 makes D singular at every q: RPRParams refuses it (tests/test_params
+    # checks the exact condition), so forward_dynamics never sees it.
+    with pytest.raises(ValueError, match="I3z and lc3 cannot both be 0"):
+        RPRParams(I3z=0.0, lc3=0.0)
 
 
 # --- 5. shapes and errors -------------------------------------------------------------------------
