@@ -25,7 +25,11 @@ scipy is imported only when a solver is built, so ``import rpr_core`` stays free
 
 from __future__ import annotations
 
+import contextlib
 import math
+import threading
+import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional, Union
 
@@ -628,11 +632,16 @@ class _Stepper:
         return None, interp
 
     # -- reading states -------------------------------------------------------------------
-    def advance_to(self, target: float, max_steps: int) -> None:
+    def advance_to(self, target: float, max_steps: int,
+                   stop: Optional[Callable[[], bool]] = None) -> None:
+        """Step until the frontier passes ``target``, or until ``stop()`` (asked after each
+        step, so at least one step is taken) says to stop early."""
         n = 0
         while self.solver.t < target:
             self.step(target)
             n += 1
+            if stop is not None and self.solver.t < target and stop():
+                return
             if n > max_steps:
                 raise SimulationError(
                     f"more than {max_steps} solver steps before t = {target:.9g} s "
@@ -710,6 +719,19 @@ class _Stepper:
 
     def total_nfev(self) -> int:
         return self.nfev + int(self.solver.nfev)
+
+
+@contextlib.contextmanager
+def _singular_as_error() -> Iterator[None]:
+    """A float division by zero in the LDLᵀ solve of eq. (25) becomes a SimulationError.
+
+    ``RPRParams`` refuses every arm whose D(q) is singular in the stroke, so this is only a net
+    for D(q) singular to round-off (e.g. joint 3 within 1e-17 m of a massless base axis)."""
+    try:
+        yield
+    except ZeroDivisionError as e:
+        raise SimulationError(f"D(q) is singular to round-off ({e}): the arm's parameters "
+                              f"leave a motion with (almost) no inertia") from None
 
 
 def _options(max_step: float, first_step: Optional[float]) -> dict[str, Any]:
@@ -814,9 +836,17 @@ def simulate(q0: Any, qd0: Any, duration: float, params: RPRParams, *,
     _check_stroke(q0_, params)
     rtol, atol = _positive("rtol", rtol), _positive("atol", atol)
     times = _sample_times(duration, sample_rate, t_eval)
+    with _singular_as_error():
+        return _simulate(q0_, qd0_, duration, params, torque, rtol, atol, method, times,
+                         _options(max_step, first_step))
+
+
+def _simulate(q0_: Vec3, qd0_: Vec3, duration: float, params: RPRParams,  # noqa: PLR0917
+              torque: TorqueSource, rtol: float, atol: float, method: Any, times: np.ndarray,
+              options: dict[str, Any]) -> SimulationResult:
     model = _Model(params, torque)
     stepper = _Stepper(model, 0.0, q0_ + qd0_ + (0.0,), 0.0, rtol=rtol, atol=atol,
-                       method=method, options=_options(max_step, first_step))
+                       method=method, options=options)
     n = times.size
     Y = np.empty((n, 7))
     lost = np.empty(n)
@@ -857,7 +887,13 @@ class LiveSimulator:
     It integrates exactly as :func:`simulate` does (same solver, same steps), so advancing 2 s in
     1/60 s frames ends where ``simulate(..., duration=2)`` ends. The torque source, the
     parameters and the state can be changed between frames; each change restarts the solver from
-    the current state. Methods are thread-safe (one internal lock).
+    the current state. Methods are thread-safe (one internal lock); a change asked for during an
+    ``advance`` makes that advance stop after its current solver step, so it waits for one step,
+    not for the whole solve.
+
+    ``advance(dt, budget=...)`` bounds the wall-clock time of the solve: a stiff or fast motion
+    that the solver cannot integrate in time advances less than ``dt`` (:attr:`advanced` says how
+    far), so the caller's display slows down instead of freezing.
 
     On a failure (a non-finite torque from a controller, a solver failure) ``advance`` raises
     :class:`SimulationError`, keeps the last valid state and sets :attr:`error`; the simulator
@@ -881,13 +917,18 @@ class LiveSimulator:
     >>> events = sim.advance(1 / 60)
     >>> round(sim.t, 6), sim.q.shape
     (0.016667, (3,))
+    >>> _ = sim.advance(10.0, budget=0.0)  # no time to spend: one solver step, then stop
+    >>> 0.0 < sim.advanced < 10.0
+    True
     """
 
     def __init__(self, q0: Any, qd0: Any, params: RPRParams, *, torque: TorqueSource = None,
                  rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
                  method: Any = DEFAULT_METHOD, max_step: float = np.inf) -> None:
-        import threading
         self._lock = threading.RLock()
+        self._preempt = threading.Event()  # a change waits for the lock: stop the solve
+        self._advanced = 0.0
+        self._solve_time = 0.0
         q0_, qd0_ = _state3("q0", q0), _state3("qd0", qd0)
         params = check_params(params)
         _check_stroke(q0_, params)
@@ -906,11 +947,12 @@ class LiveSimulator:
     def _restart(self, params: RPRParams, torque: TorqueSource, t: float,  # noqa: PLR0917
                  full: tuple[float, ...], lost: float, history: list[StrokeEvent]) -> None:
         """Build a new solver at (t, full); commit only if that (and the readout) succeeds."""
-        model = _Model(params, torque)
-        stepper = _Stepper(model, t, full, lost, rtol=self._rtol, atol=self._atol,
-                           method=self._method, options=self._options)
-        cur, mode, lost_now = stepper.state_at(t)
-        readout = stepper.readout(t, cur, mode)
+        with _singular_as_error():
+            model = _Model(params, torque)
+            stepper = _Stepper(model, t, full, lost, rtol=self._rtol, atol=self._atol,
+                               method=self._method, options=self._options)
+            cur, mode, lost_now = stepper.state_at(t)
+            readout = stepper.readout(t, cur, mode)
         self._params, self._torque, self._stepper = params, torque, stepper
         self._history = list(history)
         self._reported = 0
@@ -933,37 +975,71 @@ class LiveSimulator:
         return new
 
     # -- stepping -------------------------------------------------------------------------
-    def advance(self, dt: float) -> list[StrokeEvent]:
+    def advance(self, dt: float, *, budget: Optional[float] = None) -> list[StrokeEvent]:
         """Advance the simulation by ``dt`` seconds (does nothing while paused).
+
+        Parameters
+        ----------
+        dt : float
+            Simulated time to advance [s], >= 0.
+        budget : float, optional
+            Wall-clock time the solver may take [s]. Once it is spent (or another thread asks
+            for the lock to change the simulation) the solver stops after its current step and
+            the simulation advances only as far as the solver got: :attr:`advanced` < ``dt``.
+            At least one solver step is taken. ``None``: no limit.
 
         Returns the end-stop events that happened during this advance.
         """
         dt = _positive("dt", dt, allow_zero=True)
+        if budget is not None:
+            budget = _positive("budget", budget, allow_zero=True)
+        start = time.perf_counter()
         with self._lock:
+            self._advanced = 0.0
             if self._paused or dt == 0.0:
+                self._solve_time = 0.0
                 return []
             if self._error is not None:
                 raise SimulationError(f"the simulator has failed: {self._error} "
                                       f"(reset it, or change the torque, parameters or state)")
             target = self._t + dt
             st = self._stepper
+            preempt = self._preempt
+            deadline = math.inf if budget is None else start + budget
+
+            def stop() -> bool:
+                return preempt.is_set() or time.perf_counter() >= deadline
+
             try:
-                st.advance_to(target, _MAX_STEPS_ADVANCE)
-                cur, mode, lost = st.state_at(target)
-                readout = st.readout(target, cur, mode)
+                with _singular_as_error():
+                    st.advance_to(target, _MAX_STEPS_ADVANCE, stop)
+                    reached = min(target, st.frontier)
+                    cur, mode, lost = st.state_at(reached)
+                    readout = st.readout(reached, cur, mode)
             except Exception as e:
                 # The last valid state (self._t, self._full, ...) is untouched.
                 msg = str(e) if isinstance(e, SimulationError) else \
                     f"the torque source or solver raised {type(e).__name__}: {e}"
                 self._error = msg
+                self._solve_time = time.perf_counter() - start
                 if isinstance(e, SimulationError):
                     raise
                 raise SimulationError(msg) from e
-            self._t, self._full, self._mode, self._lost = target, cur, mode, lost
+            self._advanced = reached - self._t
+            self._t, self._full, self._mode, self._lost = reached, cur, mode, lost
             self._cache = readout
-            events = self._new_events(target)
-            st.prune(target)
+            events = self._new_events(reached)
+            st.prune(reached)
+            self._solve_time = time.perf_counter() - start
             return events
+
+    @contextlib.contextmanager
+    def _changing(self) -> Iterator[None]:
+        """The lock, for a change: a running ``advance`` stops after its current step."""
+        self._preempt.set()
+        with self._lock:
+            self._preempt.clear()
+            yield
 
     def pause(self) -> None:
         """Stop advancing; ``advance`` returns at once until :meth:`resume`."""
@@ -978,7 +1054,7 @@ class LiveSimulator:
 
         Work, dissipated energy, events and any error are cleared; a pause is kept.
         """
-        with self._lock:
+        with self._changing():
             q0_ = self._q0 if q0 is None else _state3("q0", q0)
             qd0_ = self._qd0 if qd0 is None else _state3("qd0", qd0)
             _check_stroke(q0_, self._params)
@@ -992,7 +1068,7 @@ class LiveSimulator:
         Raises ``ValueError`` for a malformed constant and :class:`SimulationError` if the new
         source fails at the current state; the simulator is then unchanged.
         """
-        with self._lock:
+        with self._changing():
             self._restart(self._params, torque, self._t, self._full, self._lost, self._history)
             self._new_events(self._t)
 
@@ -1003,7 +1079,7 @@ class LiveSimulator:
         moving outward). The energy reference is re-based so that :attr:`energy_residual` stays
         continuous. Returns the events this caused.
         """
-        with self._lock:
+        with self._changing():
             params = check_params(params)
             full = list(self._full)
             full[1] = min(max(full[1], params.q2_min), params.q2_max)
@@ -1017,7 +1093,7 @@ class LiveSimulator:
         ``None`` keeps that part of the state. Returns the events this caused (an impact if q2
         is put on a stop while moving outward).
         """
-        with self._lock:
+        with self._changing():
             q_ = tuple(self._full[:3]) if q is None else _state3("q", q)
             qd_ = tuple(self._full[3:6]) if qd is None else _state3("qd", qd)
             if not self._params.q2_min <= q_[1] <= self._params.q2_max:
@@ -1040,7 +1116,8 @@ class LiveSimulator:
 
         Keys: ``t``, ``q``, ``qd``, ``qdd``, ``tau`` (lists of 3 floats but ``t``), ``kinetic``,
         ``potential``, ``work``, ``dissipated``, ``energy_residual``, ``on_stop``, ``paused``,
-        ``error``.
+        ``error``, ``params`` (the RPRParams in use), ``advanced`` and ``solve_time`` (of the last
+        ``advance``).
         """
         with self._lock:
             T, V = energy(self._full[:3], self._full[3:6], self._params)
@@ -1049,12 +1126,25 @@ class LiveSimulator:
                     "kinetic": float(T), "potential": float(V), "work": float(self._full[6]),
                     "dissipated": float(self._lost),
                     "energy_residual": float(T + V) - self._E_ref - self._full[6] + self._lost,
-                    "on_stop": self._mode, "paused": self._paused, "error": self._error}
+                    "on_stop": self._mode, "paused": self._paused, "error": self._error,
+                    "params": self._params, "advanced": self._advanced,
+                    "solve_time": self._solve_time}
 
     @property
     def t(self) -> float:
         """Simulation time [s]."""
         return self._t
+
+    @property
+    def advanced(self) -> float:
+        """Simulated time the last ``advance`` covered [s]: its ``dt``, or less when the solver
+        ran out of its wall-clock budget."""
+        return self._advanced
+
+    @property
+    def solve_time(self) -> float:
+        """Wall-clock time the last ``advance`` took [s]."""
+        return self._solve_time
 
     @property
     def q(self) -> np.ndarray:

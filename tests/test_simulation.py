@@ -623,6 +623,96 @@ def test_live_simulator_frame_cost() -> None:
 
 
 # ------------------------------------------------------------------------------------------
+# A wall-clock budget per advance (issue 11: no freeze from a gain)
+# ------------------------------------------------------------------------------------------
+
+# Far stiffer than the app allows (app.torque caps Kp at 1e4 and Kd at 200): DOP853 needs
+# tens of thousands of steps per simulated second.
+STIFF = PDGravityCompensation([0.5, 0.3, -0.5], Kp=1e9, Kd=1e3)
+
+
+def test_budget_stops_the_solver_and_advances_only_as_far_as_it_got() -> None:
+    import time
+    sim = LiveSimulator([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], RPRParams(), torque=STIFF)
+    t0 = time.perf_counter()
+    sim.advance(1 / 30, budget=0.02)
+    took = time.perf_counter() - t0
+    assert 0.0 < sim.advanced < 1 / 30 and sim.t == sim.advanced
+    assert sim.solve_time <= took
+    assert took < 5.0  # unbounded, this frame takes seconds; generous for a busy machine
+    snap = sim.snapshot()
+    assert snap["advanced"] == sim.advanced and snap["solve_time"] == sim.solve_time
+    assert snap["params"] == RPRParams() and snap["error"] is None
+    # A frame that fits in its budget covers its dt.
+    free = LiveSimulator(Q0, QD0, RPRParams())
+    free.advance(1 / 60, budget=10.0)
+    assert free.advanced == pytest.approx(1 / 60) and free.t == pytest.approx(1 / 60)
+
+
+def test_budgeted_frames_end_where_simulate_ends() -> None:
+    """Stopping on the budget reads the state at a solver step: the steps taken are the same,
+    so budgeted frames that together reach T end where one simulate call over T ends."""
+    ctrl = PDGravityCompensation([0.5, 0.3, -0.5], Kp=1e4, Kd=200.0)
+    T = 0.05
+    r = simulate([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], T, RPRParams(), torque=ctrl, t_eval=[0, T])
+    sim = LiveSimulator([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], RPRParams(), torque=ctrl)
+    frames = 0
+    while sim.t < T:
+        sim.advance(T - sim.t, budget=0.0)  # one solver step per frame
+        frames += 1
+    assert frames > 2 and sim.t == pytest.approx(T)
+    np.testing.assert_allclose(sim.q, r.q[-1], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(sim.qd, r.qd[-1], rtol=0, atol=1e-7)
+
+
+def test_a_change_during_a_long_advance_waits_for_one_step_not_the_solve() -> None:
+    import threading
+    import time
+    sim = LiveSimulator([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], RPRParams(), torque=STIFF)
+    started = threading.Event()
+    done: list[float] = []
+
+    def solve() -> None:
+        started.set()
+        sim.advance(1.0, budget=60.0)  # a minute of solver time unless interrupted
+
+    th = threading.Thread(target=solve)
+    th.start()
+    assert started.wait(10)
+    time.sleep(0.2)  # well inside the solve
+    t0 = time.perf_counter()
+    sim.set_torque(None)
+    done.append(time.perf_counter() - t0)
+    th.join(timeout=60)
+    assert not th.is_alive()
+    assert done[0] < 10.0  # one solver step (~0.1 ms), generous for a busy machine
+    assert 0.0 < sim.t < 1.0 and sim.torque is None
+
+
+def test_budget_is_validated() -> None:
+    sim = LiveSimulator(Q0, QD0, RPRParams())
+    for bad in (-1.0, math.nan, "x"):
+        with pytest.raises(ValueError, match="budget"):
+            sim.advance(0.01, budget=bad)  # type: ignore[arg-type]
+
+
+def test_singular_to_round_off_is_a_simulation_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    """RPRParams refuses every singular D; should round-off still divide by zero in the LDLᵀ
+    solve, simulate and advance say so with a SimulationError, never a ZeroDivisionError."""
+    def zero_kernel(params: Any) -> Any:
+        def k(*a: Any) -> tuple[float, ...]:
+            return (1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # d33 = 0
+
+        return k, ()
+
+    monkeypatch.setattr(simulation, "mass_and_bias_kernel", zero_kernel)
+    with pytest.raises(SimulationError, match="singular"):
+        simulate(Q0, QD0, 0.1, RPRParams())
+    with pytest.raises(SimulationError, match="singular"):
+        LiveSimulator(Q0, QD0, RPRParams())
+
+
+# ------------------------------------------------------------------------------------------
 # Controllers in closed loop
 # ------------------------------------------------------------------------------------------
 
