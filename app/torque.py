@@ -22,7 +22,7 @@ from typing import Any
 
 from rpr_core._excerpt import excerpt
 
-__all__ = ["SOURCES", "torque_from_spec", "validate_spec"]
+__all__ = ["LIMITS", "SOURCES", "torque_from_spec", "validate_spec"]
 
 SOURCES = ("free", "constant", "gravity", "pd", "computed_torque")
 _KEYS: dict[str, set[str]] = {
@@ -37,6 +37,22 @@ _REF_KEYS: dict[str, set[str]] = {
     "sinusoid": {"center", "amplitude", "frequency"},
 }
 
+# Server-side bounds of every field (the Simulation panel shows the same ones), so that no spec
+# a client sends can make one display frame's solve run away (issue 11). Measured with
+# bench/bench_stiff.py: with every gain at its maximum one 1/30 s frame of DOP853 costs about
+# 10 ms (PD) and 1-5 ms (computed torque); at Kp = 1e9 it cost 7 s. A very high Kp is a fast
+# oscillation, not a stiff decay, so no implicit method would help: the bound teaches that a
+# gain buys bandwidth at the price of solver (and, on a real arm, actuator) effort.
+LIMITS: dict[str, float] = {
+    "Kp": 1e4,         # [N·m/rad, N/m (PD); 1/s² (computed torque)] 100× the lessons' gains
+    "Kd": 200.0,       # [N·m·s/rad, N·s/m; 1/s] 2·√(Kp max): critical damping at the top
+    "tau": 100.0,      # |τ| [N·m, N]: ~4× the gravity load of the default arm
+    "reference": 10.0,  # |q_ref|, |q_goal|, |centre|, |amplitude| [rad, m]
+    "frequency": 5.0,  # [Hz]
+    "duration_min": 0.1,  # [s] a quintic over less asks for accelerations ~ Δq / T²
+    "duration": 60.0,  # [s]
+}
+
 
 def _finite(v: Any) -> bool:
     """A finite real number, not a bool (an int too large for a float is not one)."""
@@ -48,7 +64,8 @@ def _finite(v: Any) -> bool:
         return False
 
 
-def _vec3(where: str, value: Any, *, non_negative: bool = False) -> list[float]:
+def _vec3(where: str, value: Any, *, non_negative: bool = False,
+          maximum: float | None = None) -> list[float]:
     if not isinstance(value, (list, tuple)) or len(value) != 3:
         raise ValueError(f"{where} must be a list of 3 numbers (got {excerpt(value)})")
     out = []
@@ -57,16 +74,32 @@ def _vec3(where: str, value: Any, *, non_negative: bool = False) -> list[float]:
             raise ValueError(f"{where} must hold 3 finite numbers (got {excerpt(value)})")
         if non_negative and v < 0:
             raise ValueError(f"{where} must be >= 0 (got {excerpt(value)})")
+        if maximum is not None and abs(v) > maximum:
+            bound = f"<= {maximum:g}" if non_negative else f"within ±{maximum:g}"
+            raise ValueError(f"{where} must be {bound} (got {excerpt(value)})")
         out.append(float(v))
     return out
 
 
-def _number(where: str, value: Any, *, positive: bool = False) -> float:
+def _number(where: str, value: Any, *, positive: bool = False, minimum: float | None = None,
+            maximum: float | None = None) -> float:
     if not _finite(value):
         raise ValueError(f"{where} must be a finite number (got {excerpt(value)})")
     if positive and value <= 0:
         raise ValueError(f"{where} must be > 0 (got {excerpt(value)})")
+    if minimum is not None and value < minimum:
+        raise ValueError(f"{where} must be >= {minimum:g} (got {excerpt(value)})")
+    if maximum is not None and value > maximum:
+        raise ValueError(f"{where} must be <= {maximum:g} (got {excerpt(value)})")
     return float(value)
+
+
+def _gain(name: str, value: Any) -> list[float]:
+    return _vec3(name, value, non_negative=True, maximum=LIMITS[name])
+
+
+def _ref(where: str, value: Any) -> list[float]:
+    return _vec3(where, value, maximum=LIMITS["reference"])
 
 
 def _exact_keys(where: str, data: dict[str, Any], required: set[str], extra: set[str]) -> None:
@@ -85,7 +118,7 @@ def validate_spec(spec: Any) -> dict[str, Any]:
     Raises
     ------
     ValueError
-        Naming the field that is wrong.
+        Naming the field that is wrong, and the bound it passes (``LIMITS``).
 
     Examples
     --------
@@ -95,6 +128,10 @@ def validate_spec(spec: Any) -> dict[str, Any]:
     Traceback (most recent call last):
     ...
     ValueError: Kp must be >= 0 (got [1, 1, -1])
+    >>> validate_spec({"source": "pd", "q_ref": [0, 0, 0], "Kp": [1e9, 1, 1], "Kd": [1, 1, 1]})
+    Traceback (most recent call last):
+    ...
+    ValueError: Kp must be <= 10000 (got [1000000000.0, 1, 1])
     """
     if not isinstance(spec, dict):
         raise ValueError(f"a torque source must be an object with a 'source' (got {excerpt(spec)})")
@@ -104,11 +141,11 @@ def validate_spec(spec: Any) -> dict[str, Any]:
     _exact_keys(f"torque source {source!r}", spec, _KEYS[source] | {"source"}, set())
     out: dict[str, Any] = {"source": source}
     if source == "constant":
-        out["tau"] = _vec3("tau", spec["tau"])
+        out["tau"] = _vec3("tau", spec["tau"], maximum=LIMITS["tau"])
     elif source == "pd":
-        out["q_ref"] = _vec3("q_ref", spec["q_ref"])
-        out["Kp"] = _vec3("Kp", spec["Kp"], non_negative=True)
-        out["Kd"] = _vec3("Kd", spec["Kd"], non_negative=True)
+        out["q_ref"] = _ref("q_ref", spec["q_ref"])
+        out["Kp"] = _gain("Kp", spec["Kp"])
+        out["Kd"] = _gain("Kd", spec["Kd"])
     elif source == "computed_torque":
         ref = spec["reference"]
         if not isinstance(ref, dict) or ref.get("kind") not in _REF_KEYS:
@@ -118,19 +155,22 @@ def validate_spec(spec: Any) -> dict[str, Any]:
         _exact_keys(f"reference {kind!r}", ref, _REF_KEYS[kind] | {"kind"}, {"q_start"})
         r: dict[str, Any] = {"kind": kind}
         if kind == "quintic":
-            r["q_goal"] = _vec3("reference.q_goal", ref["q_goal"])
-            r["duration"] = _number("reference.duration", ref["duration"], positive=True)
+            r["q_goal"] = _ref("reference.q_goal", ref["q_goal"])
+            r["duration"] = _number("reference.duration", ref["duration"], positive=True,
+                                    minimum=LIMITS["duration_min"],
+                                    maximum=LIMITS["duration"])
             if "q_start" in ref:
-                r["q_start"] = _vec3("reference.q_start", ref["q_start"])
+                r["q_start"] = _ref("reference.q_start", ref["q_start"])
         else:
             if "q_start" in ref:
                 raise ValueError("reference 'sinusoid' has unknown field(s): q_start")
-            r["center"] = _vec3("reference.center", ref["center"])
-            r["amplitude"] = _vec3("reference.amplitude", ref["amplitude"])
-            r["frequency"] = _number("reference.frequency", ref["frequency"], positive=True)
+            r["center"] = _ref("reference.center", ref["center"])
+            r["amplitude"] = _ref("reference.amplitude", ref["amplitude"])
+            r["frequency"] = _number("reference.frequency", ref["frequency"], positive=True,
+                                     maximum=LIMITS["frequency"])
         out["reference"] = r
-        out["Kp"] = _vec3("Kp", spec["Kp"], non_negative=True)
-        out["Kd"] = _vec3("Kd", spec["Kd"], non_negative=True)
+        out["Kp"] = _gain("Kp", spec["Kp"])
+        out["Kd"] = _gain("Kd", spec["Kd"])
     return out
 
 

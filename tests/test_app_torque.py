@@ -88,3 +88,73 @@ def test_a_quintic_chosen_mid_run_starts_then():
     q_mid, qd_mid, _ = ct.reference.evaluate(6.0)
     assert 0.0 < q_mid[0] < 1.0 and qd_mid[0] > 0.0  # ... is under way one second later ...
     np.testing.assert_allclose(ct.reference.evaluate(7.0)[0], [1.0, 0.2, 0.0])  # ... and ends
+
+
+# --- server-side bounds (issue 11: no freeze from a gain) --------------------------------------
+
+
+def _quintic(**ref: Any) -> dict[str, Any]:
+    r = {"kind": "quintic", "q_goal": [0.5, 0.2, 0.0], "duration": 2.0, **ref}
+    return {"source": "computed_torque", "reference": r, **GAINS}
+
+
+def _sinusoid(**ref: Any) -> dict[str, Any]:
+    r = {"kind": "sinusoid", "center": [0, 0.2, 0], "amplitude": [0.1, 0.1, 0.1],
+         "frequency": 1.0, **ref}
+    return {"source": "computed_torque", "reference": r, **GAINS}
+
+
+def _pd(**kw: Any) -> dict[str, Any]:
+    return {"source": "pd", "q_ref": [0, 0.2, 0], **GAINS, **kw}
+
+
+def _bounded_fields() -> list[tuple[str, Any, str]]:
+    """(field, spec maker taking the value, LIMITS key) for every bounded field."""
+    return [
+        ("Kp", lambda v: _pd(Kp=[1, v, 1]), "Kp"),
+        ("Kd", lambda v: _pd(Kd=[1, 1, v]), "Kd"),
+        ("Kp", lambda v: {**_quintic(), "Kp": [v, 1, 1]}, "Kp"),
+        ("Kd", lambda v: {**_sinusoid(), "Kd": [v, 1, 1]}, "Kd"),
+        ("tau", lambda v: {"source": "constant", "tau": [0, -v, 0]}, "tau"),
+        ("q_ref", lambda v: _pd(q_ref=[v, 0, 0]), "reference"),
+        ("reference.q_goal", lambda v: _quintic(q_goal=[0, 0, -v]), "reference"),
+        ("reference.q_start", lambda v: _quintic(q_start=[0, v, 0]), "reference"),
+        ("reference.center", lambda v: _sinusoid(center=[v, 0, 0]), "reference"),
+        ("reference.amplitude", lambda v: _sinusoid(amplitude=[0, 0, v]), "reference"),
+        ("reference.frequency", lambda v: _sinusoid(frequency=v), "frequency"),
+        ("reference.duration", lambda v: _quintic(duration=v), "duration"),
+    ]
+
+
+@pytest.mark.parametrize("field, make, key", _bounded_fields(),
+                         ids=[f"{f}-{i}" for i, (f, _, _) in enumerate(_bounded_fields())])
+def test_every_field_has_a_server_side_maximum_named_in_the_message(field, make, key):
+    from app.torque import LIMITS
+
+    m = LIMITS[key]
+    validate_spec(make(m))  # the maximum itself is allowed
+    for bad in (m * 1.001, 1e9, 10**12):
+        with pytest.raises(ValueError, match=f"^{field} must be (<= |within ±){m:g}"):
+            validate_spec(make(bad))
+
+
+def test_a_quintic_has_a_minimum_duration():
+    from app.torque import LIMITS
+
+    lo = LIMITS["duration_min"]
+    validate_spec(_quintic(duration=lo))
+    with pytest.raises(ValueError, match=f"^reference.duration must be >= {lo:g}"):
+        validate_spec(_quintic(duration=lo / 2))
+    with pytest.raises(ValueError, match="^reference.duration must be > 0"):
+        validate_spec(_quintic(duration=0))
+
+
+def test_the_simulation_panel_shows_the_same_maxima():
+    """The panel's inputs carry LIMITS as their max (and say so in their hint)."""
+    import app.panels.simulation as panel
+    from app.torque import LIMITS
+
+    for key, signed in (("Kp", False), ("Kd", False), ("tau", True), ("reference", True)):
+        b = panel._bounds(key, signed=signed)
+        assert b["max"] == (LIMITS[key],) * 3 and f"{LIMITS[key]:g}" in b["hint"]
+        assert b["min"] == ((-LIMITS[key],) * 3 if signed else (0.0,) * 3)

@@ -12,6 +12,7 @@ import numpy as np
 from app.panels._live import Live, num, wrap
 from app.snapshot import Snapshot
 from app.style import LINK_COLORS, hex_color
+from app.torque import LIMITS
 
 if TYPE_CHECKING:
     from app.session import Session
@@ -53,6 +54,14 @@ def spec_from_inputs(source: str, values: dict[str, Any]) -> dict[str, Any]:
     return {"source": source}
 
 
+def _bounds(key: str, *, signed: bool = True) -> dict[str, Any]:
+    """``min``/``max``/``hint`` of a vector input: the server-side bound of app.torque.LIMITS."""
+    m = LIMITS[key]
+    lo = -m if signed else 0.0
+    return {"min": (lo,) * 3, "max": (m,) * 3,
+            "hint": f"each joint {'±' if signed else '0 … '}{m:g} at most"}
+
+
 def build(session: Session) -> None:
     gui = session.client.gui
     link_hex = [hex_color(c) for c in LINK_COLORS]
@@ -63,23 +72,27 @@ def build(session: Session) -> None:
         source: Any = gui.add_dropdown("Torque source", tuple(SOURCE_LABELS.values()),
                                        initial_value=SOURCE_LABELS["free"])
         tau_c: Any = gui.add_vector3("τ constant [N·m, N, N·m]", (0.0, 0.0, 0.0), step=0.1,
-                                     visible=False)
+                                     visible=False, **_bounds("tau"))
         q_ref: Any = gui.add_vector3("q_ref [rad, m, rad]", (0.5, 0.2, -0.5), step=0.01,
-                                     visible=False)
+                                     visible=False, **_bounds("reference"))
         reference: Any = gui.add_dropdown("Reference", ("quintic", "sinusoid"),
                                           initial_value="quintic", visible=False)
         q_goal: Any = gui.add_vector3("q_goal [rad, m, rad]", (0.8, 0.3, -0.6), step=0.01,
-                                      visible=False)
-        duration: Any = gui.add_number("Duration [s]", 2.0, min=0.1, max=60.0, step=0.1,
-                                       visible=False)
+                                      visible=False, **_bounds("reference"))
+        duration: Any = gui.add_number(
+            "Duration [s]", 2.0, min=LIMITS["duration_min"], max=LIMITS["duration"], step=0.1,
+            visible=False, hint=f"{LIMITS['duration_min']:g} … {LIMITS['duration']:g} s")
         center: Any = gui.add_vector3("Centre [rad, m, rad]", (0.3, 0.2, 0.0), step=0.01,
-                                      visible=False)
+                                      visible=False, **_bounds("reference"))
         amplitude: Any = gui.add_vector3("Amplitude [rad, m, rad]", (0.4, 0.1, 0.6), step=0.01,
-                                         visible=False)
-        frequency: Any = gui.add_number("Frequency [Hz]", 0.5, min=0.01, max=5.0, step=0.05,
-                                        visible=False)
-        kp: Any = gui.add_vector3("Kp [1/s²]", (60.0, 60.0, 60.0), step=1.0, visible=False)
-        kd: Any = gui.add_vector3("Kd [1/s]", (15.0, 15.0, 15.0), step=0.5, visible=False)
+                                         visible=False, **_bounds("reference"))
+        frequency: Any = gui.add_number("Frequency [Hz]", 0.5, min=0.01,
+                                        max=LIMITS["frequency"], step=0.05, visible=False,
+                                        hint=f"at most {LIMITS['frequency']:g} Hz")
+        kp: Any = gui.add_vector3("Kp [1/s²]", (60.0, 60.0, 60.0), step=1.0, visible=False,
+                                  **_bounds("Kp", signed=False))
+        kd: Any = gui.add_vector3("Kd [1/s]", (15.0, 15.0, 15.0), step=0.5, visible=False,
+                                  **_bounds("Kd", signed=False))
         msg = Live(gui)
         status = Live(gui)
         empty = (np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1))
