@@ -64,12 +64,17 @@ MAX_FRAME_ADVANCE = 0.1  # never advance more than this per frame (slow machine)
 # Share of one core that the displays of all playing simulations may use together: with many tabs
 # simulating at once each display slows down instead of the whole server (issue 7).
 FRAME_BUDGET = 0.3
+# Wall-clock time the solver may take in one display frame [s]: one frame's share of
+# FRAME_BUDGET. A motion it cannot integrate in time advances less, and the simulation runs
+# slower than real time (the Simulation panel says by how much) instead of freezing the tab.
+SOLVER_BUDGET = FRAME_BUDGET * FRAME_DT
 HISTORY_LEN = 1800  # samples kept for the live plots
 # Delay between the panels' window and the scene's window of one display update [s]: long enough
 # for the browser to take the numbers' window on its own before a scene window makes it wait for
 # a WebGL frame, short enough that the arm follows within a frame. Measured in headless Chromium
 # (bench/bench_latency.py): 5, 10, 15 and 20 ms all keep the numbers first, no delay does not.
 SCENE_LAG = 0.01
+RATE_HOLD = 15  # frames the "running at ...× real time" note stays after the solver caught up
 
 
 def _vec3(name: str, value: Any) -> tuple[float, float, float]:
@@ -177,6 +182,8 @@ class Session:
         self._sim_events = 0
         self._sim_error: str | None = None
         self._sim_step_request = 0
+        self._sim_rate: float | None = None  # simulated s per wall-clock s, smoothed
+        self._sim_behind = 0  # frames left to show "running at ...× real time"
         self.history = SimHistory()
         # Set by the classroom hub: the history to show instead of ours (a followed lecturer's
         # simulation), or None.
@@ -290,6 +297,8 @@ class Session:
         """Change the arm's parameters. q2 is clamped into a changed stroke."""
         if not isinstance(params, RPRParams):
             raise ValueError("params must be an RPRParams")
+        from rpr_core.simulation import SimulationError
+
         with self._lock:
             q = list(self._state.q)
             clamped = min(max(q[1], params.q2_min), params.q2_max)
@@ -299,10 +308,17 @@ class Session:
                 q[1] = clamped
                 push.add("q")
             new = self._state.replace(params=params, q=tuple(q))
-            self._state = new
             events = []
             if self._sim is not None:
-                events = self._sim.set_params(params)
+                # All or nothing: the simulator first (it may refuse), then the panels' state.
+                # Its lock is free within one solver step (a change interrupts a solve).
+                try:
+                    events = self._sim.set_params(params)
+                except SimulationError as e:
+                    raise ValueError(f"the simulation cannot go on with these parameters: "
+                                     f"{e}") from None
+            self._state = new
+            if self._sim is not None:
                 self._count_events(events)
                 if moved:
                     self._sim_stale = True
@@ -455,6 +471,8 @@ class Session:
             self._sim_start = (state.q, state.qd)
             self._sim_stale = False
             self._sim_running = True
+            self._sim_rate = None
+            self._sim_behind = 0
             self._sim_energy0 = float(sim.kinetic + sim.potential)
             self._sim_lost = 0.0
             self._sim_events = 0
@@ -560,44 +578,71 @@ class Session:
             work=float(sim.work) if sim is not None else 0.0,
             energy0=self._sim_energy0, energy_lost=self._sim_lost, events=self._sim_events,
             error=self._sim_error, source=str(self._sim_spec.get("source", "free")),
+            rate=self._sim_rate if self._sim_behind > 0 and self._sim_running else None,
         )
 
-    def _advance(self, dt: float) -> None:
-        """Advance the simulation by ``dt`` simulated seconds (update thread only)."""
+    def _advance(self, dt: float, budget: float | None = None) -> float:
+        """Advance the simulation by up to ``dt`` simulated seconds (update thread only).
+
+        The solve runs outside the session's lock, under the simulator's own (a change asked
+        for meanwhile interrupts it after one solver step), and stops after ``budget`` seconds
+        of wall-clock time: a motion the solver cannot integrate in time advances less. The
+        session's lock is taken only to read the simulator and to publish the result. Returns
+        the simulated time covered [s].
+        """
+        from rpr_core import end_effector_position
         from rpr_core.simulation import SimulationError
 
         with self._lock:
             sim = self._sim
-            if sim is None:
-                return
-            try:
-                events = sim.advance(dt)
-            except SimulationError as e:
+        if sim is None:
+            return 0.0
+        error: str | None = None
+        try:
+            events = sim.advance(dt, budget=budget)
+        except SimulationError as e:
+            events, error = [], str(e)
+        snap = sim.snapshot()
+        q1, q2, q3 = snap["q"]
+        ee = end_effector_position(np.array(snap["q"]), snap["params"])
+        with self._lock:
+            if self._sim is not sim:  # reset or restarted during the solve: not ours to show
+                return 0.0
+            if error is not None:
                 self._sim_running = False
-                self._sim_error = str(e)
+                self._sim_error = error
                 self._push.add("sim")
-                events = []
-                error: str | None = str(e)
-            else:
-                error = None
-            q = tuple(float(v) for v in sim.q)
-            qd = tuple(float(v) for v in sim.qd)
-            qdd = tuple(float(v) for v in sim.qdd)
-            params = self._state.params
-            q2 = min(max(q[1], params.q2_min), params.q2_max)  # round-off at the stop
-            self._state = self._state.replace(q=(q[0], q2, q[2]), qd=qd, qdd=qdd)
-            self._push.update({"q", "qd", "qdd"})
-            self._gen += 1
             self._count_events(events)
-            from rpr_core import end_effector_position, energy
-
-            T, V = energy(np.array(self._state.q), np.array(qd), params)
-            ee = end_effector_position(np.array(self._state.q), params)
-            self.history.append(float(sim.t), self._state.q, float(T), float(V),
-                                (float(ee[0]), float(ee[1]), float(ee[2])))
+            if not self._sim_stale:  # the student did not take the arm over meanwhile
+                params = self._state.params
+                q = (q1, min(max(q2, params.q2_min), params.q2_max), q3)  # round-off at a stop
+                qd1, qd2, qd3 = snap["qd"]
+                a1, a2, a3 = snap["qdd"]
+                self._state = self._state.replace(q=q, qd=(qd1, qd2, qd3), qdd=(a1, a2, a3))
+                self._push.update({"q", "qd", "qdd"})
+                self._gen += 1
+                self.history.append(float(snap["t"]), q, float(snap["kinetic"]),
+                                    float(snap["potential"]),
+                                    (float(ee[0]), float(ee[1]), float(ee[2])))
         self._notify_events(events)
         if error is not None:
             self.notify("Simulation stopped", error, color="red", auto_close_seconds=None)
+        return float(snap["advanced"])
+
+    def _track_rate(self, wanted: float, got: float, wall: float) -> None:
+        """Note how far a playing frame got: the real-time factor, and whether the solver
+        fell behind (shown for the next ``RATE_HOLD`` frames)."""
+        with self._lock:
+            if wall > 0.0:
+                r = got / wall
+                self._sim_rate = r if self._sim_rate is None else \
+                    self._sim_rate + 0.3 * (r - self._sim_rate)
+            if got < 0.95 * wanted:
+                if self._sim_behind == 0:
+                    self._push.add("sim")
+                self._sim_behind = RATE_HOLD
+            elif self._sim_behind > 0:
+                self._sim_behind -= 1
 
     def _count_events(self, events: list[Any]) -> None:
         """Add end-stop impacts to the simulation's tally (under the lock)."""
@@ -644,10 +689,12 @@ class Session:
                     speed = self._sim_speed
                 cpu = time.thread_time()
                 if running:
-                    self._advance(min(now - last, max(MAX_FRAME_ADVANCE, 1.5 * period)) * speed)
+                    wanted = min(now - last, max(MAX_FRAME_ADVANCE, 1.5 * period)) * speed
+                    got = self._advance(wanted, SOLVER_BUDGET)
+                    self._track_rate(wanted, got, now - last)
                 elif steps:
                     for _ in range(steps):
-                        self._advance(FRAME_DT * speed)
+                        self._advance(FRAME_DT * speed, SOLVER_BUDGET)
                 last = now
                 self._render_once()
                 if running:  # CPU cost of a playing frame, smoothed

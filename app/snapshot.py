@@ -30,6 +30,9 @@ class SimInfo:
     events: int = 0
     error: str | None = None
     source: str = "free"
+    # Simulated seconds per wall-clock second while the solver cannot keep up with the display
+    # (it ran out of its per-frame budget recently), else None.
+    rate: float | None = None
 
 
 @dataclass(frozen=True)

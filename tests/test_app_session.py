@@ -272,3 +272,115 @@ def test_frame_period_shares_one_core_budget_among_playing_tabs():
     assert s._frame_period() == FRAME_DT  # one tab: full display rate
     server.sessions = [SimpleNamespace(_sim_running=running) for running in [True] * 40 + [False]]
     assert s._frame_period() == pytest.approx(40 * 0.01 / FRAME_BUDGET)  # 40 tabs share the budget
+
+
+# --- issue 11: no freeze from a gain; parameters all or nothing ------------------------------
+
+
+def _stiff(session: Session) -> Any:
+    """A paused simulation far stiffer than app.torque allows (Kp = 1e9): seconds per frame."""
+    session.set_state(q=(0.0, 0.2, 0.0))
+    session.start_simulation({"source": "free"})
+    session.pause_simulation()
+    session.wait_idle()
+    sim = session._sim
+    sim.set_torque(rpr_core.PDGravityCompensation([0.5, 0.3, -0.5], Kp=1e9, Kd=1e3))
+    return sim
+
+
+def test_the_solver_runs_outside_the_session_lock(session):
+    sim = _stiff(session)
+    got: list[float] = []
+    th = threading.Thread(target=lambda: got.append(session._advance(1.0, budget=30.0)))
+    th.start()
+    try:
+        time.sleep(0.3)  # the solve is under way: tens of seconds unless interrupted
+        assert th.is_alive()
+        t0 = time.perf_counter()
+        with session.hold(wait=True):  # what the hub and the other threads need
+            took = time.perf_counter() - t0
+            assert th.is_alive()  # still solving while we hold the lock
+        assert took < 2.0  # generous: free at once
+        session.set_params(RPRParams(m1=2.5))  # waits for one solver step, not the solve
+    finally:
+        th.join(timeout=60)
+    assert not th.is_alive() and 0.0 < got[0] < 1.0
+    assert sim.params == session.state.params == RPRParams(m1=2.5)
+    assert session.errors == []
+
+
+def test_a_frame_has_a_solver_budget_and_says_when_it_falls_behind(session):
+    from app.session import SOLVER_BUDGET
+
+    sim = _stiff(session)
+    t0 = time.perf_counter()
+    got = session._advance(1 / 30, SOLVER_BUDGET)
+    assert time.perf_counter() - t0 < 5.0  # unbudgeted, this frame takes seconds
+    assert 0.0 < got < 1 / 30 and session.state.q == tuple(sim.q)  # published how far it got
+    assert session._sim_info().rate is None  # not playing
+    session._sim_running = True
+    session._track_rate(1 / 30, got, 1 / 30)
+    info = session._sim_info()
+    assert info.rate == pytest.approx(got * 30)
+    # Caught up: the note stays a few frames, then goes.
+    from app.session import RATE_HOLD
+
+    for _ in range(RATE_HOLD):
+        session._track_rate(1 / 30, 1 / 30, 1 / 30)
+    assert session._sim_info().rate is None
+
+
+def test_a_playing_stiff_simulation_slows_down_instead_of_freezing(session):
+    _stiff(session)
+    session.resume_simulation()
+    n0 = session.render_count
+    deadline = time.monotonic() + 30
+    while session.render_count < n0 + 10 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    session.pause_simulation()
+    snap = session.wait_idle()
+    assert session.render_count >= n0 + 10  # frames keep coming
+    assert snap.sim.error is None and 0.0 < snap.sim.t
+    assert any(s.sim.rate is not None and s.sim.rate < 0.5 for s, _ in session.seen)
+    assert session.errors == []
+
+
+def test_a_result_of_a_replaced_simulation_is_dropped(session):
+    sim = _stiff(session)
+    release = threading.Event()
+    real = sim.advance
+
+    def slow_advance(dt: float, budget: Any = None) -> Any:
+        release.wait(10)
+        return real(dt, budget=budget)
+
+    sim.advance = slow_advance
+    th = threading.Thread(target=lambda: session._advance(1 / 30, 0.01))
+    th.start()
+    session.reset_simulation()  # while the frame solves
+    release.set()
+    th.join(10)
+    snap = session.wait_idle()
+    assert not snap.sim.active and snap.state.q == (0.0, 0.2, 0.0) and len(session.history) == 0
+
+
+def test_parameters_are_set_all_or_nothing(session):
+    from rpr_core.simulation import SimulationError
+
+    session.start_simulation({"source": "free"})
+    session.pause_simulation()
+    session.wait_idle()
+    sim = session._sim
+    before = session.state
+
+    def refuse(params: Any) -> Any:
+        raise SimulationError("the controller failed at the new parameters")
+
+    sim.set_params = refuse
+    with pytest.raises(ValueError, match="cannot go on with these parameters"):
+        session.set_params(RPRParams(m1=3.0, q2_max=0.1))
+    assert session.state == before and sim.params == before.params
+    # RPRParams itself refuses a singular D before anything is touched.
+    with pytest.raises(ValueError, match="I3z and lc3"):
+        session.update_params(I3z=0.0, lc3=0.0)
+    assert session.state == before
