@@ -140,10 +140,12 @@ class LabServer:
 
     # --- lifecycle ------------------------------------------------------------------------
     def start(self) -> LabServer:
-        import viser
+        from app.theme import ASSET_FILES
+        from app.viser_compat import start_viser
 
-        self.viser = viser.ViserServer(host=self.config.host, port=self.config.port,
-                                       label="RPR Dynamics Lab", verbose=False)
+        # viser's server, also serving the math font (app/assets) from the page's origin.
+        self.viser = start_viser(files=ASSET_FILES, host=self.config.host,
+                                 port=self.config.port, label="RPR Dynamics Lab", verbose=False)
         from app.classroom import install_input_coalescing
 
         install_input_coalescing(self.viser)  # bounded work per tab under input storms

@@ -3,11 +3,21 @@
 viser's theme covers the widgets; the panels' own HTML (matrices, tables) is styled by one
 ``<style>`` element per tab, added through ``gui.add_html`` (innerHTML: styles apply, scripts
 would not run). Presentation mode scales the root font size, which Mantine's rem units follow.
+
+All MathML is set in Latin Modern Math (``app/assets``, GUST Font License), which the lab's own
+HTTP server serves at ``MATH_FONT_URL`` (``app.viser_compat.start_viser``): with a font that has
+no OpenType MATH table, a matrix's bracket stays one text line tall.
+
+WCAG 2.1 AA from the app's side (``A11Y_SCRIPT``, a page script like ``KEY_GUARD``): every slider
+thumb and input is named by its viser label, icon buttons and folder headers get names and keyboard
+access, scrollable equations become keyboard-reachable regions; the palette and viser's dimmed
+label colour reach 4.5:1 contrast.
 """
 
 from __future__ import annotations
 
 import html
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from app.style import LINK_COLORS, VECTOR_COLORS, hex_color
@@ -15,9 +25,23 @@ from app.style import LINK_COLORS, VECTOR_COLORS, hex_color
 if TYPE_CHECKING:
     from app.session import Session
 
-__all__ = ["BRAND", "KEY_GUARD", "css", "apply"]
+__all__ = ["A11Y_SCRIPT", "ASSET_FILES", "BRAND", "KEY_GUARD", "MATH_FONT_URL", "apply",
+           "contrast", "css", "readable"]
 
 BRAND = (31, 119, 180)
+
+ASSETS = Path(__file__).resolve().parent / "assets"
+# Relative, so that it resolves against the page (also behind a proxy that adds a path prefix).
+MATH_FONT_URL = "rpr-assets/latinmodern-math.otf"
+ASSET_FILES = {"/" + MATH_FONT_URL: ASSETS / "latinmodern-math.otf"}  # for start_viser
+MATH_FONT_FACE = (
+    '@font-face{font-family:"RPR Latin Modern Math";'
+    f'src:url("{MATH_FONT_URL}") format("opentype");font-display:block}}'
+    'math{font-family:"RPR Latin Modern Math","Latin Modern Math",math}'
+)
+
+# The page's background behind the panels (viser's Mantine theme), for contrast.
+_BACKGROUND = {"light": "#ffffff", "dark": "#242424"}
 
 _PALETTE = {
     "light": {"fg": "#111111", "muted": "#5c5c5c", "changed": "#fff1a8", "changed_fg": "#000000",
@@ -35,24 +59,107 @@ _PALETTE = {
 _GUARD_JS = (
     "(function(){if(window.__rprKeyGuard){return;}window.__rprKeyGuard=1;"
     "document.body.addEventListener('keydown',function(e){var t=e.target;"
-    "if(t&&t.getAttribute&&t.getAttribute('role')==='slider'&&/^(Arrow|Page|Home|End)/"
+    "if(t&&t.getAttribute&&(t.getAttribute('role')==='slider'||t.hasAttribute('data-rpr-scroll'))"
+    "&&/^(Arrow|Page|Home|End)/"
     ".test(e.key)){e.stopPropagation();}});})()"
 )
 KEY_GUARD = f'<img alt="" src="data:," style="display:none" onerror="{html.escape(_GUARD_JS)}">'
+
+# WCAG 2.1 AA fixes that viser's components need from the page (viser 1.1.1 renders them):
+# - a slider thumb ([role=slider]) and the inputs of number, text and vector fields carry no
+#   name: viser's <label for=UUID> points at the slider's root or at nothing. Each gets
+#   aria-labelledby its row's label (a vector's three inputs: aria-label "label, entry i of 3");
+# - icon-only buttons (a toast's close button, viser's panel buttons) get a name from their icon;
+# - folder headers are clickable <div>s: they become buttons (tabindex, role, aria-expanded,
+#   Enter and Space), so the keyboard reaches every folder's controls in panel order;
+# - an app equation box that scrolls sideways becomes a focusable, named region (and stops being
+#   one when it fits again), so the keyboard can scroll it;
+# - the arm's description (.rpr-describe) is announced from a container that React keeps, not
+#   from the element that each update replaces.
+# A MutationObserver applies them to what viser adds later; a scan runs at most every 150 ms.
+_A11Y_JS = (
+    "(function(){if(window.__rprA11y){return;}window.__rprA11y=1;var seq=0,timer=0,all=1;"
+    "var pend=[],HEAD='.mantine-Paper-root[style*=\"cursor: pointer\"]';"
+    "function idOf(e){if(!e.id){e.id='rpr-a11y-'+(++seq);}return e.id;}"
+    "function txt(e){return (e.textContent||'').replace(/\\s+/g,' ').trim();}"
+    "function named(e){if((e.getAttribute('aria-label')||'').trim()||"
+    "e.getAttribute('aria-labelledby')||(e.getAttribute('title')||'').trim()){return true;}"
+    "if(e.id&&document.querySelector('label[for=\"'+CSS.escape(e.id)+'\"]')){return true;}"
+    "return !!e.closest('label');}"
+    "function rowOf(e){for(var a=e.parentElement,k=0;a&&k<9;a=a.parentElement,k++){"
+    "var ls=a.getElementsByTagName('label');if(ls.length===1){return a;}"
+    "if(ls.length>1){return null;}}return null;}"
+    "function nameControl(e){if(named(e)){return;}var l=null,r=e.closest('.mantine-Slider-root');"
+    "if(r&&r.id){l=document.querySelector('label[for=\"'+CSS.escape(r.id)+'\"]');}"
+    "var row=rowOf(e);if(!l&&row){l=row.getElementsByTagName('label')[0];}if(!l){return;}"
+    "var ins=row?Array.prototype.filter.call(row.querySelectorAll('input'),"
+    "function(i){return i.type!=='hidden';}):[];"
+    "if(e.tagName==='INPUT'&&ins.length>1){e.setAttribute('aria-label',txt(l)+', entry '+"
+    "(ins.indexOf(e)+1)+' of '+ins.length);}else{e.setAttribute('aria-labelledby',idOf(l));}}"
+    "var ICON={'x':'Close','chevron-down':'Expand','chevron-up':'Collapse',"
+    "'chevron-left':'Collapse the panel','chevron-right':'Expand the panel'};"
+    "function nameButton(b){if(named(b)||txt(b)){return;}"
+    "if(/CloseButton/.test(b.className)){b.setAttribute('aria-label','Close');return;}"
+    "var s=b.querySelector('svg[class*=\"tabler-icon-\"]');if(!s){return;}"
+    "var m=/tabler-icon-([a-z0-9-]+)/.exec(s.getAttribute('class')||'');if(!m){return;}"
+    "b.setAttribute('aria-label',ICON[m[1]]||m[1].replace(/-/g,' '));}"
+    "function folder(h){var body=h.nextElementSibling;if(!body||!body.hasAttribute('aria-hidden'))"
+    "{return;}if(!h.hasAttribute('data-rpr-folder')){h.setAttribute('data-rpr-folder','1');"
+    "h.setAttribute('role','button');h.tabIndex=0;h.setAttribute('aria-controls',idOf(body));"
+    "h.addEventListener('keydown',function(ev){if(ev.key==='Enter'||ev.key===' '){"
+    "ev.preventDefault();h.click();}});}"
+    "h.setAttribute('aria-expanded',body.getAttribute('aria-hidden')==='true'?'false':'true');}"
+    "function region(d){var cs=getComputedStyle(d),sx=/(auto|scroll)/.test(cs.overflowX)&&"
+    "d.scrollWidth>d.clientWidth,sy=/(auto|scroll)/.test(cs.overflowY)&&"
+    "d.scrollHeight>d.clientHeight;if(sx||sy){if(!d.hasAttribute('data-rpr-scroll')){"
+    "d.setAttribute('data-rpr-scroll','1');d.tabIndex=0;d.setAttribute('role','region');"
+    "var lab=d.getAttribute('data-label')||'equation';"
+    "d.setAttribute('aria-label',lab+', scrolls sideways');}}"
+    "else if(d.hasAttribute('data-rpr-scroll')){d.removeAttribute('data-rpr-scroll');"
+    "d.removeAttribute('tabindex');d.removeAttribute('role');d.removeAttribute('aria-label');}}"
+    "function live(e){var p=e.parentElement;if(p&&p.getAttribute('aria-live')!=='polite'){"
+    "p.setAttribute('aria-live','polite');p.setAttribute('aria-atomic','true');}"
+    "e.removeAttribute('aria-live');}"
+    "function each(root,sel,fn){if(root.matches&&root.matches(sel)){fn(root);}"
+    "Array.prototype.forEach.call(root.querySelectorAll(sel),fn);}"
+    "function scan(root){"
+    "each(root,'[role=slider],input:not([type=hidden]),textarea',nameControl);"
+    "each(root,'button,[role=button]',nameButton);"
+    "each(root,HEAD,folder);"
+    "each(root,'.rpr [style*=\"overflow\"]',region);each(root,'.rpr-describe',live);}"
+    "function run(){timer=0;var roots=all?[document.body]:pend;all=0;pend=[];"
+    "roots.forEach(function(r){if(r.isConnected){scan(r);}});}"
+    "function later(r){if(r){if(pend.indexOf(r)<0){pend.push(r);}}else{all=1;}"
+    "if(!timer){timer=setTimeout(run,150);}}"
+    "new MutationObserver(function(ms){ms.forEach(function(m){"
+    "if(m.type==='attributes'){var h=m.target.previousElementSibling;if(h&&h.matches(HEAD))"
+    "{folder(h);}"
+    "later(m.target);setTimeout(function(){later(m.target);},400);}"
+    "else{m.addedNodes.forEach(function(n){if(n.nodeType===1){later(n);}"
+    "else if(n.parentElement){later(n.parentElement);}});}});})"
+    ".observe(document.body,{childList:true,subtree:true,attributes:true,"
+    "attributeFilter:['aria-hidden']});"
+    "window.addEventListener('resize',function(){later(null);});"
+    "if(document.fonts){document.fonts.addEventListener('loadingdone',function(){later(null);});}"
+    "later(null);})()"
+)
+A11Y_SCRIPT = f'<img alt="" src="data:," style="display:none" onerror="{html.escape(_A11Y_JS)}">'
 
 
 def css(theme: str, presentation: bool) -> str:
     """The tab's stylesheet for the panels' HTML."""
     p = _PALETTE[theme]
+    backs = (_BACKGROUND[theme], p["panel"])
     links = "".join(
-        f".rpr-l{i + 1}{{color:{hex_color(c) if theme == 'light' else _lighter(c)};"
-        f"font-weight:600}}"
+        f".rpr-l{i + 1}{{color:{readable(c, backs)} !important;font-weight:600}}"
         for i, c in enumerate(LINK_COLORS))
-    vectors = "".join(f".rpr-v-{k}{{color:{hex_color(c)};font-weight:600}}"
+    vectors = "".join(f".rpr-v-{k}{{color:{readable(c, backs)};font-weight:600}}"
                       for k, c in VECTOR_COLORS.items())
     root = ":root{font-size:125%}" if presentation else ""
     return f"""<style>
 {root}
+{MATH_FONT_FACE}
+{_viser_contrast(theme)}
 .rpr{{color:{p['fg']};font-size:0.92rem;line-height:1.35}}
 .rpr math{{font-size:1.05em}}
 .rpr .num{{font-variant-numeric:tabular-nums;white-space:nowrap}}
@@ -70,13 +177,62 @@ def css(theme: str, presentation: bool) -> str:
 .rpr .val{{font-variant-numeric:tabular-nums;white-space:nowrap;font-weight:600}}
 .rpr .tag{{color:{p['muted']};float:right}}
 .rpr .box{{background:{p['panel']};border-radius:4px;padding:.3em .4em;margin:.2em 0}}
+.rpr-sr-only{{position:absolute;width:1px;height:1px;margin:-1px;padding:0;overflow:hidden;
+clip:rect(0,0,0,0);white-space:nowrap;border:0}}
 {links}{vectors}
 </style>"""
 
 
-def _lighter(rgb: tuple[int, int, int]) -> str:
-    """A lighter shade of a link colour for text on a dark background."""
-    return hex_color(tuple(int(c + (255 - c) * 0.35) for c in rgb))  # type: ignore[arg-type]
+def _luminance(color: str) -> float:
+    """Relative luminance of ``"#rrggbb"`` (WCAG 2.1)."""
+    def channel(v: int) -> float:
+        c = v / 255
+        return c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4
+
+    r, g, b = (int(color[i:i + 2], 16) for i in (1, 3, 5))
+    return 0.2126 * channel(r) + 0.7152 * channel(g) + 0.0722 * channel(b)
+
+
+def contrast(fg: str, bg: str) -> float:
+    """WCAG contrast ratio of two ``"#rrggbb"`` colours, 1 to 21.
+
+    >>> round(contrast("#868e96", "#ffffff"), 2)
+    3.32
+    """
+    a, b = sorted((_luminance(fg), _luminance(bg)), reverse=True)
+    return (a + 0.05) / (b + 0.05)
+
+
+def readable(rgb: tuple[int, int, int], backgrounds: tuple[str, ...],
+             ratio: float = 4.6) -> str:
+    """The shade of ``rgb`` nearest to it (mixed toward black on light backgrounds, toward
+    white on dark ones) that reaches ``ratio`` against every background: text in a link's or a
+    vector's colour stays that colour and readable (WCAG 1.4.3 asks 4.5:1).
+
+    >>> readable((230, 126, 34), ("#ffffff",))  # link 2's orange on white
+    '#af601a'
+    """
+    dark_bg = _luminance(backgrounds[0]) < 0.18
+    target = 255 if dark_bg else 0
+    for step in range(101):
+        t = step / 100
+        color = hex_color(tuple(round(c + (target - c) * t) for c in rgb))  # type: ignore[arg-type]
+        if all(contrast(color, bg) >= ratio for bg in backgrounds):
+            return color
+    return "#ffffff" if dark_bg else "#000000"
+
+
+def _viser_contrast(theme: str) -> str:
+    """viser's own colours reach 4.5:1: Mantine's dimmed text (the GUI labels, #868e96 on white
+    is 3.3:1), placeholders and the filled buttons."""
+    if theme == "light":
+        # Filled buttons: white on the brand's shade 6 (#3598dc) is 3.1:1, on BRAND 4.7:1.
+        return (f":root{{--mantine-color-custom-filled:{hex_color(BRAND)} !important;"
+                "--mantine-color-custom-filled-hover:#196091 !important}"
+                ":root{--mantine-color-dimmed:#5c5f66;--mantine-color-placeholder:#5c5f66}"
+                "label,.mantine-InputWrapper-label{color:#3d3f44}")
+    return (":root{--mantine-color-dimmed:#b5b7bd;--mantine-color-placeholder:#b5b7bd}"
+            "label,.mantine-InputWrapper-label{color:#c9cbd0}")
 
 
 def apply(session: Session, view: dict[str, Any]) -> None:
@@ -90,7 +246,8 @@ def apply(session: Session, view: dict[str, Any]) -> None:
     handle = getattr(session, "_style_handle", None)
     if handle is None:
         session._style_handle = gui.add_html(content, order=-1e9)  # type: ignore[attr-defined]
-        session._key_guard = gui.add_html(KEY_GUARD, order=-1e9)  # type: ignore[attr-defined]
+        session._key_guard = gui.add_html(KEY_GUARD + A11Y_SCRIPT,  # type: ignore[attr-defined]
+                                          order=-1e9)
     elif handle.content != content:
         handle.content = content
     if session.scene is not None:

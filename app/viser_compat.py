@@ -15,17 +15,27 @@
   buffers an upload's parts in memory until the last one arrives, with no limit on the declared
   size or on the number of parts; a client could fill the server's memory. Uses the wire names
   of ``FileTransferStartUpload``, ``FileTransferPart`` and ``GetRenderResponseMessage``.
+- ``start_viser``: a few files of the app's own (the math font, ``app/assets``) served by
+  viser's HTTP server, from the page's origin. viser 1.1.1 serves only its client build
+  directory and has no hook for more: its ``WebsockServer._background_worker`` hands a local
+  ``viser_http_server`` to ``websockets.asyncio.server.serve(..., process_request=...)`` when the
+  ``ViserServer`` is constructed. While the app constructs one, ``serve`` is wrapped (under a
+  lock, and put back at once) so that that ``process_request`` answers the app's paths first
+  and passes every other request to viser's.
 """
 
 from __future__ import annotations
 
+import gzip
 import threading
 import time
 import uuid
+from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 __all__ = ["MAX_MESSAGE_BYTES", "MAX_RENDER_BYTES", "MAX_UPLOAD_BYTES", "WireGuard",
-           "request_render"]
+           "request_render", "start_viser"]
 
 # Largest screenshot reply accepted [bytes]: an uncompressed 3840×2160 RGBA frame is 33 MB and a
 # PNG of the 3D view is far smaller; viser's websocket refuses messages over 50 MiB anyway.
@@ -153,3 +163,91 @@ class WireGuard:
         else:
             self._uploads[tid] = left
         return True
+
+
+# --- extra files on viser's HTTP server -----------------------------------------------------
+_SERVE_LOCK = threading.Lock()  # one ViserServer constructed at a time while serve is wrapped
+_CONTENT_TYPES = {".otf": "font/otf", ".woff2": "font/woff2", ".txt": "text/plain; charset=utf-8"}
+
+
+class _Files:
+    """The app's files by URL path, read once, gzipped once (as viser serves its own)."""
+
+    def __init__(self, files: Mapping[str, Path]) -> None:
+        self._paths = {"/" + url.lstrip("/"): Path(p) for url, p in files.items()}
+        self._cache: dict[tuple[str, bool], bytes] = {}
+        self._lock = threading.Lock()
+
+    def response(self, request: Any) -> Any:
+        """A websockets ``Response`` for one of the app's paths, or None for any other."""
+        path = request.path.partition("?")[0]
+        source = self._paths.get(path)
+        if source is None or request.headers.get("Upgrade") == "websocket":
+            return None
+        from websockets.datastructures import Headers
+        from websockets.http11 import Response
+
+        use_gzip = "gzip" in request.headers.get("Accept-Encoding", "")
+        with self._lock:
+            body = self._cache.get((path, use_gzip))
+            if body is None:
+                raw = source.read_bytes()
+                body = gzip.compress(raw) if use_gzip else raw
+                self._cache[(path, use_gzip)] = body
+        headers = Headers({
+            "Content-Type": _CONTENT_TYPES.get(source.suffix.lower(), "application/octet-stream"),
+            "Content-Length": str(len(body)),
+            "Content-Encoding": "gzip" if use_gzip else "identity",
+            # The file changes only with the app: a tab opened again takes it from its cache.
+            "Cache-Control": "public, max-age=86400",
+        })
+        return Response(200, "OK", headers, body)
+
+
+def start_viser(*, files: Mapping[str, Path], **kwargs: Any) -> Any:
+    """``viser.ViserServer(**kwargs)`` whose HTTP server also serves ``files``.
+
+    Parameters
+    ----------
+    files : mapping of str to Path
+        URL path (``"/rpr-assets/x.otf"``) to the file answered for it (GET, same origin as the
+        page). Every other request goes to viser's own handler, as before.
+    **kwargs
+        Passed to ``viser.ViserServer``.
+
+    Raises ``RuntimeError`` if viser never called ``websockets.asyncio.server.serve`` with its
+    HTTP handler (another viser: see the module docstring).
+    """
+    import viser
+    import websockets.asyncio.server as ws_server
+
+    extra = _Files(files)
+    hooked: list[bool] = []
+
+    with _SERVE_LOCK:
+        original = ws_server.serve
+
+        def serve(*args: Any, process_request: Any = None, **kw: Any) -> Any:
+            name = getattr(process_request, "__name__", "")
+            if process_request is not None and name == "viser_http_server" and not hooked:
+                viser_handler = process_request
+
+                def process_request(connection: Any, request: Any) -> Any:
+                    response = extra.response(request)
+                    return response if response is not None else viser_handler(connection,
+                                                                                request)
+
+                hooked.append(True)
+            return original(*args, process_request=process_request, **kw)
+
+        ws_server.serve = serve  # type: ignore[misc, assignment]
+        try:
+            server = viser.ViserServer(**kwargs)  # binds its port before it returns
+        finally:
+            ws_server.serve = original  # type: ignore[misc]
+    if not hooked:
+        server.stop()
+        raise RuntimeError("viser's HTTP server did not take the app's files (viser "
+                           f"{viser.__version__}; app.viser_compat.start_viser was written for "
+                           "1.1.1)")
+    return server

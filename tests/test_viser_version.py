@@ -15,6 +15,10 @@ _websock_connection\\|generator_cursors\\|_connected_clients" app``):
 - The screenshot request (``request_render``): ``ClientHandle._websock_connection``
   (``register_handler``, ``unregister_handler``, ``queue_message``), ``ClientHandle._viser_server
   ._connected_clients``, ``viser._messages.GetRenderRequestMessage`` / ``GetRenderResponseMessage``.
+- ``app/viser_compat.py`` ``start_viser`` (the math font on viser's HTTP server): viser's
+  ``WebsockServer._background_worker`` passes its local ``viser_http_server`` to
+  ``websockets.asyncio.server.serve(..., process_request=...)`` while ``ViserServer()`` is
+  constructed; ``start_viser`` wraps that call.
 
 pyproject.toml pins viser to exactly the version these were tested against. When a test here
 fails after an upgrade: re-read each internal named in the failure in the new viser, adapt the
@@ -38,7 +42,8 @@ TESTED_VISER = "1.1.1"
 REPO = Path(__file__).resolve().parents[1]
 RECHECK = ("re-check the viser internals listed in tests/test_viser_version.py (app/session.py "
            "_wait_taken, app/classroom.py install_input_coalescing / CoalescingExecutor, the "
-           "screenshot request) against this viser before moving the pin")
+           "screenshot request, app/viser_compat.py start_viser) against this viser before "
+           "moving the pin")
 
 
 def _pinned() -> str:
@@ -201,6 +206,46 @@ def _check_render_internals(client: viser.ClientHandle, server: viser.ViserServe
     resp = _fields(_messages.GetRenderResponseMessage)
     assert {"payload", "render_uuid"} <= resp, (
         f"GetRenderResponseMessage fields changed ({resp}): {RECHECK}")
+
+
+# --- app/viser_compat.py start_viser: the app's own files on viser's HTTP server -------------
+def test_http_handler_goes_to_websockets_serve_when_the_server_starts() -> None:
+    from viser.infra import _infra
+
+    src = inspect.getsource(_infra.WebsockServer._background_worker)
+    assert "def viser_http_server(" in src, (
+        f"viser's HTTP handler is no longer the local viser_http_server (start_viser): {RECHECK}")
+    assert re.search(r"websockets\.asyncio\.server\.serve\(", src) and re.search(
+        r"process_request=\(?\s*viser_http_server", src), (
+        "viser no longer calls websockets.asyncio.server.serve(..., process_request="
+        f"viser_http_server) in WebsockServer._background_worker (start_viser): {RECHECK}")
+
+
+def test_start_viser_serves_the_app_files_and_still_viser_s_own(tmp_path: Path) -> None:
+    import urllib.error
+    import urllib.request
+
+    import websockets.asyncio.server as ws_server
+
+    from app.viser_compat import start_viser
+
+    original = ws_server.serve
+    f = tmp_path / "probe.txt"
+    f.write_bytes(b"the app's file")
+    server = start_viser(files={"/rpr-assets/probe.txt": f}, port=0, verbose=False)
+    try:
+        assert ws_server.serve is original, "start_viser left websockets' serve wrapped"
+        url = f"http://127.0.0.1:{server.get_port()}"
+        with urllib.request.urlopen(url + "/rpr-assets/probe.txt?v=1", timeout=10) as r:
+            assert r.read() == b"the app's file"
+            assert r.headers["Content-Type"].startswith("text/plain")
+        with urllib.request.urlopen(url + "/", timeout=10) as r:
+            assert b"<html" in r.read(4000).lower(), f"viser's page is gone: {RECHECK}"
+        with pytest.raises(urllib.error.HTTPError) as e:
+            urllib.request.urlopen(url + "/rpr-assets/other.txt", timeout=10)
+        assert e.value.code == 404
+    finally:
+        server.stop()
 
 
 # --- the fact the app works around ------------------------------------------------------------

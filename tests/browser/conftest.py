@@ -90,6 +90,12 @@ class BrowserPool:
         self._profiles: list[str] = []
         self._busy: list[int] = []  # lab tabs open in each process
 
+    @property
+    def playwright(self) -> Any:
+        """The Playwright instance, for a test that launches a Chromium of its own (e.g. with
+        another fontconfig)."""
+        return self._pw
+
     def get(self, i: int) -> Any:
         while len(self._contexts) <= i:
             profile = tempfile.mkdtemp(prefix="rpr-lab-chromium-")
