@@ -869,13 +869,51 @@ class CoalescingExecutor:
     input's latest value (``handle.value``, never a value carried by the event), so the last run
     always starts after the last message and sees the final value; each tab has at most one
     waiting run per input.
+
+    The value a client sent is kept until its run: if the server assigned the input in between
+    (a display update, e.g. a classroom push into a following student's sliders), the client's
+    value is put back (public setter: it is sent back to the tab) before the callback reads it.
+    Otherwise the callback would read the server's value and the student's edit would be lost
+    without a trace.
     """
 
     def __init__(self, inner: Any) -> None:
         self._inner = inner
         self._state: dict[tuple[Any, ...], str] = {}  # key -> "queued" | "running" | "again"
+        self._sent: dict[tuple[Any, ...], Any] = {}  # key -> the value its client sent last
         self._lock = threading.Lock()
         self.coalesced = 0  # runs not queued because one was waiting or running already
+        self.restored = 0  # client values put back after the server assigned the input
+
+    @staticmethod
+    def _client_value(args: tuple[Any, ...]) -> tuple[Any, Any] | None:
+        """(input, the value its client just sent) for a client's event on a non-button input."""
+        import viser
+
+        ev = args[0]
+        if not isinstance(ev, viser.GuiEvent) or ev.client_id is None:
+            return None
+        target = ev.target
+        if isinstance(target, (viser.GuiButtonHandle, viser.GuiUploadButtonHandle,
+                               viser.GuiButtonGroupHandle)):
+            return None
+        try:
+            return target, target.value
+        except Exception:
+            return None
+
+    def _restore(self, key: tuple[Any, ...]) -> None:
+        with self._lock:
+            sent = self._sent.get(key)
+        if sent is None:
+            return
+        target, value = sent
+        try:
+            if target.value != value:
+                target.value = value
+                self.restored += 1
+        except Exception as e:  # a removed input: the callback finds out itself
+            print(f"[rpr-lab] could not put back a client's value: {e!r}", file=sys.stderr)
 
     @staticmethod
     def _key(fn: Any, args: tuple[Any, ...], kwargs: dict[str, Any]) -> tuple[Any, ...] | None:
@@ -894,7 +932,10 @@ class CoalescingExecutor:
         key = self._key(fn, args, kwargs)
         if key is None:
             return self._inner.submit(fn, *args, **kwargs)
+        sent = self._client_value(args)
         with self._lock:
+            if sent is not None:
+                self._sent[key] = sent
             st = self._state.get(key)
             if st is not None:
                 if st == "running":
@@ -912,14 +953,17 @@ class CoalescingExecutor:
                 with self._lock:
                     self._state[key] = "running"
                 try:
+                    self._restore(key)
                     fn(*args)
                 except BaseException:
                     with self._lock:
                         self._state.pop(key, None)
+                        self._sent.pop(key, None)
                     raise
                 with self._lock:
                     if self._state.get(key) != "again":
                         self._state.pop(key, None)
+                        self._sent.pop(key, None)
                         return
 
         return self._inner.submit(run)

@@ -699,3 +699,28 @@ def test_on_all_interfaces_the_lecturer_link_goes_to_a_private_file(
     other.unlink()
     other.parent.rmdir()
 
+
+
+def test_coalescing_executor_puts_back_a_clients_value_the_server_overwrote() -> None:
+    """A push into a following student assigns their sliders; a value the student sent just
+    before must still reach the callback (which reads ``handle.value``), not be lost."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    import viser
+
+    class Handle:
+        value = 0.0
+
+    h = Handle()
+    gate = threading.Event()
+    seen: list[float] = []
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        ex = classroom.CoalescingExecutor(pool)
+        pool.submit(gate.wait, 10)  # the pool is busy for a moment
+        h.value = 0.5  # the client's message: viser sets the value, then submits the callback
+        ex.submit(lambda ev: seen.append(ev.target.value), viser.GuiEvent(None, 1, h))
+        h.value = 0.0  # the server's display update assigns the input before the run
+        ex.submit(lambda ev: seen.append(-1.0), viser.GuiEvent(None, None, h))  # the server's
+        gate.set()
+        assert wait_until(lambda: ex.pending == 0, 10)
+    assert seen[0] == 0.5 and h.value == 0.5 and ex.restored == 1

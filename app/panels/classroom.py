@@ -12,11 +12,18 @@ The lecturer's link ``...?token=...`` works through a tiny bridge: an ``<img one
 into the sign-in field, removes it from the address bar (it must not show on a projector), and
 presses "Sign in as lecturer". Callbacks only call the hub; the panel redraws when the hub says
 something changed.
+
+A tab that signs in stores the hub's per-run resume credential (not the token) in the browser's
+localStorage (viser's ``client.local_storage``, key ``RESUME_KEY``). Every new tab of that browser
+reads it in the background and, if it is right, signs in again by itself: a lecturer whose Wi-Fi
+drops or who reloads the page is the lecturer again without typing the token on the projected
+screen. A wrong one (an earlier run's) counts as an attempt and is removed.
 """
 
 from __future__ import annotations
 
 import html
+import sys
 import threading
 from typing import TYPE_CHECKING, Any
 
@@ -26,7 +33,11 @@ from app.panels._live import check_labels, fill_input_js, page_script_html
 if TYPE_CHECKING:
     from app.session import Session
 
-__all__ = ["SIGN_IN_LABEL", "TOKEN_LABEL", "ClassroomPanel", "build", "token_bridge_html"]
+__all__ = ["RESUME_KEY", "SIGN_IN_LABEL", "TOKEN_LABEL", "ClassroomPanel", "build",
+           "token_bridge_html"]
+
+RESUME_KEY = "rpr-lab-lecturer-resume"  # localStorage key of the hub's resume credential
+RESUME_READ_TIMEOUT = 10.0  # [s] a browser answers in milliseconds; a tab may leave first
 
 TOKEN_LABEL = "Lecturer token"
 SIGN_IN_LABEL = "Sign in as lecturer"
@@ -114,6 +125,36 @@ class ClassroomPanel:
             self._set_msg("That is not the lecturer's token; you stay a student.")
             return
         self._set_msg("")
+        self._remember()
+        self._build_lecturer()
+        self.refresh()
+
+    def _remember(self) -> None:
+        """Keep the resume credential in this browser (signs a reconnecting tab in again)."""
+        try:
+            self.session.client.local_storage.set_item(RESUME_KEY, self.hub.resume_secret)
+        except Exception as e:  # a closing tab; resuming is a convenience
+            print(f"[rpr-lab] classroom: could not store the sign-in: {e!r}", file=sys.stderr)
+
+    def resume(self) -> None:
+        """Sign in with the browser's stored resume credential, if any (background thread)."""
+        storage = self.session.client.local_storage
+        try:
+            stored = storage.get_item(RESUME_KEY, timeout=RESUME_READ_TIMEOUT)
+        except Exception:  # localStorage blocked, or the tab left already
+            return
+        if not stored:
+            return
+        try:
+            ok = self.hub.sign_in(self.session, stored, resume=True)
+        except (PermissionError, KeyError):  # locked out for now, or the tab left
+            return
+        if not ok:  # an earlier run's: forget it
+            try:
+                storage.remove_item(RESUME_KEY)
+            except Exception:
+                pass
+            return
         self._build_lecturer()
         self.refresh()
 
@@ -229,6 +270,8 @@ class ClassroomPanel:
 
 
 def build(session: Session) -> None:
-    """Add the Classroom folder and register the tab with the server's hub."""
-    session.classroom_panel = ClassroomPanel(session,  # type: ignore[attr-defined]
-                                             hub_for(session.server))
+    """Add the Classroom folder, register the tab with the server's hub, and sign in again in
+    the background if the browser keeps a right resume credential."""
+    panel = ClassroomPanel(session, hub_for(session.server))
+    session.classroom_panel = panel  # type: ignore[attr-defined]
+    threading.Thread(target=panel.resume, name="classroom-resume", daemon=True).start()

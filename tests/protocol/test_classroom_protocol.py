@@ -42,11 +42,11 @@ def lab() -> Iterator[Any]:
 
 
 class Tab:
-    """A protocol client and its server-side session."""
+    """A protocol client and its server-side session (``storage``: its browser's localStorage)."""
 
-    def __init__(self, lab: Any) -> None:
+    def __init__(self, lab: Any, storage: dict[str, str] | None = None) -> None:
         before = {s.client_id for s in lab.sessions}
-        self.client = ProtocolClient(lab.url)
+        self.client = ProtocolClient(lab.url, storage=storage)
         deadline = time.monotonic() + 30
         self.session: Any = None
         while self.session is None and time.monotonic() < deadline:
@@ -75,8 +75,8 @@ class Tab:
 def tabs(lab: Any) -> Iterator[Any]:
     opened: list[Tab] = []
 
-    def open_tab() -> Tab:
-        t = Tab(lab)
+    def open_tab(storage: dict[str, str] | None = None) -> Tab:
+        t = Tab(lab, storage)
         opened.append(t)
         return t
 
@@ -332,3 +332,207 @@ def test_disconnect_mid_simulation_leaves_nothing_behind(lab: Any, tabs: Any) ->
         time.sleep(0.1)
     alive = [r() for r in refs if r() is not None]
     assert not alive, [type(r).__name__ for a in alive for r in gc.get_referrers(a)]
+
+
+# --- no tab can stall another (issue 11) --------------------------------------------------
+def test_the_hub_sees_each_tabs_address(lab: Any, tabs: Any) -> None:
+    """app.classroom.client_address reads viser 1.1.1 internals: a real connection's peer."""
+    from app.classroom import client_address
+
+    t = tabs()
+    assert client_address(t.session.client) == "127.0.0.1"
+    assert client_address(object()) is None
+
+
+def test_a_follower_whose_lock_is_held_stalls_neither_the_hub_nor_sign_in(lab: Any,
+                                                                          tabs: Any) -> None:
+    hub = hub_for(lab)
+    lec, stuck, free = lecturer(tabs), tabs(), tabs()
+    lec.client.click(lec.client.find(START_LABEL))
+    wait_until(lambda: hub.broadcasting and hub.following(free.session), what="the broadcast")
+    held, release = threading.Event(), threading.Event()
+
+    def hog() -> None:  # another thread keeps the stuck student's session busy
+        with stuck.session._lock:
+            held.set()
+            release.wait(60)
+
+    th = threading.Thread(target=hog)
+    th.start()
+    try:
+        assert held.wait(10)
+        lec.slider(Q1, 0.4)
+        wait_until(lambda: free.session.state.q[0] == 0.4, 15, "the free student to follow")
+        q1 = free.client.find(Q1)
+        free.client.wait_for(lambda: free.client.component(q1).value == 0.4, 15, "its slider")
+        late = tabs()  # a tab joins and signs in meanwhile
+        late.sign_in(TOKEN)
+        late.client.find(START_LABEL, timeout=20)
+        assert hub.role(late.session) == LECTURER
+        assert stuck.session._state.q[0] == 0.0  # (._state: .state would wait for the lock)
+    finally:
+        release.set()
+        th.join(10)
+    wait_until(lambda: stuck.session.state.q[0] == 0.4, 15, "the stuck student to catch up")
+    assert hub.following(stuck.session)
+
+
+# --- nothing lost -------------------------------------------------------------------------
+M1 = "m₁ (link 1 mass) [kg]"
+M2 = "m₂ (link 2 mass) [kg]"
+
+
+def test_two_parameter_fields_edited_at_once_both_keep_their_change(lab: Any, tabs: Any) -> None:
+    t = tabs()
+    c = t.client
+    m1, m2 = c.find(M1), c.find(M2)
+    for k in range(1, 16):
+        a, b = 1.0 + 0.1 * k, 2.0 + 0.1 * k
+        c.set_value(m1, a)  # two inputs, back to back: their callbacks run at once
+        c.set_value(m2, b)
+        wait_until(lambda a=a, b=b: (t.session.state.params.m1, t.session.state.params.m2)
+                   == (a, b), 10, f"both changes of round {k}")
+
+
+def test_a_push_and_a_students_edit_never_lose_the_edit(lab: Any, tabs: Any) -> None:
+    hub = hub_for(lab)
+    lec = lecturer(tabs)
+    lec.client.click(lec.client.find(START_LABEL))
+    wait_until(lambda: hub.broadcasting)
+    stop = threading.Event()
+
+    def lecturer_moves() -> None:
+        uid = lec.client.find(Q1)
+        k = 0
+        while not stop.is_set():
+            k += 1
+            lec.client.set_value(uid, round(0.01 * (k % 200), 2))
+            time.sleep(0.01)
+
+    th = threading.Thread(target=lecturer_moves)
+    th.start()
+    try:
+        for n in range(4):
+            stu = tabs()
+            wait_until(lambda stu=stu: hub.following(stu.session)
+                       and stu.session.state.q[0] != 0.0, 15, "the student to follow")
+            mine = round(0.5 + 0.1 * n, 2)
+            stu.slider(Q3, mine)  # the student's own edit, while pushes keep coming
+            wait_until(lambda stu=stu: not hub.attached(stu.session), 15, "the take-over")
+            time.sleep(0.3)
+            assert stu.session.state.q[2] == mine  # kept, never overwritten
+            stu.close()
+    finally:
+        stop.set()
+        th.join(10)
+
+
+# --- nothing left behind ------------------------------------------------------------------
+def test_a_tab_that_leaves_while_its_panels_are_built_leaves_nothing(lab: Any,
+                                                                    tabs: Any) -> None:
+    hub = hub_for(lab)
+    lec = lecturer(tabs)
+    lec.client.click(lec.client.find(START_LABEL))
+    wait_until(lambda: hub.broadcasting)
+    base_members, base_counts = hub.session_count, hub.counts()
+    built: list[Any] = []
+    entered, release = threading.Event(), threading.Event()
+
+    def slow_hook(session: Any) -> None:  # the last step of building the tab's session
+        built.append(session)
+        entered.set()
+        release.wait(30)
+
+    lab.on_session(slow_hook)
+    try:
+        ghost = ProtocolClient(lab.url)
+        assert entered.wait(30)
+        session = built[0]
+        assert hub.session_count == base_members + 1  # registered with the hub already
+        ghost.close()
+        wait_until(lambda: lab.session(session.client_id) is None, 15, "the disconnect")
+    finally:
+        release.set()
+        lab._session_hooks.remove(slow_hook)
+    wait_until(lambda: hub.session_count == base_members, 15, "the hub to forget the tab")
+    assert hub.counts() == base_counts
+    wait_until(lambda: session._thread is None or not session._thread.is_alive(), 10,
+               "no update thread")
+    assert all(s is not session for s in lab.sessions)
+    n = hub.push_count
+    lec.slider(Q1, 0.3)  # the next pushes go to nobody gone
+    wait_until(lambda: hub.push_count > n, 10, "a push")
+    assert session.state.q[0] == 0.0
+
+
+def test_sessions_have_a_cap_and_the_refused_tab_is_told_why() -> None:
+    from app.server import LabServer, ServerConfig
+
+    lab = LabServer(ServerConfig(port=0, max_sessions=2)).start()
+    try:
+        a, b = Tab(lab), Tab(lab)
+        def session_threads() -> set[str]:
+            return {t.name for t in threading.enumerate() if t.name.startswith("session-")}
+
+        threads = session_threads()
+        extra = ProtocolClient(lab.url)
+        extra.wait_for(lambda: extra.html_containing("The lab is full"), 20, "the refusal")
+        assert "2 tabs" in extra.html_containing("data-lab-full")[0]
+        assert len(lab.sessions) == 2 and lab.refused_count == 1
+        assert not extra.by_label.get(TOKEN_LABEL)  # no lab in that tab
+        assert session_threads() == threads  # no update thread (nor scene, nor panels)
+        extra.close()
+        wait_until(lambda: lab.refused_count == 0, 10, "the refused tab to be forgotten")
+        a.close()
+        wait_until(lambda: len(lab.sessions) == 1, 10, "a seat to free up")
+        c = Tab(lab)  # a seat is free again
+        assert len(lab.sessions) == 2
+        b.close()
+        c.close()
+    finally:
+        lab.stop()
+
+
+# --- the lecturer's token -----------------------------------------------------------------
+def test_the_attempt_cap_holds_across_reconnects() -> None:
+    from app.classroom import MAX_SIGN_IN_ATTEMPTS
+    from app.server import LabServer, ServerConfig
+
+    lab = LabServer(ServerConfig(port=0, instructor_token=TOKEN)).start()
+    try:
+        t = Tab(lab)
+        tok = t.client.find(TOKEN_LABEL)
+        for k in range(MAX_SIGN_IN_ATTEMPTS):
+            t.sign_in(f"guess-number-{k}")
+            t.client.wait_for(lambda: t.client.component(tok).value == "", 10, "the attempt")
+        t.close()  # reload: a new connection from the same device
+        again = Tab(lab)
+        again.sign_in(TOKEN)  # even the right token waits now
+        again.client.wait_for(lambda: again.client.html_containing("too many wrong tokens"),
+                              10, "the lock-out message")
+        assert hub_for(lab).role(again.session) == STUDENT
+        assert not again.client.by_label.get(START_LABEL)
+        again.close()
+    finally:
+        lab.stop()
+
+
+def test_a_reconnecting_lecturer_is_signed_in_again(lab: Any, tabs: Any) -> None:
+    from app.panels.classroom import RESUME_KEY
+
+    hub = hub_for(lab)
+    browser: dict[str, str] = {}  # one browser's localStorage, across its connections
+    first = tabs(browser)
+    first.sign_in(TOKEN)
+    first.client.find(START_LABEL)
+    first.client.wait_for(lambda: RESUME_KEY in browser, 10, "the stored sign-in")
+    assert TOKEN not in browser.values()  # the token itself is not stored
+    first.close()  # Wi-Fi drop or reload
+    back = tabs(browser)
+    back.client.find(START_LABEL, timeout=20)  # the lecturer's controls, no token typed
+    assert hub.role(back.session) == LECTURER
+    # A stale credential (an earlier run's) signs nobody in and is forgotten.
+    stale = {RESUME_KEY: "an-earlier-runs-credential"}
+    other = tabs(stale)
+    other.client.wait_for(lambda: RESUME_KEY not in stale, 10, "the stale value to go")
+    assert hub.role(other.session) == STUDENT

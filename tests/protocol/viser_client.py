@@ -2,7 +2,8 @@
 
 It connects with viser's subprotocol (``viser-v<version>``), announces a camera (viser counts a
 client as connected after its first ``ViewerCameraMessage``), keeps a table of the GUI components
-the server creates and updates, answers localStorage reads with "nothing stored", and moves
+the server creates and updates, keeps a localStorage (``storage``: "nothing stored" unless given
+one; pass the same dict to a new client to play a reload of the same browser), and moves
 sliders / clicks buttons / types text the way the browser does (``GuiUpdateMessage``).
 
 Wire format (viser/infra/_infra.py): client -> server frames are plain msgpack dicts with a
@@ -59,9 +60,12 @@ class ProtocolClient:
     url : str
         ``http://127.0.0.1:PORT/`` (only loopback hosts are accepted: load tests never leave
         this machine).
+    storage : dict, optional
+        The browser's localStorage as the server writes and reads it (shared, not copied).
     """
 
-    def __init__(self, url: str, *, connect_timeout: float = 10.0) -> None:
+    def __init__(self, url: str, *, connect_timeout: float = 10.0,
+                 storage: dict[str, str] | None = None) -> None:
         import viser
         from websockets.sync.client import connect
 
@@ -79,6 +83,7 @@ class ProtocolClient:
         self.messages = 0
         self.errors: list[str] = []
         self.notifications: list[dict[str, Any]] = []
+        self.storage: dict[str, str] = {} if storage is None else storage
         self.last_frame_at = 0.0
         self._lock = threading.RLock()
         self._changed = threading.Condition(self._lock)
@@ -178,8 +183,13 @@ class ProtocolClient:
             if gone is not None and gone.uuid in self.by_label.get(gone.label, []):
                 self.by_label[gone.label].remove(gone.uuid)
         elif t == "LocalStorageGetItemRequestMessage":
-            replies.append({"type": "LocalStorageGetItemResponseMessage", "value": None,
+            replies.append({"type": "LocalStorageGetItemResponseMessage",
+                            "value": self.storage.get(str(m.get("key"))),
                             "error": None, "request_uuid": m["request_uuid"]})
+        elif t == "LocalStorageSetItemMessage":
+            self.storage[str(m.get("key"))] = str(m.get("value"))
+        elif t == "LocalStorageRemoveItemMessage":
+            self.storage.pop(str(m.get("key")), None)
         elif t == "NotificationShowMessage":
             self.notifications.append(m)
 
