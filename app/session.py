@@ -192,13 +192,14 @@ class Session:
     # --- construction -------------------------------------------------------------------
     def build(self) -> None:
         """Theme, camera, 3D scene and the panels, in the order the problem is solved."""
-        from app import panels, theme
+        from app import describe, panels, theme
         from app.scene import ArmScene
 
         theme.apply(self, self._state.view)
         self.scene = ArmScene(self)
         if self._state.camera is not None:
             self.scene.set_camera(self._state.camera)
+        describe.build(self)  # the 3D view in words, for screen readers
         panels.build_all(self)
         self._ready = True
 

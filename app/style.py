@@ -5,7 +5,7 @@ Colours are RGB tuples of ints 0-255; ``hex_color`` gives the CSS / matplotlib f
 
 from __future__ import annotations
 
-__all__ = ["LINK_COLORS", "VECTOR_COLORS", "SIG_DIGITS", "hex_color"]
+__all__ = ["LINK_COLORS", "LINK_COLOR_NAMES", "VECTOR_COLORS", "SIG_DIGITS", "hex_color"]
 
 # One colour per link, used for the link in 3D, its labels in the panels and in figures.
 LINK_COLORS: tuple[tuple[int, int, int], ...] = (
@@ -13,6 +13,9 @@ LINK_COLORS: tuple[tuple[int, int, int], ...] = (
     (230, 126, 34),  # link 2: orange
     (44, 160, 44),  # link 3: green
 )
+# Their names, for text that names a link by its colour ("link 1 (blue)"): colour alone must
+# never be the only way to tell the links apart (WCAG 1.4.1).
+LINK_COLOR_NAMES: tuple[str, ...] = ("blue", "orange", "green")
 
 # One colour per kind of vector.
 VECTOR_COLORS: dict[str, tuple[int, int, int]] = {
