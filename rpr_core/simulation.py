@@ -45,6 +45,7 @@ __all__ = [
     "DEFAULT_METHOD",
     "DEFAULT_RTOL",
     "DEFAULT_SAMPLE_RATE",
+    "STIFF_METHOD",
     "LiveSimulator",
     "SimulationError",
     "SimulationResult",
@@ -63,6 +64,15 @@ _STOP_SLACK = 1e-12
 _MAX_STEPS_SIMULATE = 2_000_000
 _RELEASE_PROBES = 4  # points per locked step at which the stop's force is checked
 _MAX_STEPS_ADVANCE = 50_000
+# The implicit method that takes over when the explicit one stalls on a stiff motion: LSODA
+# (Adams while the motion is not stiff, BDF while it is). A stall is STALL_STEPS explicit steps
+# covering less than STALL_SPAN of simulated time (mean step < 20 µs, i.e. >= 600 000 right-hand
+# sides per simulated second): the step is then held down by stability, not accuracy, e.g. PD
+# damping K_d on a light link 3 (eigenvalue ≈ −K_d / d33). A fast oscillation (a high K_p) is
+# resolved by the explicit method at a mean step well above that.
+STIFF_METHOD = "LSODA"
+STALL_STEPS = 500
+STALL_SPAN = 0.01  # [s]
 
 TorqueSource = Union[None, Controller, Callable[..., Any], Any]
 Vec3 = tuple[float, float, float]
@@ -470,12 +480,21 @@ class _Stepper:
     """Integrates the arm from one state onward; reads states at any time up to its frontier."""
 
     def __init__(self, model: _Model, t0: float, full: tuple[float, ...], lost: float, *,
-                 rtol: float, atol: float, method: Any, options: dict[str, Any]) -> None:
+                 rtol: float, atol: float, method: Any, options: dict[str, Any],
+                 stiff_method: Any = None) -> None:
+        import scipy.integrate as si
+
         self.model = model
         self.rtol = rtol
         self.atol = atol
         self.cls = _solver_class(method)
         self.options = options
+        # Only an explicit method whose steps are its own (no max_step) can stall into a switch.
+        explicit = issubclass(self.cls, (si.RK23, si.RK45, si.DOP853))
+        self.stiff_cls = (_solver_class(stiff_method)
+                          if stiff_method is not None and explicit and "max_step" not in options
+                          else None)
+        self.switched: Optional[float] = None  # when the implicit method took over [s]
         self.events: list[StrokeEvent] = []
         self.segments: list[_Segment] = []
         self.nfev = 0
@@ -510,8 +529,10 @@ class _Stepper:
             y0 = np.array((q1, q3, v1, v3, W, 0.0))
             fun = m.rhs_locked(m.q2_max if mode == "q2_max" else m.q2_min)
         self._count_fev()
+        self.fun = fun
         self.solver = self.cls(fun, t, y0, np.inf, rtol=self.rtol, atol=self.atol,
                                **self.options)
+        self._window = (t, 0)  # (start, explicit steps since) for the stall test
         self.mode = mode
         self.lost = lost
         self.segments.append(_Segment(t, t, mode, y0, y0, None, lost))
@@ -534,7 +555,26 @@ class _Stepper:
         return float(self.solver.t)
 
     # -- one solver step with event handling ----------------------------------------------
+    def _stalled(self) -> bool:
+        t0, n = self._window
+        if n < STALL_STEPS:
+            self._window = (t0, n + 1)
+            return False
+        self._window = (float(self.solver.t), 1)
+        return float(self.solver.t) - t0 < STALL_SPAN
+
+    def _switch(self) -> None:
+        """The implicit method takes over from the current state (same mode, same segment)."""
+        s = self.solver
+        self._count_fev()
+        self.cls, self.stiff_cls = self.stiff_cls, None
+        self.switched = float(s.t)
+        self.solver = self.cls(self.fun, s.t, s.y.copy(), np.inf, rtol=self.rtol,
+                               atol=self.atol, **self.options)
+
     def step(self, target: float) -> None:
+        if self.stiff_cls is not None and self._stalled():
+            self._switch()
         s = self.solver
         t_old = s.t
         y_old = s.y.copy()
@@ -785,7 +825,8 @@ def simulate(q0: Any, qd0: Any, duration: float, params: RPRParams, *,
              torque: TorqueSource = None, rtol: float = DEFAULT_RTOL,
              atol: float = DEFAULT_ATOL, method: Any = DEFAULT_METHOD,
              sample_rate: float = DEFAULT_SAMPLE_RATE, t_eval: Any = None,
-             max_step: float = np.inf, first_step: Optional[float] = None) -> SimulationResult:
+             max_step: float = np.inf, first_step: Optional[float] = None,
+             stiff_method: Any = STIFF_METHOD) -> SimulationResult:
     """Integrate the arm's motion, seed eq. (25), from (q0, q̇0) for ``duration`` seconds.
 
     Parameters
@@ -811,6 +852,11 @@ def simulate(q0: Any, qd0: Any, duration: float, params: RPRParams, *,
         Explicit sorted sample times in [0, duration]; overrides ``sample_rate``.
     max_step, first_step : float, optional
         Passed to the solver.
+    stiff_method : str or OdeSolver subclass or None
+        The implicit method that takes over when an explicit ``method`` stalls on a stiff motion
+        (``STIFF_METHOD``, LSODA; see ``STALL_STEPS``); ``None``: never switch. No switch when
+        ``max_step`` is given. ``info["method"]`` then names it and ``info["switched"]`` says
+        when it took over.
 
     Returns
     -------
@@ -838,15 +884,15 @@ def simulate(q0: Any, qd0: Any, duration: float, params: RPRParams, *,
     times = _sample_times(duration, sample_rate, t_eval)
     with _singular_as_error():
         return _simulate(q0_, qd0_, duration, params, torque, rtol, atol, method, times,
-                         _options(max_step, first_step))
+                         _options(max_step, first_step), stiff_method)
 
 
 def _simulate(q0_: Vec3, qd0_: Vec3, duration: float, params: RPRParams,  # noqa: PLR0917
               torque: TorqueSource, rtol: float, atol: float, method: Any, times: np.ndarray,
-              options: dict[str, Any]) -> SimulationResult:
+              options: dict[str, Any], stiff_method: Any) -> SimulationResult:
     model = _Model(params, torque)
     stepper = _Stepper(model, 0.0, q0_ + qd0_ + (0.0,), 0.0, rtol=rtol, atol=atol,
-                       method=method, options=options)
+                       method=method, options=options, stiff_method=stiff_method)
     n = times.size
     Y = np.empty((n, 7))
     lost = np.empty(n)
@@ -873,7 +919,8 @@ def _simulate(q0_: Vec3, qd0_: Vec3, duration: float, params: RPRParams,  # noqa
         kinetic=np.asarray(T), potential=np.asarray(V), work=Y[:, 6].copy(), dissipated=lost,
         events=[e for e in stepper.events if e.t <= duration], params=params,
         info={"method": stepper.cls.__name__, "rtol": rtol, "atol": atol,
-              "nfev": stepper.total_nfev(), "nsteps": stepper.nsteps})
+              "nfev": stepper.total_nfev(), "nsteps": stepper.nsteps,
+              "switched": stepper.switched})
 
 
 # --------------------------------------------------------------------------------------------
@@ -907,8 +954,9 @@ class LiveSimulator:
     params : RPRParams
     torque : None, array_like (3,), callable or Controller
         See :func:`simulate`.
-    rtol, atol, method, max_step
-        See :func:`simulate`.
+    rtol, atol, method, max_step, stiff_method
+        See :func:`simulate`. After a switch to ``stiff_method`` the simulator stays with it
+        until the next change (torque, parameters, state, reset) restarts the explicit method.
 
     Examples
     --------
@@ -924,7 +972,8 @@ class LiveSimulator:
 
     def __init__(self, q0: Any, qd0: Any, params: RPRParams, *, torque: TorqueSource = None,
                  rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
-                 method: Any = DEFAULT_METHOD, max_step: float = np.inf) -> None:
+                 method: Any = DEFAULT_METHOD, max_step: float = np.inf,
+                 stiff_method: Any = STIFF_METHOD) -> None:
         self._lock = threading.RLock()
         self._preempt = threading.Event()  # a change waits for the lock: stop the solve
         self._advanced = 0.0
@@ -934,7 +983,10 @@ class LiveSimulator:
         _check_stroke(q0_, params)
         self._rtol, self._atol = _positive("rtol", rtol), _positive("atol", atol)
         _solver_class(method)
+        if stiff_method is not None:
+            _solver_class(stiff_method)
         self._method = method
+        self._stiff_method = stiff_method
         self._options = _options(max_step, None)
         self._paused = False
         self._error: Optional[str] = None
@@ -950,7 +1002,8 @@ class LiveSimulator:
         with _singular_as_error():
             model = _Model(params, torque)
             stepper = _Stepper(model, t, full, lost, rtol=self._rtol, atol=self._atol,
-                               method=self._method, options=self._options)
+                               method=self._method, options=self._options,
+                               stiff_method=self._stiff_method)
             cur, mode, lost_now = stepper.state_at(t)
             readout = stepper.readout(t, cur, mode)
         self._params, self._torque, self._stepper = params, torque, stepper
@@ -1117,7 +1170,8 @@ class LiveSimulator:
         Keys: ``t``, ``q``, ``qd``, ``qdd``, ``tau`` (lists of 3 floats but ``t``), ``kinetic``,
         ``potential``, ``work``, ``dissipated``, ``energy_residual``, ``on_stop``, ``paused``,
         ``error``, ``params`` (the RPRParams in use), ``advanced`` and ``solve_time`` (of the last
-        ``advance``).
+        ``advance``), ``method`` (the solver in use) and ``switched`` (when the implicit method
+        took over, or None).
         """
         with self._lock:
             T, V = energy(self._full[:3], self._full[3:6], self._params)
@@ -1128,7 +1182,8 @@ class LiveSimulator:
                     "energy_residual": float(T + V) - self._E_ref - self._full[6] + self._lost,
                     "on_stop": self._mode, "paused": self._paused, "error": self._error,
                     "params": self._params, "advanced": self._advanced,
-                    "solve_time": self._solve_time}
+                    "solve_time": self._solve_time, "method": self._stepper.cls.__name__,
+                    "switched": self._stepper.switched}
 
     @property
     def t(self) -> float:
@@ -1140,6 +1195,12 @@ class LiveSimulator:
         """Simulated time the last ``advance`` covered [s]: its ``dt``, or less when the solver
         ran out of its wall-clock budget."""
         return self._advanced
+
+    @property
+    def method(self) -> str:
+        """Name of the solver in use: the explicit ``method`` or, after a stall, the implicit
+        ``stiff_method``."""
+        return str(self._stepper.cls.__name__)
 
     @property
     def solve_time(self) -> float:

@@ -689,6 +689,45 @@ def test_a_change_during_a_long_advance_waits_for_one_step_not_the_solve() -> No
     assert 0.0 < sim.t < 1.0 and sim.torque is None
 
 
+LIGHT_LINK_3 = RPRParams(I3z=1e-6, lc3=0.0)  # d33 = 1e-6 kg·m²: reachable from the GUI
+LESSON_PD = PDGravityCompensation([0.5, 0.3, -0.5], Kp=60.0, Kd=15.0)  # eigenvalue ≈ −1.5e7 /s
+
+
+def test_an_implicit_method_takes_over_when_the_explicit_one_stalls() -> None:
+    """The lessons' PD on a light link 3 is stiff: DOP853 crawls (steps of ~0.2 µs), LSODA
+    takes over, and the motion agrees with Radau run from the start."""
+    r = simulate([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], 0.5, LIGHT_LINK_3, torque=LESSON_PD,
+                 sample_rate=20)
+    assert r.info["method"] == simulation.STIFF_METHOD == "LSODA"
+    assert 0.0 < r.info["switched"] < 0.01
+    ref = simulate([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], 0.5, LIGHT_LINK_3, torque=LESSON_PD,
+                   sample_rate=20, method="Radau", rtol=1e-8, atol=1e-10)
+    assert ref.info["switched"] is None  # an implicit method never switches
+    np.testing.assert_allclose(r.q, ref.q, atol=1e-5)
+    assert abs(r.energy_residual).max() < 1e-5
+    # Live: the same switch, and frames keep real time.
+    sim = LiveSimulator([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], LIGHT_LINK_3, torque=LESSON_PD)
+    for _ in range(15):
+        sim.advance(1 / 30, budget=5.0)
+    assert sim.method == "LSODA" and sim.snapshot()["switched"] == r.info["switched"]
+    assert sim.t == pytest.approx(0.5)
+    np.testing.assert_allclose(sim.q, r.q[-1], atol=1e-7)
+    # A change restarts the explicit method (and it stalls again only if still stiff).
+    sim.set_torque(None)
+    assert sim.method == "DOP853"
+
+
+def test_no_switch_when_asked_not_to_or_when_not_stiff() -> None:
+    ctrl = PDGravityCompensation([0.5, 0.3, -0.5], Kp=1e4, Kd=200.0)  # the GUI's maxima
+    r = simulate([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], 1.0, RPRParams(), torque=ctrl,
+                 sample_rate=10)
+    assert r.info["method"] == "DOP853" and r.info["switched"] is None
+    sim = LiveSimulator([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], LIGHT_LINK_3, torque=LESSON_PD,
+                        stiff_method=None)
+    sim.advance(1 / 30, budget=0.05)
+    assert sim.method == "DOP853" and sim.advanced < 1 / 30  # crawls: the budget stops it
+
+
 def test_budget_is_validated() -> None:
     sim = LiveSimulator(Q0, QD0, RPRParams())
     for bad in (-1.0, math.nan, "x"):
