@@ -580,6 +580,7 @@ class Session:
             energy0=self._sim_energy0, energy_lost=self._sim_lost, events=self._sim_events,
             error=self._sim_error, source=str(self._sim_spec.get("source", "free")),
             rate=self._sim_rate if self._sim_behind > 0 and self._sim_running else None,
+            solver=str(sim.method) if sim is not None else "",
         )
 
     def _advance(self, dt: float, budget: float | None = None) -> float:

@@ -33,6 +33,7 @@ class SimInfo:
     # Simulated seconds per wall-clock second while the solver cannot keep up with the display
     # (it ran out of its per-frame budget recently), else None.
     rate: float | None = None
+    solver: str = ""  # the ODE solver in use (LSODA once it took over a stiff motion)
 
 
 @dataclass(frozen=True)

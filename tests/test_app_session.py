@@ -384,3 +384,20 @@ def test_parameters_are_set_all_or_nothing(session):
     with pytest.raises(ValueError, match="I3z and lc3"):
         session.update_params(I3z=0.0, lc3=0.0)
     assert session.state == before
+
+
+def test_a_stiff_motion_from_the_gui_is_taken_over_by_an_implicit_method(session):
+    """The lessons' PD on a light link 3 (parameters the panel allows) is stiff: the status
+    names the implicit solver that took over, and the frames keep real time."""
+    from app.session import SOLVER_BUDGET
+
+    session.set_params(RPRParams(I3z=1e-6, lc3=0.0))
+    session.set_state(q=(0.0, 0.2, 0.0))
+    session.start_simulation({"source": "pd", "q_ref": [0.5, 0.3, -0.5], "Kp": [60, 60, 60],
+                              "Kd": [15, 15, 15]})
+    session.pause_simulation()
+    session.wait_idle()
+    got = [session._advance(1 / 30, SOLVER_BUDGET * 50) for _ in range(3)]  # busy machine
+    assert session._sim_info().solver == "LSODA"
+    assert got[-1] == pytest.approx(1 / 30)
+    assert session.errors == []

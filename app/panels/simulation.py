@@ -202,13 +202,16 @@ def build(session: Session) -> None:
         state = ("playing" if sim.running else "paused" if sim.active else "stopped")
         err = (f'<div class="msg">{html.escape(sim.error)}</div>' if sim.error else "")
         src = html.escape(SOURCE_LABELS.get(sim.source, sim.source))
+        stiff = ("" if sim.solver in ("", "DOP853") else
+                 f' · solver: <span data-k="sim_solver">{html.escape(sim.solver)}</span> '
+                 f'(implicit: this motion is stiff)')
         slow = ("" if sim.rate is None else
                 f'<div class="msg" data-k="sim_rate">running at {sim.rate:.2g}× real time: the '
                 f'solver cannot keep up with this motion (lower the gains or the speed)</div>')
         status.set(wrap(
             f'<div class="box"><b data-k="sim_state">{state}</b> · t = '
             f'{num("sim_time", sim.t, unit="s")} · {src}'
-            f' · end-stop impacts: <span data-k="sim_events">{sim.events}</span></div>'
+            f' · end-stop impacts: <span data-k="sim_events">{sim.events}</span>{stiff}</div>'
             f'{slow}{err}'))
         frame[0] += 1
         hist = session.shown_history()  # a followed lecturer's, while following
