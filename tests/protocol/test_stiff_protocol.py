@@ -145,3 +145,18 @@ def test_the_worst_allowed_simulation_stalls_no_other_tab(lab: Any, tabs: Any) -
     # Generous: the machine is shared; bench/bench_stiff.py prints the real ratio.
     assert max(busy) < max(3.0, 10 * max(quiet)), (quiet, busy)
     stiff.set("Run", "Pause")
+
+
+def test_a_stiff_arm_is_taken_over_by_an_implicit_method_and_says_so(lab: Any, tabs: Any) -> None:
+    """Parameters the panel allows (a light link 3) make the lessons' PD stiff: LSODA takes over
+    and the status says so; the simulation keeps moving."""
+    tab = tabs()
+    tab.session.update_params(I3z=1e-6, lc3=0.0)
+    tab.set("Torque source", SOURCE_LABELS["pd"])
+    tab.set("Run", "Play")
+    tab.client.wait_for(lambda: tab.client.html_containing('data-k="sim_solver">LSODA'), 30,
+                        "the implicit solver in the status")
+    t0 = tab.session.simulation_time
+    time.sleep(0.5)
+    assert tab.session.simulation_time > t0 and tab.session.errors == []
+    tab.set("Run", "Pause")
