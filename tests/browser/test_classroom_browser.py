@@ -101,3 +101,49 @@ def test_classroom_follow_me(new_lab_page, lab_server, artifacts_dir):
     lec.page.screenshot(path=str(artifacts_dir / "classroom-lecturer.png"))
     stu.page.screenshot(path=str(artifacts_dir / "classroom-student.png"))
     assert lec.errors == [] and stu.errors == [] and other.errors == []
+
+
+def _next_session(lab_server, old_ids: set[int], timeout: float = 90.0):
+    import time
+
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        new = [s for s in lab_server.sessions if s.client_id not in old_ids and s.ready]
+        if new:
+            return new[0]
+        time.sleep(0.05)
+    raise AssertionError("no new session after the reconnect")
+
+
+@pytest.mark.browser
+def test_a_lecturer_who_reloads_or_reconnects_is_signed_in_again(new_lab_page, lab_server):
+    from app.panels.classroom import RESUME_KEY
+
+    hub = hub_for(lab_server)
+    lec = new_lab_page(f"token={hub.token}")
+    lec.wait_for(lambda: lec.button(START_LABEL).is_visible(), 30, "the lecturer's controls")
+    assert "token=" not in lec.page.url
+    stored = lec.page.evaluate(
+        "k => Object.keys(localStorage).filter(x => x.endsWith(k)).map(x => localStorage[x])",
+        RESUME_KEY)
+    assert stored == [hub.resume_secret]  # the per-run credential, not the token
+    assert hub.token not in str(lec.page.evaluate("JSON.stringify(localStorage)"))
+
+    # Reload: the address has no token any more, yet the new tab is the lecturer's.
+    seen = {s.client_id for s in lab_server.sessions}
+    lec.page.reload()
+    again = _next_session(lab_server, seen)
+    lec.wait_for(lambda: hub.is_lecturer(again), 30, "the reloaded tab to sign in again")
+    lec.wait_for(lambda: lec.button(START_LABEL).is_visible(), 30, "the controls again")
+    assert "token=" not in lec.page.url
+    signin = lec.page.get_by_text("Lecturer sign-in", exact=True)  # the form is hidden
+    lec.wait_for(lambda: signin.count() == 0 or not signin.first.is_visible(), 15,
+                 "the sign-in form to go")
+
+    # A dropped connection (Wi-Fi): viser's client reconnects on its own, as the lecturer.
+    seen = {s.client_id for s in lab_server.sessions}
+    lab_server.viser._websock_server.disconnect_all_clients()
+    back = _next_session(lab_server, seen)
+    lec.wait_for(lambda: hub.is_lecturer(back), 30, "the reconnected tab to sign in again")
+    lec.wait_for(lambda: lec.button(START_LABEL).is_visible(), 30, "the controls after the drop")
+    assert lec.errors == []
