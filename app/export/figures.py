@@ -41,7 +41,13 @@ from matplotlib.lines import Line2D  # noqa: E402
 
 from app.geometry import ROD_FRACTION  # noqa: E402  (link 2's rod, as the 3D view draws it)
 from app.state import LabState  # noqa: E402
-from app.style import LINK_COLORS, SIG_DIGITS, VECTOR_COLORS, hex_color  # noqa: E402
+from app.style import (  # noqa: E402
+    LINK_COLOR_NAMES,
+    LINK_COLORS,
+    SIG_DIGITS,
+    VECTOR_COLORS,
+    hex_color,
+)
 from rpr_core import (  # noqa: E402
     com_positions,
     frame_transforms,
@@ -438,7 +444,8 @@ def _arm_figure(state: LabState, lay: ArmLayers, size: tuple[float, float],
             _frame(ax, T[i], i + 1, 0.7 * L, color=_FRAME, lw=1.0, label_size=10, points=pts,
                    normal_at=offsets[i], placer=placer)
 
-    legend: list[Any] = [Line2D([], [], color=c, lw=6, label=f"link {i + 1}")
+    legend: list[Any] = [Line2D([], [], color=c, lw=6,
+                                label=f"link {i + 1} ({LINK_COLOR_NAMES[i]})")
                          for i, c in enumerate(_LINKS)]
     legend.append(Line2D([], [], ls="", marker="o", mfc="white", mec="black", ms=8,
                          label="centre of mass"))

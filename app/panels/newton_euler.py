@@ -11,7 +11,7 @@ import numpy as np
 from app.format import fmt, math_el, mathml_block, mathml_vector
 from app.panels._live import Changes, Live, num, wrap
 from app.snapshot import Snapshot
-from app.style import LINK_COLORS, hex_color
+from app.style import LINK_COLOR_NAMES, LINK_COLORS, hex_color
 
 if TYPE_CHECKING:
     from app.session import Session
@@ -110,7 +110,8 @@ def _link_block(ne: object, i: int, ch: Changes) -> str:
             attrs.append(f' class="{cls}" data-k="{key}" data-v="{v!r}"')
         vec = mathml_vector(cells, attrs=attrs)
         cols.append(f"<munder>{vec}<mrow>{_sub(name, i + 1)}</mrow></munder>")
-    head = (f'<div><span class="rpr-l{i + 1}" style="color:{color}">Link {i + 1}</span>'
+    head = (f'<div><span class="rpr-l{i + 1}" style="color:{color}">Link {i + 1} '
+            f"({LINK_COLOR_NAMES[i]})</span>"
             f'<span class="note"> in frame {i + 1} · ω [rad/s], α [rad/s²], a [m/s²], '
             "f [N], τ [N·m]</span></div>")
     body = math_el("<mrow>" + "<mspace width=\"0.6em\"/>".join(cols) + "</mrow>", display=True)
