@@ -111,9 +111,12 @@ def mathml_block(key: str, *, with_tag: bool = True) -> str:
     tag = formulas.tag(key) if with_tag else ""
     tag_html = (f'<span style="flex:none;opacity:.7;padding-left:.6em">{html.escape(tag)}</span>'
                 if tag else "")
+    # data-label names the box when it scrolls: the page script (app.theme A11Y_SCRIPT) makes
+    # it a focusable region "equation (8), scrolls sideways" then.
+    label = html.escape(f"equation {tag}" if tag else "equation", quote=True)
     return ('<div style="display:flex;align-items:center;gap:.2em">'
-            f'<div style="flex:1;min-width:0;overflow-x:auto;overflow-y:hidden">'
-            f'{formulas.mathml(key)}</div>{tag_html}</div>')
+            f'<div style="flex:1;min-width:0;overflow-x:auto;overflow-y:hidden" '
+            f'data-label="{label}">{formulas.mathml(key)}</div>{tag_html}</div>')
 
 
 def mi(name: str, sub: str = "", *, accent: str = "") -> str:

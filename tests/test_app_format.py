@@ -72,6 +72,7 @@ def test_mathml_pieces_are_well_formed():
     ET.fromstring(math_el(mi("q", "1", accent="˙")))
     block = mathml_block("d22")
     assert "(8)" in block and "overflow-x:auto" in block
+    assert 'data-label="equation (8)"' in block  # the region's name when it scrolls
 
 
 def test_pad_uses_figure_spaces():
