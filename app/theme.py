@@ -150,6 +150,7 @@ def css(theme: str, presentation: bool) -> str:
     """The tab's stylesheet for the panels' HTML."""
     p = _PALETTE[theme]
     backs = (_BACKGROUND[theme], p["panel"])
+    focus = readable(BRAND, backs, ratio=3.0)  # a visible focus ring (WCAG 2.4.7, 1.4.11)
     links = "".join(
         f".rpr-l{i + 1}{{color:{readable(c, backs)} !important;font-weight:600}}"
         for i, c in enumerate(LINK_COLORS))
@@ -177,6 +178,8 @@ def css(theme: str, presentation: bool) -> str:
 .rpr .val{{font-variant-numeric:tabular-nums;white-space:nowrap;font-weight:600}}
 .rpr .tag{{color:{p['muted']};float:right}}
 .rpr .box{{background:{p['panel']};border-radius:4px;padding:.3em .4em;margin:.2em 0}}
+[data-rpr-folder]:focus-visible,[data-rpr-scroll]:focus-visible{{outline:2px solid {focus};
+outline-offset:2px}}
 .rpr-sr-only{{position:absolute;width:1px;height:1px;margin:-1px;padding:0;overflow:hidden;
 clip:rect(0,0,0,0);white-space:nowrap;border:0}}
 {links}{vectors}
