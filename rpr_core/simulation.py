@@ -73,6 +73,14 @@ _MAX_STEPS_ADVANCE = 50_000
 STIFF_METHOD = "LSODA"
 STALL_STEPS = 500
 STALL_SPAN = 0.01  # [s]
+# Each explicit solver also starts with a look at the Jacobian of the right-hand side (finite
+# differences, 8 evaluations): with spectral radius ρ its steps are stable up to about
+# _STABLE / ρ. Stiffer than a stall from the start: the implicit method starts at once. Stiff
+# enough that scipy's first guess could be unstable (ρ > _RHO_FIRST_STEP): the first step is
+# capped at _STABLE / ρ. Otherwise an unstable first step can blow the trial state up to
+# 1e100 and stop the simulation with a non-finite acceleration.
+_STABLE = 3.0
+_RHO_FIRST_STEP = 1e3  # [1/s]
 
 TorqueSource = Union[None, Controller, Callable[..., Any], Any]
 Vec3 = tuple[float, float, float]
@@ -530,8 +538,15 @@ class _Stepper:
             fun = m.rhs_locked(m.q2_max if mode == "q2_max" else m.q2_min)
         self._count_fev()
         self.fun = fun
-        self.solver = self.cls(fun, t, y0, np.inf, rtol=self.rtol, atol=self.atol,
-                               **self.options)
+        options = self.options
+        if self.stiff_cls is not None:
+            rho = _spectral_radius(fun, t, y0)
+            if rho * STALL_SPAN / STALL_STEPS > _STABLE:
+                self.cls, self.stiff_cls = self.stiff_cls, None
+                self.switched = t
+            elif rho > _RHO_FIRST_STEP and "first_step" not in options:
+                options = {**options, "first_step": _STABLE / rho}
+        self.solver = self.cls(fun, t, y0, np.inf, rtol=self.rtol, atol=self.atol, **options)
         self._window = (t, 0)  # (start, explicit steps since) for the stall test
         self.mode = mode
         self.lost = lost
@@ -772,6 +787,24 @@ def _singular_as_error() -> Iterator[None]:
     except ZeroDivisionError as e:
         raise SimulationError(f"D(q) is singular to round-off ({e}): the arm's parameters "
                               f"leave a motion with (almost) no inertia") from None
+
+
+def _spectral_radius(fun: Callable[[float, np.ndarray], np.ndarray], t: float,
+                     y: np.ndarray) -> float:
+    """max |λ| of the Jacobian ∂f/∂y at (t, y) by forward differences; 0 if it cannot be had."""
+    try:
+        f0 = fun(t, y)
+        n = y.size
+        J = np.empty((n, n))
+        for j in range(n):
+            d = 1e-7 * max(1.0, abs(float(y[j])))
+            yj = y.copy()
+            yj[j] += d
+            J[:, j] = (fun(t, yj) - f0) / d
+        rho = float(np.abs(np.linalg.eigvals(J)).max())
+    except (SimulationError, ZeroDivisionError, np.linalg.LinAlgError, ValueError):
+        return 0.0
+    return rho if math.isfinite(rho) else 0.0
 
 
 def _options(max_step: float, first_step: Optional[float]) -> dict[str, Any]:

@@ -699,7 +699,7 @@ def test_an_implicit_method_takes_over_when_the_explicit_one_stalls() -> None:
     r = simulate([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], 0.5, LIGHT_LINK_3, torque=LESSON_PD,
                  sample_rate=20)
     assert r.info["method"] == simulation.STIFF_METHOD == "LSODA"
-    assert 0.0 < r.info["switched"] < 0.01
+    assert r.info["switched"] == 0.0  # the Jacobian at the start already says it is stiff
     ref = simulate([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], 0.5, LIGHT_LINK_3, torque=LESSON_PD,
                    sample_rate=20, method="Radau", rtol=1e-8, atol=1e-10)
     assert ref.info["switched"] is None  # an implicit method never switches
@@ -715,6 +715,32 @@ def test_an_implicit_method_takes_over_when_the_explicit_one_stalls() -> None:
     # A change restarts the explicit method (and it stalls again only if still stiff).
     sim.set_torque(None)
     assert sim.method == "DOP853"
+
+
+def test_a_stall_found_on_the_way_hands_over_too(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Without the look at the Jacobian (stiffness that sets in mid-run), the stall test
+    (STALL_STEPS explicit steps covering < STALL_SPAN) hands over to LSODA within 10 ms."""
+    monkeypatch.setattr(simulation, "_spectral_radius", lambda fun, t, y: 0.0)
+    r = simulate([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], 0.5, LIGHT_LINK_3, torque=LESSON_PD,
+                 sample_rate=20)
+    assert r.info["method"] == "LSODA" and 0.0 < r.info["switched"] < 0.01
+    monkeypatch.undo()
+    ref = simulate([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], 0.5, LIGHT_LINK_3, torque=LESSON_PD,
+                   sample_rate=20)
+    np.testing.assert_allclose(r.q, ref.q, atol=1e-6)
+
+
+def test_a_stiff_start_is_not_blown_up_by_the_first_step() -> None:
+    """The lessons' own PD gains (lessons/12-control.md) on a light link 3: an unchecked first
+    DOP853 step of 2.8 ms took the trial state to 1e105 and stopped the simulation."""
+    pd = PDGravityCompensation([1.0, 0.2, 0.0], Kp=[60, 60, 20], Kd=[15, 20, 3])
+    r = simulate([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], 1.0, LIGHT_LINK_3, torque=pd, sample_rate=10)
+    assert np.abs(r.q).max() < 10.0 and abs(r.energy_residual).max() < 1e-5
+    # Stiff enough to cap the first step, not to switch: it stays explicit and stable.
+    ctrl = PDGravityCompensation([0.5, 0.3, -0.5], Kp=1e4, Kd=200.0)
+    r = simulate([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], 0.2, RPRParams(), torque=ctrl,
+                 sample_rate=10)
+    assert r.info["method"] == "DOP853" and np.isfinite(r.q).all()
 
 
 def test_no_switch_when_asked_not_to_or_when_not_stiff() -> None:
