@@ -97,6 +97,7 @@ _A11Y_JS = (
     "if(e.tagName==='INPUT'&&ins.length>1){e.setAttribute('aria-label',txt(l)+', entry '+"
     "(ins.indexOf(e)+1)+' of '+ins.length);}else{e.setAttribute('aria-labelledby',idOf(l));}}"
     "var ICON={'x':'Close','chevron-down':'Expand','chevron-up':'Collapse',"
+    "'adjustments':'Settings','adjustments-horizontal':'Settings',"
     "'chevron-left':'Collapse the panel','chevron-right':'Expand the panel'};"
     "function nameButton(b){if(named(b)||txt(b)){return;}"
     "if(/CloseButton/.test(b.className)){b.setAttribute('aria-label','Close');return;}"
