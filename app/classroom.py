@@ -71,6 +71,7 @@ STUDENT = "student"
 PUSH_RATE = 30.0  # most pushes per second to the followers [1/s]
 MAX_SIGN_IN_ATTEMPTS = 10  # wrong tokens one client address may try ...
 SIGN_IN_LOCKOUT = 600.0  # ... before it waits this long after the last one [s]
+MAX_TRACKED_ADDRESSES = 4096  # addresses with wrong tokens remembered before old ones go
 MAX_TOKEN_LENGTH = 256
 MIN_TOKEN_LENGTH = 12  # shortest token --instructor-token accepts
 TOKEN_BYTES = 16  # 128 random bits
@@ -542,6 +543,9 @@ class ClassroomHub:
                 wrong = 0
             if not token_matches(self.resume_secret if resume else self.token, token):
                 self._attempts[m.address] = (wrong + 1, now)
+                if len(self._attempts) > MAX_TRACKED_ADDRESSES:  # forget long-past attempts
+                    self._attempts = {a: v for a, v in self._attempts.items()
+                                      if now - v[1] < SIGN_IN_LOCKOUT}
                 return False
             self._attempts.pop(m.address, None)
             m.role = LECTURER
@@ -870,11 +874,12 @@ class CoalescingExecutor:
     always starts after the last message and sees the final value; each tab has at most one
     waiting run per input.
 
-    The value a client sent is kept until its run: if the server assigned the input in between
-    (a display update, e.g. a classroom push into a following student's sliders), the client's
-    value is put back (public setter: it is sent back to the tab) before the callback reads it.
-    Otherwise the callback would read the server's value and the student's edit would be lost
-    without a trace.
+    The value a client sent to a value input (slider, number, checkbox, dropdown, vector) is
+    kept until its run: if the server assigned the input in between (a display update, e.g. a
+    classroom push into a following student's sliders), the client's value is put back (public
+    setter: it is sent back to the tab) before the callback reads it. Otherwise the callback
+    would read the server's value and the student's edit would be lost without a trace. Text
+    fields are left alone: the server clears some on purpose (a lesson's answer on a new step).
     """
 
     def __init__(self, inner: Any) -> None:
@@ -887,15 +892,18 @@ class CoalescingExecutor:
 
     @staticmethod
     def _client_value(args: tuple[Any, ...]) -> tuple[Any, Any] | None:
-        """(input, the value its client just sent) for a client's event on a non-button input."""
+        """(input, the value its client just sent) for a client's event on a value input."""
         import viser
 
         ev = args[0]
         if not isinstance(ev, viser.GuiEvent) or ev.client_id is None:
             return None
         target = ev.target
-        if isinstance(target, (viser.GuiButtonHandle, viser.GuiUploadButtonHandle,
-                               viser.GuiButtonGroupHandle)):
+        if not isinstance(target, (viser.GuiSliderHandle, viser.GuiNumberHandle,
+                                   viser.GuiCheckboxHandle, viser.GuiDropdownHandle,
+                                   viser.GuiVector2Handle, viser.GuiVector3Handle,
+                                   viser.GuiMultiSliderHandle, viser.GuiRgbHandle,
+                                   viser.GuiRgbaHandle)):
             return None
         try:
             return target, target.value

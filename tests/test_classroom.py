@@ -708,19 +708,26 @@ def test_coalescing_executor_puts_back_a_clients_value_the_server_overwrote() ->
 
     import viser
 
-    class Handle:
-        value = 0.0
+    class Text:  # any other kind of input is left alone
+        value = "typed"
 
-    h = Handle()
-    gate = threading.Event()
-    seen: list[float] = []
-    with ThreadPoolExecutor(max_workers=1) as pool:
-        ex = classroom.CoalescingExecutor(pool)
-        pool.submit(gate.wait, 10)  # the pool is busy for a moment
-        h.value = 0.5  # the client's message: viser sets the value, then submits the callback
-        ex.submit(lambda ev: seen.append(ev.target.value), viser.GuiEvent(None, 1, h))
-        h.value = 0.0  # the server's display update assigns the input before the run
-        ex.submit(lambda ev: seen.append(-1.0), viser.GuiEvent(None, None, h))  # the server's
-        gate.set()
-        assert wait_until(lambda: ex.pending == 0, 10)
-    assert seen[0] == 0.5 and h.value == 0.5 and ex.restored == 1
+    server = viser.ViserServer(port=0, verbose=False)
+    try:
+        h: Any = server.gui.add_slider("q3", min=-1.0, max=1.0, step=0.01, initial_value=0.0)
+        text = Text()
+        gate = threading.Event()
+        seen: list[float] = []
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            ex = classroom.CoalescingExecutor(pool)
+            pool.submit(gate.wait, 10)  # the pool is busy for a moment
+            h.value = 0.5  # the client's message: viser sets the value, then submits
+            ex.submit(lambda ev: seen.append(ev.target.value), viser.GuiEvent(None, 1, h))
+            h.value = 0.0  # the server's display update assigns the input before the run
+            ex.submit(lambda ev: None, viser.GuiEvent(None, 1, text))
+            text.value = ""  # e.g. a lesson's answer cleared for a new step: stays cleared
+            gate.set()
+            assert wait_until(lambda: ex.pending == 0, 10)
+        assert seen == [0.5] and h.value == 0.5 and ex.restored == 1
+        assert text.value == ""
+    finally:
+        server.stop()
