@@ -338,8 +338,8 @@ def startup_lines(server: Any, *, link_dir: Path | None = None) -> list[str]:
         return lines
     lines.append(f"  Students:  {students}")
     path = write_lecturer_link(server, link_dir)
-    lines.append(f"  Lecturer:  your link is in {path} (readable only by you); "
-                 f'open it on this machine: xdg-open "$(head -n1 {path})"')
+    lines.append(f"  Lecturer:  your link is in {path} (readable only by you)")
+    lines.append(f'             open it on this machine: xdg-open "$(head -n1 {path})"')
     lines.append(qr_terminal(students).rstrip("\n"))
     return lines
 

@@ -313,7 +313,7 @@ def main(argv: list[str] | None = None) -> None:
     """Run the lab until Ctrl-C."""
     config = parse_args(sys.argv[1:] if argv is None else list(argv))
     lab = LabServer(config).start()
-    from app.classroom import startup_lines  # URL, student URL, lecturer link (+ QR code)
+    from app.classroom import startup_lines  # URLs, QR code, where the lecturer link is
 
     try:
         print("\n".join(startup_lines(lab)), flush=True)
