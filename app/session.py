@@ -557,9 +557,15 @@ class Session:
         self._kick()
 
     def set_speed(self, speed: float) -> None:
-        """Simulated seconds per wall-clock second (0.05 ... 4)."""
-        if not (isinstance(speed, (int, float)) and math.isfinite(speed) and 0 < speed <= 10):
-            raise ValueError(f"speed must be in (0, 10] (got {speed!r})")
+        """Simulated seconds per wall-clock second, within the Simulation panel slider's range
+        (``app.torque.LIMITS``)."""
+        from app.torque import LIMITS
+        from rpr_core._excerpt import excerpt
+
+        lo, hi = LIMITS["speed_min"], LIMITS["speed"]
+        if not (isinstance(speed, (int, float)) and not isinstance(speed, bool)
+                and math.isfinite(speed) and lo <= speed <= hi):
+            raise ValueError(f"speed must be within [{lo:g}, {hi:g}] (got {excerpt(speed)})")
         with self._lock:
             self._sim_speed = float(speed)
 

@@ -51,6 +51,9 @@ LIMITS: dict[str, float] = {
     "frequency": 5.0,  # [Hz]
     "duration_min": 0.1,  # [s] a quintic over less asks for accelerations ~ Δq / T²
     "duration": 60.0,  # [s]
+    # Not of a torque source, but of the same panel: simulated s per wall-clock s.
+    "speed_min": 0.1,
+    "speed": 2.0,
 }
 
 

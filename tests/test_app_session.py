@@ -401,3 +401,14 @@ def test_a_stiff_motion_from_the_gui_is_taken_over_by_an_implicit_method(session
     assert session._sim_info().solver == "LSODA"
     assert got[-1] == pytest.approx(1 / 30)
     assert session.errors == []
+
+
+def test_speed_is_bounded_like_the_panels_slider(session):
+    from app.torque import LIMITS
+
+    session.set_speed(LIMITS["speed"])
+    session.set_speed(LIMITS["speed_min"])
+    for bad in (LIMITS["speed"] * 1.01, 10.0, 0.0, float("nan"), True, "1"):
+        with pytest.raises(ValueError, match="^speed must be within"):
+            session.set_speed(bad)
+    assert session._sim_speed == LIMITS["speed_min"]

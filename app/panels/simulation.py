@@ -67,8 +67,8 @@ def build(session: Session) -> None:
     link_hex = [hex_color(c) for c in LINK_COLORS]
     with gui.add_folder("Simulation", expand_by_default=False) as folder:
         controls: Any = gui.add_button_group("Run", ("Play", "Pause", "Step", "Reset"))
-        speed: Any = gui.add_slider("Speed [× real time]", min=0.1, max=2.0, step=0.05,
-                                    initial_value=1.0)
+        speed: Any = gui.add_slider("Speed [× real time]", min=LIMITS["speed_min"],
+                                    max=LIMITS["speed"], step=0.05, initial_value=1.0)
         source: Any = gui.add_dropdown("Torque source", tuple(SOURCE_LABELS.values()),
                                        initial_value=SOURCE_LABELS["free"])
         tau_c: Any = gui.add_vector3("τ constant [N·m, N, N·m]", (0.0, 0.0, 0.0), step=0.1,
