@@ -12,9 +12,14 @@ _websock_connection\\|generator_cursors\\|_connected_clients" app``):
   connects), ``Message.deserialize``, and ``ViserServer._thread_executor`` (wrapped by
   ``CoalescingExecutor``, read by each ``ClientHandle`` when it is created);
   ``CoalescingExecutor._key`` reads ``GuiEvent.client_id`` / ``.target``.
-- The screenshot request (``request_render``): ``ClientHandle._websock_connection``
-  (``register_handler``, ``unregister_handler``, ``queue_message``), ``ClientHandle._viser_server
-  ._connected_clients``, ``viser._messages.GetRenderRequestMessage`` / ``GetRenderResponseMessage``.
+- ``app/viser_compat.py``: the screenshot request (``request_render``:
+  ``ClientHandle._websock_connection`` ``register_handler`` / ``unregister_handler`` /
+  ``queue_message``, ``ClientHandle._viser_server._connected_clients``,
+  ``viser._messages.GetRenderRequestMessage`` / ``GetRenderResponseMessage``); ``WireGuard``
+  (the wire names and fields of ``FileTransferStartUpload`` / ``FileTransferPart`` /
+  ``GetRenderResponseMessage``); ``start_viser`` (``WebsockServer._background_worker`` calls
+  ``websockets.asyncio.server.serve(..., process_request=viser_http_server)`` by its module
+  path while the ``ViserServer`` is constructed).
 - ``app/viser_compat.py`` ``start_viser`` (the math font on viser's HTTP server): viser's
   ``WebsockServer._background_worker`` passes its local ``viser_http_server`` to
   ``websockets.asyncio.server.serve(..., process_request=...)`` while ``ViserServer()`` is
@@ -246,6 +251,34 @@ def test_start_viser_serves_the_app_files_and_still_viser_s_own(tmp_path: Path) 
         assert e.value.code == 404
     finally:
         server.stop()
+
+
+# --- app/viser_compat.py: WireGuard and start_viser -----------------------------------------
+def test_upload_and_render_messages_keep_their_wire_names_and_fields() -> None:
+    from viser import _messages
+
+    for name, fields in (("FileTransferStartUpload", {"transfer_uuid", "size_bytes"}),
+                         ("FileTransferPart", {"transfer_uuid", "content"}),
+                         ("GetRenderResponseMessage", {"payload", "render_uuid"})):
+        cls = getattr(_messages, name, None)
+        assert cls is not None, (f"viser._messages.{name} is gone (app.viser_compat.WireGuard "
+                                 f"matches its wire name): {RECHECK}")
+        missing = fields - _fields(cls)
+        assert not missing, f"{name} lost {missing} (WireGuard reads them): {RECHECK}"
+
+
+def test_http_server_is_started_through_websockets_serve_with_viser_http_server() -> None:
+    """``start_viser`` wraps ``websockets.asyncio.server.serve`` while viser constructs its
+    server and recognises viser's handler by the name ``viser_http_server``."""
+    from viser.infra import _infra
+
+    worker = getattr(_infra.WebsockServer, "_background_worker", None)
+    assert worker is not None, f"WebsockServer._background_worker is gone: {RECHECK}"
+    src = inspect.getsource(worker)
+    assert "def viser_http_server(" in src and "websockets.asyncio.server.serve(" in src, (
+        "viser no longer starts its HTTP server with websockets.asyncio.server.serve(..., "
+        f"process_request=viser_http_server) (app.viser_compat.start_viser): {RECHECK}")
+    assert re.search(r"process_request=\(?\s*viser_http_server", src), RECHECK
 
 
 # --- the fact the app works around ------------------------------------------------------------
