@@ -110,6 +110,14 @@ def test_a_gain_over_its_maximum_is_refused_inline(lab: Any, tabs: Any) -> None:
                         "the inline refusal")
     assert tab.session.simulation_spec.get("Kp") != [1e9, 60.0, 60.0]
     assert tab.session.errors == []
+    # The browser is told the same maxima (input max and hint).
+    for label, key in (("Kp [1/s²]", "Kp"), ("Kd [1/s]", "Kd"),
+                       ("τ constant [N·m, N, N·m]", "tau")):
+        props = tab.client.component(tab.client.find(label)).props
+        assert list(props["max"]) == [LIMITS[key]] * 3, (label, props)
+        assert f"{LIMITS[key]:g}" in props["hint"]
+    props = tab.client.component(tab.client.find("Frequency [Hz]")).props
+    assert props["max"] == LIMITS["frequency"]
 
 
 def test_the_worst_allowed_simulation_stalls_no_other_tab(lab: Any, tabs: Any) -> None:
