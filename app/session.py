@@ -74,6 +74,7 @@ HISTORY_LEN = 1800  # samples kept for the live plots
 # a WebGL frame, short enough that the arm follows within a frame. Measured in headless Chromium
 # (bench/bench_latency.py): 5, 10, 15 and 20 ms all keep the numbers first, no delay does not.
 SCENE_LAG = 0.01
+STEP_BACKLOG = 10  # Step requests that may wait; each frame's solve is within SOLVER_BUDGET
 RATE_HOLD = 15  # frames the "running at ...× real time" note stays after the solver caught up
 
 
@@ -525,7 +526,8 @@ class Session:
         self._kick()
 
     def step_simulation(self, frames: int = 1) -> None:
-        """Advance a paused simulation by ``frames`` display frames."""
+        """Advance a paused simulation by ``frames`` display frames (at most ``STEP_BACKLOG``
+        frames wait at a time: a burst of Step clicks costs a bounded solve)."""
         with self._lock:
             if self._sim is None or self._sim_stale:
                 need_start = True
@@ -535,7 +537,7 @@ class Session:
             self.start_simulation(self._sim_spec)
             self.pause_simulation()
         with self._lock:
-            self._sim_step_request += int(frames)
+            self._sim_step_request = min(self._sim_step_request + int(frames), STEP_BACKLOG)
         self._kick()
 
     def reset_simulation(self) -> None:

@@ -412,3 +412,17 @@ def test_speed_is_bounded_like_the_panels_slider(session):
         with pytest.raises(ValueError, match="^speed must be within"):
             session.set_speed(bad)
     assert session._sim_speed == LIMITS["speed_min"]
+
+
+def test_a_burst_of_step_clicks_costs_a_bounded_solve(session):
+    from app.session import STEP_BACKLOG
+
+    session.start_simulation({"source": "free"})
+    session.pause_simulation()
+    session.wait_idle()
+    with session.hold():  # the update thread waits: every click lands in the backlog
+        for _ in range(1000):
+            session.step_simulation()
+        assert session._sim_step_request == STEP_BACKLOG
+    snap = session.wait_idle()
+    assert 0.0 < snap.sim.t <= STEP_BACKLOG / 30 + 1e-9  # (a busy machine may cut a frame)
