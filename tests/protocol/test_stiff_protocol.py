@@ -168,3 +168,22 @@ def test_a_stiff_arm_is_taken_over_by_an_implicit_method_and_says_so(lab: Any, t
     time.sleep(0.5)
     assert tab.session.simulation_time > t0 and tab.session.errors == []
     tab.set("Run", "Pause")
+
+
+def test_a_simulation_the_solver_cannot_keep_up_with_says_so(lab: Any, tabs: Any,
+                                                             monkeypatch: Any) -> None:
+    """With a solver budget far below what the motion needs (as on a slow laptop), frames
+    advance less than real time and the status says "running at ...× real time"."""
+    import re
+
+    import app.session
+
+    monkeypatch.setattr(app.session, "SOLVER_BUDGET", 1e-5)
+    tab = tabs()
+    play_worst_allowed(tab)
+    found = tab.client.wait_for(lambda: tab.client.html_containing('data-k="sim_rate"'), 30,
+                                "the slow-down note")
+    m = re.search(r"running at ([0-9.e+-]+)× real time", found[0])
+    assert m is not None and 0.0 < float(m.group(1)) < 0.95, found[0]
+    assert tab.session.simulating and tab.session.errors == []
+    tab.set("Run", "Pause")
