@@ -20,6 +20,13 @@ a :class:`StrokeEvent`. While the net effort pushes the joint into the stop, the
 locked and the reduced 2-DOF dynamics (rows 1 and 3 of eq. (25) with q̇2 = q̈2 = 0) are
 integrated; it is released when the free q̈2 would point away from the stop.
 
+A stiff motion (e.g. PD damping on a light link 3, eigenvalue ≈ −K_d / d33) holds an explicit
+method's steps down by stability, not accuracy: the implicit ``STIFF_METHOD`` (LSODA) then takes
+over, at the start when the Jacobian of the right-hand side says so, or on the way when the
+explicit method stalls (``STALL_STEPS``). ``LiveSimulator.advance`` also takes a wall-clock
+budget, so that a motion too fast to integrate in time slows the display down instead of
+freezing it.
+
 scipy is imported only when a solver is built, so ``import rpr_core`` stays free of scipy.
 """
 
