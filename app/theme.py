@@ -68,7 +68,8 @@ KEY_GUARD = f'<img alt="" src="data:," style="display:none" onerror="{html.escap
 # WCAG 2.1 AA fixes that viser's components need from the page (viser 1.1.1 renders them):
 # - a slider thumb ([role=slider]) and the inputs of number, text and vector fields carry no
 #   name: viser's <label for=UUID> points at the slider's root or at nothing. Each gets
-#   aria-labelledby its row's label (a vector's three inputs: aria-label "label, entry i of 3");
+#   aria-labelledby its row's label (each of a vector's three inputs, the first included, which
+#   the label names as if it were the whole vector: aria-label "label, entry i of 3");
 # - icon-only buttons (a toast's close button, viser's panel buttons) get a name from their icon;
 # - folder headers are clickable <div>s: they become buttons (tabindex, role, aria-expanded,
 #   Enter and Space), so the keyboard reaches every folder's controls in panel order;
@@ -89,13 +90,16 @@ _A11Y_JS = (
     "function rowOf(e){for(var a=e.parentElement,k=0;a&&k<9;a=a.parentElement,k++){"
     "var ls=a.getElementsByTagName('label');if(ls.length===1){return a;}"
     "if(ls.length>1){return null;}}return null;}"
-    "function nameControl(e){if(named(e)){return;}var l=null,r=e.closest('.mantine-Slider-root');"
+    "function nameControl(e){var row=rowOf(e);"
+    "if(row&&e.tagName==='INPUT'&&!e.getAttribute('aria-label')){"
+    "var ins=Array.prototype.filter.call(row.querySelectorAll('input'),"
+    "function(i){return i.type!=='hidden';});if(ins.length>1){"
+    "e.setAttribute('aria-label',txt(row.getElementsByTagName('label')[0])+', entry '+"
+    "(ins.indexOf(e)+1)+' of '+ins.length);return;}}"
+    "if(named(e)){return;}var l=null,r=e.closest('.mantine-Slider-root');"
     "if(r&&r.id){l=document.querySelector('label[for=\"'+CSS.escape(r.id)+'\"]');}"
-    "var row=rowOf(e);if(!l&&row){l=row.getElementsByTagName('label')[0];}if(!l){return;}"
-    "var ins=row?Array.prototype.filter.call(row.querySelectorAll('input'),"
-    "function(i){return i.type!=='hidden';}):[];"
-    "if(e.tagName==='INPUT'&&ins.length>1){e.setAttribute('aria-label',txt(l)+', entry '+"
-    "(ins.indexOf(e)+1)+' of '+ins.length);}else{e.setAttribute('aria-labelledby',idOf(l));}}"
+    "if(!l&&row){l=row.getElementsByTagName('label')[0];}"
+    "if(l){e.setAttribute('aria-labelledby',idOf(l));}}"
     "var ICON={'x':'Close','chevron-down':'Expand','chevron-up':'Collapse',"
     "'adjustments':'Settings','adjustments-horizontal':'Settings',"
     "'chevron-left':'Collapse the panel','chevron-right':'Expand the panel'};"
@@ -230,9 +234,14 @@ def _viser_contrast(theme: str) -> str:
     """viser's own colours reach 4.5:1: Mantine's dimmed text (the GUI labels, #868e96 on white
     is 3.3:1), placeholders and the filled buttons."""
     if theme == "light":
-        # Filled buttons: white on the brand's shade 6 (#3598dc) is 3.1:1, on BRAND 4.7:1.
+        # Filled buttons: white on the brand's shade 6 (#3598dc) is 3.1:1, on BRAND 4.8:1; the
+        # outline and light buttons (a button group's Play, Pause, ...) and links write shade 6
+        # on white: BRAND, and shade 9 on the light variant's tinted background (6.1:1).
         return (f":root{{--mantine-color-custom-filled:{hex_color(BRAND)} !important;"
-                "--mantine-color-custom-filled-hover:#196091 !important}"
+                "--mantine-color-custom-filled-hover:#196091 !important;"
+                f"--mantine-color-custom-outline:{hex_color(BRAND)} !important;"
+                "--mantine-color-custom-light-color:#196091 !important;"
+                f"--mantine-color-anchor:{hex_color(BRAND)} !important}}"
                 ":root{--mantine-color-dimmed:#5c5f66;--mantine-color-placeholder:#5c5f66}"
                 "label,.mantine-InputWrapper-label{color:#3d3f44}")
     return (":root{--mantine-color-dimmed:#b5b7bd;--mantine-color-placeholder:#b5b7bd}"

@@ -74,7 +74,9 @@ def _axe(lp: Any, name: str, artifacts_dir: Path) -> list[dict[str, Any]]:
     _expand_all(lp)
     violations = Axe().run(lp.page, options=AXE_OPTIONS).response["violations"]
     (artifacts_dir / f"axe-{name}.json").write_text(json.dumps(
-        [{"id": v["id"], "impact": v["impact"], "nodes": [n["html"][:300] for n in v["nodes"]]}
+        [{"id": v["id"], "impact": v["impact"],
+          "nodes": [{"html": n["html"][:300], "why": n.get("failureSummary", "")[:300]}
+                    for n in v["nodes"]]}
          for v in violations], indent=1, ensure_ascii=False), encoding="utf-8")
     return [v for v in violations if v["impact"] in BLOCKING]
 
@@ -194,4 +196,30 @@ def test_no_serious_axe_violation_with_a_lesson_open(shared_lab_page, artifacts_
         assert not bad, _summary(bad)
     finally:
         panel.close_lesson()
+    assert lp.errors == []
+
+
+def test_vector_inputs_revealed_later_are_named_entry_by_entry(shared_lab_page, artifacts_dir):
+    """A torque source's vectors appear only when it is chosen; the page script names their three
+    inputs then ("q_ref [rad, m, rad], entry 2 of 3")."""
+    from app.panels.simulation import SOURCE_LABELS
+
+    lp = shared_lab_page
+    page = lp.page
+    lp.open_folder("Simulation", probe='button:has-text("Play")')
+    select = lp.input_for("Torque source")
+    select.scroll_into_view_if_needed()
+    try:
+        select.click()
+        page.get_by_role("option", name=SOURCE_LABELS["pd"], exact=True).first.click()
+        label = "q_ref [rad, m, rad]"
+        first = page.locator(f'input[aria-label="{label}, entry 1 of 3"]')
+        first.wait_for(state="visible", timeout=15_000)
+        for k in (2, 3):
+            assert page.locator(f'input[aria-label="{label}, entry {k} of 3"]').count() == 1
+        bad = _axe(lp, "pd-source", artifacts_dir)
+        assert not bad, _summary(bad)
+    finally:
+        select.click()
+        page.get_by_role("option", name=SOURCE_LABELS["free"], exact=True).first.click()
     assert lp.errors == []
