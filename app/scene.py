@@ -26,7 +26,7 @@ from app.geometry import (
 from app.geometry import segment_pose as _segment_pose
 from app.snapshot import Snapshot
 from app.state import Camera
-from app.style import LINK_COLORS, VECTOR_COLORS
+from app.style import LINK_COLOR_NAMES, LINK_COLORS, VECTOR_COLORS
 from rpr_core import RPRParams, linear_jacobians
 
 if TYPE_CHECKING:
@@ -516,7 +516,9 @@ class ArmScene:
             pts = hist.end_effector(900)
             c.set(self.trace, "points", np.stack([pts[:-1], pts[1:]], axis=1))
         # Legend: the scales of every arrow layer.
-        parts = []
+        # The links named by colour first: colour is never the only way to tell them apart.
+        parts = ["links: " + ", ".join(f"{i + 1} {name}"
+                                       for i, name in enumerate(LINK_COLOR_NAMES))]
         if show_f:
             parts.append(f"forces f (red): 1 m of arrow = {scale:g} N")
         if show_m:
