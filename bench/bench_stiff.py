@@ -29,7 +29,7 @@ sys.path.insert(0, str(REPO / "tests" / "protocol"))
 from app.session import SOLVER_BUDGET  # noqa: E402
 from app.torque import LIMITS, torque_from_spec  # noqa: E402
 from rpr_core import RPRParams  # noqa: E402
-from rpr_core.simulation import LiveSimulator  # noqa: E402
+from rpr_core.simulation import LiveSimulator, SimulationError  # noqa: E402
 
 KP, KD, R = [LIMITS["Kp"]] * 3, [LIMITS["Kd"]] * 3, LIMITS["reference"]
 CASES: dict[str, dict[str, Any]] = {
@@ -48,10 +48,15 @@ CASES: dict[str, dict[str, Any]] = {
 }
 
 
-def frames(spec: dict[str, Any], n: int, budget: float | None) -> tuple[list[float], float]:
+LIGHT = RPRParams(I3z=1e-6, lc3=0.0)  # a light link 3: the lessons' PD becomes stiff
+STIFF_CASES = {"PD, lessons' gains, light link 3": CASES["PD, lessons' gains"]}
+
+
+def frames(spec: dict[str, Any], n: int, budget: float | None,
+           params: RPRParams | None = None, **kw: Any) -> tuple[list[float], float]:
     """Wall time of n frames of 1/30 s, and the simulated time they covered."""
-    sim = LiveSimulator([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], RPRParams(),
-                        torque=torque_from_spec(spec, q_start=[0.0, 0.2, 0.0]))
+    sim = LiveSimulator([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], params or RPRParams(),
+                        torque=torque_from_spec(spec, q_start=[0.0, 0.2, 0.0]), **kw)
     ts = []
     for _ in range(n):
         t0 = time.perf_counter()
@@ -74,6 +79,15 @@ def solver_table(n: int) -> None:
         print(f"{name:28s} {statistics.mean(a) * 1e3:10.1f} / {max(a) * 1e3:6.1f} "
               f"({statistics.mean(a) / ref:4.1f}x) {statistics.mean(b) * 1e3:9.1f} / "
               f"{max(b) * 1e3:6.1f} {rate:14.2f}x")
+    for name, spec in STIFF_CASES.items():
+        try:
+            a, t_a = frames(spec, 3, SOLVER_BUDGET, LIGHT, stiff_method=None)
+            alone = f"{statistics.mean(a) * 1e3:.1f} ms/frame, {t_a / 0.1:.2g}x real time"
+        except SimulationError as e:
+            alone = f"fails: {str(e)[:40]}..."
+        b, t = frames(spec, n, SOLVER_BUDGET, LIGHT)
+        print(f"{name}: DOP853 alone (budget): {alone}\n{'':28s} LSODA takes over: "
+              f"{statistics.mean(b) * 1e3:.1f} / {max(b) * 1e3:.1f} ms, {t / (n / 30):.2f}x")
     # What a gain far over today's maximum did before (3 frames, as in issue 11).
     from rpr_core import PDGravityCompensation
 
@@ -100,11 +114,13 @@ def latency(tab: Any, value: float) -> float:
     return time.perf_counter() - t0
 
 
-def server_figures(seconds: float) -> None:
+def server_figures(seconds: float, budget: float | None) -> None:
     from test_stiff_protocol import Tab, play_worst_allowed
 
+    import app.session
     from app.server import LabServer, ServerConfig
 
+    app.session.SOLVER_BUDGET = budget  # type: ignore[assignment]
     lab = LabServer(ServerConfig(port=0)).start()
     try:
         watcher, stiff = Tab(lab), Tab(lab)
@@ -125,7 +141,9 @@ def server_figures(seconds: float) -> None:
         fps = (s.render_count - n0) / wall
         rate = (s.simulation_time - t0) / wall
         note = s.last_snapshot.sim.rate if s.last_snapshot is not None else None
-        print(f"\n2. a LabServer, one tab playing 'PD, gains at max' for {wall:.1f} s")
+        how = "no solver budget (as before)" if budget is None else \
+            f"solver budget {budget * 1e3:.0f} ms"
+        print(f"\n2. a LabServer, one tab playing 'PD, gains at max' for {wall:.1f} s, {how}")
         print(f"   display rate of the stiff tab: {fps:.1f} frames/s (30 at most); simulated "
               f"{rate:.2f} s per wall-clock s; panel note: "
               f"{'running at %.2g× real time' % note if note is not None else 'none'}")
@@ -145,7 +163,8 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=4.0)
     args = ap.parse_args()
     solver_table(args.frames)
-    server_figures(args.seconds)
+    server_figures(args.seconds, None)
+    server_figures(args.seconds, SOLVER_BUDGET)
 
 
 if __name__ == "__main__":
