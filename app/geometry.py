@@ -30,6 +30,9 @@ __all__ = [
     "quat_from_matrix",
     "quat_z_to",
     "segment_pose",
+    "unit_cone",
+    "unit_cylinder",
+    "unit_sphere",
 ]
 
 ROD_FRACTION = 0.8  # length of the rod of link 2 as a fraction of l1 (it stays in the sleeve)
@@ -203,3 +206,73 @@ def arc_points(center: Any, radius: float, start_angle: float, sweep: float,
     ang = start_angle + np.linspace(0.0, sweep, n)
     return np.stack([c[0] + radius * np.cos(ang), c[1] + radius * np.sin(ang),
                      np.full(n, c[2])], axis=-1)
+
+
+# --- unit shapes for batched meshes: each from its origin along +z, radius 1 ----------------
+def unit_cylinder(sides: int = 16) -> tuple[np.ndarray, np.ndarray]:
+    """A closed cylinder of radius 1 from z = 0 to z = 1: (vertices (V, 3), faces (F, 3)).
+
+    Scaled by (r, r, length) and turned onto a segment's direction it draws the segment.
+
+    >>> v, f = unit_cylinder(16)
+    >>> v.shape, f.shape, float(v[:, 2].min()), float(v[:, 2].max())
+    ((66, 3), (64, 3), 0.0, 1.0)
+    """
+    ang = 2 * np.pi * np.arange(sides) / sides
+    ring = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+    # Side rings and cap rings apart, so that the caps get flat normals from viser's shading.
+    bottom = np.column_stack([ring, np.zeros(sides)])
+    top = np.column_stack([ring, np.ones(sides)])
+    verts = np.concatenate([bottom, top, bottom, top, [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0]]])
+    i = np.arange(sides)
+    j = (i + 1) % sides
+    b, t = 2 * sides, 3 * sides  # the caps' own rings
+    c0, c1 = 4 * sides, 4 * sides + 1
+    faces = np.concatenate([
+        np.stack([i, j, sides + j], axis=-1), np.stack([i, sides + j, sides + i], axis=-1),
+        np.stack([np.full(sides, c0), b + j, b + i], axis=-1),
+        np.stack([np.full(sides, c1), t + i, t + j], axis=-1),
+    ])
+    return verts.astype(np.float32), faces.astype(np.uint32)
+
+
+def unit_cone(sides: int = 16) -> tuple[np.ndarray, np.ndarray]:
+    """A closed cone, base of radius 1 at z = 0, tip at z = 1 (an arrow head):
+    (vertices (V, 3), faces (F, 3))."""
+    ang = 2 * np.pi * np.arange(sides) / sides
+    ring = np.column_stack([np.cos(ang), np.sin(ang), np.zeros(sides)])
+    verts = np.concatenate([ring, [[0.0, 0.0, 1.0], [0.0, 0.0, 0.0]]])
+    i = np.arange(sides)
+    j = (i + 1) % sides
+    tip, c0 = sides, sides + 1
+    faces = np.concatenate([np.stack([i, j, np.full(sides, tip)], axis=-1),
+                            np.stack([np.full(sides, c0), j, i], axis=-1)])
+    return verts.astype(np.float32), faces.astype(np.uint32)
+
+
+def unit_sphere(subdivisions: int = 2) -> tuple[np.ndarray, np.ndarray]:
+    """An icosphere of radius 1 about the origin: (vertices (V, 3), faces (F, 3))."""
+    t = (1 + 5 ** 0.5) / 2
+    verts = [[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t],
+             [0, -1, -t], [0, 1, -t], [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]]
+    faces = [[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4],
+             [11, 10, 2], [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8],
+             [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]]
+    v = [np.array(p, dtype=float) / np.linalg.norm(p) for p in verts]
+    for _ in range(subdivisions):
+        mid: dict[tuple[int, int], int] = {}
+
+        def middle(a: int, b: int) -> int:
+            key = (min(a, b), max(a, b))
+            if key not in mid:
+                m = v[a] + v[b]
+                v.append(m / np.linalg.norm(m))
+                mid[key] = len(v) - 1
+            return mid[key]
+
+        new = []
+        for a, b, c in faces:
+            ab, bc, ca = middle(a, b), middle(b, c), middle(c, a)
+            new += [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]
+        faces = new
+    return np.array(v, dtype=np.float32), np.array(faces, dtype=np.uint32)

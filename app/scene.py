@@ -5,25 +5,40 @@ translucent sleeve from the base joint, link 2 as the rod sliding in it (its str
 axis), link 3 on joint 3, the joint axes, each link's centre of mass, base frame 0 and the DH
 frames 1-3, gravity, the Newton-Euler forces f_i and moments τ_i with their scales, optional COM
 velocities and accelerations, and the end-effector trace of a simulation.
+
+Few draw calls (issue 12: with software rendering a weak GPU pays ~0.3 ms per object drawn,
+however small): every opaque cylinder (joint axes, rod, link 3, arrow shafts, the segments of
+the moment arcs and of the stroke's dimension line) is one instance of one batched mesh, every
+arrow head one instance of a batched cone, every ball (COMs, tool) one instance of a batched
+sphere, and the grid is one line object. Only the translucent sleeve is a mesh of its own
+(blended over the rod inside it). Seven objects in all, where there were 28.
+
+The camera frames the arm for the part of the view that viser's control panel leaves free
+(``free_view``): the browser reports its viewport size once it is shown and on every resize
+(``VIEW_REPORT_HTML``), so a phone, a tablet, a laptop and a projector each get the arm large
+and clear of the panel.
 """
 
 from __future__ import annotations
 
+import html
 import math
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from app.geometry import (
-    LinkGeometry,
     arc_points,
     arm_geometry,
     arrow_scale,
     link_geometry,
     link_poses,
     nice_ceil,
+    quat_z_to,
+    unit_cone,
+    unit_cylinder,
+    unit_sphere,
 )
-from app.geometry import segment_pose as _segment_pose
 from app.snapshot import Snapshot
 from app.state import Camera
 from app.style import LINK_COLOR_NAMES, LINK_COLORS, VECTOR_COLORS
@@ -32,25 +47,38 @@ from rpr_core import RPRParams, linear_jacobians
 if TYPE_CHECKING:
     from app.session import Session
 
-__all__ = ["ArmScene", "default_camera", "moment_scale", "VELOCITY_SCALE", "ACCEL_SCALE"]
+__all__ = ["ACCEL_SCALE", "ArmScene", "VELOCITY_SCALE", "VIEW_REPORT_HTML", "VIEW_REPORT_LABEL",
+           "content_box", "default_camera", "free_view", "moment_scale", "parse_view_report"]
 
 VELOCITY_SCALE = 2.0  # [m/s] per metre of arrow
 ACCEL_SCALE = 10.0  # [m/s²] per metre of arrow
 SUBSCRIPT = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
 Z_FRONT = 0.05  # arrows and labels sit this far in front of the links [m]
 _NO_SHADOW: dict[str, Any] = {"cast_shadow": False, "receive_shadow": False}
-_CYL: dict[str, Any] = {**_NO_SHADOW, "radial_segments": 16}  # thin links: 16 sides look round
-_SPHERE: dict[str, Any] = {**_NO_SHADOW, "subdivisions": 2}
 GRID_HALF = 3.0  # the graph paper spans ±GRID_HALF in x0 and y0 [m]
 FRAME0_LENGTH = 0.22  # axis arrows of frame 0 [m]
 LABEL_OUT = 0.09  # moment labels sit this far outside the end of their arc [m]
 DH_LENGTH = 0.1  # axis arrows of the DH frames 1-3 [m]
-MOMENT_PX = 3.0  # width of the moment arcs [screen px]
+ARC_RADIUS = 0.0055  # tube radius of the moment arcs [m]
+STROKE_RADIUS = 0.003  # tube radius of the stroke's dimension line [m]
+ARC_SEGMENTS = 20  # tube segments per moment arc
 AXIS_COLORS = [(220, 40, 40), (30, 160, 60), (40, 80, 220)]  # x, y, z
-PORTRAIT_ASPECT = 1.3  # views narrower than this (width / height) get the portrait framing
-PORTRAIT_FREE = 0.6  # share of a portrait view's width left of the control panel
-PORTRAIT_LEFT, PORTRAIT_RIGHT = -0.8, 1.05  # x0 shown there, gravity arrow and legend to the
-# arm's outstretched tip [reach]
+HIDDEN = 1e-6  # scale of an instance that is not shown (a zero-area mesh draws no pixel)
+PRESENTATION_ARROWS = 1.6  # arrows and lines in presentation mode, × normal
+# 3D label sizes: viser draws a label's em at 12 CSS px × font_screen_scale, whatever the zoom.
+LABEL_EM_PX = 12.0
+PRESENTATION_LABEL_PX = 18.6  # no 3D text under 18 px on a projector (issue 12)
+
+# --- where viser 1.1.1 puts its control panel (client/src/App.tsx, ControlPanel/*.tsx) ------
+MOBILE_MAX_WIDTH = 576  # [CSS px] ``max-width: 36em``: the panel becomes a bottom sheet
+SHEET_MAX_HEIGHT = 0.6  # the sheet's ``maxHeight: 60%`` of the view; full width (app.theme)
+PANEL_WIDTH = 384  # [CSS px] the floating panel, ``control_width="large"`` (24 em of 16 px)
+PRESENTATION_PANEL_WIDTH = 576  # [CSS px] set by app.theme in presentation mode (1.5 ×)
+PANEL_MARGIN = 15  # [CSS px] between the floating panel and the view's right edge
+PANEL_GAP = 10  # [CSS px] kept clear left of the panel
+ASSUMED_VIEW = (1366, 768)  # [CSS px] until the browser says otherwise: a laptop
+FOV_DEG = 75.0  # viser's vertical field of view
+FILL = 0.9  # share of the free view's width or height that the framed content fills
 
 
 def moment_scale(params: RPRParams) -> float:
@@ -60,23 +88,119 @@ def moment_scale(params: RPRParams) -> float:
     return nice_ceil(weight * reach / 2.5)
 
 
-def default_camera(params: RPRParams, aspect: float = 16 / 9) -> Camera:
+def _reach(params: RPRParams) -> float:
+    return params.l1 + max(abs(params.q2_max), abs(params.q2_min)) + params.l3
+
+
+def gravity_anchor(params: RPRParams) -> np.ndarray:
+    """Tail of the gravity arrow, up and left of the base [m]."""
+    r = _reach(params)
+    return np.array([-0.42 * r, 0.4 * r, 0.0])
+
+
+def legend_anchor(params: RPRParams) -> np.ndarray:
+    """Bottom-left corner of the arrow scales' legend, below the base [m]."""
+    r = _reach(params)
+    return np.array([-0.45 * r, -0.45 * r, 0.0])
+
+
+def content_box(params: RPRParams) -> tuple[float, float, float, float]:
+    """What the default camera shows, in frame 0 [m]: (x_min, y_min, x_max, y_max).
+
+    The arm stretched out along x0 (q = 0, as in the book's figure) with its force arrows and
+    moment arcs, the gravity arrow and the legend left of the base.
+    """
+    r = _reach(params)
+    return (-0.5 * r, -0.48 * r, 1.02 * r, 0.45 * r)
+
+
+def free_view(width: float, height: float, *, presentation: bool = False
+              ) -> tuple[float, float, float, float]:
+    """The part of a ``width`` × ``height`` view [CSS px] that viser's control panel leaves
+    free: (left, top, right, bottom) [CSS px], y down.
+
+    On a narrow screen the panel is a bottom sheet across the view, at most
+    ``SHEET_MAX_HEIGHT`` of it: the top is free. Elsewhere it floats at the right, full height.
+    """
+    if width <= MOBILE_MAX_WIDTH:
+        return (0.0, 0.0, float(width), float(height) * (1.0 - SHEET_MAX_HEIGHT))
+    panel = PRESENTATION_PANEL_WIDTH if presentation else PANEL_WIDTH
+    right = max(width - PANEL_MARGIN - panel - PANEL_GAP, 0.3 * width)
+    return (0.0, 0.0, float(right), float(height))
+
+
+def default_camera(params: RPRParams, aspect: float | None = None,
+                   free: tuple[float, float, float, float] | None = None) -> Camera:
     """Face-on view of the plane of motion, as in the book: x0 right, y0 up, z0 to the viewer.
 
-    ``aspect`` is the view's width / height. The control panel floats over the right of the
-    view; on a landscape screen it covers about a quarter of it, on a portrait tablet about 40 %,
-    so there the camera steps back until the arm, the gravity arrow and the legend fit in the
-    left 60 %.
+    The camera looks straight at the plane from the distance at which ``content_box`` fills
+    ``FILL`` of the free part of the view (its width or its height, whichever is tighter), its
+    centre on the free part's centre. ``free`` is that part as fractions of the view (left,
+    top, right, bottom; y down), ``aspect`` the view's width / height; both default to a
+    laptop's (``ASSUMED_VIEW``).
     """
-    reach = params.l1 + max(abs(params.q2_max), abs(params.q2_min)) + params.l3
-    # Vertical field of view 75°: a distance of 1.1·reach shows ±0.84·reach. The look-at point
-    # sits right of the base so that the arm (q = 0 points along +x0) clears the control panel.
-    cx, cy, dist = 0.42 * reach, 0.05 * reach, 1.1 * reach
-    if 0 < aspect < PORTRAIT_ASPECT:
-        half_width = (PORTRAIT_RIGHT - PORTRAIT_LEFT) * reach / (2 * PORTRAIT_FREE)
-        dist = half_width / (math.tan(math.radians(75 / 2)) * aspect)
-        cx = PORTRAIT_LEFT * reach + half_width
+    if aspect is None or free is None:
+        w, h = ASSUMED_VIEW
+        f = free_view(w, h)
+        aspect = w / h if aspect is None else aspect
+        free = (f[0] / w, f[1] / h, f[2] / w, f[3] / h) if free is None else free
+    fl, ft, fr, fb = free
+    x0, y0, x1, y1 = content_box(params)
+    t = math.tan(math.radians(FOV_DEG) / 2)
+    # World height seen across the whole view: the content must fit the free part both ways.
+    seen = max((x1 - x0) / (FILL * (fr - fl) * aspect), (y1 - y0) / (FILL * (fb - ft)))
+    dist = seen / (2 * t)
+    cx = (x0 + x1) / 2 - ((fl + fr) / 2 - 0.5) * aspect * seen
+    cy = (y0 + y1) / 2 + ((ft + fb) / 2 - 0.5) * seen
     return Camera(position=(cx, cy, dist), look_at=(cx, cy, 0.0), up=(0.0, 1.0, 0.0))
+
+
+def project(cam: Camera, points: Any, aspect: float) -> np.ndarray:
+    """Where ``points`` (shape (N, 3), frame 0 [m]) appear in a view seen by ``cam`` (viser's
+    75° vertical field of view): fractions of the view's width and height, (N, 2), y down."""
+    pos, at = np.asarray(cam.position, dtype=float), np.asarray(cam.look_at, dtype=float)
+    up0 = np.asarray(cam.up, dtype=float)
+    fwd = (at - pos) / np.linalg.norm(at - pos)
+    right = np.cross(fwd, up0)
+    right /= np.linalg.norm(right)
+    up = np.cross(right, fwd)
+    rel = np.asarray(points, dtype=float).reshape(-1, 3) - pos
+    depth = rel @ fwd
+    t = math.tan(math.radians(FOV_DEG) / 2)
+    x = (rel @ right) / (depth * t * aspect)
+    y = (rel @ up) / (depth * t)
+    return np.stack([(1 + x) / 2, (1 - y) / 2], axis=-1)
+
+
+# The browser's viewport size [CSS px] as "width height", typed into a hidden text input. The
+# camera cannot tell: it reports the canvas in device pixels at an adaptive resolution.
+VIEW_REPORT_LABEL = "View size"
+_VIEW_JS = (
+    "(function(){if(window.__rprView){return;}window.__rprView=1;var n=0,last='',t=0;"
+    "function find(){var l=Array.prototype.find.call(document.getElementsByTagName('label'),"
+    f"function(e){{return e.textContent.trim()==='{VIEW_REPORT_LABEL}';}});"
+    "var b=l;while(b&&!b.querySelector('input')){b=b.parentElement;}"
+    "return b?[b,b.querySelector('input')]:null;}"
+    "function send(){var f=find();if(!f){if(n++<300){setTimeout(send,100);}return;}"
+    "f[0].style.display='none';"
+    "var v=Math.round(window.innerWidth)+' '+Math.round(window.innerHeight);"
+    "if(v===last){return;}last=v;"
+    "var s=Object.getOwnPropertyDescriptor(HTMLInputElement.prototype,'value').set;"
+    "s.call(f[1],v);f[1].dispatchEvent(new Event('input',{bubbles:true}));}"
+    "window.addEventListener('resize',function(){clearTimeout(t);t=setTimeout(send,300);});"
+    "send();})()"
+)
+VIEW_REPORT_HTML = (f'<img alt="" src="data:," style="display:none" '
+                    f'onerror="{html.escape(_VIEW_JS)}">')
+
+
+def parse_view_report(text: str) -> tuple[int, int] | None:
+    """``"390 664"`` → (390, 664) [CSS px]; None for anything else (it comes from the page)."""
+    parts = str(text).split()
+    if len(parts) != 2 or not all(p.isascii() and p.isdigit() and len(p) <= 5 for p in parts):
+        return None
+    w, h = int(parts[0]), int(parts[1])
+    return (w, h) if 100 <= w <= 20000 and 100 <= h <= 20000 else None
 
 
 def _frame_arrows(T: np.ndarray, length: float) -> np.ndarray:
@@ -105,6 +229,45 @@ def _grid_segments(*, half: float, cell: float, every: int, z: float
     return np.array(cells, dtype=np.float32), np.array(sections, dtype=np.float32)
 
 
+def _pose_along(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
+    """(wxyz taking +z onto b − a, |b − a|)."""
+    d = b - a
+    n = float(np.linalg.norm(d))
+    return (quat_z_to(d) if n > 0 else np.array([1.0, 0.0, 0.0, 0.0])), n
+
+
+class _Batch:
+    """The instances of one batched mesh (unit shape along +z from its origin: ``unit_*``):
+    position, orientation and (x, y, z) scale of each, assigned to the handle in one message
+    per array that changed."""
+
+    def __init__(self, n: int) -> None:
+        self.positions = np.zeros((n, 3), dtype=np.float32)
+        self.wxyzs = np.tile(np.array([1.0, 0.0, 0.0, 0.0], dtype=np.float32), (n, 1))
+        self.scales = np.full((n, 3), HIDDEN, dtype=np.float32)
+
+    def hide(self, i: int) -> None:
+        self.scales[i] = HIDDEN
+
+    def put(self, i: int, position: Any, wxyz: Any, scale: Any) -> None:
+        self.positions[i] = position
+        self.wxyzs[i] = wxyz
+        self.scales[i] = scale
+
+    def segment(self, i: int, a: np.ndarray, b: np.ndarray, radius: float) -> None:
+        """A cylinder of ``radius`` [m] from a to b."""
+        wxyz, n = _pose_along(a, b)
+        if n < 1e-9:
+            self.hide(i)
+        else:
+            self.put(i, a, wxyz, (radius, radius, n))
+
+    def commit(self, cache: _Cache, handle: Any) -> None:
+        cache.set(handle, "batched_positions", self.positions)
+        cache.set(handle, "batched_wxyzs", self.wxyzs)
+        cache.set(handle, "batched_scales", self.scales)
+
+
 class _Cache:
     """Assign a handle property only when its value changes (each assignment is a message)."""
 
@@ -126,6 +289,42 @@ class _Cache:
 
 _MISSING = object()
 
+# Arrow kinds: (shaft radius, head radius, head length) [m] at normal size, and how many.
+ARROWS: dict[str, tuple[tuple[float, float, float], int]] = {
+    "frame0": ((0.007, 0.018, 0.04), 3),
+    "dh": ((0.004, 0.011, 0.025), 9),
+    "gravity": ((0.008, 0.022, 0.05), 1),
+    "force": ((0.008, 0.022, 0.05), 3),
+    "moment": ((0.0, 0.02, 0.04), 3),  # heads of the moment arcs, no shaft
+    "velocity": ((0.006, 0.016, 0.035), 3),
+    "acceleration": ((0.006, 0.016, 0.035), 3),
+}
+# The arm's own cylinders, in this order before the arrow shafts: (name, radius [m], colour).
+ARM_CYLINDERS: tuple[tuple[str, float, tuple[int, int, int]], ...] = (
+    ("pedestal", 0.06, (90, 90, 90)),
+    ("axis1", 0.045, (60, 60, 60)),
+    ("rod", 0.017, LINK_COLORS[1]),
+    ("axis3", 0.03, (60, 60, 60)),
+    ("bar3", 0.02, LINK_COLORS[2]),
+)
+
+
+def _arrow_slots() -> dict[str, slice]:
+    out, k = {}, 0
+    for name, (_, n) in ARROWS.items():
+        out[name] = slice(k, k + n)
+        k += n
+    return out
+
+
+ARROW_SLOTS = _arrow_slots()
+N_ARROWS = sum(n for _, n in ARROWS.values())
+# Cylinder instances: the arm's, the arrow shafts, the stroke (5 segments), the moment arcs.
+SHAFT0 = len(ARM_CYLINDERS)
+STROKE0 = SHAFT0 + N_ARROWS
+ARC0 = STROKE0 + 5
+N_CYLINDERS = ARC0 + 3 * ARC_SEGMENTS
+
 
 class ArmScene:
     """The arm, frames and arrows in one tab's scene."""
@@ -137,12 +336,18 @@ class ArmScene:
         self._theme = "light"
         self._presentation = False
         self._params: RPRParams | None = None
+        self.viewport: tuple[int, int] | None = None  # [CSS px], as the browser reports it
+        self._framed: Camera | None = None  # the camera this scene last chose, if any
+        self.framed_for: tuple[Any, bool] | None = None  # (viewport, presentation) of it
+        # Positions of the cameras this scene set, and the server's initial one: the browser
+        # reports them back a little later, and until then they are not the student's doing.
+        self._ours: list[np.ndarray] = []
         self._build()
-        self._framed = False
+        self._seen_camera = False
         try:
             session.client.camera.on_update(self._on_first_camera)
         except AttributeError:  # a client without a camera (tests)
-            self._framed = True
+            self._seen_camera = True
         view = session.state.view
         self.set_theme(str(view["theme"]), bool(view["presentation"]))
         session.on_render(self.update, scene=True)
@@ -158,78 +363,58 @@ class ArmScene:
         # of the links instead, at the cost of one uniform.
         s.configure_environment_map(hdri=None)
         self.ambient = s.add_light_ambient("/lights/ambient", intensity=1.2)
-        L1, L2, L3 = LINK_COLORS
-        # Graph paper behind the plane of motion: plain line segments (a shader grid covers every
-        # pixel and costs much more in software rendering). 25 cm cells, 50 cm sections: 10 cm
-        # cells cost 6 of a 33 ms software-rendered frame.
-        # Hairlines in screen units (the world-unit line shader draws each line twice), and only
-        # as far as a face-on view of the arm can show.
+        # Graph paper behind the plane of motion: one object of hairlines in screen units (a
+        # shader grid covers every pixel and costs much more in software rendering), 25 cm
+        # cells, darker 50 cm sections, only as far as a face-on view of the arm can show.
         cells, sections = _grid_segments(half=GRID_HALF, cell=0.25, every=2, z=-0.08)
-        self.grid = s.add_line_segments("/grid/cells", points=cells, colors=(228, 228, 228),
-                                        thickness=1.0, thickness_units="screen")
-        self.grid_sections = s.add_line_segments("/grid/sections", points=sections,
-                                                 colors=(185, 185, 185), thickness=1.5,
-                                                 thickness_units="screen")
-        self.pedestal = s.add_box(
-            **_NO_SHADOW,
-            name="/arm/pedestal",
-            color=(90, 90, 90),
-            dimensions=(0.1, 0.1, 0.1),
-            position=(0.0, 0.0, -0.09),
-        )
-        self.axis1 = s.add_cylinder(
-            **_CYL, name="/arm/axis1", radius=0.045, height=0.11, color=(60, 60, 60)
-        )
-        # The arm as a kinematic tree: each link's parts are drawn once in its own frame, and a
-        # change of q moves three frames (link 1 turns by q1 about z0, link 2 slides q2 along
-        # link 1, link 3 turns by q3 about joint 3) instead of every part.
+        self._grid_points = np.concatenate([cells, sections])
+        self._n_cells = len(cells)
+        self.grid = s.add_line_segments("/grid", points=self._grid_points,
+                                        colors=self._grid_colors("light"), thickness=1.0,
+                                        thickness_units="screen")
+        # The kinematic tree carries the labels fixed in a link (link 1 turns by q1 about z0,
+        # link 2 slides q2 along link 1, link 3 turns by q3 about joint 3): a frame costs no
+        # draw call, and a change of q moves three frames instead of seven labels.
         self.link1 = s.add_frame("/arm/link1", show_axes=False)
         self.link2 = s.add_frame("/arm/link1/link2", show_axes=False)
         self.link3 = s.add_frame("/arm/link1/link2/link3", show_axes=False)
         frames = ("/arm/link1", "/arm/link1/link2", "/arm/link1/link2/link3")
-        self.sleeve = s.add_cylinder(
-            **_CYL, name="/arm/link1/sleeve", radius=0.034, height=0.5, color=L1, opacity=0.55
-        )
-        self.rod = s.add_cylinder(
-            **_CYL, name="/arm/link1/link2/rod", radius=0.017, height=0.4, color=L2
-        )
-        self.axis3 = s.add_cylinder(
-            **_CYL, name="/arm/link1/link2/axis3", radius=0.03, height=0.1, color=(60, 60, 60)
-        )
-        self.bar3 = s.add_cylinder(
-            **_CYL, name="/arm/link1/link2/link3/bar", radius=0.02, height=0.4, color=L3
-        )
-        self.tool = s.add_icosphere(**_SPHERE, name="/arm/link1/link2/link3/ee", radius=0.018,
-                                    color=_darker(L3))
-        self.stroke = s.add_line_segments(
-            "/arm/link1/stroke", points=np.zeros((5, 2, 3)), colors=_darker(L2, 0.8),
-            thickness=2.0, thickness_units="screen",
-        )
+        # Every opaque cylinder (see N_CYLINDERS).
+        colors = ([c for _, _, c in ARM_CYLINDERS] + self._arrow_colors()
+                  + [_darker(LINK_COLORS[1], 0.8)] * 5
+                  + [VECTOR_COLORS["moment"]] * (3 * ARC_SEGMENTS))
+        self._cyl = _Batch(N_CYLINDERS)
+        self.cylinders = s.add_batched_meshes_simple(
+            "/arm/cylinders", *unit_cylinder(16), **_NO_SHADOW,
+            batched_wxyzs=self._cyl.wxyzs, batched_positions=self._cyl.positions,
+            batched_scales=self._cyl.scales, batched_colors=np.array(colors, dtype=np.uint8),
+            lod="off")
+        self._cone = _Batch(N_ARROWS)
+        self.cones = s.add_batched_meshes_simple(
+            "/arm/arrow_heads", *unit_cone(16), **_NO_SHADOW,
+            batched_wxyzs=self._cone.wxyzs, batched_positions=self._cone.positions,
+            batched_scales=self._cone.scales,
+            batched_colors=np.array(self._arrow_colors(), dtype=np.uint8), lod="off")
+        # Balls: the tool, then the centres of mass c1, c2, c3.
+        self._ball = _Batch(4)
+        self.balls = s.add_batched_meshes_simple(
+            "/arm/balls", *unit_sphere(2), **_NO_SHADOW,
+            batched_wxyzs=self._ball.wxyzs, batched_positions=self._ball.positions,
+            batched_scales=self._ball.scales,
+            batched_colors=np.array([_darker(LINK_COLORS[2])]
+                                    + [_darker(c) for c in LINK_COLORS], dtype=np.uint8),
+            lod="off")
+        self.sleeve = s.add_cylinder(  # link 1: translucent, so the rod shows inside it
+            **_NO_SHADOW, name="/arm/sleeve", radius=0.034, height=0.5, color=LINK_COLORS[0],
+            opacity=0.55, radial_segments=16)
         self.stroke_label = s.add_label(
             "/arm/link1/stroke_label", "stroke of q₂", font_screen_scale=0.8, anchor="top-center"
         )
-        self.coms = [
-            s.add_icosphere(**_SPHERE, name=f"{frames[i]}/com", radius=0.026, color=_darker(c))
-            for i, c in enumerate(LINK_COLORS)
-        ]
         self.com_labels = [
-            s.add_label(
-                f"{frames[i]}/com/label",
-                f"c{i + 1}".translate(SUBSCRIPT),
-                position=(0.015, 0.015, 0.0),
-                font_screen_scale=0.8,
-                anchor="bottom-left",
-            )
+            s.add_label(f"{frames[i]}/com_label", f"c{i + 1}".translate(SUBSCRIPT),
+                        font_screen_scale=0.8, anchor="bottom-left")
             for i in range(3)
         ]
-        # Frames: 0 at the base, 1-3 of the DH table, each drawn as three arrows (x red, y green,
-        # z blue); one instanced handle for frame 0 and one for the three DH frames (4 draw
-        # calls instead of 16 for viser's frame meshes).
-        self.frame0 = s.add_arrows(
-            "/frames/0", points=_frame_arrows(np.eye(4)[None], FRAME0_LENGTH),
-            colors=np.array(AXIS_COLORS, dtype=np.uint8),
-            shaft_radius=0.007, head_radius=0.018, head_length=0.04,
-        )
         self.frame0_labels = [
             s.add_label(
                 f"/frames/0_{a}", f"{a}₀", position=p, font_screen_scale=1.0, anchor="center-center"
@@ -237,69 +422,24 @@ class ArmScene:
             for a, p in (("x", (0.26, 0.0, 0.0)), ("y", (-0.05, 0.24, 0.0)),
                          ("z", (0.0, 0.0, 0.26)))
         ]
-        self.dh_frames = s.add_arrows(
-            "/frames/dh", points=_frame_arrows(np.tile(np.eye(4), (3, 1, 1)), DH_LENGTH),
-            colors=np.array(AXIS_COLORS * 3, dtype=np.uint8),
-            shaft_radius=0.004, head_radius=0.011, head_length=0.025,
-        )
         self.dh_labels = [  # each DH frame i is fixed in link i
             s.add_label(
                 f"{frames[i]}/dh_label", f"{i + 1}", font_screen_scale=0.8, anchor="top-right"
             )
             for i in range(3)
         ]
-        # Gravity.
-        self.gravity = s.add_arrows(
-            "/vectors/gravity",
-            points=np.zeros((1, 2, 3)),
-            colors=VECTOR_COLORS["gravity"],
-            shaft_radius=0.008,
-            head_radius=0.022,
-            head_length=0.05,
-        )
         self.gravity_label = s.add_label("/vectors/gravity_label", "g", anchor="center-left")
-        # Newton-Euler forces and moments.
-        self.forces = s.add_arrows(
-            "/vectors/forces",
-            points=np.zeros((3, 2, 3)),
-            colors=VECTOR_COLORS["force"],
-            shaft_radius=0.008,
-            head_radius=0.022,
-            head_length=0.05,
-        )
         self.force_labels = [
             s.add_label(
                 f"/vectors/f{i + 1}", f"f{i + 1}".translate(SUBSCRIPT), anchor="center-left"
             )
             for i in range(3)
         ]
-        self.arcs = s.add_line_segments(
-            "/vectors/moments",
-            points=np.zeros((3, 2, 3)),
-            colors=VECTOR_COLORS["moment"],
-            thickness=MOMENT_PX,
-            thickness_units="screen",
-        )
-        self.arc_heads = s.add_arrows(
-            "/vectors/moment_heads",
-            points=np.zeros((3, 2, 3)),
-            colors=VECTOR_COLORS["moment"],
-            shaft_radius=0.001,
-            head_radius=0.02,
-            head_length=0.04,
-        )
         self.moment_labels = [
             s.add_label(f"/vectors/tau{i + 1}", f"τ{i + 1}".translate(SUBSCRIPT),
                         anchor="center-center")
             for i in range(3)
         ]
-        def com_arrows(kind: str) -> Any:  # one arrow per COM, hidden until asked for
-            return s.add_arrows(f"/vectors/{kind}s", points=np.zeros((3, 2, 3)),
-                                colors=VECTOR_COLORS[kind], shaft_radius=0.006,
-                                head_radius=0.016, head_length=0.035, visible=False)
-
-        self.velocities = com_arrows("velocity")
-        self.accelerations = com_arrows("acceleration")
         self.trace = s.add_line_segments(
             "/trace",
             points=np.zeros((1, 2, 3)),
@@ -308,6 +448,30 @@ class ArmScene:
             visible=False,
         )
         self.legend = s.add_label("/legend", "", anchor="bottom-left", font_screen_scale=0.85)
+        # The browser's viewport size, for the camera (a hidden input and the page script that
+        # fills it; see VIEW_REPORT_HTML).
+        gui = self.session.client.gui
+        self.view_report = gui.add_text(VIEW_REPORT_LABEL, "", order=-1e9)
+        gui.add_html(VIEW_REPORT_HTML, order=-1e9)
+        self.view_report.on_update(lambda _: self._on_view_report())
+
+    def _arrow_colors(self) -> list[tuple[int, int, int]]:
+        kinds = {"frame0": "", "dh": "", "gravity": "gravity", "force": "force",
+                 "moment": "moment", "velocity": "velocity", "acceleration": "acceleration"}
+        out: list[tuple[int, int, int]] = []
+        for name, (_, n) in ARROWS.items():
+            out += (AXIS_COLORS * (n // 3) if not kinds[name]
+                    else [VECTOR_COLORS[kinds[name]]] * n)
+        return out
+
+    def _grid_colors(self, theme: str) -> np.ndarray:
+        dark = theme == "dark"
+        cell, section = ((55, 55, 60), (95, 95, 100)) if dark else ((228, 228, 228),
+                                                                     (185, 185, 185))
+        colors = np.empty((len(self._grid_points), 2, 3), dtype=np.uint8)
+        colors[: self._n_cells] = cell
+        colors[self._n_cells:] = section
+        return colors
 
     # --- camera and theme ---------------------------------------------------------------
     def set_camera(self, cam: Camera) -> None:
@@ -317,119 +481,173 @@ class ArmScene:
             c.position = cam.position
             c.look_at = cam.look_at
 
+    def framing(self) -> tuple[float, tuple[float, float, float, float]]:
+        """(aspect, free part of the view as fractions) for this tab's view."""
+        if self.viewport is not None:
+            w, h = float(self.viewport[0]), float(self.viewport[1])
+        else:  # until the page reports its size: the camera's shape at a laptop's height
+            h = float(ASSUMED_VIEW[1])
+            w = self._aspect() * h
+        f = free_view(w, h, presentation=self._presentation)
+        return w / h, (f[0] / w, f[1] / h, f[2] / w, f[3] / h)
+
     def reset_camera(self) -> None:
-        """The book's face-on view for this tab's parameters and screen shape."""
-        self.set_camera(default_camera(self.session.state.params, self._aspect()))
+        """The book's face-on view for this tab's parameters and screen."""
+        aspect, free = self.framing()
+        cam = default_camera(self.session.state.params, aspect, free)
+        self._framed = cam
+        self.framed_for = (self.viewport, self._presentation)
+        self._ours = [*self._ours[-7:], np.asarray(cam.position, dtype=float)]
+        self.set_camera(cam)
 
     def _aspect(self) -> float:
         try:
             return float(self.session.client.camera.aspect)
         except (AssertionError, ZeroDivisionError, AttributeError):  # not reported yet
-            return 16 / 9
+            return ASSUMED_VIEW[0] / ASSUMED_VIEW[1]
 
-    def _on_first_camera(self, camera: Any) -> None:
-        """The browser's first camera report gives the view's shape: a portrait tablet gets the
-        portrait framing, unless the tab was opened on a given camera (a shared state)."""
-        if self._framed:
-            return
-        self._framed = True
-        if self.session.state.camera is None and self._aspect() < PORTRAIT_ASPECT:
+    def _camera_untouched(self) -> bool:
+        """Whether the view is still the one this scene framed (or never framed)."""
+        if self.session.state.camera is not None and self._framed is None:
+            return False  # the tab was opened on a given camera (a shared state)
+        if self._framed is None:
+            return True
+        try:
+            pos = np.asarray(self.session.client.camera.position, dtype=float)
+        except (AssertionError, AttributeError):
+            return True
+        tol = 1e-3 * _reach(self.session.state.params)
+        ours = list(self._ours)
+        server = getattr(self.session.server, "viser", None)
+        if server is not None:
+            ours.append(np.asarray(server.initial_camera.position, dtype=float))
+        return any(bool(np.allclose(pos, p, atol=tol)) for p in ours)
+
+    def _reframe(self) -> None:
+        if self._camera_untouched():
             self.reset_camera()
 
+    def _on_first_camera(self, camera: Any) -> None:
+        """The browser's first camera report: frame the view (for its shape, until the page
+        reports its size)."""
+        if self._seen_camera:
+            return
+        self._seen_camera = True
+        self._reframe()
+
+    def _on_view_report(self) -> None:
+        size = parse_view_report(self.view_report.value)
+        if size is None or size == self.viewport:
+            return
+        self.viewport = size
+        self._reframe()  # a phone turned from portrait to landscape gets its framing again
+
     def set_theme(self, theme: str, presentation: bool) -> None:
+        changed = presentation != self._presentation
         self._theme = theme
         self._presentation = presentation
-        dark = theme == "dark"
-        self._c.set(self.grid, "colors", np.array((55, 55, 60) if dark else (228, 228, 228),
-                                                  dtype=np.uint8))
-        self._c.set(self.grid_sections, "colors",
-                    np.array((95, 95, 100) if dark else (185, 185, 185), dtype=np.uint8))
-        k = 1.6 if presentation else 1.0
-        for h, shaft, head, hl in (
-            (self.forces, 0.008, 0.022, 0.05),
-            (self.gravity, 0.008, 0.022, 0.05),
-            (self.velocities, 0.006, 0.016, 0.035),
-            (self.accelerations, 0.006, 0.016, 0.035),
-            (self.arc_heads, 0.001, 0.02, 0.04),
-        ):
-            self._c.set(h, "shaft_radius", shaft * k)
-            self._c.set(h, "head_radius", head * k)
-            self._c.set(h, "head_length", hl * k)
-        self._c.set(self.arcs, "thickness", MOMENT_PX * k)
-        text = 1.45 if presentation else 1.0
+        self._c.set(self.grid, "colors", self._grid_colors(theme))
         sizes = [(lab, 1.15) for lab in self.force_labels + self.moment_labels]
         sizes += [(lab, 0.9) for lab in self.com_labels + self.dh_labels + [self.stroke_label]]
         sizes += [(lab, 1.05) for lab in self.frame0_labels + [self.gravity_label, self.legend]]
         for lab, base in sizes:
-            self._c.set(lab, "font_screen_scale", base * text)
+            scale = max(base * 1.45, PRESENTATION_LABEL_PX / LABEL_EM_PX) if presentation else base
+            self._c.set(lab, "font_screen_scale", round(scale, 3))
         self.session.refresh()
+        if changed and self._seen_camera:
+            self._reframe()  # the panel is wider in presentation mode
 
     # --- update -------------------------------------------------------------------------
-    def _segment(self, handle: Any, a: np.ndarray, b: np.ndarray, z: float = 0.0) -> None:
-        pos, wxyz, length = _segment_pose(a, b)
-        pos = pos + np.array([0.0, 0.0, z])
-        self._c.set(handle, "position", pos)
-        self._c.set(handle, "wxyz", wxyz)
-        self._c.set(handle, "height", max(length, 1e-4))
+    def _arrows(self, kind: str, points: np.ndarray | None) -> None:
+        """Put the arrows of ``kind`` (shape (n, 2, 3) [m], or None: hidden) into the shaft and
+        head batches."""
+        (shaft, head, head_len), n = ARROWS[kind]
+        k = PRESENTATION_ARROWS if self._presentation else 1.0
+        shaft, head, head_len = shaft * k, head * k, head_len * k
+        sl = ARROW_SLOTS[kind]
+        off = SHAFT0
+        for j, i in enumerate(range(sl.start, sl.stop)):
+            if points is None:
+                self._cyl.hide(off + i)
+                self._cone.hide(i)
+                continue
+            a, b = np.asarray(points[j][0], dtype=float), np.asarray(points[j][1], dtype=float)
+            wxyz, length = _pose_along(a, b)
+            if length < 1e-6:
+                self._cyl.hide(off + i)
+                self._cone.hide(i)
+                continue
+            h = min(head_len, length)
+            d = (b - a) / length
+            if shaft > 0 and length - h > 1e-6:
+                self._cyl.put(off + i, a, wxyz, (shaft, shaft, length - h))
+            else:
+                self._cyl.hide(off + i)
+            self._cone.put(i, b - h * d, wxyz, (head, head, h))
 
-    def _draw_links(self, g: LinkGeometry) -> None:
-        """The parts of each link in its own frame (they change only with the parameters)."""
+    def _draw_arm(self, q: Any, p: RPRParams) -> Any:
+        """The arm's cylinders and balls at ``q``, and the labels' link frames."""
         c = self._c
-        self._segment(self.sleeve, g.sleeve[0], g.sleeve[1])
-        self._segment(self.rod, g.rod[0], g.rod[1])
-        self._segment(self.bar3, g.bar3[0], g.bar3[1], z=0.012)
-        c.set(self.axis3, "position", g.joint3 + np.array([0.0, 0.0, 0.012]))
-        c.set(self.tool, "position", g.bar3[1] + np.array([0.0, 0.0, 0.012]))
+        geo = arm_geometry(q, p)
+        for frame, (position, wxyz) in zip((self.link1, self.link2, self.link3),
+                                           link_poses(q, p)):
+            c.set(frame, "position", position)
+            c.set(frame, "wxyz", wxyz)
+        if p != self._params:
+            self._params = p
+            local = link_geometry(p)
+            for i in range(3):
+                c.set(self.com_labels[i], "position",
+                      local.com[i] + np.array([0.015, 0.015, 0.04]))
+                c.set(self.dh_labels[i], "position",
+                      local.dh_origin[i] + np.array([-0.01, -0.01, 0.0]))
+            side = np.array([0.0, -0.075, 0.0])
+            front = np.array([0.0, 0.0, 0.045])
+            c.set(self.stroke_label, "position",
+                  (local.stroke[0] + local.stroke[1]) / 2 + front + side - [0.0, 0.03, 0.0])
+        z = np.array([0.0, 0.0, 1.0])
+        b = self._cyl
+        b.segment(0, geo.base - 0.14 * z, geo.base - 0.04 * z, 0.06)  # pedestal
+        b.segment(1, geo.base - 0.055 * z, geo.base + 0.055 * z, 0.045)  # axis of joint 1
+        b.segment(2, geo.rod_start, geo.joint3, 0.017)  # link 2
+        j3 = geo.joint3 + 0.012 * z
+        b.segment(3, j3 - 0.05 * z, j3 + 0.05 * z, 0.03)  # axis of joint 3
+        b.segment(4, j3, geo.ee + 0.012 * z, 0.02)  # link 3
+        balls = self._ball
+        balls.put(0, geo.ee + 0.012 * z, (1.0, 0.0, 0.0, 0.0), (0.018,) * 3)
         for i in range(3):
-            c.set(self.coms[i], "position", g.com[i] + np.array([0.0, 0.0, 0.04]))
-            c.set(self.dh_labels[i], "position", g.dh_origin[i] + np.array([-0.01, -0.01, 0.0]))
-        # The stroke as a dimension line beside the slider axis: where joint 3 can be.
-        side = np.array([0.0, -0.075, 0.0])
-        tick = np.array([0.0, 0.025, 0.0])
-        front = np.array([0.0, 0.0, 0.045])
-        a, b = g.stroke[0] + front + side, g.stroke[1] + front + side
-        c.set(
-            self.stroke,
-            "points",
-            np.array(
-                [[a, b], [a - tick, a + tick], [b - tick, b + tick],
-                 [g.stroke[0] + front, a], [g.stroke[1] + front, b]],
-                dtype=np.float32,
-            ),
-        )
-        c.set(self.stroke_label, "position", (a + b) / 2 - 1.2 * tick)
+            balls.put(1 + i, geo.com[i] + 0.04 * z, (1.0, 0.0, 0.0, 0.0), (0.026,) * 3)
+        c.set(self.sleeve, "position", (geo.base + geo.sleeve_end) / 2)  # centred along z
+        c.set(self.sleeve, "wxyz", quat_z_to(geo.sleeve_end - geo.base))
+        c.set(self.sleeve, "height", max(float(np.linalg.norm(geo.sleeve_end - geo.base)), 1e-4))
+        return geo
+
+    def _stroke_segments(self, geo: Any) -> np.ndarray:
+        """The stroke of joint 2 as a dimension line beside the slider axis, (5, 2, 3) [m]."""
+        n1 = np.array([-geo.u1[1], geo.u1[0], 0.0])
+        side, tick, front = -0.075 * n1, 0.025 * n1, np.array([0.0, 0.0, 0.045])
+        a, b = geo.stroke[0] + front + side, geo.stroke[1] + front + side
+        return np.array([[a, b], [a - tick, a + tick], [b - tick, b + tick],
+                         [geo.stroke[0] + front, a], [geo.stroke[1] + front, b]])
 
     def update(self, snap: Snapshot, pushed: frozenset[str]) -> None:
         st = snap.state
         p = st.params
         view = st.view
-        geo = arm_geometry(st.q, p)
         c = self._c
-        # The three link frames, then each part in its link's frame (``link_geometry``).
-        for frame, (position, wxyz) in zip((self.link1, self.link2, self.link3),
-                                           link_poses(st.q, p)):
-            c.set(frame, "position", position)
-            c.set(frame, "wxyz", wxyz)
-        if p != self._params:
-            self._params = p
-            self._draw_links(link_geometry(p))
-        # DH frames.
+        geo = self._draw_arm(st.q, p)
+        # Frames: 0 at the base, the DH frames 1-3 on their links (x red, y green, z blue).
+        self._arrows("frame0", _frame_arrows(np.eye(4)[None], FRAME0_LENGTH))
         show_frames = bool(view["show_frames"])
         for lab in self.dh_labels:
             c.set(lab, "visible", show_frames)
-        c.set(self.dh_frames, "visible", show_frames)
-        if show_frames:
-            c.set(self.dh_frames, "points", _frame_arrows(np.asarray(geo.frames), DH_LENGTH))
+        self._arrows("dh", _frame_arrows(np.asarray(geo.frames), DH_LENGTH)
+                     if show_frames else None)
         # Gravity arrow: −y0, to the left of the base, or a note that it is off.
-        reach = p.l1 + p.q2_max + p.l3
-        g_at = np.array([-0.55 * reach, 0.5 * reach, 0.0])
+        g_at = gravity_anchor(p)
         show_g = bool(view["show_gravity"])
-        c.set(self.gravity, "visible", show_g and not p.horizontal)
-        c.set(
-            self.gravity,
-            "points",
-            np.array([[g_at, g_at - np.array([0.0, 0.25, 0.0])]], dtype=np.float32),
-        )
+        self._arrows("gravity", np.array([[g_at, g_at - np.array([0.0, 0.25, 0.0])]])
+                     if show_g and not p.horizontal else None)
         c.set(self.gravity_label, "visible", show_g)
         c.set(self.gravity_label, "position", g_at + np.array([0.03, -0.12, 0.0]))
         c.set(
@@ -443,8 +661,7 @@ class ArmScene:
         fw = np.asarray(snap.ne.f_world, dtype=float)
         ends = starts + fw / scale
         show_f = bool(view["show_forces"])
-        c.set(self.forces, "visible", show_f)
-        c.set(self.forces, "points", np.stack([starts, ends], axis=1).astype(np.float32))
+        self._arrows("force", np.stack([starts, ends], axis=1) if show_f else None)
         for i in range(3):
             mag = float(np.linalg.norm(fw[i]))
             c.set(self.force_labels[i], "visible", show_f)
@@ -466,7 +683,7 @@ class ArmScene:
         for i in range(3):
             sweep = max(-1.9 * math.pi, min(1.9 * math.pi, (tz[i] / mscale) * math.pi / 2))
             center = centers[i] + np.array([0.0, 0.0, Z_FRONT])
-            pts = arc_points(center, radii[i], starts_ang[i], sweep, n=28)
+            pts = arc_points(center, radii[i], starts_ang[i], sweep, n=ARC_SEGMENTS + 1)
             segs.append(np.stack([pts[:-1], pts[1:]], axis=1))
             end = pts[-1]
             ang = starts_ang[i] + sweep
@@ -482,30 +699,31 @@ class ArmScene:
             c.set(lab, "anchor", "center-right" if out[0] < -0.3 else
                   "center-left" if out[0] > 0.3 else "center-center")
             c.set(lab, "text", f"τ{i + 1}".translate(SUBSCRIPT) + f" {tz[i]:+.3g} N·m")
-        c.set(self.arcs, "visible", show_m)
-        c.set(self.arc_heads, "visible", show_m)
-        c.set(self.arcs, "points", np.concatenate(segs).astype(np.float32))
-        c.set(self.arc_heads, "points", np.array(heads, dtype=np.float32))
+        self._arrows("moment", np.array(heads) if show_m else None)
+        k = PRESENTATION_ARROWS if self._presentation else 1.0
+        for j, (a, b) in enumerate(self._stroke_segments(geo)):
+            self._cyl.segment(STROKE0 + j, a, b, STROKE_RADIUS * k)
+        for j, (a, b) in enumerate(np.concatenate(segs)):
+            if show_m:
+                self._cyl.segment(ARC0 + j, a, b, ARC_RADIUS * k)
+            else:
+                self._cyl.hide(ARC0 + j)
         # COM velocities and accelerations.
         show_v, show_a = bool(view["show_velocities"]), bool(view["show_accelerations"])
         com = geo.com + np.array([0.0, 0.0, Z_FRONT])
-        c.set(self.velocities, "visible", show_v)
-        c.set(self.accelerations, "visible", show_a)
+        v_pts = a_pts = None
         if show_v:
             v = linear_jacobians(np.array(st.q), p) @ np.array(st.qd)
-            c.set(
-                self.velocities,
-                "points",
-                np.stack([com, com + v / VELOCITY_SCALE], axis=1).astype(np.float32),
-            )
+            v_pts = np.stack([com, com + v / VELOCITY_SCALE], axis=1)
         if show_a:
             R0 = np.asarray(snap.ne.R_0, dtype=float)
             acc = np.einsum("nij,nj->ni", R0, np.asarray(snap.ne.a_c, dtype=float))
-            c.set(
-                self.accelerations,
-                "points",
-                np.stack([com, com + acc / ACCEL_SCALE], axis=1).astype(np.float32),
-            )
+            a_pts = np.stack([com, com + acc / ACCEL_SCALE], axis=1)
+        self._arrows("velocity", v_pts)
+        self._arrows("acceleration", a_pts)
+        self._cyl.commit(c, self.cylinders)
+        self._cone.commit(c, self.cones)
+        self._ball.commit(c, self.balls)
         # End-effector trace of the simulation.
         hist = self.session.shown_history()  # a followed lecturer's, while following
         n = len(hist)
@@ -529,4 +747,4 @@ class ArmScene:
             parts.append(f"COM acceleration (pink): 1 m = {ACCEL_SCALE:g} m/s²")
         c.set(self.legend, "visible", bool(parts))
         c.set(self.legend, "text", "\n".join(parts))
-        c.set(self.legend, "position", np.array([-0.55 * reach, -0.75 * reach, 0.0]))
+        c.set(self.legend, "position", legend_anchor(p))

@@ -180,23 +180,6 @@ def test_default_camera_is_face_on_like_the_book():
     assert far.position[2] > cam.position[2]  # a bigger arm is seen from farther away
 
 
-@pytest.mark.parametrize("aspect", [1024 / 1366, 768 / 1024, 1.0, 1.2])
-def test_portrait_camera_fits_the_arm_left_of_the_control_panel(aspect):
-    p = RPRParams()
-    reach = p.l1 + p.q2_max + p.l3
-    cam = default_camera(p, aspect)
-    assert cam.position[:2] == cam.look_at[:2] and cam.up == (0.0, 1.0, 0.0)  # still face-on
-    half_w = cam.position[2] * math.tan(math.radians(75 / 2)) * aspect
-    left = cam.look_at[0] - half_w
-    free_right = left + 0.6 * 2 * half_w  # the panel covers the rest
-    # From the gravity arrow and legend (x0 = -0.55 reach, text to the right) to the
-    # outstretched arm (reach), and no farther back than that needs.
-    assert left <= -0.8 * reach + 1e-12 and free_right >= 1.05 * reach - 1e-12
-    assert half_w * 2 * 0.6 == pytest.approx(1.85 * reach)
-    # Landscape framing is unchanged by the aspect argument.
-    assert default_camera(p, 16 / 9) == default_camera(p) == default_camera(p, 2.4)
-
-
 def test_grid_lines_cover_the_square_with_sections_every_fifth_line():
     from app.scene import _grid_segments
 

@@ -1,0 +1,140 @@
+"""The pure parts of app/scene.py: framing the camera for the free part of the view, the
+viewport report, and the batched meshes' unit shapes (app/geometry.py)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from app.geometry import arm_geometry, unit_cone, unit_cylinder, unit_sphere
+from app.scene import (
+    ARC0,
+    ARROW_SLOTS,
+    FILL,
+    MOBILE_MAX_WIDTH,
+    N_ARROWS,
+    N_CYLINDERS,
+    PANEL_MARGIN,
+    PANEL_WIDTH,
+    PRESENTATION_PANEL_WIDTH,
+    SHAFT0,
+    STROKE0,
+    content_box,
+    default_camera,
+    free_view,
+    parse_view_report,
+    project,
+)
+from rpr_core import RPRParams
+
+# (width, height) [CSS px] of the devices of tests/browser/test_devices.py
+DEVICES = {"iPhone 13": (390, 664), "iPhone 13 landscape": (750, 342),
+           "iPad (gen 7)": (810, 1080), "laptop": (1366, 768), "projector": (1920, 1080)}
+
+
+def _fractions(w: float, h: float, presentation: bool = False) -> tuple[float, ...]:
+    f = free_view(w, h, presentation=presentation)
+    return (f[0] / w, f[1] / h, f[2] / w, f[3] / h)
+
+
+def test_free_view_follows_vipers_layout():
+    # Phone: the bottom sheet spans the width and takes at most 60 % of the height.
+    assert free_view(390, 664) == (0.0, 0.0, 390.0, pytest.approx(664 * 0.4))
+    assert free_view(MOBILE_MAX_WIDTH, 700)[2] == MOBILE_MAX_WIDTH
+    # Elsewhere the panel floats at the right, full height; wider in presentation mode.
+    left, top, right, bottom = free_view(1366, 768)
+    assert (left, top, bottom) == (0.0, 0.0, 768.0)
+    assert right == 1366 - PANEL_MARGIN - PANEL_WIDTH - 10
+    assert free_view(1920, 1080, presentation=True)[2] == pytest.approx(
+        1920 - PANEL_MARGIN - PRESENTATION_PANEL_WIDTH - 10)
+    assert free_view(600, 800)[2] >= 0.3 * 600  # never nothing
+
+
+@pytest.mark.parametrize("device", DEVICES)
+@pytest.mark.parametrize("presentation", [False, True])
+def test_the_framed_content_fills_the_free_view(device, presentation):
+    w, h = DEVICES[device]
+    p = RPRParams()
+    fr = _fractions(w, h, presentation)
+    cam = default_camera(p, w / h, fr)
+    assert cam.up == (0.0, 1.0, 0.0) and cam.position[:2] == cam.look_at[:2]  # face-on
+    x0, y0, x1, y1 = content_box(p)
+    corners = np.array([[x0, y0, 0.0], [x1, y1, 0.0], [x0, y1, 0.0], [x1, y0, 0.0]])
+    uv = project(cam, corners, w / h)
+    # Inside the free part, centred in it, filling FILL of it one way or the other.
+    assert (uv[:, 0] >= fr[0] - 1e-9).all() and (uv[:, 0] <= fr[2] + 1e-9).all()
+    assert (uv[:, 1] >= fr[1] - 1e-9).all() and (uv[:, 1] <= fr[3] + 1e-9).all()
+    np.testing.assert_allclose(uv.mean(axis=0), [(fr[0] + fr[2]) / 2, (fr[1] + fr[3]) / 2],
+                               atol=1e-9)
+    span = uv.max(axis=0) - uv.min(axis=0)
+    share = span / [fr[2] - fr[0], fr[3] - fr[1]]
+    assert max(share) == pytest.approx(FILL)
+    # The arm at rest (q = 0, as in the book) spans more than a third of the free width.
+    g = arm_geometry((0.0, 0.0, 0.0), p)
+    arm = project(cam, np.array([g.base, g.ee]), w / h)
+    assert (arm[1, 0] - arm[0, 0]) / (fr[2] - fr[0]) > 0.4
+    assert abs(arm[1, 1] - arm[0, 1]) < 1e-9  # x0 to the right, level
+
+
+def test_projection_agrees_with_the_field_of_view():
+    # Independent route: a point at the edge of the 75° vertical field of view, by hand.
+    from app.state import Camera
+
+    cam = Camera(position=(1.0, 2.0, 3.0), look_at=(1.0, 2.0, 0.0))
+    top = 3.0 * math.tan(math.radians(37.5))
+    uv = project(cam, np.array([[1.0, 2.0 + top, 0.0], [1.0 + top * 1.5, 2.0, 0.0]]), 1.5)
+    np.testing.assert_allclose(uv, [[0.5, 0.0], [1.0, 0.5]], atol=1e-12)
+
+
+def test_default_camera_without_a_view_assumes_a_laptop():
+    assert default_camera(RPRParams()) == default_camera(
+        RPRParams(), 1366 / 768, _fractions(1366, 768))
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.floats(0.2, 2.0), st.floats(0.2, 2.0), st.floats(0.05, 1.0))
+def test_bigger_arms_are_seen_from_farther_away(l1, l3, stroke):
+    small = default_camera(RPRParams(l1=l1, l3=l3, q2_max=stroke))
+    big = default_camera(RPRParams(l1=2 * l1, l3=2 * l3, q2_max=2 * stroke))
+    assert big.position[2] == pytest.approx(2 * small.position[2])
+
+
+@pytest.mark.parametrize("text, size", [
+    ("390 664", (390, 664)), (" 1920  1080 ", (1920, 1080)),
+    ("", None), ("390", None), ("390 664 1", None), ("-390 664", None), ("3.5 664", None),
+    ("99 664", None), ("390 200000", None), ("1e3 500", None), ("<b>1</b> 2", None),
+    ("٣٩٠ 664", None),  # other digits than 0-9
+])
+def test_view_report_takes_two_sane_sizes_only(text, size):
+    assert parse_view_report(text) == size
+
+
+def test_instance_slots_do_not_overlap():
+    slots = sorted((s.start, s.stop) for s in ARROW_SLOTS.values())
+    assert slots[0][0] == 0 and slots[-1][1] == N_ARROWS
+    assert all(a[1] == b[0] for a, b in zip(slots, slots[1:]))
+    assert SHAFT0 + N_ARROWS == STROKE0 and STROKE0 + 5 == ARC0 < N_CYLINDERS
+
+
+@pytest.mark.parametrize("shape", [unit_cylinder, unit_cone, unit_sphere])
+def test_unit_shapes_are_closed_and_face_outward(shape):
+    v, f = shape()
+    assert v.dtype == np.float32 and f.dtype == np.uint32 and f.max() < len(v)
+    a, b, c = (v[f[:, k]].astype(float) for k in range(3))
+    normal = np.cross(b - a, c - a)
+    centre = (np.array([0.0, 0.0, 0.5]) if shape is not unit_sphere else np.zeros(3))
+    assert ((normal * ((a + b + c) / 3 - centre)).sum(axis=1) > 0).all()
+    # Closed: every edge is used in both directions (vertices taken by position: the
+    # cylinder's caps have rings of their own, for flat shading).
+    key = [tuple(np.round(p, 5)) for p in v.astype(float)]
+    edges = {(key[x], key[y]) for tri in f for x, y in zip(tri, np.roll(tri, -1))}
+    assert all((y, x) in edges for x, y in edges)
+    # Radius 1 about the z axis (the sphere: about the origin), from z = 0 to 1 along it.
+    r = np.hypot(v[:, 0], v[:, 1]) if shape is not unit_sphere else np.linalg.norm(v, axis=1)
+    assert r.max() == pytest.approx(1.0, abs=1e-6)
+    if shape is not unit_sphere:
+        assert v[:, 2].min() == 0.0 and v[:, 2].max() == 1.0
