@@ -151,6 +151,31 @@ _A11Y_JS = (
 A11Y_SCRIPT = f'<img alt="" src="data:," style="display:none" onerror="{html.escape(_A11Y_JS)}">'
 
 
+# Phones, tablets and projectors (issue 12), against viser 1.1.1's layout (see app.scene's
+# ``free_view``, which frames the camera for it; tests/browser/test_devices.py checks both):
+# - on a narrow screen (``max-width: 36em``) viser's control panel is a bottom sheet 20 em wide
+#   at the right; it spans the whole width instead, so the view above it is free and the panel's
+#   equations get the width of the phone;
+# - with a finger (``pointer: coarse``) a slider's thumb is a 24 px target (WCAG 2.5.8);
+# - presentation mode: the root font size, which Mantine's rem units and the panels' HTML
+#   follow, is 1.5 × (a slider's marks, 0.6 rem in viser, get 0.75 rem: 18 px), and the panel
+#   is 1.5 × as wide (``app.scene.PRESENTATION_PANEL_WIDTH``).
+_SHEET = '.mantine-Paper-root[style*="position: fixed"][style*="width: 20em"]'
+DEVICE_CSS = (
+    f"@media (max-width:36em){{{_SHEET},{_SHEET} [style*=\"width: 20em\"]"
+    "{width:100% !important;max-width:100vw}}"
+    "@media (pointer:coarse){.mantine-Slider-thumb{width:24px !important;"
+    "height:24px !important}}"
+)
+PRESENTATION_CSS = (":root{font-size:150%}"
+                    ".mantine-Slider-markLabel{font-size:0.75rem !important}")  # viser: 0.6rem
+
+
+def device_css(presentation: bool) -> str:
+    """The rules for phones, tablets and (``presentation``) projectors."""
+    return DEVICE_CSS + (PRESENTATION_CSS if presentation else "")
+
+
 def css(theme: str, presentation: bool) -> str:
     """The tab's stylesheet for the panels' HTML."""
     p = _PALETTE[theme]
@@ -161,7 +186,7 @@ def css(theme: str, presentation: bool) -> str:
         for i, c in enumerate(LINK_COLORS))
     vectors = "".join(f".rpr-v-{k}{{color:{readable(c, backs)};font-weight:600}}"
                       for k, c in VECTOR_COLORS.items())
-    root = ":root{font-size:125%}" if presentation else ""
+    root = device_css(presentation)
     return f"""<style>
 {root}
 {MATH_FONT_FACE}
@@ -255,6 +280,12 @@ def apply(session: Session, view: dict[str, Any]) -> None:
     gui = session.client.gui
     gui.configure_theme(control_width="large", show_share_button=False,
                         dark_mode=theme == "dark", brand_color=BRAND, show_logo=False)
+    if presentation != getattr(session, "_presentation_panel", False):
+        # Only on a change: a width command overrides the student's own resizing of the panel.
+        from app.scene import PANEL_WIDTH, PRESENTATION_PANEL_WIDTH
+
+        gui.main_panel.set_width(PRESENTATION_PANEL_WIDTH if presentation else PANEL_WIDTH)
+        session._presentation_panel = presentation  # type: ignore[attr-defined]
     content = css(theme, presentation)
     handle = getattr(session, "_style_handle", None)
     if handle is None:
