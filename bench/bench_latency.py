@@ -18,8 +18,18 @@ The lab stops arrow keys on a focused slider from also orbiting viser's camera (
 a bare viser app does not, so each of its presses also moves its camera. ``--bare-key-guard``
 gives the bare app the same guard, for a like-for-like comparison of the rest.
 
-Run: ``python3 bench/bench_latency.py [presses] [--bare-key-guard]`` (from the repository root).
-Needs Playwright and /usr/bin/chromium.
+Frame probe (``--frames``): the WebGL frame time of the lab's 3D view against the bare app's,
+same browser, same viewport, ``?fixedDpr=1`` (no adaptive resolution). One frame is timed from
+three.js's ``scene.onBeforeRender`` to ``scene.onAfterRender`` followed by a one-pixel
+``readPixels``, which waits until the GPU process (SwiftShader here: software rendering, the
+stand-in for a weak GPU) has drawn everything; frames are requested one at a time
+(``requestRender``), in rounds alternating between the two pages; medians are compared.
+Goal: ratio <= 1.5. ``--frames --parts`` also prints what hiding each layer of the lab's scene
+saves.
+
+Run: ``python3 bench/bench_latency.py [presses] [--bare-key-guard]`` or
+``python3 bench/bench_latency.py --frames [frames per round] [--parts]`` (from the repository
+root). Needs Playwright and /usr/bin/chromium.
 """
 
 from __future__ import annotations
@@ -38,6 +48,7 @@ ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-f
         "--disable-background-networking", "--disable-component-update", "--disable-sync"]
 VIEWPORT: Any = {"width": 1200, "height": 820}
 GOAL = 1.2
+FRAME_GOAL = 1.5
 
 def bare_server(key_guard: bool = False) -> Any:
     """The reference app; ``key_guard`` adds the lab's arrow-key guard (``app.theme.KEY_GUARD``)
@@ -113,6 +124,121 @@ def one_press(page: Any, th: Any, sel: str, *, key: str = "ArrowRight",
     return float(text), float(scene)
 
 
+# Times ``n`` frames of a page's 3D view [ms] (see the module docstring).
+_FRAMES = """async (n) => {
+  const m = window.__viserMutable, scene = m.scene;
+  const gl = m.canvas.getContext('webgl2') || m.canvas.getContext('webgl');
+  const px = new Uint8Array(4), out = [];
+  let t0 = null;
+  const before = scene.onBeforeRender, after = scene.onAfterRender;
+  scene.onBeforeRender = function () { t0 = performance.now(); };
+  scene.onAfterRender = function () {
+    if (t0 === null) return;
+    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
+    out.push(performance.now() - t0); t0 = null; };
+  const frame = () => new Promise((r) => requestAnimationFrame(() => r()));
+  for (let i = 0; i < 3; i++) await frame();  // let any settle window close
+  while (out.length < n) {
+    const k = out.length;
+    m.requestRender();
+    for (let j = 0; j < 30 && out.length === k; j++) await frame();
+    if (out.length === k) break;  // no frame drawn: give up rather than hang
+  }
+  scene.onBeforeRender = before; scene.onAfterRender = after;
+  return out;
+}"""
+
+# Hide (or show again) the scene nodes whose names start with one of ``prefixes``.
+_HIDE = """([prefixes, hide]) => {
+  const m = window.__viserMutable; let k = 0;
+  for (const [name, o] of Object.entries(m.nodeRefFromName)) {
+    if (o && prefixes.some((p) => name === p || name.startsWith(p + '/'))) {
+      if (hide) { o.userData.__wasVisible = o.visible; o.visible = false; }
+      else if (o.userData.__wasVisible !== undefined) { o.visible = o.userData.__wasVisible; }
+      k++; } }
+  m.requestRender(); return k;
+}"""
+
+_LABELS = """(hide) => { const m = window.__viserMutable; let k = 0;
+  m.scene.traverse((o) => { if (o.isMesh && o.material && o.material.uniforms
+      && o.material.uniforms.uLabelData) { o.visible = !hide; k++; } });
+  m.requestRender(); return k; }"""
+
+# Scene layers of the lab that ``--parts`` hides one at a time (scene node prefixes).
+PARTS: dict[str, list[str]] = {
+    "grid": ["/grid"],
+    "arm, arrows": ["/arm/cylinders", "/arm/arrow_heads", "/arm/balls", "/arm/sleeve"],
+    "lines": ["/vectors/lines"],
+}
+
+
+def frames_main(n: int = 20, rounds: int = 5, parts: bool = False) -> None:
+    """Print the median WebGL frame time of the lab against the bare app (``--frames``)."""
+    from playwright.sync_api import sync_playwright
+
+    from app.server import LabServer, ServerConfig
+
+    lab = LabServer(ServerConfig(port=0)).start()
+    bare = bare_server()
+    try:
+        with sync_playwright() as pw:
+            ctxs = [pw.chromium.launch_persistent_context(
+                tempfile.mkdtemp(prefix="bench-frames-"), executable_path=CHROMIUM,
+                headless=True, args=ARGS, viewport=VIEWPORT) for _ in range(2)]
+            lab_page, bare_page = ctxs[0].new_page(), ctxs[1].new_page()
+            lab_page.goto(f"{lab.url}?fixedDpr=1")
+            bare_page.goto(f"http://127.0.0.1:{bare.get_port()}/?fixedDpr=1")
+            lab_page.locator('[data-k="g2"]').first.wait_for(state="attached", timeout=90_000)
+            bare_page.get_by_text("x = 0.000").first.wait_for(state="attached", timeout=90_000)
+            for p in (lab_page, bare_page):  # start-up work (glyph atlases, shaders) first
+                p.wait_for_timeout(4000)
+                p.evaluate(_FRAMES, 5)
+            lab_t: list[float] = []
+            bare_t: list[float] = []
+            for _ in range(rounds):
+                lab_page.bring_to_front()
+                lab_t += lab_page.evaluate(_FRAMES, n)
+                bare_page.bring_to_front()
+                bare_t += bare_page.evaluate(_FRAMES, n)
+            lab_med, bare_med = statistics.median(lab_t), statistics.median(bare_t)
+            saved: list[tuple[str, float]] = []
+            if parts:
+                lab_page.bring_to_front()
+                for name, prefixes in [*PARTS.items(), ("labels", [])]:
+                    # against the lab's frames right before, not the whole run's
+                    with_it = statistics.median(lab_page.evaluate(_FRAMES, n * 2))
+                    if prefixes:
+                        lab_page.evaluate(_HIDE, [prefixes, True])
+                    else:
+                        lab_page.evaluate(_LABELS, True)
+                    without = statistics.median(lab_page.evaluate(_FRAMES, n * 2))
+                    if prefixes:
+                        lab_page.evaluate(_HIDE, [prefixes, False])
+                    else:
+                        lab_page.evaluate(_LABELS, False)
+                    saved.append((name, with_it - without))
+            for c in ctxs:
+                c.close()
+    finally:
+        lab.stop()
+        bare.stop()
+    ratio = lab_med / bare_med
+    print(f"WebGL frame time, median of {len(lab_t)} frames per page ({rounds} alternating "
+          f"rounds), viewport {VIEWPORT['width']}x{VIEWPORT['height']}, fixedDpr=1")
+    def p10(xs: list[float]) -> float:
+        return sorted(xs)[len(xs) // 10]
+
+    print(f"  rpr-lab:     {lab_med:6.1f} ms   (10th percentile {p10(lab_t):.1f}, "
+          f"min {min(lab_t):.1f}, max {max(lab_t):.1f})")
+    print(f"  bare viser:  {bare_med:6.1f} ms   (10th percentile {p10(bare_t):.1f}, "
+          f"min {min(bare_t):.1f}, max {max(bare_t):.1f})")
+    print(f"  ratio lab / bare: {ratio:.2f} (median), {p10(lab_t) / p10(bare_t):.2f} (10th "
+          f"percentile: less of the noise of a busy machine)   goal <= {FRAME_GOAL}: "
+          f"{'met' if ratio <= FRAME_GOAL else 'NOT met'}")
+    for name, dt in saved:
+        print(f"    hiding {name:<11} saves {dt:5.1f} ms")
+
+
 def main(presses: int = 15, key_guard: bool = False) -> None:
     from playwright.sync_api import sync_playwright
 
@@ -166,5 +292,9 @@ def main(presses: int = 15, key_guard: bool = False) -> None:
 
 
 if __name__ == "__main__":
-    args = [a for a in sys.argv[1:] if a != "--bare-key-guard"]
-    main(int(args[0]) if args else 15, key_guard="--bare-key-guard" in sys.argv[1:])
+    flags = {"--bare-key-guard", "--frames", "--parts"}
+    args = [a for a in sys.argv[1:] if a not in flags]
+    if "--frames" in sys.argv[1:]:
+        frames_main(int(args[0]) if args else 20, parts="--parts" in sys.argv[1:])
+    else:
+        main(int(args[0]) if args else 15, key_guard="--bare-key-guard" in sys.argv[1:])
