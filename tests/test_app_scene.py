@@ -36,7 +36,8 @@ DEVICES = {"iPhone 13": (390, 664), "iPhone 13 landscape": (750, 342),
            "iPad (gen 7)": (810, 1080), "laptop": (1366, 768), "projector": (1920, 1080)}
 
 
-def _fractions(w: float, h: float, presentation: bool = False) -> tuple[float, ...]:
+def _fractions(w: float, h: float, presentation: bool = False
+               ) -> tuple[float, float, float, float]:
     f = free_view(w, h, presentation=presentation)
     return (f[0] / w, f[1] / h, f[2] / w, f[3] / h)
 
