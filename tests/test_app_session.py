@@ -161,6 +161,19 @@ def test_invalid_input_raises_and_keeps_the_previous_state(session):
     assert session.errors == []
 
 
+def test_huge_and_long_values_are_value_errors_quoting_an_excerpt(session):
+    """Issue 11: an int too large for a float is refused like inf; the message stays short."""
+    before = session.state
+    for bad in ((10 ** 400, 0, 0), (0, 0, float("inf")), ["<b>" + "x" * 100_000, 0, 0],
+                "<svg>" * 10_000):
+        with pytest.raises(ValueError) as info:
+            session.set_state(qd=bad)
+        assert len(str(info.value)) < 120, str(info.value)[:200]
+        assert session.state == before
+    assert session.wait_idle().state == before
+    assert session.errors == []
+
+
 def test_two_parameter_fields_edited_at_once_both_keep_their_change(session, monkeypatch):
     # Each set_params dawdles (as a busy machine might) so that the two edits overlap.
     real = session.set_params

@@ -158,3 +158,20 @@ def test_the_simulation_panel_shows_the_same_maxima():
         b = panel._bounds(key, signed=signed)
         assert b["max"] == (LIMITS[key],) * 3 and f"{LIMITS[key]:g}" in b["hint"]
         assert b["min"] == ((-LIMITS[key],) * 3 if signed else (0.0,) * 3)
+
+
+@pytest.mark.parametrize("spec", [
+    {"source": "constant", "tau": [10 ** 400, 0, 0]},
+    {"source": "pd", "q_ref": [0, 0, 0], "Kp": [1, 1, -(10 ** 400)], "Kd": [1, 1, 1]},
+    {"source": "computed_torque", "reference": {"kind": "quintic", "q_goal": [0, 0, 0],
+                                                "duration": 10 ** 400}, **GAINS},
+    {"source": "<svg>" + "x" * 100_000},
+    {"source": "constant", "tau": [0, 0, 0], "<svg>" + "x" * 100_000: 1},
+    "<b>" + "x" * 100_000,
+])
+def test_huge_numbers_and_long_text_give_short_value_errors(spec):
+    """Issue 11: an int too large for a float is refused like inf, and a message quotes an
+    excerpt of what it refuses (rpr_core._excerpt), never all of it."""
+    with pytest.raises(ValueError) as info:
+        validate_spec(spec)
+    assert len(str(info.value)) < 160, str(info.value)[:200]
