@@ -17,7 +17,7 @@ from urllib.parse import parse_qsl, urlencode
 from rpr_core import RPRParams
 from rpr_core._excerpt import excerpt
 
-__all__ = ["VIEW_DEFAULTS", "Camera", "LabState"]
+__all__ = ["VIEW_DEFAULTS", "Camera", "LabState", "finite_float"]
 
 FORMAT = "rpr-lab-state"
 VERSION = 1
@@ -37,11 +37,15 @@ VIEW_DEFAULTS: dict[str, Any] = {
 _THEMES = ("light", "dark")
 
 
-def _finite(v: Any) -> float | None:
+def finite_float(v: Any) -> float | None:
     """``v`` as a float if it is a finite real number (not a bool), else ``None``.
 
-    An int too large for a float (JSON ``1`` followed by 400 zeros) is not one: ``float`` and
-    ``math.isfinite`` raise ``OverflowError`` on it.
+    The one check of a number in a state, a link or a torque spec. An int too large for a float
+    (JSON ``1`` followed by 400 zeros) is not one: ``float`` and ``math.isfinite`` raise
+    ``OverflowError`` on it.
+
+    >>> finite_float(2), finite_float(True), finite_float(10 ** 400), finite_float(float("nan"))
+    (2.0, None, None, None)
     """
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         return None
@@ -57,7 +61,7 @@ def _vec3(name: str, value: Any) -> tuple[float, float, float]:
         raise ValueError(f"{name} must be a list of 3 numbers (got {excerpt(value)})")
     out = []
     for v in value:
-        f = _finite(v)
+        f = finite_float(v)
         if f is None:
             raise ValueError(f"{name} must hold 3 finite numbers (got {excerpt(value)})")
         out.append(f)

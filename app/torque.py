@@ -17,9 +17,9 @@ the controller of ``rpr_core.controllers`` (imported lazily: it is not needed at
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
+from app.state import finite_float
 from rpr_core._excerpt import excerpt
 
 __all__ = ["LIMITS", "SOURCES", "torque_from_spec", "validate_spec"]
@@ -57,23 +57,13 @@ LIMITS: dict[str, float] = {
 }
 
 
-def _finite(v: Any) -> bool:
-    """A finite real number, not a bool (an int too large for a float is not one)."""
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        return False
-    try:
-        return math.isfinite(v)
-    except OverflowError:
-        return False
-
-
 def _vec3(where: str, value: Any, *, non_negative: bool = False,
           maximum: float | None = None) -> list[float]:
     if not isinstance(value, (list, tuple)) or len(value) != 3:
         raise ValueError(f"{where} must be a list of 3 numbers (got {excerpt(value)})")
     out = []
     for v in value:
-        if not _finite(v):
+        if finite_float(v) is None:
             raise ValueError(f"{where} must hold 3 finite numbers (got {excerpt(value)})")
         if non_negative and v < 0:
             raise ValueError(f"{where} must be >= 0 (got {excerpt(value)})")
@@ -86,7 +76,7 @@ def _vec3(where: str, value: Any, *, non_negative: bool = False,
 
 def _number(where: str, value: Any, *, positive: bool = False, minimum: float | None = None,
             maximum: float | None = None) -> float:
-    if not _finite(value):
+    if finite_float(value) is None:
         raise ValueError(f"{where} must be a finite number (got {excerpt(value)})")
     if positive and value <= 0:
         raise ValueError(f"{where} must be > 0 (got {excerpt(value)})")
