@@ -15,7 +15,7 @@ from typing import Any
 from urllib.parse import parse_qsl, urlencode
 
 from rpr_core import RPRParams
-from rpr_core._excerpt import excerpt
+from rpr_core._excerpt import excerpt, excerpt_names
 
 __all__ = ["VIEW_DEFAULTS", "Camera", "LabState", "finite_float"]
 
@@ -68,13 +68,6 @@ def _vec3(name: str, value: Any) -> tuple[float, float, float]:
     return (out[0], out[1], out[2])
 
 
-def _names(keys: Any) -> str:
-    """Field names a client sent, each as a short excerpt (a name can be a megabyte long)."""
-    names = sorted(map(str, keys))
-    shown = ", ".join(excerpt(n) for n in names[:5])
-    return shown + (f" and {len(names) - 5} more" if len(names) > 5 else "")
-
-
 @dataclass(frozen=True)
 class Camera:
     """Camera pose in frame 0 [m]."""
@@ -89,7 +82,7 @@ class Camera:
             raise ValueError("camera must be an object with position, look_at and up")
         unknown = set(data) - {"position", "look_at", "up"}
         if unknown:
-            raise ValueError(f"unknown camera field(s): {_names(unknown)}")
+            raise ValueError(f"unknown camera field(s): {excerpt_names(unknown)}")
         for key in ("position", "look_at"):
             if key not in data:
                 raise ValueError(f"camera.{key} is missing")
@@ -163,7 +156,7 @@ class LabState:
         known = {"format", "version", "q", "qd", "qdd", "params", "view", "camera"}
         unknown = set(data) - known
         if unknown:
-            raise ValueError(f"unknown state field(s): {_names(unknown)}")
+            raise ValueError(f"unknown state field(s): {excerpt_names(unknown)}")
         if data.get("format", FORMAT) != FORMAT:
             raise ValueError(f"format must be {FORMAT!r} (got {excerpt(data.get('format'))})")
         if data.get("version", VERSION) != VERSION:

@@ -20,7 +20,7 @@ from __future__ import annotations
 from typing import Any
 
 from app.state import finite_float
-from rpr_core._excerpt import excerpt
+from rpr_core._excerpt import excerpt, excerpt_names
 
 __all__ = ["LIMITS", "SOURCES", "torque_from_spec", "validate_spec"]
 
@@ -101,8 +101,7 @@ def _exact_keys(where: str, data: dict[str, Any], required: set[str], extra: set
         raise ValueError(f"{where} is missing {', '.join(sorted(missing))}")
     unknown = set(data) - required - extra
     if unknown:
-        names = ", ".join(excerpt(n) for n in sorted(map(str, unknown)))
-        raise ValueError(f"{where} has unknown field(s): {names}")
+        raise ValueError(f"{where} has unknown field(s): {excerpt_names(unknown)}")
 
 
 def validate_spec(spec: Any) -> dict[str, Any]:

@@ -7,11 +7,13 @@ display's job (``html.escape`` before any HTML or Markdown): this module only sh
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from typing import Any
 
-__all__ = ["EXCERPT_CHARS", "excerpt"]
+__all__ = ["EXCERPT_CHARS", "EXCERPT_NAMES", "excerpt", "excerpt_names"]
 
 EXCERPT_CHARS = 40  # characters of a quoted value kept in a message
+EXCERPT_NAMES = 5  # names (e.g. unknown fields) quoted in one message
 
 
 def excerpt(value: Any, limit: int = EXCERPT_CHARS) -> str:
@@ -29,3 +31,16 @@ def excerpt(value: Any, limit: int = EXCERPT_CHARS) -> str:
     if len(text) <= limit:
         return text
     return f"{text[: limit - 1]}… ({len(text)} characters)"
+
+
+def excerpt_names(names: Iterable[Any], most: int = EXCERPT_NAMES) -> str:
+    """Names a message refuses (unknown fields...), sorted, each an ``excerpt``, at most ``most``.
+
+    >>> excerpt_names(["b", "a"])
+    "'a', 'b'"
+    >>> excerpt_names([f"f{i}" for i in range(7)], most=2)
+    "'f0', 'f1' and 5 more"
+    """
+    shown = sorted(map(str, names))
+    text = ", ".join(excerpt(n) for n in shown[:most])
+    return text + (f" and {len(shown) - most} more" if len(shown) > most else "")

@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from rpr_core import _generated
-from rpr_core._excerpt import excerpt
+from rpr_core._excerpt import excerpt, excerpt_names
 
 __all__ = ["RPRParams"]
 
@@ -160,8 +160,7 @@ class RPRParams:
                 f"parameters must be a mapping of field names (got {type(data).__name__})")
         unknown = set(data) - set(cls.field_names())
         if unknown:
-            names = ", ".join(excerpt(n) for n in sorted(map(str, unknown)))  # client text
-            raise ValueError(f"unknown parameter(s): {names}")
+            raise ValueError(f"unknown parameter(s): {excerpt_names(unknown)}")
         return cls(**data)
 
     @property
