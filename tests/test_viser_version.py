@@ -227,6 +227,7 @@ def test_http_handler_goes_to_websockets_serve_when_the_server_starts() -> None:
 
 
 def test_start_viser_serves_the_app_files_and_still_viser_s_own(tmp_path: Path) -> None:
+    import gzip
     import urllib.error
     import urllib.request
 
@@ -244,6 +245,11 @@ def test_start_viser_serves_the_app_files_and_still_viser_s_own(tmp_path: Path) 
         with urllib.request.urlopen(url + "/rpr-assets/probe.txt?v=1", timeout=10) as r:
             assert r.read() == b"the app's file"
             assert r.headers["Content-Type"].startswith("text/plain")
+        gz = urllib.request.Request(url + "/rpr-assets/probe.txt",
+                                    headers={"Accept-Encoding": "gzip"})
+        with urllib.request.urlopen(gz, timeout=10) as r:  # gzipped, as viser serves its own
+            assert r.headers["Content-Encoding"] == "gzip"
+            assert gzip.decompress(r.read()) == b"the app's file"
         with urllib.request.urlopen(url + "/", timeout=10) as r:
             assert b"<html" in r.read(4000).lower(), f"viser's page is gone: {RECHECK}"
         with pytest.raises(urllib.error.HTTPError) as e:
