@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from rpr_core._excerpt import excerpt
 from rpr_core.params import RPRParams
 
 __all__ = ["all_finite", "as_batch", "as_state", "check_params", "single_state"]
@@ -38,14 +39,15 @@ def as_state(name: str, x: Any, *, batch: bool = True) -> Any:
     """
     try:
         a = np.asarray(x, dtype=float)
-    except (TypeError, ValueError) as e:
-        raise ValueError(f"{name} must be an array of numbers of shape (..., 3) ({e})") from None
+    except (TypeError, ValueError, OverflowError) as e:  # OverflowError: an int beyond a float
+        raise ValueError(f"{name} must be an array of numbers of shape (..., 3) "
+                         f"({excerpt(str(e), 80)})") from None
     if a.ndim == 0 or a.shape[-1] != 3 or (not batch and a.shape != (3,)):
         want = "(3,)" if not batch else "(..., 3)"
         raise ValueError(f"{name} must have shape {want}, got shape {a.shape}")
     # one sum, without a temporary, is finite only if every entry is (overflow: the exact test)
     if not math.isfinite(a.sum()) and not np.isfinite(a).all():
-        raise ValueError(f"{name} must be finite, got {x!r}")
+        raise ValueError(f"{name} must be finite, got {excerpt(x)}")
     if not batch:
         return (float(a[0]), float(a[1]), float(a[2]))
     return a

@@ -240,6 +240,7 @@ BAD = [
     (np.array([np.inf, 0.0, 0.0]), "must be finite"),
     ([0.0, 0.0, -np.inf], "must be finite"),
     (np.float64(1.0), "must have shape"),
+    ([10**400, 0, 0], "must be an array of numbers"),  # an int too large for a float
 ]
 
 
