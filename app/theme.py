@@ -76,11 +76,12 @@ KEY_GUARD = f'<img alt="" src="data:," style="display:none" onerror="{html.escap
 # - an app equation box that scrolls sideways becomes a focusable, named region (and stops being
 #   one when it fits again), so the keyboard can scroll it;
 # - the arm's description (.rpr-describe) is announced from a container that React keeps, not
-#   from the element that each update replaces.
+#   from the element that each update replaces; the 3D view's canvas is an image "The arm in
+#   3D" described by it.
 # A MutationObserver applies them to what viser adds later; a scan runs at most every 150 ms.
 _A11Y_JS = (
     "(function(){if(window.__rprA11y){return;}window.__rprA11y=1;var seq=0,timer=0,all=1;"
-    "var pend=[],HEAD='.mantine-Paper-root[style*=\"cursor: pointer\"]';"
+    "var liveId='',pend=[],HEAD='.mantine-Paper-root[style*=\"cursor: pointer\"]';"
     "function idOf(e){if(!e.id){e.id='rpr-a11y-'+(++seq);}return e.id;}"
     "function txt(e){return (e.textContent||'').replace(/\\s+/g,' ').trim();}"
     "function named(e){if((e.getAttribute('aria-label')||'').trim()||"
@@ -124,14 +125,18 @@ _A11Y_JS = (
     "d.removeAttribute('tabindex');d.removeAttribute('role');d.removeAttribute('aria-label');}}"
     "function live(e){var p=e.parentElement;if(p&&p.getAttribute('aria-live')!=='polite'){"
     "p.setAttribute('aria-live','polite');p.setAttribute('aria-atomic','true');}"
-    "e.removeAttribute('aria-live');}"
+    "e.removeAttribute('aria-live');if(p){liveId=idOf(p);each(document.body,'canvas',view);}}"
+    "function view(c){if(!liveId||!(c.width||c.height)||c.closest('.uplot,.js-plotly-plot,.rpr')||"
+    "c.getAttribute('aria-describedby')===liveId){return;}c.setAttribute('role','img');"
+    "c.setAttribute('aria-label','The arm in 3D');c.setAttribute('aria-describedby',liveId);}"
     "function each(root,sel,fn){if(root.matches&&root.matches(sel)){fn(root);}"
     "Array.prototype.forEach.call(root.querySelectorAll(sel),fn);}"
     "function scan(root){"
     "each(root,'[role=slider],input:not([type=hidden]),textarea',nameControl);"
     "each(root,'button,[role=button]',nameButton);"
     "each(root,HEAD,folder);"
-    "each(root,'.rpr [style*=\"overflow\"]',region);each(root,'.rpr-describe',live);}"
+    "each(root,'.rpr [style*=\"overflow\"]',region);each(root,'.rpr-describe',live);"
+    "each(root,'canvas',view);}"
     "function run(){timer=0;var roots=all?[document.body]:pend;all=0;pend=[];"
     "roots.forEach(function(r){if(r.isConnected){scan(r);}});}"
     "function later(r){if(r){if(pend.indexOf(r)<0){pend.push(r);}}else{all=1;}"

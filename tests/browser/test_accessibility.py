@@ -159,6 +159,14 @@ def test_live_region_describes_the_arm_and_follows_a_slider(shared_lab_page):
     text = str(region.first.text_content())
     assert "q₁ = 0°" in text and "link 1 (blue) points right at 0°" in text.lower()
     assert "Largest force" in text and "largest moment" in text
+    # The 3D view's canvas is an image described by that region (the plots' canvases are not).
+    described = page.evaluate("""() => Array.from(document.querySelectorAll('canvas'))
+        .filter(c => c.getAttribute('role') === 'img').map(c => [c.getAttribute('aria-label'),
+            (document.getElementById(c.getAttribute('aria-describedby')) || {}).textContent,
+            !!c.closest('.uplot')])""")
+    assert described, "the 3D canvas has no text alternative"
+    for label, description, in_plot in described:
+        assert label == "The arm in 3D" and "The arm now" in description and not in_plot
     lp.press_slider("q₁ [rad]", "ArrowRight", times=5, delay_ms=60)  # 5 steps of 0.01 rad
     lp.wait_for(lambda: "q₁ = 3°" in str(region.first.text_content()), timeout=10,
                 what="the description to say q₁ = 3°")
