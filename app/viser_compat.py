@@ -22,6 +22,12 @@
   ``ViserServer`` is constructed. While the app constructs one, ``serve`` is wrapped (under a
   lock, and put back at once) so that that ``process_request`` answers the app's paths first
   and passes every other request to viser's.
+
+Not here because it runs in the browser: ``app.theme.A11Y_SCRIPT`` adds the accessible names,
+roles and keyboard access that viser 1.1.1's client leaves out, relying on its markup (folder
+headers as ``.mantine-Paper-root`` with ``cursor: pointer`` before a body with ``aria-hidden``,
+``.mantine-Slider-root`` ids that ``<label for>`` names, tabler icon classes);
+tests/browser/test_accessibility.py fails when a viser client changes that.
 """
 
 from __future__ import annotations
