@@ -32,7 +32,6 @@ __all__ = [
     "segment_pose",
     "unit_cone",
     "unit_cylinder",
-    "unit_sphere",
 ]
 
 ROD_FRACTION = 0.8  # length of the rod of link 2 as a fraction of l1 (it stays in the sleeve)
@@ -249,30 +248,3 @@ def unit_cone(sides: int = 16) -> tuple[np.ndarray, np.ndarray]:
                             np.stack([np.full(sides, c0), j, i], axis=-1)])
     return verts.astype(np.float32), faces.astype(np.uint32)
 
-
-def unit_sphere(subdivisions: int = 2) -> tuple[np.ndarray, np.ndarray]:
-    """An icosphere of radius 1 about the origin: (vertices (V, 3), faces (F, 3))."""
-    t = (1 + 5 ** 0.5) / 2
-    verts = [[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t],
-             [0, -1, -t], [0, 1, -t], [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]]
-    faces = [[0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11], [1, 5, 9], [5, 11, 4],
-             [11, 10, 2], [10, 7, 6], [7, 1, 8], [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8],
-             [3, 8, 9], [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1]]
-    v = [np.array(p, dtype=float) / np.linalg.norm(p) for p in verts]
-    for _ in range(subdivisions):
-        mid: dict[tuple[int, int], int] = {}
-
-        def middle(a: int, b: int) -> int:
-            key = (min(a, b), max(a, b))
-            if key not in mid:
-                m = v[a] + v[b]
-                v.append(m / np.linalg.norm(m))
-                mid[key] = len(v) - 1
-            return mid[key]
-
-        new = []
-        for a, b, c in faces:
-            ab, bc, ca = middle(a, b), middle(b, c), middle(c, a)
-            new += [[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]
-        faces = new
-    return np.array(v, dtype=np.float32), np.array(faces, dtype=np.uint32)

@@ -1,17 +1,18 @@
 """The 3D arm of one tab (``client.scene``): built once, then updated by property assignments.
 
 What is drawn, in the seed's frame 0 (x0 right, y0 up, z0 toward the viewer): link 1 as a
-translucent sleeve from the base joint, link 2 as the rod sliding in it (its stroke marked on the
+sleeve from the base joint, link 2 as the rod sliding out of it (its stroke marked beside the
 axis), link 3 on joint 3, the joint axes, each link's centre of mass, base frame 0 and the DH
 frames 1-3, gravity, the Newton-Euler forces f_i and moments τ_i with their scales, optional COM
 velocities and accelerations, and the end-effector trace of a simulation.
 
-Few draw calls (issue 12: with software rendering a weak GPU pays ~0.3 ms per object drawn,
-however small): every opaque cylinder (joint axes, rod, link 3, arrow shafts, the segments of
-the moment arcs and of the stroke's dimension line) is one instance of one batched mesh, every
-arrow head one instance of a batched cone, every ball (COMs, tool) one instance of a batched
-sphere, and the grid is one line object. Only the translucent sleeve is a mesh of its own
-(blended over the rod inside it). Seven objects in all, where there were 28.
+Cheap to draw without a GPU (issue 12; bench/bench_latency.py --frames): few objects, few
+small triangles, few pixels. Every cylinder is an instance of one batched mesh: the arm's parts
+(joint axes, the three links, the discs of the COMs and of the tool) and the thin tubes (arrow
+shafts, the segments of the moment arcs and of the stroke's dimension line); the arrow heads are
+instances of a batched cone; the grid is one object of 50 cm hairlines. Three objects and the
+labels, where there were 28: with software rendering each object drawn costs about as much as a
+label layer, whatever its size.
 
 The camera frames the arm for the part of the view that viser's control panel leaves free
 (``free_view``): the browser reports its viewport size once it is shown and on every resize
@@ -37,7 +38,6 @@ from app.geometry import (
     quat_z_to,
     unit_cone,
     unit_cylinder,
-    unit_sphere,
 )
 from app.snapshot import Snapshot
 from app.state import Camera
@@ -61,9 +61,12 @@ LABEL_OUT = 0.09  # moment labels sit this far outside the end of their arc [m]
 DH_LENGTH = 0.1  # axis arrows of the DH frames 1-3 [m]
 ARC_RADIUS = 0.0055  # tube radius of the moment arcs [m]
 STROKE_RADIUS = 0.003  # tube radius of the stroke's dimension line [m]
-ARC_SEGMENTS = 20  # tube segments per moment arc
+ARC_SEGMENTS = 14  # tube segments per moment arc
+# Sides of the round shapes: few, as a software rasterizer pays for every small triangle.
+CYLINDER_SIDES, HEAD_SIDES = 10, 10
 AXIS_COLORS = [(220, 40, 40), (30, 160, 60), (40, 80, 220)]  # x, y, z
-HIDDEN = 1e-6  # scale of an instance that is not shown (a zero-area mesh draws no pixel)
+HIDDEN = 1e-6  # scale of an instance that is not shown (a zero-area mesh draws no pixel), ...
+HIDDEN_AT = (0.0, 0.0, -1e5)  # ... put far behind the plane, where viser culls it [m]
 PRESENTATION_ARROWS = 1.6  # arrows and lines in presentation mode, × normal
 # 3D label sizes: viser draws a label's em at 12 CSS px × font_screen_scale, whatever the zoom.
 LABEL_EM_PX = 12.0
@@ -245,8 +248,10 @@ class _Batch:
         self.positions = np.zeros((n, 3), dtype=np.float32)
         self.wxyzs = np.tile(np.array([1.0, 0.0, 0.0, 0.0], dtype=np.float32), (n, 1))
         self.scales = np.full((n, 3), HIDDEN, dtype=np.float32)
+        self.positions[:] = HIDDEN_AT
 
     def hide(self, i: int) -> None:
+        self.positions[i] = HIDDEN_AT
         self.scales[i] = HIDDEN
 
     def put(self, i: int, position: Any, wxyz: Any, scale: Any) -> None:
@@ -300,13 +305,21 @@ ARROWS: dict[str, tuple[tuple[float, float, float], int]] = {
     "acceleration": ((0.006, 0.016, 0.035), 3),
 }
 # The arm's own cylinders, in this order before the arrow shafts: (name, radius [m], colour).
+# The balls of the centres of mass and of the tool are discs facing the viewer (short cylinders
+# along z0: the same outline face-on, and one object fewer to draw).
 ARM_CYLINDERS: tuple[tuple[str, float, tuple[int, int, int]], ...] = (
     ("pedestal", 0.06, (90, 90, 90)),
     ("axis1", 0.045, (60, 60, 60)),
-    ("rod", 0.017, LINK_COLORS[1]),
+    ("sleeve", 0.034, LINK_COLORS[0]),  # link 1
+    ("rod", 0.017, LINK_COLORS[1]),  # link 2, out of the sleeve by q2
     ("axis3", 0.03, (60, 60, 60)),
-    ("bar3", 0.02, LINK_COLORS[2]),
+    ("bar3", 0.02, LINK_COLORS[2]),  # link 3
+    ("tool", 0.018, _darker(LINK_COLORS[2])),
+    ("c1", 0.026, _darker(LINK_COLORS[0])),
+    ("c2", 0.026, _darker(LINK_COLORS[1])),
+    ("c3", 0.026, _darker(LINK_COLORS[2])),
 )
+_CYL_INDEX = {name: i for i, (name, _, _) in enumerate(ARM_CYLINDERS)}
 
 
 def _arrow_slots() -> dict[str, slice]:
@@ -363,12 +376,11 @@ class ArmScene:
         # of the links instead, at the cost of one uniform.
         s.configure_environment_map(hdri=None)
         self.ambient = s.add_light_ambient("/lights/ambient", intensity=1.2)
-        # Graph paper behind the plane of motion: one object of hairlines in screen units (a
-        # shader grid covers every pixel and costs much more in software rendering), 25 cm
-        # cells, darker 50 cm sections, only as far as a face-on view of the arm can show.
-        cells, sections = _grid_segments(half=GRID_HALF, cell=0.25, every=2, z=-0.08)
-        self._grid_points = np.concatenate([cells, sections])
-        self._n_cells = len(cells)
+        # Graph paper behind the plane of motion: one object of 50 cm hairlines in screen units
+        # (a shader grid covers every pixel, and 25 cm cells doubled the grid's cost in software
+        # rendering), only as far as a face-on view of the arm can show.
+        _, sections = _grid_segments(half=GRID_HALF, cell=0.5, every=1, z=-0.08)
+        self._grid_points = sections
         self.grid = s.add_line_segments("/grid", points=self._grid_points,
                                         colors=self._grid_colors("light"), thickness=1.0,
                                         thickness_units="screen")
@@ -379,34 +391,22 @@ class ArmScene:
         self.link2 = s.add_frame("/arm/link1/link2", show_axes=False)
         self.link3 = s.add_frame("/arm/link1/link2/link3", show_axes=False)
         frames = ("/arm/link1", "/arm/link1/link2", "/arm/link1/link2/link3")
-        # Every opaque cylinder (see N_CYLINDERS).
+        # Every cylinder: the arm's parts and the thin tubes (see N_CYLINDERS).
         colors = ([c for _, _, c in ARM_CYLINDERS] + self._arrow_colors()
                   + [_darker(LINK_COLORS[1], 0.8)] * 5
                   + [VECTOR_COLORS["moment"]] * (3 * ARC_SEGMENTS))
         self._cyl = _Batch(N_CYLINDERS)
         self.cylinders = s.add_batched_meshes_simple(
-            "/arm/cylinders", *unit_cylinder(16), **_NO_SHADOW,
+            "/arm/cylinders", *unit_cylinder(CYLINDER_SIDES), **_NO_SHADOW,
             batched_wxyzs=self._cyl.wxyzs, batched_positions=self._cyl.positions,
             batched_scales=self._cyl.scales, batched_colors=np.array(colors, dtype=np.uint8),
             lod="off")
         self._cone = _Batch(N_ARROWS)
         self.cones = s.add_batched_meshes_simple(
-            "/arm/arrow_heads", *unit_cone(16), **_NO_SHADOW,
+            "/arm/arrow_heads", *unit_cone(HEAD_SIDES), **_NO_SHADOW,
             batched_wxyzs=self._cone.wxyzs, batched_positions=self._cone.positions,
             batched_scales=self._cone.scales,
             batched_colors=np.array(self._arrow_colors(), dtype=np.uint8), lod="off")
-        # Balls: the tool, then the centres of mass c1, c2, c3.
-        self._ball = _Batch(4)
-        self.balls = s.add_batched_meshes_simple(
-            "/arm/balls", *unit_sphere(2), **_NO_SHADOW,
-            batched_wxyzs=self._ball.wxyzs, batched_positions=self._ball.positions,
-            batched_scales=self._ball.scales,
-            batched_colors=np.array([_darker(LINK_COLORS[2])]
-                                    + [_darker(c) for c in LINK_COLORS], dtype=np.uint8),
-            lod="off")
-        self.sleeve = s.add_cylinder(  # link 1: translucent, so the rod shows inside it
-            **_NO_SHADOW, name="/arm/sleeve", radius=0.034, height=0.5, color=LINK_COLORS[0],
-            opacity=0.55, radial_segments=16)
         self.stroke_label = s.add_label(
             "/arm/link1/stroke_label", "stroke of q₂", font_screen_scale=0.8, anchor="top-center"
         )
@@ -465,13 +465,7 @@ class ArmScene:
         return out
 
     def _grid_colors(self, theme: str) -> np.ndarray:
-        dark = theme == "dark"
-        cell, section = ((55, 55, 60), (95, 95, 100)) if dark else ((228, 228, 228),
-                                                                     (185, 185, 185))
-        colors = np.empty((len(self._grid_points), 2, 3), dtype=np.uint8)
-        colors[: self._n_cells] = cell
-        colors[self._n_cells:] = section
-        return colors
+        return np.array((85, 85, 90) if theme == "dark" else (200, 200, 200), dtype=np.uint8)
 
     # --- camera and theme ---------------------------------------------------------------
     def set_camera(self, cam: Camera) -> None:
@@ -586,7 +580,7 @@ class ArmScene:
             self._cone.put(i, b - h * d, wxyz, (head, head, h))
 
     def _draw_arm(self, q: Any, p: RPRParams) -> Any:
-        """The arm's cylinders and balls at ``q``, and the labels' link frames."""
+        """The arm's cylinders and discs at ``q``, and the labels' link frames."""
         c = self._c
         geo = arm_geometry(q, p)
         for frame, (position, wxyz) in zip((self.link1, self.link2, self.link3),
@@ -606,20 +600,22 @@ class ArmScene:
             c.set(self.stroke_label, "position",
                   (local.stroke[0] + local.stroke[1]) / 2 + front + side - [0.0, 0.03, 0.0])
         z = np.array([0.0, 0.0, 1.0])
-        b = self._cyl
-        b.segment(0, geo.base - 0.14 * z, geo.base - 0.04 * z, 0.06)  # pedestal
-        b.segment(1, geo.base - 0.055 * z, geo.base + 0.055 * z, 0.045)  # axis of joint 1
-        b.segment(2, geo.rod_start, geo.joint3, 0.017)  # link 2
         j3 = geo.joint3 + 0.012 * z
-        b.segment(3, j3 - 0.05 * z, j3 + 0.05 * z, 0.03)  # axis of joint 3
-        b.segment(4, j3, geo.ee + 0.012 * z, 0.02)  # link 3
-        balls = self._ball
-        balls.put(0, geo.ee + 0.012 * z, (1.0, 0.0, 0.0, 0.0), (0.018,) * 3)
-        for i in range(3):
-            balls.put(1 + i, geo.com[i] + 0.04 * z, (1.0, 0.0, 0.0, 0.0), (0.026,) * 3)
-        c.set(self.sleeve, "position", (geo.base + geo.sleeve_end) / 2)  # centred along z
-        c.set(self.sleeve, "wxyz", quat_z_to(geo.sleeve_end - geo.base))
-        c.set(self.sleeve, "height", max(float(np.linalg.norm(geo.sleeve_end - geo.base)), 1e-4))
+        front = 0.012 * z  # half the thickness of a disc
+        parts = {
+            "pedestal": (geo.base - 0.14 * z, geo.base - 0.04 * z),
+            "axis1": (geo.base - 0.055 * z, geo.base + 0.055 * z),
+            "sleeve": (geo.base, geo.sleeve_end),
+            "rod": (geo.rod_start, geo.joint3),
+            "axis3": (j3 - 0.05 * z, j3 + 0.05 * z),
+            "bar3": (j3, geo.ee + 0.012 * z),
+            "tool": (geo.ee + 0.012 * z - front, geo.ee + 0.012 * z + front),
+            **{f"c{i + 1}": (geo.com[i] + 0.04 * z - front, geo.com[i] + 0.04 * z + front)
+               for i in range(3)},
+        }
+        for name, radius, _ in ARM_CYLINDERS:
+            a, b = parts[name]
+            self._cyl.segment(_CYL_INDEX[name], a, b, radius)
         return geo
 
     def _stroke_segments(self, geo: Any) -> np.ndarray:
@@ -723,7 +719,6 @@ class ArmScene:
         self._arrows("acceleration", a_pts)
         self._cyl.commit(c, self.cylinders)
         self._cone.commit(c, self.cones)
-        self._ball.commit(c, self.balls)
         # End-effector trace of the simulation.
         hist = self.session.shown_history()  # a followed lecturer's, while following
         n = len(hist)

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from app.geometry import arm_geometry, unit_cone, unit_cylinder, unit_sphere
+from app.geometry import arm_geometry, unit_cone, unit_cylinder
 from app.scene import (
     ARC0,
     ARROW_SLOTS,
@@ -121,21 +121,19 @@ def test_instance_slots_do_not_overlap():
     assert SHAFT0 + N_ARROWS == STROKE0 and STROKE0 + 5 == ARC0 < N_CYLINDERS
 
 
-@pytest.mark.parametrize("shape", [unit_cylinder, unit_cone, unit_sphere])
+@pytest.mark.parametrize("shape", [unit_cylinder, unit_cone])
 def test_unit_shapes_are_closed_and_face_outward(shape):
     v, f = shape()
     assert v.dtype == np.float32 and f.dtype == np.uint32 and f.max() < len(v)
     a, b, c = (v[f[:, k]].astype(float) for k in range(3))
     normal = np.cross(b - a, c - a)
-    centre = (np.array([0.0, 0.0, 0.5]) if shape is not unit_sphere else np.zeros(3))
+    centre = np.array([0.0, 0.0, 0.5])
     assert ((normal * ((a + b + c) / 3 - centre)).sum(axis=1) > 0).all()
     # Closed: every edge is used in both directions (vertices taken by position: the
     # cylinder's caps have rings of their own, for flat shading).
     key = [tuple(np.round(p, 5)) for p in v.astype(float)]
     edges = {(key[x], key[y]) for tri in f for x, y in zip(tri, np.roll(tri, -1))}
     assert all((y, x) in edges for x, y in edges)
-    # Radius 1 about the z axis (the sphere: about the origin), from z = 0 to 1 along it.
-    r = np.hypot(v[:, 0], v[:, 1]) if shape is not unit_sphere else np.linalg.norm(v, axis=1)
-    assert r.max() == pytest.approx(1.0, abs=1e-6)
-    if shape is not unit_sphere:
-        assert v[:, 2].min() == 0.0 and v[:, 2].max() == 1.0
+    # Radius 1 about the z axis, from z = 0 to 1 along it.
+    assert np.hypot(v[:, 0], v[:, 1]).max() == pytest.approx(1.0, abs=1e-6)
+    assert v[:, 2].min() == 0.0 and v[:, 2].max() == 1.0
