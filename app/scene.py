@@ -59,6 +59,8 @@ GRID_HALF = 3.0  # the graph paper spans ±GRID_HALF in x0 and y0 [m]
 FRAME0_LENGTH = 0.22  # axis arrows of frame 0 [m]
 LABEL_OUT = 0.09  # moment labels sit this far outside the end of their arc [m]
 DH_LENGTH = 0.1  # axis arrows of the DH frames 1-3 [m]
+FRAMES_FRONT = np.array([0.0, 0.0, 0.045])  # frames drawn this far toward the viewer, clear
+# of the links (whose cylinders would hide their in-plane axes) [m]
 ARC_RADIUS = 0.0055  # tube radius of the moment arcs [m]
 STROKE_RADIUS = 0.003  # tube radius of the stroke's dimension line [m]
 ARC_SEGMENTS = 14  # tube segments per moment arc
@@ -417,8 +419,8 @@ class ArmScene:
         ]
         self.frame0_labels = [
             s.add_label(
-                f"/frames/0_{a}", f"{a}₀", position=p, font_screen_scale=1.0, anchor="center-center"
-            )
+                f"/frames/0_{a}", f"{a}₀", position=np.array(p) + FRAMES_FRONT,
+                font_screen_scale=1.0, anchor="center-center")
             for a, p in (("x", (0.26, 0.0, 0.0)), ("y", (-0.05, 0.24, 0.0)),
                          ("z", (0.0, 0.0, 0.26)))
         ]
@@ -594,7 +596,7 @@ class ArmScene:
                 c.set(self.com_labels[i], "position",
                       local.com[i] + np.array([0.015, 0.015, 0.04]))
                 c.set(self.dh_labels[i], "position",
-                      local.dh_origin[i] + np.array([-0.01, -0.01, 0.0]))
+                      local.dh_origin[i] + np.array([-0.01, -0.01, 0.0]) + FRAMES_FRONT)
             side = np.array([0.0, -0.075, 0.0])
             front = np.array([0.0, 0.0, 0.045])
             c.set(self.stroke_label, "position",
@@ -633,11 +635,11 @@ class ArmScene:
         c = self._c
         geo = self._draw_arm(st.q, p)
         # Frames: 0 at the base, the DH frames 1-3 on their links (x red, y green, z blue).
-        self._arrows("frame0", _frame_arrows(np.eye(4)[None], FRAME0_LENGTH))
+        self._arrows("frame0", _frame_arrows(np.eye(4)[None], FRAME0_LENGTH) + FRAMES_FRONT)
         show_frames = bool(view["show_frames"])
         for lab in self.dh_labels:
             c.set(lab, "visible", show_frames)
-        self._arrows("dh", _frame_arrows(np.asarray(geo.frames), DH_LENGTH)
+        self._arrows("dh", _frame_arrows(np.asarray(geo.frames), DH_LENGTH) + FRAMES_FRONT
                      if show_frames else None)
         # Gravity arrow: −y0, to the left of the base, or a note that it is off.
         g_at = gravity_anchor(p)
