@@ -177,7 +177,7 @@ def _check_framing(name: str, page: Any, session: Any, artifacts_dir: Any) -> fl
     page.screenshot(path=str(artifacts_dir / f"device-{name}.png"))
     panel, free = _free_rect(page)
     # The model the camera is framed for leaves the panel alone.
-    model = free_view(w, h, presentation=DEVICES[name][2])
+    model = free_view(w, h, presentation=DEVICES.get(name, (None, None, False))[2])
     assert model[2] <= free[2] + 1 and model[3] <= free[3] + 1, (name, model, free, panel)
     xy = np.array(page.evaluate(_PROJECT, _arm_points(session).tolist()))
     x0, y0 = xy.min(axis=0)
@@ -199,6 +199,16 @@ def test_arm_fills_the_free_view(name, browser, lab_server, artifacts_dir):
     ctx, page, session = _open(browser, lab_server, name)
     try:
         _check_framing(name, page, session, artifacts_dir)
+        if name == "laptop":
+            # A camera the student moved stays where it is when the window changes size.
+            cam = session.client.camera
+            moved = np.array(cam.position, dtype=float) + [0.3, 0.2, 0.5]
+            cam.position = moved
+            page.wait_for_timeout(300)
+            page.set_viewport_size({"width": 1280, "height": 720})
+            _wait(lambda: session.scene.viewport == (1280, 720), 15, "the new size reported")
+            page.wait_for_timeout(500)
+            np.testing.assert_allclose(np.array(cam.position, dtype=float), moved, atol=1e-3)
     finally:
         ctx.close()
 
@@ -236,6 +246,16 @@ def test_phone_portrait_panel_folds_with_a_tap_and_sliders_take_a_finger(
         _wait(lambda: abs(session.state.q[0] - math.pi / 2) < 0.35, 10, "q1 near π/2")
         page.wait_for_timeout(800)
         page.screenshot(path=str(artifacts_dir / "device-iphone13-q1.png"))
+        # Turned to landscape (the panel floats at the right again): framed for that.
+        session.set_state(q=(0.0, 0.0, 0.0))
+        page.set_viewport_size({"width": 750, "height": 342})
+        _wait(lambda: session.scene.framed_for == ((750, 342), False), 15,
+              "the camera framed for landscape")
+        _wait(lambda: np.allclose(session.client.camera.position,
+                                  session.scene._framed.position, atol=1e-4), 15,
+              "the browser on the new camera")
+        page.wait_for_timeout(1200)
+        _check_framing("iphone13-turned", page, session, artifacts_dir)
     finally:
         ctx.close()
 
