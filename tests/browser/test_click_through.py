@@ -18,6 +18,7 @@ valid state file.
 from __future__ import annotations
 
 import json
+import logging
 import os
 import sys
 import time
@@ -355,7 +356,8 @@ def _phone_page(browser_pool: Any, lab_server: Any, new_lab_page: Callable[..., 
 @pytest.mark.parametrize("device", ["laptop", "iPhone 13"])
 def test_a_curious_student_clicks_everything(device: str, *, new_lab_page: Callable[..., Any],
                                              browser_pool: Any, lab_server: Any,
-                                             tmp_path: Path, capfd: Any) -> None:
+                                             tmp_path: Path, capfd: Any,
+                                             caplog: Any) -> None:
     t0 = T0[0] = time.monotonic()
     if device == "laptop":
         lp = new_lab_page()
@@ -383,4 +385,8 @@ def test_a_curious_student_clicks_everything(device: str, *, new_lab_page: Calla
             lp.page.context.close()
             lp.close_browser()
     err = capfd.readouterr().err
+    # asyncio's and websockets' errors go through logging: under pytest to its log capture.
+    logged = [f"{r.name}: {r.getMessage()[:300]}" for r in caplog.records
+              if r.levelno >= logging.ERROR or r.exc_info]
+    assert not logged, f"server errors logged: {logged[:5]}"
     assert "Traceback" not in err, f"server traceback:\n{err[-4000:]}"
