@@ -137,3 +137,39 @@ def test_unit_shapes_are_closed_and_face_outward(shape):
     # Radius 1 about the z axis, from z = 0 to 1 along it.
     assert np.hypot(v[:, 0], v[:, 1]).max() == pytest.approx(1.0, abs=1e-6)
     assert v[:, 2].min() == 0.0 and v[:, 2].max() == 1.0
+
+
+def _z_axis(wxyz: np.ndarray) -> np.ndarray:
+    w, x, y, z = (float(v) for v in wxyz)
+    return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+
+
+@pytest.mark.parametrize("presentation", [False, True])
+def test_arrows_are_a_shaft_and_a_head_from_tail_to_tip(presentation):
+    from app.scene import ARROWS, HIDDEN_AT, PRESENTATION_ARROWS, ArmScene, _Batch
+
+    sc = object.__new__(ArmScene)  # only the instance arrays, no browser
+    sc._cyl, sc._cone, sc._presentation = _Batch(N_CYLINDERS), _Batch(N_ARROWS), presentation
+    pts = np.array([[[0.1, 0.2, 0.0], [0.4, 0.6, 0.0]],  # 0.5 m long
+                    [[1.0, 1.0, 0.0], [1.0, 1.0, 0.0]],  # nothing to show
+                    [[0.0, 0.0, 0.0], [0.0, 0.01, 0.0]]])  # shorter than a head
+    sc._arrows("force", pts)
+    (shaft_r, head_r, head_len), _ = ARROWS["force"]
+    k = PRESENTATION_ARROWS if presentation else 1.0
+    i = ARROW_SLOTS["force"].start
+    d = np.array([0.6, 0.8, 0.0])
+    shaft, head = SHAFT0 + i, i
+    np.testing.assert_allclose(sc._cyl.positions[shaft], pts[0, 0], atol=1e-6)
+    np.testing.assert_allclose(_z_axis(sc._cyl.wxyzs[shaft]), d, atol=1e-6)
+    np.testing.assert_allclose(sc._cyl.scales[shaft], [shaft_r * k, shaft_r * k,
+                                                       0.5 - head_len * k], atol=1e-6)
+    tip = sc._cone.positions[head] + _z_axis(sc._cone.wxyzs[head]) * sc._cone.scales[head][2]
+    np.testing.assert_allclose(tip, pts[0, 1], atol=1e-6)
+    np.testing.assert_allclose(sc._cone.scales[head][:2], [head_r * k] * 2, atol=1e-6)
+    # A zero arrow is hidden beyond the far plane; a short one is all head.
+    for batch, j in ((sc._cyl, SHAFT0 + i + 1), (sc._cone, i + 1), (sc._cyl, SHAFT0 + i + 2)):
+        np.testing.assert_allclose(batch.positions[j], HIDDEN_AT)
+        assert batch.scales[j].max() < 1e-5
+    np.testing.assert_allclose(sc._cone.scales[i + 2][2], 0.01, atol=1e-6)
+    sc._arrows("force", None)  # the layer switched off
+    assert (sc._cone.positions[ARROW_SLOTS["force"]] == HIDDEN_AT).all()
