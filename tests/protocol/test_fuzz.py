@@ -52,7 +52,7 @@ WINDOWS = 8
 ON_SECONDS = 2.5
 OFF_SECONDS = 2.5
 SETTLE = 0.8  # [s] the start of an OFF window not counted as quiet
-MAX_MESSAGES = 80_000
+MAX_MESSAGES = 200_000  # a bound; the time bound ends a run first (~80 000 here)
 WARMUP_PRESSES = 10
 QUIET_PRESSES = 30
 Q1 = "q₁ [rad]"
@@ -103,6 +103,15 @@ class Fuzzer:
         client = ProtocolClient(self.url)
         client.on_message(self._count_refusals)
         client.find(Q1, timeout=60)
+        # Every panel built: the component count stops changing (the probe covers them all).
+        last, stable_since = -1, time.monotonic()
+        deadline = time.monotonic() + 60
+        while time.monotonic() - stable_since < 1.0 and time.monotonic() < deadline:
+            with client._lock:
+                n = len(client.components)
+            if n != last:
+                last, stable_since = n, time.monotonic()
+            time.sleep(0.05)
         return client
 
     def _count_refusals(self, m: dict[str, Any]) -> None:
@@ -210,6 +219,11 @@ def _child(url: str, seed: int) -> None:
     of ``ON_SECONDS`` (the first starts with the probe), each followed by an idle OFF window
     of ``OFF_SECONDS``, announcing each ("ON"/"OFF" lines); then prints the counts as one JSON
     line and stays connected until told (a line on stdin): the test checks its session too."""
+    if hasattr(os, "nice"):
+        # On a lecture hall's network the fuzzing tab's own work is done on another device: here
+        # it shares the server's machine, and at normal priority it would take the server's
+        # CPU (2 cores shared by several jobs), which is not what the watcher's latency is about.
+        os.nice(19)
     stats = FuzzStats()
     fuzzer = Fuzzer(url, random.Random(seed), stats)
     print("READY", flush=True)
@@ -279,9 +293,9 @@ class Watcher:
 
 
 class ServerOutput:
-    """What the server process writes to ``sys.stderr`` and logs at ERROR or with a traceback
-    (asyncio's "Task exception was never retrieved", websockets' "connection handler failed":
-    under pytest those reach its log capture, not stderr)."""
+    """What the server process writes to ``sys.stderr`` (kept here instead) and logs at ERROR
+    or with a traceback (asyncio's "Task exception was never retrieved", websockets'
+    "connection handler failed": under pytest those reach its log capture, not stderr)."""
 
     def __init__(self) -> None:
         self.text: list[str] = []
@@ -298,12 +312,12 @@ class ServerOutput:
 
         self.handler = Handler()
 
-    def write(self, data: str) -> int:
+    def write(self, data: str) -> int:  # kept, not echoed: thousands of tracebacks
         self.text.append(data)
-        return self._stderr.write(data)
+        return len(data)
 
     def flush(self) -> None:
-        self._stderr.flush()
+        pass
 
     def __enter__(self) -> ServerOutput:
         self._stderr = sys.stderr
@@ -323,6 +337,7 @@ class FuzzRun:
     before: list[float]  # latencies [s] before the fuzz
     quiet: list[float]  # in the OFF windows
     busy: list[float]  # in the ON windows
+    per_window: list[str]  # "ON 15" (median [ms] of each window)
     output: str
     sessions: list[tuple[int, Any, list[str]]]  # (client id, state, errors) of every session
 
@@ -404,26 +419,29 @@ def fuzz(lab: Any, request: pytest.FixtureRequest, tmp_path_factory: Any) -> Fuz
             except subprocess.TimeoutExpired:
                 child.kill()
             watcher.client.close()
-    quiet, busy = _split(presses, marks)
-    run = FuzzRun(result, seconds, before, quiet, busy, "".join(out.text), sessions)
+    quiet, busy, per_window = _split(presses, marks)
+    run = FuzzRun(result, seconds, before, quiet, busy, per_window, "".join(out.text), sessions)
     _report(request, run)
     return run
 
 
 def _split(presses: list[tuple[float, float, float]],
-           marks: list[tuple[float, str]]) -> tuple[list[float], list[float]]:
+           marks: list[tuple[float, str]]) -> tuple[list[float], list[float], list[str]]:
     """Latencies of the presses that lie wholly inside an OFF window (from ``SETTLE``
-    seconds after its start: the server digests what the fuzz left) or an ON window."""
-    quiet, busy = [], []
+    seconds after its start: the server digests what the fuzz left) or an ON window, and each
+    window's median (for the report)."""
+    quiet: list[float] = []
+    busy: list[float] = []
+    per_window: list[str] = []
     windows = [(t, m, marks[i + 1][0] if i + 1 < len(marks) else math.inf)
                for i, (t, m) in enumerate(marks) if m in ("ON", "OFF")]
-    for t0, t1, dt in presses:
-        for start, mode, end in windows:
-            if mode == "ON" and start + 0.2 <= t0 and t1 <= end:
-                busy.append(dt)
-            elif mode == "OFF" and start + SETTLE <= t0 and t1 <= end:
-                quiet.append(dt)
-    return quiet, busy
+    for start, mode, end in windows:
+        lat = [dt for t0, t1, dt in presses
+               if start + (0.2 if mode == "ON" else SETTLE) <= t0 and t1 <= end]
+        (busy if mode == "ON" else quiet).extend(lat)
+        if lat:
+            per_window.append(f"{mode} {statistics.median(lat) * 1e3:.0f}")
+    return quiet, busy, per_window
 
 
 def _report(request: pytest.FixtureRequest, run: FuzzRun) -> None:
@@ -445,6 +463,7 @@ def _report(request: pytest.FixtureRequest, run: FuzzRun) -> None:
         f"{med(run.busy) * 1e3:.1f} ms (n={len(run.busy)}, max {max(run.busy) * 1e3:.0f} ms); "
         f"ON/OFF {med(run.busy) / med(run.quiet):.2f}, ON/before "
         f"{med(run.busy) / med(run.before):.2f}",
+        f"[fuzz] medians [ms] per window: {', '.join(run.per_window)}",
     ]
     reporter = request.config.pluginmanager.get_plugin("terminalreporter")
     for line in lines:
@@ -492,6 +511,8 @@ def test_the_server_logs_no_traceback(fuzz: FuzzRun) -> None:
 
 def test_the_watcher_stays_within_twice_its_quiet_latency(fuzz: FuzzRun) -> None:
     assert len(fuzz.busy) >= 40 and len(fuzz.quiet) >= 20, (len(fuzz.busy), len(fuzz.quiet))
+    sent = sum(fuzz.counts["sent"].values())
+    assert sent >= 10_000, f"only {sent} fuzz messages: the fuzz did not load the server"
     quiet, busy = statistics.median(fuzz.quiet), statistics.median(fuzz.busy)
     assert busy <= 2.0 * quiet, (f"the watcher's median slider-to-number latency is "
                                  f"{busy * 1e3:.1f} ms while one tab fuzzes, "
