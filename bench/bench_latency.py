@@ -172,7 +172,7 @@ PARTS: dict[str, list[str]] = {
 }
 
 
-def frames_main(n: int = 20, rounds: int = 5, parts: bool = False) -> None:
+def frames_main(n: int = 10, rounds: int = 10, parts: bool = False) -> None:
     """Print the median WebGL frame time of the lab against the bare app (``--frames``)."""
     from playwright.sync_api import sync_playwright
 
@@ -295,6 +295,6 @@ if __name__ == "__main__":
     flags = {"--bare-key-guard", "--frames", "--parts"}
     args = [a for a in sys.argv[1:] if a not in flags]
     if "--frames" in sys.argv[1:]:
-        frames_main(int(args[0]) if args else 20, parts="--parts" in sys.argv[1:])
+        frames_main(int(args[0]) if args else 10, parts="--parts" in sys.argv[1:])
     else:
         main(int(args[0]) if args else 15, key_guard="--bare-key-guard" in sys.argv[1:])
