@@ -10,13 +10,23 @@ from typing import Any
 from rpr_core import _generated
 from rpr_core._excerpt import excerpt, excerpt_names
 
-__all__ = ["RPRParams"]
+__all__ = ["MAXIMA", "RPRParams"]
 
 # Validation rules: field -> (test, rule as said in the error message).
 _POSITIVE = ("m1", "m2", "m3", "l1", "l3")
 _NON_NEGATIVE = ("lc1", "lc3", "I1z", "I2z", "I3z", "g")
 
 STANDARD_GRAVITY = 9.81  # [m/s²]
+
+# Largest magnitude of each field: generous for any arm a course meets, small enough that D(q),
+# g(q) and the forces stay far from overflow (a field typed as 1e200 would make D infinite).
+MAXIMA: dict[str, float] = {
+    "m1": 1000.0, "m2": 1000.0, "m3": 1000.0,  # [kg]
+    "l1": 10.0, "lc1": 10.0, "lc3": 10.0, "l3": 10.0,  # [m]
+    "I1z": 1000.0, "I2z": 1000.0, "I3z": 1000.0,  # [kg·m²]
+    "g": 100.0,  # [m/s²]
+    "q2_min": 10.0, "q2_max": 10.0,  # [m], either sign
+}
 
 
 def _check_inertia(p: RPRParams) -> None:
@@ -73,6 +83,9 @@ class RPRParams:
     q2_min, q2_max : float
         Stroke of the prismatic joint [m], ``q2_min < q2_max``.
 
+    Every field has a largest magnitude, ``MAXIMA`` (1000 kg, 10 m, 1000 kg·m², 100 m/s²,
+    a stroke within ±10 m).
+
     Examples
     --------
     >>> RPRParams(m1=1.0).m1
@@ -116,6 +129,11 @@ class RPRParams:
                 raise ValueError(f"{f.name} is too large (got {excerpt(value)})") from None
             if not math.isfinite(value):
                 raise ValueError(f"{f.name} must be finite (got {value!r})")
+            limit = MAXIMA[f.name]
+            if abs(value) > limit:
+                within = f"<= {limit:g}" if f.name not in ("q2_min", "q2_max") else \
+                    f"within ±{limit:g}"
+                raise ValueError(f"{f.name} must be {within} (got {value!r})")
             object.__setattr__(self, f.name, value)
         for name in _POSITIVE:
             if getattr(self, name) <= 0.0:

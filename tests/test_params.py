@@ -203,3 +203,36 @@ def test_accepted_arms_have_D_positive_definite_and_refused_ones_a_singular_D(kw
 def test_doctests():
     result = doctest.testmod(params)
     assert result.attempted > 0 and result.failed == 0
+
+
+@pytest.mark.parametrize("name", [n for n in RPRParams.field_names() if not n.startswith("q2")])
+def test_every_field_has_a_maximum(name):
+    limit = params.MAXIMA[name]
+    assert getattr(RPRParams(**{name: limit}), name) == limit  # the maximum itself is allowed
+    for bad in (limit * 1.001, 1e200):
+        with pytest.raises(ValueError, match=f"^{name} must be <= {limit:g} "):
+            RPRParams(**{name: bad})
+    assert set(params.MAXIMA) == set(RPRParams.field_names())
+
+
+def test_the_stroke_lies_within_its_maxima():
+    limit = params.MAXIMA["q2_max"]
+    RPRParams(q2_min=-limit, q2_max=limit)
+    with pytest.raises(ValueError, match=f"^q2_min must be within ±{limit:g} "):
+        RPRParams(q2_min=-1.001 * limit)
+    with pytest.raises(ValueError, match=f"^q2_max must be within ±{limit:g} "):
+        RPRParams(q2_max=1.001 * limit)
+
+
+def test_at_the_maxima_the_dynamics_stay_finite():
+    import numpy as np
+
+    from rpr_core import gravity_vector, inertia_matrix, inverse_dynamics
+
+    m = params.MAXIMA
+    big = RPRParams(**{k: m[k] for k in RPRParams.field_names() if not k.startswith("q2_")},
+                    q2_min=-m["q2_min"], q2_max=m["q2_max"])
+    q, qd, qdd = np.array([0.3, 10.0, -1.0]), np.full(3, 50.0), np.full(3, 100.0)
+    for value in (inertia_matrix(q, big), gravity_vector(q, big),
+                  inverse_dynamics(q, qd, qdd, big)):
+        assert np.all(np.isfinite(value))

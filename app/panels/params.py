@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 from app.snapshot import Snapshot
 from rpr_core import RPRParams
-from rpr_core.params import STANDARD_GRAVITY
+from rpr_core.params import MAXIMA, STANDARD_GRAVITY
 
 if TYPE_CHECKING:
     from app.session import Session
@@ -37,6 +37,14 @@ FIELDS: dict[str, tuple[str, str, float]] = {
 PLANES = ("vertical plane (gravity on)", "horizontal plane (gravity off)")
 
 
+def _range(name: str) -> str:
+    """The field's allowed values as the hint says them (``RPRParams`` checks them)."""
+    limit = MAXIMA[name]
+    if name.startswith("q2_"):
+        return f"within ±{limit:g}"
+    return f"at most {limit:g}"
+
+
 def build(session: Session) -> None:
     gui = session.client.gui
     p = session.state.params
@@ -50,7 +58,7 @@ def build(session: Session) -> None:
         msg = gui.add_html("")
         for name, (label, unit, step) in FIELDS.items():
             h: Any = gui.add_number(f"{label} [{unit}]", float(getattr(p, name)), step=step,
-                               hint=f"RPRParams.{name} [{unit}]")
+                               hint=f"RPRParams.{name} [{unit}], {_range(name)}")
             inputs[name] = h
 
             def _on(event: Any, name: str = name, h: Any = h) -> None:
