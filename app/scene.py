@@ -48,15 +48,16 @@ if TYPE_CHECKING:
     from app.session import Session
 
 __all__ = ["ACCEL_SCALE", "ArmScene", "VELOCITY_SCALE", "VIEW_REPORT_HTML", "VIEW_REPORT_LABEL",
-           "content_box", "default_camera", "free_view", "moment_scale", "parse_view_report"]
+           "content_box", "default_camera", "free_view", "moment_scale", "parse_view_report",
+           "project"]
 
 VELOCITY_SCALE = 2.0  # [m/s] per metre of arrow
 ACCEL_SCALE = 10.0  # [m/s²] per metre of arrow
 SUBSCRIPT = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
 Z_FRONT = 0.05  # arrows and labels sit this far in front of the links [m]
 _NO_SHADOW: dict[str, Any] = {"cast_shadow": False, "receive_shadow": False}
-# Toon shading (three light bands, no specular): flat colours like the book's figures, and each
-# pixel of the arm ~2 ms a frame cheaper to shade than physically based "standard" without a GPU.
+# Toon shading (three light bands, no specular): flat colours like the book's figures, and with
+# software rendering about 2 ms a frame cheaper than the physically based "standard" material.
 _MATERIAL: dict[str, Any] = {**_NO_SHADOW, "material": "toon3"}
 GRID_HALF = 3.0  # the graph paper spans ±GRID_HALF in x0 and y0 [m]
 FRAME0_LENGTH = 0.22  # axis arrows of frame 0 [m]
@@ -183,20 +184,21 @@ def project(cam: Camera, points: Any, aspect: float) -> np.ndarray:
 # The browser's viewport size [CSS px] as "width height", typed into a hidden text input. The
 # camera cannot tell: it reports the canvas in device pixels at an adaptive resolution.
 VIEW_REPORT_LABEL = "View size"
+# Sent again whenever the input does not show the size (a new input after a reconnection too).
 _VIEW_JS = (
-    "(function(){if(window.__rprView){return;}window.__rprView=1;var n=0,last='',t=0;"
-    "function find(){var l=Array.prototype.find.call(document.getElementsByTagName('label'),"
+    "(function(){var w=window;if(!w.__rprViewSend){var n=0,t=0;"
+    "var find=function(){var l=Array.prototype.find.call(document.getElementsByTagName('label'),"
     f"function(e){{return e.textContent.trim()==='{VIEW_REPORT_LABEL}';}});"
     "var b=l;while(b&&!b.querySelector('input')){b=b.parentElement;}"
-    "return b?[b,b.querySelector('input')]:null;}"
-    "function send(){var f=find();if(!f){if(n++<300){setTimeout(send,100);}return;}"
+    "return b?[b,b.querySelector('input')]:null;};"
+    "w.__rprViewSend=function(){var f=find();"
+    "if(!f){if(n++<300){setTimeout(w.__rprViewSend,100);}return;}n=0;"
     "f[0].style.display='none';"
-    "var v=Math.round(window.innerWidth)+' '+Math.round(window.innerHeight);"
-    "if(v===last){return;}last=v;"
+    "var v=Math.round(w.innerWidth)+' '+Math.round(w.innerHeight);if(f[1].value===v){return;}"
     "var s=Object.getOwnPropertyDescriptor(HTMLInputElement.prototype,'value').set;"
-    "s.call(f[1],v);f[1].dispatchEvent(new Event('input',{bubbles:true}));}"
-    "window.addEventListener('resize',function(){clearTimeout(t);t=setTimeout(send,300);});"
-    "send();})()"
+    "s.call(f[1],v);f[1].dispatchEvent(new Event('input',{bubbles:true}));};"
+    "w.addEventListener('resize',function(){clearTimeout(t);t=setTimeout(w.__rprViewSend,300);});}"
+    "w.__rprViewSend();})()"
 )
 VIEW_REPORT_HTML = (f'<img alt="" src="data:," style="display:none" '
                     f'onerror="{html.escape(_VIEW_JS)}">')
