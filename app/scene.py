@@ -696,11 +696,11 @@ class ArmScene:
             heads.append([end - 0.04 * tangent, end + 0.005 * tangent])
             lab = self.moment_labels[i]
             c.set(lab, "visible", show_m)
-            # Outside the arc, on the ray through its end: clear of the joint and the base.
+            # Outside the arc, on the ray through its end: clear of the joint and the base; on
+            # a ray near the vertical the text goes left, as the force labels go right.
             out = np.array([math.cos(ang), math.sin(ang), 0.0])
             c.set(lab, "position", end + LABEL_OUT * out)
-            c.set(lab, "anchor", "center-right" if out[0] < -0.3 else
-                  "center-left" if out[0] > 0.3 else "center-center")
+            c.set(lab, "anchor", "center-left" if out[0] > 0.3 else "center-right")
             c.set(lab, "text", f"τ{i + 1}".translate(SUBSCRIPT) + f" {tz[i]:+.3g} N·m")
         self._arrows("moment", np.array(heads) if show_m else None)
         k = PRESENTATION_ARROWS if self._presentation else 1.0
