@@ -19,7 +19,9 @@ a bare viser app does not, so each of its presses also moves its camera. ``--bar
 gives the bare app the same guard, for a like-for-like comparison of the rest.
 
 Frame probe (``--frames``): the WebGL frame time of the lab's 3D view against the bare app's,
-same browser, same viewport, ``?fixedDpr=1`` (no adaptive resolution). One frame is timed from
+same browser, same viewport, a fixed resolution (``?fixedDpr=0.5`` as above, or ``--dpr X``; no
+adaptive resolution). The higher the resolution, the more the full-view background that both
+draw weighs, and the smaller the ratio. One frame is timed from
 three.js's ``scene.onBeforeRender`` to ``scene.onAfterRender`` followed by a one-pixel
 ``readPixels``, which waits until the GPU process (SwiftShader here: software rendering, the
 stand-in for a weak GPU) has drawn everything; frames are requested one at a time
@@ -28,8 +30,8 @@ Goal: ratio <= 1.5. ``--frames --parts`` also prints what hiding each layer of t
 saves.
 
 Run: ``python3 bench/bench_latency.py [presses] [--bare-key-guard]`` or
-``python3 bench/bench_latency.py --frames [frames per round] [--parts]`` (from the repository
-root). Needs Playwright and /usr/bin/chromium.
+``python3 bench/bench_latency.py --frames [frames per round] [--dpr X] [--parts]`` (from the
+repository root). Needs Playwright and /usr/bin/chromium.
 """
 
 from __future__ import annotations
@@ -167,12 +169,12 @@ _LABELS = """(hide) => { const m = window.__viserMutable; let k = 0;
 # Scene layers of the lab that ``--parts`` hides one at a time (scene node prefixes).
 PARTS: dict[str, list[str]] = {
     "grid": ["/grid"],
-    "arm, arrows": ["/arm/cylinders", "/arm/arrow_heads", "/arm/balls", "/arm/sleeve"],
-    "lines": ["/vectors/lines"],
+    "cylinders": ["/arm/cylinders"],
+    "arrow heads": ["/arm/arrow_heads"],
 }
 
 
-def frames_main(n: int = 10, rounds: int = 10, parts: bool = False) -> None:
+def frames_main(n: int = 10, rounds: int = 10, parts: bool = False, dpr: float = 0.5) -> None:
     """Print the median WebGL frame time of the lab against the bare app (``--frames``)."""
     from playwright.sync_api import sync_playwright
 
@@ -186,8 +188,8 @@ def frames_main(n: int = 10, rounds: int = 10, parts: bool = False) -> None:
                 tempfile.mkdtemp(prefix="bench-frames-"), executable_path=CHROMIUM,
                 headless=True, args=ARGS, viewport=VIEWPORT) for _ in range(2)]
             lab_page, bare_page = ctxs[0].new_page(), ctxs[1].new_page()
-            lab_page.goto(f"{lab.url}?fixedDpr=1")
-            bare_page.goto(f"http://127.0.0.1:{bare.get_port()}/?fixedDpr=1")
+            lab_page.goto(f"{lab.url}?fixedDpr={dpr:g}")
+            bare_page.goto(f"http://127.0.0.1:{bare.get_port()}/?fixedDpr={dpr:g}")
             lab_page.locator('[data-k="g2"]').first.wait_for(state="attached", timeout=90_000)
             bare_page.get_by_text("x = 0.000").first.wait_for(state="attached", timeout=90_000)
             for p in (lab_page, bare_page):  # start-up work (glyph atlases, shaders) first
@@ -224,7 +226,7 @@ def frames_main(n: int = 10, rounds: int = 10, parts: bool = False) -> None:
         bare.stop()
     ratio = lab_med / bare_med
     print(f"WebGL frame time, median of {len(lab_t)} frames per page ({rounds} alternating "
-          f"rounds), viewport {VIEWPORT['width']}x{VIEWPORT['height']}, fixedDpr=1")
+          f"rounds), viewport {VIEWPORT['width']}x{VIEWPORT['height']}, fixedDpr={dpr:g}")
     def p10(xs: list[float]) -> float:
         return sorted(xs)[len(xs) // 10]
 
@@ -293,8 +295,14 @@ def main(presses: int = 15, key_guard: bool = False) -> None:
 
 if __name__ == "__main__":
     flags = {"--bare-key-guard", "--frames", "--parts"}
-    args = [a for a in sys.argv[1:] if a not in flags]
-    if "--frames" in sys.argv[1:]:
-        frames_main(int(args[0]) if args else 10, parts="--parts" in sys.argv[1:])
+    argv = sys.argv[1:]
+    dpr = 0.5
+    if "--dpr" in argv:
+        k = argv.index("--dpr")
+        dpr = float(argv[k + 1])
+        argv = argv[:k] + argv[k + 2:]
+    args = [a for a in argv if a not in flags]
+    if "--frames" in argv:
+        frames_main(int(args[0]) if args else 10, parts="--parts" in argv, dpr=dpr)
     else:
         main(int(args[0]) if args else 15, key_guard="--bare-key-guard" in sys.argv[1:])
