@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import html
 import math
+import threading
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -362,6 +363,9 @@ class ArmScene:
         # Positions of the cameras this scene set, and the server's initial one: the browser
         # reports them back a little later, and until then they are not the student's doing.
         self._ours: list[np.ndarray] = []
+        # The camera reports, the page's size reports and a theme change arrive on viser's
+        # callback threads: one framing at a time.
+        self._framing = threading.RLock()
         self._build()
         self._seen_camera = False
         try:
@@ -494,6 +498,10 @@ class ArmScene:
 
     def reset_camera(self) -> None:
         """The book's face-on view for this tab's parameters and screen."""
+        with self._framing:
+            self._reset_camera()
+
+    def _reset_camera(self) -> None:
         aspect, free = self.framing()
         cam = default_camera(self.session.state.params, aspect, free)
         self._framed = cam
@@ -525,8 +533,9 @@ class ArmScene:
         return any(bool(np.allclose(pos, p, atol=tol)) for p in ours)
 
     def _reframe(self) -> None:
-        if self._camera_untouched():
-            self.reset_camera()
+        with self._framing:
+            if self._camera_untouched():
+                self._reset_camera()
 
     def _on_first_camera(self, camera: Any) -> None:
         """The browser's first camera report: frame the view (for its shape, until the page
