@@ -1030,6 +1030,7 @@ async def fair_message_consumer(websocket: Any, handle_message: Callable[[Any], 
 
     from app.viser_compat import WireGuard
 
+    loop = asyncio.get_running_loop()
     pending: dict[Any, bytes] = {}
     wake = asyncio.Event()
     guard = WireGuard()
@@ -1040,12 +1041,15 @@ async def fair_message_consumer(websocket: Any, handle_message: Callable[[Any], 
             raw = await websocket.recv()
             if not guard.admit(raw):  # too large for its kind, or an upload over the cap
                 continue
+            wait = guard.delay(loop.time())  # over the message rate: read this client slower
+            if wait > 0.0:
+                await asyncio.sleep(wait)
             serial += 1
             pending[_wire_key(raw, serial)] = raw  # an existing key keeps its place
             wake.set()
             await asyncio.sleep(0)
 
-    task = asyncio.get_running_loop().create_task(reader())
+    task = loop.create_task(reader())
     task.add_done_callback(lambda _: wake.set())
     try:
         while True:
@@ -1054,7 +1058,12 @@ async def fair_message_consumer(websocket: Any, handle_message: Callable[[Any], 
             while pending:
                 key = next(iter(pending))
                 raw = pending.pop(key)
-                handle_message(message_class.deserialize(raw))
+                try:
+                    message = message_class.deserialize(raw)
+                except Exception:  # not a viser message: dropped (viser would close the tab)
+                    guard.dropped += 1
+                    continue
+                handle_message(message)
                 await asyncio.sleep(0)
             if task.done():
                 task.result()  # re-raises ConnectionClosed: viser's handler tears down

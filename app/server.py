@@ -256,6 +256,9 @@ class LabServer:
             self._refuse(client)
             return
         try:
+            from app.viser_compat import guard_gui_updates
+
+            guard_gui_updates(client)  # only what viser's browser sends reaches the inputs
             session.build()
             for hook in self._session_hooks:
                 hook(session)

@@ -15,6 +15,13 @@
   buffers an upload's parts in memory until the last one arrives, with no limit on the declared
   size or on the number of parts; a client could fill the server's memory. Uses the wire names
   of ``FileTransferStartUpload``, ``FileTransferPart`` and ``GetRenderResponseMessage``.
+- ``guard_gui_updates``: only what viser's own browser client sends reaches a tab's inputs.
+  viser 1.1.1's ``GuiApi._handle_gui_updates`` sets any property a ``GuiUpdateMessage`` names
+  (``min``, ``label``, ``update_cb`` ...) and casts the value with the input's type, raising (one
+  logged traceback per message) when it cannot. Its browser only ever sends ``{"value": v}``.
+  The guard replaces that handler on the tab's connection (``_websock_connection``
+  ``register_handler`` / ``unregister_handler``, ``GuiApi._gui_input_handle_from_uuid``,
+  ``handle._impl.value``) by one that drops any other update and any value that does not fit.
 - ``start_viser``: a few files of the app's own (the math font, ``app/assets``) served by
   viser's HTTP server, from the page's origin. viser 1.1.1 serves only its client build
   directory and has no hook for more: its ``WebsockServer._background_worker`` hands a local
@@ -41,6 +48,7 @@ from pathlib import Path
 from typing import Any
 
 __all__ = ["MAX_MESSAGE_BYTES", "MAX_RENDER_BYTES", "MAX_UPLOAD_BYTES", "WireGuard",
+           "fits_value", "guard_gui_updates",
            "request_render", "start_viser"]
 
 # Largest screenshot reply accepted [bytes]: an uncompressed 3840×2160 RGBA frame is 33 MB and a
@@ -53,6 +61,11 @@ MAX_MESSAGE_BYTES = 1024 * 1024
 # of about 1 KB; the Export panel refuses anything over 64 KiB with a message).
 MAX_UPLOAD_BYTES = 4 * 1024 * 1024
 _UPLOAD_PART_BYTES = 512 * 1024 + 4096  # the client sends 512 KiB parts, plus the envelope
+# Messages one connection may send per second, sustained, and in one burst: viser's browser sends
+# at most one GUI update per 50 ms window and one camera message per frame; past the rate the
+# connection is read more slowly (its own messages wait in its socket, nobody else's do).
+MESSAGE_RATE = 240.0  # [1/s]
+MESSAGE_BURST = 480
 
 
 def request_render(client: Any, *, width: int, height: int, timeout: float) -> bytes:
@@ -112,12 +125,26 @@ class WireGuard:
       ``MAX_MESSAGE_BYTES``;
     - uploads whose declared sizes add up to at most ``MAX_UPLOAD_BYTES`` while in flight, and
       whose parts never bring more bytes than declared. A refused upload's parts are dropped
-      too (viser ignores parts of a transfer it never saw start).
+      too (viser ignores parts of a transfer it never saw start);
+    - ``MESSAGE_RATE`` messages a second (``MESSAGE_BURST`` at once): ``delay(now)`` says how
+      long to wait before reading the next one (a token bucket).
     """
 
     def __init__(self) -> None:
         self._uploads: dict[str, int] = {}  # transfer uuid -> bytes it may still bring
         self.dropped = 0  # messages refused so far
+        self._tokens = float(MESSAGE_BURST)
+        self._last: float | None = None
+
+    def delay(self, now: float) -> float:
+        """Seconds to wait before the next message may be read (0 within the rate); counts one
+        message read at ``now`` (a monotonic clock [s])."""
+        if self._last is not None:
+            self._tokens = min(float(MESSAGE_BURST),
+                               self._tokens + (now - self._last) * MESSAGE_RATE)
+        self._last = now
+        self._tokens -= 1.0
+        return 0.0 if self._tokens >= 0.0 else -self._tokens / MESSAGE_RATE
 
     def admit(self, raw: bytes | str) -> bool:
         if not isinstance(raw, bytes):
@@ -174,6 +201,49 @@ class WireGuard:
 # --- extra files on viser's HTTP server -----------------------------------------------------
 _SERVE_LOCK = threading.Lock()  # one ViserServer constructed at a time while serve is wrapped
 _CONTENT_TYPES = {".otf": "font/otf", ".woff2": "font/woff2", ".txt": "text/plain; charset=utf-8"}
+
+
+def fits_value(current: Any, new: Any) -> bool:
+    """True when viser's browser could have sent ``new`` for an input whose value is
+    ``current``: the same kind (a bool for a checkbox or button, a string for text and
+    dropdowns, a real number for sliders and number inputs, as many reals for vectors). NaN and
+    infinities fit (the app refuses them inline, as for a typed value)."""
+    def real(x: Any) -> bool:
+        return isinstance(x, (int, float)) and not isinstance(x, bool) and (
+            not isinstance(x, int) or abs(x) < 2**1023)
+
+    if isinstance(current, bool):
+        return isinstance(new, bool)
+    if isinstance(current, str):
+        return isinstance(new, str)
+    if isinstance(current, (int, float)):
+        return real(new)
+    if isinstance(current, tuple):
+        return (isinstance(new, (list, tuple)) and len(new) == len(current)
+                and all(real(x) for x in new))
+    return False  # uploads and anything else the browser never sets this way
+
+
+def guard_gui_updates(client: Any) -> None:
+    """Let only ``{"value": v}`` updates that fit their input reach ``client``'s GUI (module
+    docstring). Call it once, when the tab connects, before its panels are built."""
+    from viser import _messages
+
+    gui = client.gui
+    original = gui._handle_gui_updates
+    inputs = gui._gui_input_handle_from_uuid
+
+    async def checked(client_id: int, message: Any) -> None:
+        updates = message.updates
+        handle = inputs.get(message.uuid)
+        if (handle is None or not isinstance(updates, dict) or set(updates) != {"value"}
+                or not fits_value(handle._impl.value, updates["value"])):
+            return
+        await original(client_id, message)
+
+    conn = client._websock_connection
+    conn.unregister_handler(_messages.GuiUpdateMessage, original)
+    conn.register_handler(_messages.GuiUpdateMessage, checked)
 
 
 class _Files:

@@ -91,3 +91,31 @@ def test_zero_byte_uploads_hold_nothing() -> None:
     g = WireGuard()
     assert g.admit(start("empty", 0))
     assert g._uploads == {}
+
+
+def test_the_message_rate_is_a_token_bucket() -> None:
+    from app.viser_compat import MESSAGE_BURST, MESSAGE_RATE
+
+    g = WireGuard()
+    waits = [g.delay(0.0) for _ in range(MESSAGE_BURST)]
+    assert waits == [0.0] * MESSAGE_BURST  # a burst is read at once
+    assert g.delay(0.0) == pytest.approx(1.0 / MESSAGE_RATE)  # then one per 1/RATE s
+    assert g.delay(10.0) == 0.0  # an idle connection gets its burst back
+    for _ in range(MESSAGE_BURST - 1):
+        assert g.delay(10.0) == 0.0
+
+
+@pytest.mark.parametrize("current, new, fits", [
+    (False, True, True), (False, 1, False), (False, "true", False),
+    ("light", "dark", True), ("light", 3, False), ("a", None, False),
+    (0.5, 1, True), (0.5, 2.5, True), (0.5, float("nan"), True), (0.5, "1e5", False),
+    (0.5, True, False), (0.5, [1.0], False), (0.5, 10**400, False),
+    ((0.0, 0.0, 0.0), [1, 2.5, 3], True), ((0.0, 0.0, 0.0), [1, 2], False),
+    ((0.0, 0.0, 0.0), ["a", 1, 2], False), ((0.0, 0.0, 0.0), 5, False),
+    (None, {"name": "x"}, False),
+])
+def test_fits_value_takes_what_the_browser_could_send(current: object, new: object,
+                                                      fits: bool) -> None:
+    from app.viser_compat import fits_value
+
+    assert fits_value(current, new) is fits

@@ -162,6 +162,7 @@ def test_thread_executor_is_taken_by_each_client_when_it_is_created() -> None:
                 f"(got {gui_ex!r}): {RECHECK}")
             _check_message_buffer(client)
             _check_render_internals(client, server)
+            _check_gui_update_internals(client)
     finally:
         server.stop()
 
@@ -285,6 +286,26 @@ def test_http_server_is_started_through_websockets_serve_with_viser_http_server(
         "viser no longer starts its HTTP server with websockets.asyncio.server.serve(..., "
         f"process_request=viser_http_server) (app.viser_compat.start_viser): {RECHECK}")
     assert re.search(r"process_request=\(?\s*viser_http_server", src), RECHECK
+
+
+# --- the GUI-update guard (app/viser_compat.py guard_gui_updates) ---------------------------------
+def _check_gui_update_internals(client: viser.ClientHandle) -> None:
+    from viser import _messages
+
+    gui = client.gui
+    handler = getattr(gui, "_handle_gui_updates", None)
+    assert handler is not None and inspect.iscoroutinefunction(handler), (
+        f"GuiApi._handle_gui_updates is gone or no longer async (guard_gui_updates): {RECHECK}")
+    assert _params(handler) == ["client_id", "message"], RECHECK
+    handlers = client._websock_connection._incoming_handlers.get(_messages.GuiUpdateMessage, [])
+    assert handler in handlers, (
+        f"a client's GUI no longer handles GuiUpdateMessage on its connection "
+        f"(guard_gui_updates replaces it there): {RECHECK}")
+    assert isinstance(getattr(gui, "_gui_input_handle_from_uuid", None), dict), RECHECK
+    slider = gui.add_slider("probe", min=0.0, max=1.0, step=0.1, initial_value=0.5)
+    assert gui._gui_input_handle_from_uuid[slider._impl.uuid] is slider
+    assert slider._impl.value == 0.5, f"handle._impl.value is gone: {RECHECK}"
+    assert {"uuid", "updates"} <= _fields(_messages.GuiUpdateMessage), RECHECK
 
 
 # --- the fact the app works around ------------------------------------------------------------

@@ -484,23 +484,11 @@ def test_every_session_state_stays_valid(fuzz: FuzzRun) -> None:
         assert all(math.isfinite(v) for v in (*state.q, *state.qd, *state.qdd))
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "issue 11 bug found by this fuzz: RPRParams accepts magnitudes whose D(q) overflows "
-    "(lc3 = 1e200: eigvalsh raises LinAlgError; 1e308 values: NaN in the panels, "
-    "app/describe.py ArmDescription.render raises 'cannot convert float NaN to integer') and "
-    "the session's update thread fails every frame; rpr_core/params.py needs maxima"))
 def test_no_session_reports_an_error(fuzz: FuzzRun) -> None:
     errors = {cid: Counter(x[:200] for x in e) for cid, _, e in fuzz.sessions if e}
     assert not errors, f"errors in the sessions' update threads: {errors}"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "issue 11 bug found by this fuzz: viser 1.1.1's GuiApi._handle_gui_updates raises (and "
-    "asyncio logs a traceback) for a value that does not cast to the input's type or a "
-    "property other than 'value' (which it applies: a client can set its handles' min, max, "
-    "label...); a frame that is no viser message logs 'connection handler failed'. The fix "
-    "belongs where the wire is guarded (app.classroom.fair_message_consumer / "
-    "app.viser_compat.WireGuard): admit only {'value': x} updates whose x fits the input"))
 def test_the_server_logs_no_traceback(fuzz: FuzzRun) -> None:
     tbs = fuzz.tracebacks
     kinds = Counter(_last_line(tb) for tb in tbs)
@@ -511,8 +499,13 @@ def test_the_server_logs_no_traceback(fuzz: FuzzRun) -> None:
 
 def test_the_watcher_stays_within_twice_its_quiet_latency(fuzz: FuzzRun) -> None:
     assert len(fuzz.busy) >= 40 and len(fuzz.quiet) >= 20, (len(fuzz.busy), len(fuzz.quiet))
+    # The server reads one connection at most MESSAGE_RATE messages a second (the rest wait in
+    # the fuzzer's socket): the fuzz loads the server when it keeps up with that rate.
+    from app.viser_compat import MESSAGE_RATE
+
     sent = sum(fuzz.counts["sent"].values())
-    assert sent >= 10_000, f"only {sent} fuzz messages: the fuzz did not load the server"
+    assert sent >= MESSAGE_RATE * WINDOWS * ON_SECONDS, (
+        f"only {sent} fuzz messages: the fuzz did not load the server")
     quiet, busy = statistics.median(fuzz.quiet), statistics.median(fuzz.busy)
     assert busy <= 2.0 * quiet, (f"the watcher's median slider-to-number latency is "
                                  f"{busy * 1e3:.1f} ms while one tab fuzzes, "

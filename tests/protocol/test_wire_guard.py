@@ -98,3 +98,23 @@ def test_an_oversized_gui_update_is_dropped_and_the_tab_goes_on(lab: Any, tab: A
         time.sleep(0.02)
     assert session.state.q[0] == 0.5
     assert session.errors == []
+
+
+def test_only_value_updates_that_fit_reach_an_input(lab: Any, tab: Any) -> None:
+    """viser's browser sends only {"value": v}; anything else is dropped before viser sets it."""
+    client, session = tab
+    q1 = client.find(Q1)
+    handle = session.client.gui._gui_input_handle_from_uuid[q1]
+    label, before = handle.label, session.state.q[0]
+    for updates in ({"label": "<b>x</b>"}, {"update_cb": "x"}, {"min": 5.0},
+                    {"value": "not a number"}, {"value": [1, 2]}, {"value": True},
+                    {"value": 0.7, "label": "y"}, {}, "not a dict"):
+        client.send({"type": "GuiUpdateMessage", "uuid": q1, "updates": updates})
+    client.set_value(q1, 0.3)  # and a real move still arrives
+    deadline = time.monotonic() + 10
+    while session.state.q[0] != 0.3 and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert before != 0.3 and session.state.q[0] == 0.3
+    assert handle.label == label and callable(handle._impl.update_cb[0])
+    assert handle.min < 0.0
+    assert session.errors == []
