@@ -628,12 +628,20 @@ class Session:
                 q = (q1, min(max(q2, params.q2_min), params.q2_max), q3)  # round-off at a stop
                 qd1, qd2, qd3 = snap["qd"]
                 a1, a2, a3 = snap["qdd"]
-                self._state = self._state.replace(q=q, qd=(qd1, qd2, qd3), qdd=(a1, a2, a3))
-                self._push.update({"q", "qd", "qdd"})
-                self._gen += 1
-                self.history.append(float(snap["t"]), q, float(snap["kinetic"]),
-                                    float(snap["potential"]),
-                                    (float(ee[0]), float(ee[1]), float(ee[2])))
+                try:
+                    new = self._state.replace(q=q, qd=(qd1, qd2, qd3), qdd=(a1, a2, a3))
+                except ValueError as e:  # beyond app.state.JOINT_LIMIT: stop, keep the last
+                    error = f"the motion left the range the lab can show: {e}"
+                    self._sim_running = False
+                    self._sim_error = error
+                    self._push.add("sim")
+                else:
+                    self._state = new
+                    self._push.update({"q", "qd", "qdd"})
+                    self._gen += 1
+                    self.history.append(float(snap["t"]), q, float(snap["kinetic"]),
+                                        float(snap["potential"]),
+                                        (float(ee[0]), float(ee[1]), float(ee[2])))
         self._notify_events(events)
         if error is not None:
             self.notify("Simulation stopped", error, color="red", auto_close_seconds=None)

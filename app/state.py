@@ -17,7 +17,7 @@ from urllib.parse import parse_qsl, urlencode
 from rpr_core import RPRParams
 from rpr_core._excerpt import excerpt, excerpt_names
 
-__all__ = ["VIEW_DEFAULTS", "Camera", "LabState", "finite_float"]
+__all__ = ["JOINT_LIMIT", "VIEW_DEFAULTS", "Camera", "LabState", "finite_float"]
 
 FORMAT = "rpr-lab-state"
 VERSION = 1
@@ -35,6 +35,9 @@ VIEW_DEFAULTS: dict[str, Any] = {
     "theme": "light",  # "light" or "dark"
 }
 _THEMES = ("light", "dark")
+# Largest magnitude of a joint value, velocity or acceleration in a state [rad, m, /s, /s²]: far
+# beyond any motion the lab shows, and far from where the dynamics would overflow.
+JOINT_LIMIT = 1e12
 
 
 def finite_float(v: Any) -> float | None:
@@ -113,7 +116,12 @@ class LabState:
 
     def __post_init__(self) -> None:
         for name in ("q", "qd", "qdd"):
-            object.__setattr__(self, name, _vec3(name, list(getattr(self, name))))
+            vec = _vec3(name, list(getattr(self, name)))
+            for i, v in enumerate(vec):
+                if abs(v) > JOINT_LIMIT:
+                    raise ValueError(f"{name}[{i}] must lie within ±{JOINT_LIMIT:g} "
+                                     f"(got {v!r})")
+            object.__setattr__(self, name, vec)
         if not isinstance(self.params, RPRParams):
             raise ValueError("params must be an RPRParams")
         q2 = self.q[1]

@@ -25,7 +25,7 @@ MAXIMA: dict[str, float] = {
     "l1": 10.0, "lc1": 10.0, "lc3": 10.0, "l3": 10.0,  # [m]
     "I1z": 1000.0, "I2z": 1000.0, "I3z": 1000.0,  # [kg·m²]
     "g": 100.0,  # [m/s²]
-    "q2_min": 10.0, "q2_max": 10.0,  # [m], either sign
+    "q2_min": 1e4, "q2_max": 1e4,  # [m], either sign: wide enough for "no end stops"
 }
 
 
@@ -84,7 +84,7 @@ class RPRParams:
         Stroke of the prismatic joint [m], ``q2_min < q2_max``.
 
     Every field has a largest magnitude, ``MAXIMA`` (1000 kg, 10 m, 1000 kg·m², 100 m/s²,
-    a stroke within ±10 m).
+    a stroke within ±10 km, wide enough to model a joint without end stops).
 
     Examples
     --------

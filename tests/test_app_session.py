@@ -439,3 +439,18 @@ def test_a_burst_of_step_clicks_costs_a_bounded_solve(session):
         assert session._sim_step_request == STEP_BACKLOG
     snap = session.wait_idle()
     assert 0.0 < snap.sim.t <= STEP_BACKLOG / 30 + 1e-9  # (a busy machine may cut a frame)
+
+
+def test_a_motion_beyond_the_states_range_stops_the_simulation_cleanly(session, monkeypatch):
+    monkeypatch.setattr("app.state.JOINT_LIMIT", 0.5)  # the fall's q̈ is larger at once
+    session.set_state(q=(0.0, 0.1, 0.0))
+    before = session.state
+    session.start_simulation({"source": "free"})
+    deadline = time.monotonic() + 20
+    while session.simulating and time.monotonic() < deadline:
+        time.sleep(0.02)
+    snap = session.wait_idle()
+    assert not snap.sim.running
+    assert snap.sim.error is not None and "left the range the lab can show" in snap.sim.error
+    assert snap.state == before  # the last state the lab could show is kept
+    assert session.errors == []
