@@ -68,9 +68,9 @@ FRAMES_FRONT = np.array([0.0, 0.0, 0.045])  # frames drawn this far toward the v
 # of the links (whose cylinders would hide their in-plane axes) [m]
 ARC_RADIUS = 0.0055  # tube radius of the moment arcs [m]
 STROKE_RADIUS = 0.003  # tube radius of the stroke's dimension line [m]
-ARC_SEGMENTS = 14  # tube segments per moment arc
+ARC_SEGMENTS = 10  # tube segments per moment arc
 # Sides of the round shapes: few, as a software rasterizer pays for every small triangle.
-CYLINDER_SIDES, HEAD_SIDES = 10, 10
+CYLINDER_SIDES, HEAD_SIDES = 8, 8  # 10 sides cost 2-3 ms a frame more (software)
 AXIS_COLORS = [(220, 40, 40), (30, 160, 60), (40, 80, 220)]  # x, y, z
 HIDDEN = 1e-6  # scale of an instance that is not shown (a zero-area mesh draws no pixel), ...
 HIDDEN_AT = (0.0, 0.0, -1e5)  # ... put far behind the plane, where viser culls it [m]
