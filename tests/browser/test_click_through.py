@@ -342,7 +342,7 @@ class ClickThrough:
 
 def _phone_page(browser_pool: Any, lab_server: Any, new_lab_page: Callable[..., Any]) -> Any:
     """A tab in an emulated iPhone 13 (its own Chromium process and context)."""
-    pw = browser_pool._pw  # the session's Playwright (a second sync_playwright cannot start)
+    pw = browser_pool.playwright  # a second sync_playwright cannot start
     conftest = sys.modules[new_lab_page.__module__]
     browser = pw.chromium.launch(executable_path=conftest.CHROMIUM, headless=True,
                                  args=conftest.CHROMIUM_ARGS)

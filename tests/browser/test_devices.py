@@ -83,28 +83,19 @@ _MATH_OVERFLOW = """([right]) => { const bad = [];
 
 
 @pytest.fixture(scope="module")
-def browser() -> Iterator[Any]:
-    from tests.browser.conftest import (
-        CHROMIUM,
-        CHROMIUM_ARGS,
-        IN_CI,
-        browser_unavailable_reason,
-    )
+def browser(browser_pool: Any) -> Iterator[Any]:
+    """A plain Chromium (no persistent profile) from the session's Playwright: device
+    emulation needs ``new_context(**device)``, and a second ``sync_playwright`` cannot start
+    while the session's runs."""
+    from tests.browser.conftest import CHROMIUM, CHROMIUM_ARGS
 
-    reason = browser_unavailable_reason()
-    if reason is not None:
-        if IN_CI:
-            pytest.fail(f"CI=true but the browser tests cannot run: {reason}", pytrace=False)
-        pytest.skip(reason)
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
-        b.devices = pw.devices  # type: ignore[attr-defined]
-        try:
-            yield b
-        finally:
-            b.close()
+    pw = browser_pool.playwright
+    b = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+    b.devices = pw.devices  # type: ignore[attr-defined]
+    try:
+        yield b
+    finally:
+        b.close()
 
 
 def _wait(predicate: Any, timeout: float, what: str) -> None:
