@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 import rpr_core
 from lessons import find_lesson, scene_at
@@ -67,3 +68,35 @@ def test_01_end_effector_is_along_x3_from_joint_3() -> None:
     xe = rpr_core.end_effector_position(q, p)
     assert math.isclose(xe[0], 0.7 * math.cos(0.3) + 0.4 * math.cos(0.7), abs_tol=1e-12)
     assert math.isclose(xe[0], 0.9747, abs_tol=1e-4)
+
+
+# -- 03: D(q) ------------------------------------------------------------------------------------
+
+def test_03_d12_is_the_overlap_of_link_3s_jacobian_columns() -> None:
+    """d12 = m3 j1·j2 for link 3; link 2's columns are perpendicular (slide vs turn)."""
+    sc = step_scene("03", "depend on $q_3$ only")
+    p, q = arm(sc), sc.q
+    Jv = rpr_core.linear_jacobians(q, p)  # (3 links, 3, 3)
+    D = rpr_core.inertia_matrix(q, p)
+    assert abs(Jv[1][:, 0] @ Jv[1][:, 1]) < 1e-12
+    assert math.isclose(D[0, 1], p.m3 * (Jv[2][:, 0] @ Jv[2][:, 1]), abs_tol=1e-12)
+    assert math.isclose(D[0, 1], -p.lc3 * p.m3 * math.sin(q[2]), abs_tol=1e-12)
+    # sliding moves COM 3 exactly along the slide (not sideways)
+    slide = np.array([math.cos(q[0]), math.sin(q[0]), 0.0])
+    assert np.allclose(Jv[2][:, 1], slide)
+
+
+def test_03_numbers_and_positive_definiteness() -> None:
+    p = RPRParams()
+    D = rpr_core.inertia_matrix((0.0, 0.1, 0.0), p)
+    assert math.isclose(D[0, 0], 1.38, abs_tol=1e-12) and math.isclose(D[2, 0], 0.175)
+    assert math.isclose(np.linalg.eigvalsh(D)[0], 0.032, abs_tol=5e-4)
+    assert "0.032" in step_text("03", "D is positive definite")
+    # the two arms the text says are refused
+    with pytest.raises(ValueError, match="I3z and lc3"):
+        RPRParams(I3z=0.0, lc3=0.0)
+    with pytest.raises(ValueError, match="lc1, I1z and I2z"):
+        RPRParams(lc1=0.0, I1z=0.0, I2z=0.0, q2_min=-0.6)
+    # the steps that ask for D entries do not show the Euler-Lagrange panel
+    for title in ("grows with the slide", "What D means"):
+        assert "euler_lagrange" not in step_scene("03", title).panels
