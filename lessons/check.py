@@ -14,16 +14,47 @@ stroke), and then, per task kind:
 
 from __future__ import annotations
 
+import math
+import random
+import re
+import zlib
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-from lessons.expr import ExpressionError
-from lessons.lesson import Lesson, LessonError, Problem, Setup, Step, Task, load_lesson
-from lessons.quantities import SIM_NAMES, SimValues, live_quantities
+from lessons.expr import NUMBER, ExpressionError, compile_expression, explain_error, to_latex
+from lessons.lesson import (
+    FORMULA_NAMES,
+    SEED_EQUATIONS,
+    Lesson,
+    LessonError,
+    Problem,
+    Setup,
+    Step,
+    Task,
+    load_lesson,
+)
+from lessons.quantities import (
+    EQUATIONS_OF,
+    PANEL_SHOWS,
+    SIM_NAMES,
+    VIEW_SHOWS,
+    SimValues,
+    live_quantities,
+)
 
-__all__ = ["CheckReport", "Scene", "check_files", "check_lesson", "scene_at", "solution_scene"]
+__all__ = ["FORMULA_SAMPLES", "CheckReport", "FormulaVerdict", "Scene", "check_files",
+           "check_lesson", "coverage", "instance_seed", "judge_formula", "option_order",
+           "scene_at", "solution_scene", "task_scene", "visible_asked"]
+
+FORMULA_SAMPLES = 24  # random arms and states a typed formula is compared at
+FORMULA_SEED = 7  # fixed: every student's formula is judged at the same states
+PANEL_TITLES = {"state": "State", "params": "Parameters", "euler_lagrange": "Euler-Lagrange",
+                "newton_euler": "Newton-Euler", "properties": "Properties",
+                "simulation": "Simulation", "export": "Export"}
+_SETTABLE_FROM = {"q": "state", "qd": "state", "qdd": "state", "params": "params",
+                  "simulate": "simulation"}
 
 
 @dataclass(frozen=True)
@@ -79,6 +110,110 @@ def solution_scene(lesson: Lesson, index: int) -> Scene:
     return out
 
 
+def instance_seed(seed: int, lesson: Lesson, index: int) -> int:
+    """The seed of one step's instance for a student (or class) seed: stable across runs."""
+    return zlib.crc32(f"{int(seed)}:{lesson.name}:{index}".encode())
+
+
+def task_scene(lesson: Lesson, index: int, seed: int | None = None) -> Scene:
+    """The frozen state step ``index``'s answer is judged at.
+
+    The step's own state; for a task with ``vary`` and a ``seed``, an instance drawn from it
+    (values rounded to two decimals, so the student can read them off the panels).
+    """
+    scene = scene_at(lesson, index)
+    task = lesson.steps[index].task
+    if seed is None or task is None or not task.vary:
+        return scene
+    rng = random.Random(instance_seed(seed, lesson, index))
+    arm = scene.arm()
+    changes: dict[str, Any] = {}
+    params = dict(scene.params)
+    if "params" in task.vary:
+        for k in ("m1", "m2", "m3", "I1z", "I2z", "I3z"):
+            params[k] = round(getattr(arm, k) * rng.uniform(0.5, 1.5), 2)
+        params["lc3"] = round(arm.lc3 * rng.uniform(0.6, 1.0), 2)
+        arm = scene.arm().replace(**params)
+        changes["params"] = params
+    if "q" in task.vary:
+        lo, hi = max(arm.q2_min, -1.0), min(arm.q2_max, 1.0)
+        changes["q"] = (round(rng.uniform(-3.0, 3.0), 2),
+                        round(lo + (hi - lo) * rng.uniform(0.1, 0.9), 3),
+                        round(rng.uniform(-3.0, 3.0), 2))
+    for key, span in (("qd", 2.0), ("qdd", 3.0)):
+        if key in task.vary:
+            changes[key] = tuple(round(rng.uniform(-span, span), 2) for _ in range(3))
+    return replace(scene, **changes)
+
+
+def option_order(task: Task, seed: int | None) -> list[int]:
+    """The order (0-based file indices) a choice task's options are shown in for a seed."""
+    order = list(range(len(task.options)))
+    if task.shuffle and seed is not None:
+        random.Random(zlib.crc32(f"{seed}:{task.line}:{task.prompt}".encode())).shuffle(order)
+    return order
+
+
+@dataclass(frozen=True)
+class FormulaVerdict:
+    """How a typed formula fared: ``ok``; ``message`` for the student; ``latex`` of what they
+    typed (empty when it does not parse)."""
+
+    ok: bool
+    message: str
+    latex: str = ""
+
+
+def _random_arms(scene: Scene, n: int) -> list[tuple[Any, Any, Any, Any]]:
+    """``n`` random arms and states (fixed seed) near the step's arm, in its plane."""
+    rng = random.Random(FORMULA_SEED)
+    base = scene.arm()
+    out: list[Any] = []
+    while len(out) < n:
+        ch = {k: getattr(base, k) * rng.uniform(0.5, 1.5)
+              for k in ("m1", "m2", "m3", "l1", "l3", "I1z", "I2z", "I3z")}
+        ch["lc1"] = ch["l1"] * rng.uniform(0.2, 0.8)
+        ch["lc3"] = ch["l3"] * rng.uniform(0.2, 0.8)
+        ch["g"] = 0.0 if base.g == 0.0 else rng.uniform(5.0, 15.0)
+        try:
+            arm = base.replace(**ch)
+        except ValueError:
+            continue
+        q = (rng.uniform(-3, 3), rng.uniform(arm.q2_min, arm.q2_max), rng.uniform(-3, 3))
+        qd = tuple(rng.uniform(-2, 2) for _ in range(3))
+        qdd = tuple(rng.uniform(-3, 3) for _ in range(3))
+        out.append((arm, q, qd, qdd))
+    return out
+
+
+def judge_formula(task: Task, scene: Scene, typed: str) -> FormulaVerdict:
+    """Compare a typed formula with the task's quantity at many random arms and states."""
+    assert task.formula is not None
+    try:
+        expr = compile_expression(typed, FORMULA_NAMES)
+    except ExpressionError as e:
+        return FormulaVerdict(False, explain_error(e))
+    if expr.kind != NUMBER:
+        return FormulaVerdict(False, "a formula is a number, not a condition: leave out "
+                                     "< > == and/or")
+    latex = to_latex(typed)
+    bad = 0
+    for arm, q, qd, qdd in _random_arms(scene, FORMULA_SAMPLES):
+        live = live_quantities(q, qd, qdd, arm)
+        try:
+            want = float(task.formula.evaluate(live))
+            got = float(expr.evaluate(live))
+        except ExpressionError:
+            bad += 1
+            continue
+        if not abs(got - want) <= task.tolerance * max(1.0, abs(want)):
+            bad += 1
+    if bad:
+        return FormulaVerdict(False, f"not the same quantity: it differs at {bad} of "
+                                     f"{FORMULA_SAMPLES} random arms and states", latex)
+    return FormulaVerdict(True, f"equal at all {FORMULA_SAMPLES} random arms and states", latex)
+
+
 def evaluate_scene(scene: Scene) -> Mapping[str, float]:
     """The live quantities of a scene; runs its simulation for ``scene.run`` seconds.
 
@@ -121,6 +256,9 @@ class CheckReport:
 
     lessons: list[Lesson] = field(default_factory=list)
     problems: list[Problem] = field(default_factory=list)
+    # honesty findings (issue 13, item 6): errors with ``strict``, else reported as warnings
+    warnings: list[Problem] = field(default_factory=list)
+    visible: int = 0  # asked-for quantities visible before an answer is committed
 
     @property
     def ok(self) -> bool:
@@ -138,6 +276,114 @@ def _describe(names: Iterable[str], live: Mapping[str, float]) -> str:
         except KeyError:
             parts.append(f"{n} unavailable")
     return ", ".join(parts)
+
+
+def _shown_names(scene: Scene, hidden: frozenset[str]) -> dict[str, str]:
+    """What a student sees at a scene: quantity -> where ("the Euler-Lagrange panel")."""
+    from app.state import VIEW_DEFAULTS
+
+    out: dict[str, str] = {}
+    panels = scene.panels if scene.panels is not None else tuple(PANEL_SHOWS)
+    for panel in panels:
+        for n in PANEL_SHOWS[panel] - hidden:
+            out.setdefault(n, f"the {PANEL_TITLES.get(panel, panel)} panel")
+    view = {**VIEW_DEFAULTS, **scene.view}
+    for layer, names in VIEW_SHOWS.items():
+        if view.get(layer):
+            for n in names - hidden:
+                out.setdefault(n, f"the 3D view ({layer})")
+    return out
+
+
+def visible_asked(lesson: Lesson) -> list[tuple[int, str, str]]:
+    """(step index, quantity, where) for each asked-for quantity a student can read before
+    committing an answer (goal: none)."""
+    out = []
+    for k, step in enumerate(lesson.steps):
+        task = step.task
+        if task is None or task.kind not in ("number", "formula"):
+            continue
+        shown = _shown_names(scene_at(lesson, k), frozenset(task.hide))
+        out += [(k, n, shown[n]) for n in sorted(task.asked()) if n in shown]
+    return out
+
+
+_PANEL_MENTION = re.compile(r"\b(" + "|".join(re.escape(t) for t in PANEL_TITLES.values())
+                            + r")\s+panels?\b")
+
+
+def honesty(lesson: Lesson) -> list[Problem]:
+    """Is each step doable with what it shows, and does it hide what it asks? (issue 13)"""
+    out: list[Problem] = []
+    titles = {v: k for k, v in PANEL_TITLES.items()}
+    for k, step in enumerate(lesson.steps):
+        scene = scene_at(lesson, k)
+        label = f"step {k + 1} ({step.title})"
+        shown = set(scene.panels) | {"lessons"} if scene.panels is not None else None
+        task = step.task
+        texts = [("text", step.text, step.text_line)]
+        if task is not None:
+            texts += [("prompt", task.prompt, task.line)] + [("hint", h, task.line)
+                                                           for h in task.hints]
+        if shown is not None:
+            for what, text, line in texts:
+                for m in _PANEL_MENTION.finditer(text):
+                    if titles[m.group(1)] not in shown:
+                        out.append(Problem(lesson.path, line, f"{label}: the {what} names the "
+                                           f"{m.group(0)}, which this step hides"))
+            if task is not None and task.kind == "condition":
+                sol: Setup = task.solution
+                keys = [k2 for k2, v in (("q", sol.q), ("qd", sol.qd), ("qdd", sol.qdd),
+                                         ("params", sol.params), ("simulate", sol.simulate))
+                        if v]
+                for key in keys:
+                    panel = _SETTABLE_FROM[key]
+                    if panel not in shown:
+                        out.append(Problem(lesson.path, task.solution_line,
+                                           f"{label}: the solution sets {key}, which only the "
+                                           f"{PANEL_TITLES[panel]} panel can set, and this "
+                                           "step hides it"))
+    for k, name, where in visible_asked(lesson):
+        step = lesson.steps[k]
+        assert step.task is not None
+        out.append(Problem(lesson.path, step.task.line,
+                           f"step {k + 1} ({step.title}): {name} is asked for but {where} shows "
+                           f"it before the answer is committed (add hide: [{name}])"))
+    return out
+
+
+def coverage(lessons: Iterable[Lesson]) -> dict[int, tuple[str, list[str]]]:
+    """Per seed equation: ("exercised" | "shown" | "missing", where) from what tasks read and
+    what the steps' panels show."""
+    exercised: dict[int, list[str]] = {}
+    shown: dict[int, list[str]] = {}
+    for lesson in lessons:
+        for k, step in enumerate(lesson.steps):
+            where = f"{lesson.number:02d}.{k + 1}"
+            task = step.task
+            read: set[str] = set()
+            if task is not None:
+                for e in (task.check, task.answer, task.formula):
+                    if e is not None:
+                        read |= e.names
+            for n in read:
+                for eq in EQUATIONS_OF.get(n, ()):
+                    exercised.setdefault(eq, []).append(where)
+            for n in _shown_names(scene_at(lesson, k), frozenset()):
+                for eq in EQUATIONS_OF.get(n, ()):
+                    shown.setdefault(eq, []).append(where)
+    out: dict[int, tuple[str, list[str]]] = {}
+    for eq in SEED_EQUATIONS:
+        if eq in exercised:
+            out[eq] = ("exercised", sorted(set(exercised[eq])))
+        elif eq in shown:
+            out[eq] = ("shown", sorted(set(shown[eq])))
+        else:
+            out[eq] = ("missing", [])
+    return out
+
+
+VARY_SAMPLES = 12  # seeds the checker draws a varied task's instance from
 
 
 def check_lesson(lesson: Lesson) -> list[Problem]:
@@ -197,6 +443,16 @@ def _check_task(step: Step, k: int, task: Task, lesson: Lesson, *, live: Mapping
                                     f"{task.check.text!r}: "
                                     f"{_describe(task.check.names, live_after)}")
         return
+    if task.kind == "formula":
+        assert task.formula is not None
+        if task.formula.names & SIM_NAMES:
+            add(task.line, f"{label}: formula {task.formula.text!r} reads simulation values")
+            return
+        verdict = judge_formula(task, scene_at(lesson, k), task.solution.text)
+        if not verdict.ok:
+            add(task.solution_line, f"{label}: the solution {task.solution.text!r} is not "
+                                    f"{task.formula.text}: {verdict.message}")
+        return
     for expr in (task.answer, task.verify):
         if expr is not None and expr.names & SIM_NAMES:
             add(task.line, f"{label}: {expr.text!r} reads simulation values; answers are "
@@ -218,6 +474,16 @@ def _check_task(step: Step, k: int, task: Task, lesson: Lesson, *, live: Mapping
         except ExpressionError as e:
             add(task.line, f"{label}: answer: {e}")
             return
+        for seed in range(VARY_SAMPLES) if task.vary else ():
+            inst = task_scene(lesson, k, seed)
+            try:
+                value = task.answer.evaluate(evaluate_scene(replace(inst, run=0.0)))
+                if not math.isfinite(value):
+                    raise ExpressionError("not finite")
+            except (ValueError, RuntimeError) as e:
+                add(task.line, f"{label}: vary: the instance of seed {seed} cannot be "
+                               f"answered: {e}")
+                break
         if not task.accepts(task.solution, expected):
             tol = f"{task.tolerance:.3g}" + (" (relative)" if task.rel else "")
             add(task.solution_line, f"{label}: the solution {task.solution:.6g} does not match "
@@ -228,8 +494,8 @@ def _check_task(step: Step, k: int, task: Task, lesson: Lesson, *, live: Mapping
                                 f"there are {len(task.options)} options")
 
 
-def check_files(paths: Iterable[str | Path]) -> CheckReport:
-    """Parse and check each lesson file."""
+def check_files(paths: Iterable[str | Path], *, strict: bool = False) -> CheckReport:
+    """Parse and check each lesson file; ``strict`` makes the honesty findings errors."""
     report = CheckReport()
     for path in paths:
         try:
@@ -239,4 +505,7 @@ def check_files(paths: Iterable[str | Path]) -> CheckReport:
             continue
         report.lessons.append(lesson)
         report.problems.extend(check_lesson(lesson))
+        found = honesty(lesson)
+        report.visible += len(visible_asked(lesson))
+        (report.problems if strict else report.warnings).extend(found)
     return report

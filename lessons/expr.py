@@ -280,3 +280,99 @@ class _Compiler:
             raise self.fail(node, f"{fname}() takes {count} argument(s), got {n}")
         args = [self.want(a, depth, NUMBER, f"{fname}()") for a in node.args]
         return lambda ns: _finite(float(fn(*(a(ns) for a in args))))
+
+
+# --- showing an expression as the book writes it --------------------------------------------
+_GREEK = {"pi": r"\pi", "alpha": r"\alpha", "omega": r"\omega", "tau": r"\tau"}
+_LATEX_FUNCS = {"sin": r"\sin", "cos": r"\cos", "tan": r"\tan", "exp": r"\exp", "log": r"\log"}
+_PREC = {ast.Add: 1, ast.Sub: 1, ast.Mult: 2, ast.Div: 2, ast.Mod: 2, ast.Pow: 4}
+
+
+def latex_name(ident: str) -> str:
+    """A quantity's name in the book's notation: ``qd1`` → ``\\dot{q}_{1}``, ``lc3`` → ``l_{c3}``.
+
+    >>> latex_name("qdd2"), latex_name("I3z"), latex_name("d12")
+    ('\\\\ddot{q}_{2}', 'I_{3z}', 'd_{12}')
+    """
+    import re
+
+    if ident in _GREEK:
+        return _GREEK[ident]
+    if len(ident) == 1:
+        return ident
+    m = re.fullmatch(r"q(d{0,2})(\d)", ident)
+    if m:
+        accent = {"": "", "d": r"\dot", "dd": r"\ddot"}[m.group(1)]
+        return f"{accent}{{q}}_{{{m.group(2)}}}" if accent else f"q_{{{m.group(2)}}}"
+    m = re.fullmatch(r"(tau|omega|alpha|[A-Za-z])([0-9].*)", ident)
+    if m:
+        head = _GREEK.get(m.group(1), m.group(1))
+        return f"{head}_{{{m.group(2)}}}"
+    m = re.fullmatch(r"(lc)(\d)", ident)
+    if m:
+        return f"l_{{c{m.group(2)}}}"
+    return r"\mathrm{" + ident.replace("_", r"\_") + "}"
+
+
+def to_latex(text: str) -> str:
+    """LaTeX for an expression the student typed (to show it back as MathML).
+
+    Only what :func:`compile_expression` accepts is converted; other text raises
+    ``ExpressionError``.
+
+    >>> to_latex("-lc3*m3*sin(q3)")
+    '-l_{c3} \\\\cdot m_{3} \\\\cdot \\\\sin\\\\left(q_{3}\\\\right)'
+    """
+    try:
+        tree = ast.parse(text.strip(), mode="eval")
+    except SyntaxError as e:
+        raise ExpressionError(f"syntax error: {e.msg}") from None
+
+    def go(node: ast.expr, parent: int = 0) -> str:
+        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
+            return f"{node.value:g}" if isinstance(node.value, float) else str(node.value)
+        if isinstance(node, ast.Name):
+            return latex_name(node.id)
+        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+            inner = go(node.operand, 3)
+            return ("-" if isinstance(node.op, ast.USub) else "+") + inner
+        if isinstance(node, ast.BinOp) and type(node.op) in _PREC:
+            p = _PREC[type(node.op)]
+            if isinstance(node.op, ast.Div):
+                out = rf"\frac{{{go(node.left)}}}{{{go(node.right)}}}"
+                return out
+            if isinstance(node.op, ast.Pow):
+                out = f"{{{go(node.left, 5)}}}^{{{go(node.right)}}}"
+            else:
+                sym = {ast.Add: " + ", ast.Sub: " - ", ast.Mult: r" \cdot ",
+                       ast.Mod: r" \bmod "}[type(node.op)]
+                right_p = p + 1 if isinstance(node.op, (ast.Sub, ast.Mod)) else p
+                out = go(node.left, p) + sym + go(node.right, right_p)
+            return rf"\left({out}\right)" if p < parent else out
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+            args = ", ".join(go(a) for a in node.args)
+            f = node.func.id
+            if f == "sqrt" and len(node.args) == 1:
+                return rf"\sqrt{{{args}}}"
+            if f == "abs" and len(node.args) == 1:
+                return rf"\left|{args}\right|"
+            head = _LATEX_FUNCS.get(f, r"\operatorname{" + f + "}")
+            return rf"{head}\left({args}\right)"
+        raise ExpressionError(f"{type(node).__name__} is not allowed in an expression")
+
+    return go(tree.body)
+
+
+def explain_error(err: ExpressionError) -> str:
+    """A student-facing message for a malformed expression (never a traceback).
+
+    >>> explain_error(ExpressionError("syntax error: '(' was never closed", 4))
+    "unbalanced parenthesis: '(' was never closed (column 4)"
+    """
+    msg = err.message
+    if msg.startswith("syntax error") and any(w in msg for w in ("never closed", "unmatched",
+                                                                  "does not match")):
+        msg = "unbalanced parenthesis: " + msg.split(": ", 1)[1]
+    elif msg.startswith("unknown name"):
+        msg = msg.replace("unknown name", "unknown symbol", 1)
+    return msg + (f" (column {err.column})" if err.column is not None else "")

@@ -38,12 +38,12 @@ from pathlib import Path
 from typing import Any
 
 from lessons.expr import CONDITION, NUMBER, Expression, ExpressionError, compile_expression
-from lessons.quantities import NAMES
+from lessons.quantities import INPUT_NAMES, NAMES
 from lessons.render import MathError, math_fragments, to_mathml
 from lessons.values import Entry, ValueSyntaxError, as_number, parse_block
 
-__all__ = ["LESSON_FILE", "PANELS", "SEED_EQUATIONS", "Lesson", "LessonError", "Problem",
-           "Setup", "Step", "Task", "lesson_files", "parse_lesson", "load_lesson"]
+__all__ = ["FORMULA_NAMES", "LESSON_FILE", "PANELS", "SEED_EQUATIONS", "Lesson", "LessonError",
+           "Problem", "Setup", "Step", "Task", "lesson_files", "parse_lesson", "load_lesson"]
 
 LESSON_FILE = re.compile(r"^(\d{2})-([a-z0-9][a-z0-9-]*)\.md$")
 SEED_EQUATIONS = range(1, 47)  # the seed numbers its equations (1)-(46)
@@ -54,8 +54,12 @@ PLANES = {"vertical": 9.81, "horizontal": 0.0}
 FRONT_KEYS = {"title", "goals", "equations", "summary"}
 SETUP_KEYS = {"q", "qd", "qdd", "params", "plane", "view", "panels", "simulate"}
 SOLUTION_KEYS = {"q", "qd", "qdd", "params", "plane", "simulate", "run"}
-TASK_KEYS = {"prompt", "check", "answer", "tolerance", "options", "verify", "solution", "hint",
-             "explain"}
+TASK_KEYS = {"prompt", "check", "answer", "formula", "tolerance", "options", "verify", "solution",
+             "hint", "explain", "hide", "vary", "feedback", "shuffle"}
+KINDS = ("check", "answer", "formula", "options")  # the key that sets a task's kind
+VARY_KEYS = ("q", "qd", "qdd", "params")  # what a varied instance draws from the student's seed
+# What a student's formula may read: the joint state and the arm's parameters.
+FORMULA_NAMES = tuple(sorted(INPUT_NAMES - {"q2_min", "q2_max"}))
 MAX_RUN = 30.0  # [s] of simulated time a solution may ask the checker to run
 
 
@@ -100,9 +104,12 @@ class Setup:
 
 @dataclass(frozen=True)
 class Task:
-    """A step's task: ``kind`` is ``"condition"``, ``"number"`` or ``"choice"``.
+    """A step's task: ``kind`` is ``"condition"``, ``"number"``, ``"formula"`` or ``"choice"``.
 
-    ``solution`` is a ``Setup`` (condition), a float (number) or a 1-based option index (choice).
+    ``solution`` is a ``Setup`` (condition), a float (number), an ``Expression`` over
+    :data:`FORMULA_NAMES` (formula) or a 1-based option index (choice). ``hide`` names the live
+    quantities the app hides until an answer is committed (predict, then see); ``vary`` what a
+    numeric task draws from the student's seed; ``feedback`` one text per option.
     """
 
     line: int
@@ -118,14 +125,24 @@ class Task:
     options: tuple[str, ...] = ()  # choice
     verify: Expression | None = None  # choice/number: must hold at the step's state
     solution_line: int = 0
+    formula: Expression | None = None  # formula: the quantity the student's expression must be
+    hide: tuple[str, ...] = ()  # hidden until an answer is committed
+    vary: tuple[str, ...] = ()  # number: drawn per student (q, qd, qdd, params)
+    feedback: tuple[str, ...] = ()  # choice: one text per option ("" for none)
+    shuffle: bool = True  # choice: options in an order drawn from the student's seed
 
     def names(self) -> frozenset[str]:
         """Every live quantity the task reads."""
         out: set[str] = set()
-        for e in (self.check, self.answer, self.verify):
+        for e in (self.check, self.answer, self.verify, self.formula):
             if e is not None:
                 out |= e.names
         return frozenset(out)
+
+    def asked(self) -> frozenset[str]:
+        """The quantities the student is asked to find (not the inputs q, q̇, q̈, parameters)."""
+        e = self.answer if self.kind == "number" else self.formula
+        return frozenset() if e is None else e.names - INPUT_NAMES
 
     def accepts(self, value: float, expected: float) -> bool:
         """True if a numeric answer ``value`` is within tolerance of ``expected``."""
@@ -523,6 +540,53 @@ class _Parser:
             return None
         return expr
 
+    def task_extras(self, by: dict[str, Entry], kind: str, kw: dict[str, Any]) -> None:
+        """The keys added for issue 13: hide, vary, feedback, shuffle."""
+        if "hide" in by:
+            e = by["hide"]
+            v = [e.value] if isinstance(e.value, str) else e.value
+            if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):
+                self.problem(e.line, "hide must be a list of live quantities, like [d12, d13]")
+            else:
+                bad = [x for x in v if x not in NAMES]
+                if bad:
+                    close = difflib.get_close_matches(bad[0], NAMES, n=1)
+                    hint = f" (did you mean {close[0]}?)" if close else ""
+                    self.problem(e.line, f"hide: unknown quantity {bad[0]!r}{hint}")
+                else:
+                    kw["hide"] = tuple(v)
+        if "vary" in by:
+            e = by["vary"]
+            v = [e.value] if isinstance(e.value, str) else e.value
+            if kind != "answer":
+                self.problem(e.line, "vary: applies to answer: tasks only")
+            elif not isinstance(v, list) or not v or not all(x in VARY_KEYS for x in v):
+                self.problem(e.line, f"vary must be a list from {', '.join(VARY_KEYS)}")
+            else:
+                kw["vary"] = tuple(v)
+        if "feedback" in by:
+            e = by["feedback"]
+            n = len(by["options"].value) if "options" in by and isinstance(
+                by["options"].value, list) else -1
+            if kind != "options":
+                self.problem(e.line, "feedback: applies to options: tasks only")
+            elif (not isinstance(e.value, list) or len(e.value) != n
+                    or not all(isinstance(x, str) for x in e.value)):
+                self.problem(e.line, "feedback must be a list with one text per option "
+                                     "(lines '  - ...')")
+            else:
+                kw["feedback"] = tuple(e.value)
+                for x in e.value:
+                    self.check_math(x, e.line)
+        if "shuffle" in by:
+            e = by["shuffle"]
+            if kind != "options":
+                self.problem(e.line, "shuffle: applies to options: tasks only")
+            elif e.value not in (True, False, "true", "false"):
+                self.problem(e.line, "shuffle must be true or false")
+            else:
+                kw["shuffle"] = e.value in (True, "true")
+
     def task(self, lines: list[str], first: int, fence_line: int) -> Task | None:
         entries = self.block(lines, first)
         by: dict[str, Entry] = {}
@@ -541,10 +605,11 @@ class _Parser:
             else:
                 by[e.key] = e
         n_before = len(self.problems)
-        kinds = [k for k in ("check", "answer", "options") if k in by]
+        kinds = [k for k in KINDS if k in by]
         if len(kinds) != 1:
             self.problem(fence_line, "a task has exactly one of check: (a live condition), "
-                                     "answer: (a numeric question) or options: (multiple choice)"
+                                     "answer: (a numeric question), formula: (an expression to "
+                                     "type) or options: (multiple choice)"
                                      + (f"; found {', '.join(kinds)}" if kinds else ""))
             return None
         if "prompt" not in by or not isinstance(by["prompt"].value, str) or not by["prompt"].value:
@@ -555,13 +620,33 @@ class _Parser:
             self.problem(fence_line, "a task needs at least one hint:")
         if "solution" not in by:
             self.problem(fence_line, "a task needs solution: (a set-up for check:, the number "
-                                     "for answer:, the option number for options:)")
+                                     "for answer:, the expression for formula:, the option "
+                                     "number for options:)")
         explain = by["explain"].value if "explain" in by else ""
         if explain:
             self.check_math(str(explain), by["explain"].line)
         kw: dict[str, Any] = {}
         kind = kinds[0]
-        if kind == "check":
+        self.task_extras(by, kind, kw)
+        if kind == "formula":
+            kw["kind"] = "formula"
+            kw["formula"] = self.expression(by["formula"], NUMBER)
+            kw["tolerance"], kw["rel"] = 1e-6, True
+            for k in ("options", "verify", "tolerance"):
+                if k in by:
+                    self.problem(by[k].line, f"{k}: does not apply to a formula: task")
+            if "solution" in by:
+                s = by["solution"]
+                try:
+                    sol = compile_expression(str(s.value), FORMULA_NAMES)
+                    if sol.kind != NUMBER:
+                        raise ExpressionError("the solution of a formula: task is a number "
+                                              "expression")
+                    kw["solution"] = sol
+                except ExpressionError as err:
+                    self.problem(s.line, f"solution: {err} (a formula over q1..qdd3 and the "
+                                         "parameters)")
+        elif kind == "check":
             kw["kind"] = "condition"
             kw["check"] = self.expression(by["check"], CONDITION)
             for k in ("tolerance", "options", "verify"):
@@ -625,7 +710,7 @@ class _Parser:
         if "verify" in by and kind != "check":
             kw["verify"] = self.expression(by["verify"], CONDITION)
         if len(self.problems) > n_before or None in (kw.get("check", 0), kw.get("answer", 0),
-                                                     kw.get("verify", 0)):
+                                                     kw.get("verify", 0), kw.get("formula", 0)):
             return None
         return Task(line=fence_line, prompt=by["prompt"].value, hints=tuple(hints),
                     explain=str(explain),

@@ -284,3 +284,70 @@ def live_quantities(q: Sequence[float], qd: Sequence[float], qdd: Sequence[float
     """
     return _Live(q, qd, qdd, params, sim)
 
+
+
+# --- what the seed's equations and the app's panels have to do with the names ---------------
+def _equations_of() -> dict[str, tuple[int, ...]]:
+    """Seed equation numbers each live quantity comes from (coverage of tasks, issue 13)."""
+    out: dict[str, tuple[int, ...]] = {}
+    for n in GROUPS["jacobians"][0]:
+        out[n] = (1,) if n.startswith("Jw") else (2,)
+    d_eq = {"11": 5, "12": 6, "21": 6, "13": 7, "31": 7, "22": 8, "23": 9, "32": 9, "33": 10}
+    for n in GROUPS["D"][0]:
+        out[n] = (3, 4, d_eq[n[1:]])
+    for k, n in enumerate(GROUPS["C"][0]):
+        out[n] = (12, 13, 14 + k)
+    for n in GROUPS["christoffel"][0]:
+        out[n] = (11,)
+    for n in ("P", "V"):
+        out[n] = (23,)
+    for n in GROUPS["g"][0]:
+        out[n] = (24,)
+    for n in GROUPS["tau"][0]:
+        out[n] = (25,)
+    for link in _IDX:
+        for c in _XYZ:
+            for p in ("omega", "alpha", "grav", "ae", "fw", "tauw"):
+                out[f"{p}{link}{c}"] = (26,)
+    for c in _XYZ:
+        out[f"ac1{c}"] = (26, 27)
+        out[f"ac2{c}"] = (26, 27)  # the unnumbered a_c,2 between (27) and (28)
+        out[f"ac3{c}"] = (26, 28)
+        out[f"f3{c}"] = (29,)
+        out[f"tau3{c}"] = (30,)
+        out[f"f2{c}"] = (34,)
+        out[f"tau2{c}"] = (35,)
+        out[f"f1{c}"] = (39,)
+        out[f"tau1{c}"] = (40,)
+    out.update({"f3x": (29, 31), "f3y": (29, 32), "tau3z": (30, 33), "f2x": (34, 36),
+                "f2y": (34, 37), "tau2z": (35, 38), "a1t": (38,), "f1x": (39, 41),
+                "f1z": (39, 42), "tau1y": (40, 43), "u1": (44,), "u2": (45,), "u3": (46,)})
+    return out
+
+
+EQUATIONS_OF: dict[str, tuple[int, ...]] = _equations_of()
+
+# The quantities a student reads off each panel of the app (its live numbers). The State and
+# Parameters panels show the inputs; what a task asks for is never one of those.
+INPUT_NAMES: frozenset[str] = frozenset(GROUPS["state"][0] + GROUPS["params"][0])
+PANEL_SHOWS: dict[str, frozenset[str]] = {
+    "state": frozenset(GROUPS["state"][0]),
+    "params": frozenset(GROUPS["params"][0]),
+    "euler_lagrange": frozenset(GROUPS["D"][0] + GROUPS["C"][0] + GROUPS["christoffel"][0]
+                                + GROUPS["g"][0] + GROUPS["tau"][0] + ["P"]),
+    "newton_euler": frozenset(_per_link("omega") + _per_link("alpha") + _per_link("ac")
+                              + _per_link("f") + _per_link("tau")
+                              + ["u1", "u2", "u3", "el_ne", "tau1", "tau2", "tau3"]),
+    "properties": frozenset(["eig1", "eig2", "eig3", "skew", "T", "V", "E", "dE", "work",
+                             "lost", "drift", "t"]),
+    "simulation": frozenset(["t", "events"]),
+    "lessons": frozenset(),
+    "export": frozenset(),
+}
+# The 3D view's layers that show a quantity (force and moment labels carry magnitudes).
+VIEW_SHOWS: dict[str, frozenset[str]] = {
+    "show_forces": frozenset(_per_link("f") + _per_link("fw") + ["u2"]),
+    "show_moments": frozenset(_per_link("tau") + _per_link("tauw") + ["u1", "u3"]),
+    "show_velocities": frozenset(GROUPS["kinematics"][0][14:20]),
+    "show_accelerations": frozenset(_per_link("ac")),
+}
