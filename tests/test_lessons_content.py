@@ -100,3 +100,38 @@ def test_03_numbers_and_positive_definiteness() -> None:
     # the steps that ask for D entries do not show the Euler-Lagrange panel
     for title in ("grows with the slide", "What D means"):
         assert "euler_lagrange" not in step_scene("03", title).panels
+
+
+# -- 04: Christoffel symbols ---------------------------------------------------------------------
+
+def test_04_c121_plus_c112_is_the_q1_derivative_of_d12() -> None:
+    """c121 + c112 = ∂d12/∂q1 (eq. 11), zero because D does not depend on q1 — for any arm whose
+    first joint turns it all; it is not zero for c_ijk with another derivative, e.g. c131 + c113."""
+    sc = step_scene("04", "Symmetry in the first two indices")
+    p, q = arm(sc), np.array(sc.q)
+    c = rpr_core.christoffel_symbols(q, p)  # c[i, j, k] = c_ijk (0-based)
+    h = 1e-6
+    dD = [(rpr_core.inertia_matrix(q + h * e, p) - rpr_core.inertia_matrix(q - h * e, p)) / (2 * h)
+          for e in np.eye(3)]
+    for i in range(3):
+        for j in range(3):
+            for k in range(3):
+                assert math.isclose(c[i, j, k] + c[i, k, j], dD[i][j, k], abs_tol=1e-7)
+    assert abs(dD[0]).max() == 0.0 and abs(c[0, 1, 0] + c[0, 0, 1]) < 1e-12
+    assert math.isclose(c[0, 1, 0], c[1, 0, 0]) and math.isclose(c[0, 1, 0], 1.8893, abs_tol=1e-4)
+
+
+def test_04_quoted_entries_of_C() -> None:
+    p = RPRParams()
+    C = rpr_core.coriolis_matrix((0.3, 0.2, 0.8), (1, 0.5, -1), p)
+    assert math.isclose(C[0, 1], 1.88934, abs_tol=1e-5)
+    assert math.isclose(C[0, 0], 1.0451, abs_tol=1e-4)
+    sc = step_scene("04", "A whole row")
+    C = rpr_core.coriolis_matrix(sc.q, sc.qd, arm(sc))
+    assert np.allclose(C[0], [0.89446, 1.88934, -0.15064], atol=1e-5)
+    assert math.isclose(C[0] @ sc.qd, 1.7638, abs_tol=1e-4)
+    c = rpr_core.christoffel_symbols(sc.q, arm(sc))
+    assert np.allclose([c[0, 2, 0], c[2, 2, 0]], -0.10043, atol=1e-5)
+    assert abs(c[1, 2, 0]) < 1e-12
+    assert all("euler_lagrange" not in step_scene("04", t).panels
+               for t in ("The definition", "A whole row"))
