@@ -135,3 +135,45 @@ def test_04_quoted_entries_of_C() -> None:
     assert abs(c[1, 2, 0]) < 1e-12
     assert all("euler_lagrange" not in step_scene("04", t).panels
                for t in ("The definition", "A whole row"))
+
+
+# -- 05: C q̇, the energy identity and skew-symmetry ---------------------------------------------
+
+def test_05_the_slide_force_formula_and_its_zero() -> None:
+    """(C q̇)₂ = −(m2+m3)(l1+q2)q̇1² − lc3 m3 cos q3 (q̇1+q̇3)²; zero at q̇3 = 0.75 from the step."""
+    sc = step_scene("05", "The velocity force on the slide")
+    p = arm(sc)
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        q, qd = rng.uniform(-2, 2, 3), rng.uniform(-2, 2, 3)
+        q[1] = rng.uniform(p.q2_min, p.q2_max)
+        Cqd = rpr_core.coriolis_matrix(q, qd, p) @ qd
+        want = (-(p.m2 + p.m3) * (p.l1 + q[1]) * qd[0] ** 2
+                - p.lc3 * p.m3 * math.cos(q[2]) * (qd[0] + qd[2]) ** 2)
+        assert math.isclose(Cqd[1], want, abs_tol=1e-12)
+    for qd3 in (0.75, -1.75):
+        qd = (0.5, 0.0, qd3)
+        assert abs((rpr_core.coriolis_matrix(sc.q, qd, p) @ qd)[1]) < 1e-12
+    assert abs((rpr_core.coriolis_matrix(sc.q, sc.qd, p) @ sc.qd)[1]) > 0.02  # not solved yet
+
+
+def test_05_quoted_values_and_the_other_C() -> None:
+    """N12 = −3.6393; C' = Ḋ − ½(∂(Dq̇)/∂q)ᵀ gives the same C q̇ and q̇ᵀN'q̇ = 0, but
+    max|N' + N'ᵀ| ≈ 4.18 (the energy identity is not skew-symmetry)."""
+    sc = step_scene("05", "C is not unique")
+    p, q, qd = arm(sc), np.array(sc.q), np.array(sc.qd)
+    C = rpr_core.coriolis_matrix(q, qd, p)
+    Dd = rpr_core.inertia_matrix_dot(q, qd, p)
+    N = Dd - 2 * C
+    assert math.isclose(N[0, 1], -3.6393, abs_tol=1e-4) and abs(N + N.T).max() < 1e-12
+    assert math.isclose(C[2] @ qd, 0.23977, abs_tol=1e-5)
+    h = 1e-6
+    dDqd = np.column_stack([(rpr_core.inertia_matrix(q + h * e, p)
+                             - rpr_core.inertia_matrix(q - h * e, p)) @ qd / (2 * h)
+                            for e in np.eye(3)])  # ∂(D q̇)/∂q
+    C2 = Dd - 0.5 * dDqd.T
+    assert np.allclose(C2 @ qd, C @ qd, atol=1e-8)
+    N2 = Dd - 2 * C2
+    assert abs(qd @ N2 @ qd) < 1e-8
+    assert math.isclose(abs(N2 + N2.T).max(), 4.18, abs_tol=0.01)
+    assert "4.18" in step_text("05", "C is not unique")
