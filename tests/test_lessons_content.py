@@ -177,3 +177,38 @@ def test_05_quoted_values_and_the_other_C() -> None:
     assert abs(qd @ N2 @ qd) < 1e-8
     assert math.isclose(abs(N2 + N2.T).max(), 4.18, abs_tol=0.01)
     assert "4.18" in step_text("05", "C is not unique")
+
+
+# -- 06: gravity ---------------------------------------------------------------------------------
+
+def test_06_potential_and_no_vertical_pose_without_gravity_load() -> None:
+    sc = step_scene("06", "Potential energy")
+    p = arm(sc)
+    assert math.isclose(rpr_core.energy(sc.q, sc.qd, p)[1], 14.388, abs_tol=1e-3)
+    assert "euler_lagrange" not in sc.panels
+    # g2 = 0 needs sin q1 = 0; then |g1| >= g (m1 lc1 + (m2+m3) l1 - m3 lc3) > 0 on the stroke
+    assert p.m1 * p.lc1 + (p.m2 + p.m3) * (p.l1 + p.q2_min) > p.m3 * p.lc3
+    qs = np.array([[q1, q2, q3] for q1 in (0.0, math.pi) for q2 in np.linspace(0, 0.4, 5)
+                   for q3 in np.linspace(-math.pi, math.pi, 73)])
+    g = rpr_core.gravity_vector(qs, p)
+    assert abs(g[:, 1]).max() < 1e-12 and abs(g[:, 0]).min() > 1.0
+    horizontal = step_scene("06", "The horizontal plane")
+    assert "params" in horizontal.panels  # the plane is switched in the Parameters panel
+
+
+# -- 07: Euler-Lagrange --------------------------------------------------------------------------
+
+def test_07_the_slide_force_term_is_the_inward_effort() -> None:
+    """C21 q̇1 = −1.691 N is negative (inward, centripetal): the actuator pulls; with no actuator
+    force the slide accelerates outward."""
+    sc = step_scene("07", "Three terms")
+    p = arm(sc)
+    C = rpr_core.coriolis_matrix(sc.q, sc.qd, p)
+    assert math.isclose(C[1, 0] * sc.qd[0], -1.691, abs_tol=1e-3)
+    g = rpr_core.gravity_vector(sc.q, p)
+    assert math.isclose(g[1], 11.758, abs_tol=1e-3)
+    # in the horizontal plane, τ = 0: the slide starts outward (q̈2 > 0)
+    qdd = rpr_core.forward_dynamics(sc.q, sc.qd, (0, 0, 0), p.replace(g=0.0))
+    assert qdd[1] > 0
+    assert "inward" in step_text("07", "Three terms") and "pull outward" not in step_text(
+        "07", "Three terms")
