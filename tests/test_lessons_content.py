@@ -212,3 +212,23 @@ def test_07_the_slide_force_term_is_the_inward_effort() -> None:
     assert qdd[1] > 0
     assert "inward" in step_text("07", "Three terms") and "pull outward" not in step_text(
         "07", "Three terms")
+
+
+# -- 08: forward recursion -----------------------------------------------------------------------
+
+def test_08_a_c3_is_a_c2_turned_by_R23_plus_link_3s_rotation() -> None:
+    """a_c,3 = (R_3^2)ᵀ a_c,2 + α3 × r_3,c3 + ω3 × (ω3 × r_3,c3): the transpose, R_2^3."""
+    sc = step_scene("08", "The centre of mass of link 3")
+    p, q = arm(sc), sc.q
+    r = rpr_core.newton_euler(q, sc.qd, sc.qdd, p)
+    s3, c3 = math.sin(q[2]), math.cos(q[2])
+    R32 = np.array([[s3, c3, 0], [-c3, s3, 0], [0, 0, 1]])
+    r3c3 = np.array([p.lc3, 0, 0])
+    w, al = r.omega[2], r.alpha[2]
+    want = R32.T @ r.a_c[1] + np.cross(al, r3c3) + np.cross(w, np.cross(w, r3c3))
+    assert np.allclose(r.a_c[2], want, atol=1e-12)
+    assert not np.allclose(r.a_c[2], R32 @ r.a_c[1] + np.cross(al, r3c3)
+                           + np.cross(w, np.cross(w, r3c3)), atol=1e-3)
+    assert math.isclose(r.a_c[2][0], -0.0407, abs_tol=1e-4)
+    assert "R_2^3" in step_text("08", "The centre of mass of link 3")
+    assert not sc.view.get("show_accelerations", True) and "newton_euler" not in sc.panels
