@@ -232,3 +232,54 @@ def test_08_a_c3_is_a_c2_turned_by_R23_plus_link_3s_rotation() -> None:
     assert math.isclose(r.a_c[2][0], -0.0407, abs_tol=1e-4)
     assert "R_2^3" in step_text("08", "The centre of mass of link 3")
     assert not sc.view.get("show_accelerations", True) and "newton_euler" not in sc.panels
+
+
+# -- 09: backward recursion ----------------------------------------------------------------------
+
+MOVING = ((0.4, 0.2, 0.5), (1.5, 0.3, -0.5), (2.0, 0.5, 1.0))
+
+
+def _com_accelerations_world(q: tuple, qd: tuple, qdd: tuple, p: RPRParams) -> np.ndarray:
+    """COM accelerations in frame 0 by central differences along q + q̇t + ½q̈t²."""
+    h = 1e-4
+    q, qd, qdd = map(np.array, (q, qd, qdd))
+    x = [rpr_core.com_positions(q + qd * t + 0.5 * qdd * t * t, p) for t in (-h, 0.0, h)]
+    return (x[0] - 2 * x[1] + x[2]) / (h * h)
+
+
+def test_09_moving_state_values_and_the_reference_point_of_tau2() -> None:
+    sc = step_scene("09", "About which point?")
+    assert (sc.q, sc.qd, sc.qdd) == MOVING
+    p = arm(sc)
+    r = rpr_core.newton_euler(*MOVING, p)
+    quoted = {"f3x": (r.f[2][0], 7.6437), "f3y": (r.f[2][1], 9.2318),
+              "tau3z": (r.tau[2][2], 1.89136), "f2y": (r.f[1][1], -6.3998),
+              "f2x": (r.f[1][0], 28.7697), "tau2z": (r.tau[1][2], 22.07),
+              "tau1y": (r.tau[0][1], 26.918), "f1x": (r.f[0][0], 47.8409),
+              "f1z": (r.f[0][2], 12.9152)}
+    for name, (got, want) in quoted.items():
+        assert math.isclose(got, want, abs_tol=6e-4), name
+    tau = rpr_core.inverse_dynamics(*MOVING, p)
+    assert math.isclose(tau[1], 6.40, abs_tol=0.005) and math.isclose(tau[1], -r.f[1][1])
+    # τ_2,z is the moment on links 2 and 3 about the base (o_1 = o_0), from their COM motion
+    a = _com_accelerations_world(*MOVING, p)
+    x = rpr_core.com_positions(MOVING[0], p)
+    grav = np.array([0.0, -p.g, 0.0])
+    w_dot = [MOVING[2][0], MOVING[2][0], MOVING[2][0] + MOVING[2][2]]
+    inertia = (p.I1z, p.I2z, p.I3z)
+    about_base = [np.cross(x[i], m * (a[i] - grav))[2] + inertia[i] * w_dot[i]
+                  for i, m in enumerate((p.m1, p.m2, p.m3))]
+    assert math.isclose(r.tau[1][2], about_base[1] + about_base[2], abs_tol=1e-5)
+    assert math.isclose(r.tau[0][1], sum(about_base), abs_tol=1e-5)
+    # link 1's own share, the next step's answer
+    q1, qdd1 = MOVING[0][0], MOVING[2][0]
+    share = (p.I1z + p.m1 * p.lc1 ** 2) * qdd1 + p.m1 * p.g * p.lc1 * math.cos(q1)
+    assert math.isclose(r.tau[0][1] - r.tau[1][2], share, abs_tol=1e-12)
+    assert math.isclose(share, 4.8478, abs_tol=1e-4)
+
+
+def test_09_the_prismatic_actuator_supplies_minus_f2y() -> None:
+    text = step_text("09", "Link 2, eqs. (34)-(38)")
+    assert "supplies $-f_{2,y}$" in text and "actuator pushes" not in text
+    sc = step_scene("09", "Link 3, eqs. (29)-(33)")
+    assert not sc.view["show_forces"] and "newton_euler" not in sc.panels
