@@ -283,3 +283,24 @@ def test_09_the_prismatic_actuator_supplies_minus_f2y() -> None:
     assert "supplies $-f_{2,y}$" in text and "actuator pushes" not in text
     sc = step_scene("09", "Link 3, eqs. (29)-(33)")
     assert not sc.view["show_forces"] and "newton_euler" not in sc.panels
+
+
+# -- 10: u = τ -----------------------------------------------------------------------------------
+
+def test_10_quoted_efforts_and_the_panels_that_tasks_need() -> None:
+    p = RPRParams()
+    sc = step_scene("10", "u equals")
+    assert sc.qdd == (0.0, 0.0, 0.0)
+    r = rpr_core.newton_euler(sc.q, sc.qd, sc.qdd, p)
+    tau = rpr_core.inverse_dynamics(sc.q, sc.qd, sc.qdd, p)
+    assert math.isclose(r.u[1], 5.4375, abs_tol=1e-4) and math.isclose(tau[1], r.u[1])
+    Cqd = rpr_core.coriolis_matrix(sc.q, sc.qd, p) @ sc.qd
+    assert math.isclose(Cqd[1], -4.1130, abs_tol=1e-4)
+    sc = step_scene("10", "Coriolis torque")
+    r = rpr_core.newton_euler(sc.q, sc.qd, sc.qdd, p)
+    assert math.isclose(r.u[0], 23.282, abs_tol=1e-9)
+    c = rpr_core.christoffel_symbols(sc.q, p)
+    assert math.isclose(2 * c[0, 1, 0] * sc.qd[0] * sc.qd[1], 1.7, abs_tol=1e-12)
+    # the step that asks for a q̈3 shows the State panel; the last one the Properties panel
+    assert "state" in step_scene("10", "A joint that exerts nothing").panels
+    assert "properties" in step_scene("10", "Why they agree").panels
