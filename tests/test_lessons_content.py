@@ -304,3 +304,45 @@ def test_10_quoted_efforts_and_the_panels_that_tasks_need() -> None:
     # the step that asks for a q̈3 shows the State panel; the last one the Properties panel
     assert "state" in step_scene("10", "A joint that exerts nothing").panels
     assert "properties" in step_scene("10", "Why they agree").panels
+
+
+# -- 11: free motion and end stops ---------------------------------------------------------------
+
+def _simulate_scene(sc: Scene, duration: float) -> rpr_core.SimulationResult:
+    assert sc.simulate is None or sc.simulate == {"source": "free"}
+    return rpr_core.simulate(sc.q, sc.qd, duration, arm(sc))
+
+
+def test_11_energy_stays_flat_for_the_whole_task() -> None:
+    """'The energy plot stays flat': from the step's set-up, free, for the 3.2 s of its solution,
+    no stroke event and E − E0 at round-off (issue 13: the old set-up hit q2_max twice)."""
+    les = find_lesson("11")
+    sc = step_scene("11", "Energy is conserved")
+    run = les.steps[0].task.solution.run
+    r = _simulate_scene(sc, run + 1.0)
+    assert r.events == [] and abs(r.energy - r.energy[0]).max() < 1e-7
+    assert np.allclose(r.q[:, 1], arm(sc).q2_max)  # the slide rests on its outer stop
+    assert np.ptp(r.q[:, 0]) > 0.5 and np.ptp(r.potential) > 1.0  # it swings: T and V trade
+    assert "skew" not in step_text("11", "Energy is conserved")
+
+
+def test_11_the_predicted_loss_and_what_the_stop_keeps() -> None:
+    sc = step_scene("11", "Predict the loss")
+    p = arm(sc)
+    r = _simulate_scene(sc, 0.5)
+    assert len(r.events) == 1 and math.isclose(r.events[0].energy_lost, 1.25, abs_tol=1e-9)
+    assert np.allclose(r.events[0].qd_after, (1.0, 0.0, 0.0))
+    sc = step_scene("11", "What the stop keeps")
+    r = _simulate_scene(sc, 0.05)
+    ev = r.events[0]
+    D = rpr_core.inertia_matrix(ev.q, p)
+    before, after = np.array(ev.qd_before), np.array(ev.qd_after)
+    assert after[1] == 0.0 and not math.isclose(after[0], before[0], abs_tol=1e-3)
+    assert np.allclose((D @ before)[[0, 2]], (D @ after)[[0, 2]], atol=1e-12)
+    T = [0.5 * v @ D @ v for v in (before, after)]
+    assert math.isclose(ev.energy_lost, T[0] - T[1], abs_tol=1e-12)
+    assert 0 < ev.energy_lost < 0.5 * D[1, 1] * before[1] ** 2
+    A = D[np.ix_([0, 2], [0, 2])]
+    b = D[[0, 2], 1]
+    schur = D[1, 1] - b @ np.linalg.solve(A, b)
+    assert math.isclose(ev.energy_lost, 0.5 * schur * before[1] ** 2)
