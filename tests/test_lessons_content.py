@@ -346,3 +346,48 @@ def test_11_the_predicted_loss_and_what_the_stop_keeps() -> None:
     b = D[[0, 2], 1]
     schur = D[1, 1] - b @ np.linalg.solve(A, b)
     assert math.isclose(ev.energy_lost, 0.5 * schur * before[1] ** 2)
+
+
+# -- 13: model errors ----------------------------------------------------------------------------
+
+def test_13_plain_pd_sags_as_predicted_and_gravity_compensation_removes_it() -> None:
+    sc = step_scene("13", "Plain PD sags")
+    p, qr = arm(sc), np.array(sc.q)
+    Kp, Kd = np.array([400.0, 400, 100]), np.array([40.0, 60, 10])
+    r = rpr_core.simulate(qr, (0, 0, 0), 6.0, p, torque=lambda t, q, qd: Kp * (qr - q) - Kd * qd)
+    e = qr - r.q[-1]
+    assert r.events == [] and abs(r.qd[-1]).max() < 1e-6
+    assert np.allclose(e, (0.0324, 0.0505, 0.0113), atol=1e-4)
+    assert np.allclose(Kp * e, rpr_core.gravity_vector(r.q[-1], p), atol=1e-6)
+    first = rpr_core.gravity_vector(qr, p) / Kp
+    assert np.allclose(first, (0.0325, 0.0516, 0.0106), atol=1e-4)
+    assert abs(e[1] - first[1]) < 0.05 * first[1]  # within the task's 5 % tolerance
+    nxt = step_scene("13", "Gravity compensation removes")
+    assert np.allclose(nxt.q, r.q[-1], atol=1e-4)  # it starts where plain PD left the arm
+
+
+def test_13_computed_torque_with_a_10_percent_mass_error() -> None:
+    p = RPRParams()
+    model = p.replace(m3=0.9 * p.m3)
+    sc = step_scene("13", "A computed torque with a wrong mass")
+    goal = np.array(sc.q)
+    g, g_hat = rpr_core.gravity_vector(goal, p), rpr_core.gravity_vector(goal, model)
+    assert math.isclose(g[2] - g_hat[2], 0.1722, abs_tol=1e-4)
+    Kp, Kd = np.full(3, 100.0), np.full(3, 20.0)
+
+    def run(gain: float, m: RPRParams | None) -> np.ndarray:
+        ref = rpr_core.QuinticReference((0, 0.1, 0), goal, 2.0)
+        ct = rpr_core.ComputedTorque(ref, gain * Kp, gain * Kd, model=m)
+        r = rpr_core.simulate((0, 0.1, 0), (0, 0, 0), 6.0, p, torque=ct)
+        assert r.events == [] and abs(r.qd[-1]).max() < 1e-6
+        return goal - r.q[-1]
+
+    e = run(1.0, model)
+    assert np.allclose(e, (0.00035, 0.0023, 0.0289), atol=1e-4) and np.argmax(abs(e)) == 2
+    D_hat = rpr_core.inertia_matrix(goal - e, model)
+    g_err = rpr_core.gravity_vector(goal - e, p) - rpr_core.gravity_vector(goal - e, model)
+    assert np.allclose(e, np.linalg.solve(D_hat, g_err) / Kp, atol=1e-8)
+    assert abs(run(1.0, None)).max() < 1e-8
+    e4 = run(4.0, model)
+    assert np.allclose(e4, (0.00009, 0.0006, 0.0072), atol=1e-4)
+    assert np.allclose(e4 * 4, e, rtol=0.05)  # "about four times smaller"
