@@ -40,6 +40,9 @@ class ServerConfig:
         Port to try first (viser takes the next free one if it is taken); 0 picks any free port.
     lesson : str or None
         Lesson opened for every new tab.
+    lesson_seed : int or None
+        The class's seed for the lessons' varied instances (``--lesson-seed``); None: one seed
+        per browser.
     instructor_token : str or None
         Secret of the lecturer (classroom features).
     presentation : bool
@@ -53,6 +56,7 @@ class ServerConfig:
     host: str = "127.0.0.1"
     port: int = 8080
     lesson: str | None = None
+    lesson_seed: int | None = None  # the class's seed for the lessons' varied instances
     instructor_token: str | None = None
     presentation: bool = False
     theme: str = "light"
@@ -81,6 +85,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--port", type=int, default=8080,
                    help="port (default 8080; if taken, the next free one)")
     p.add_argument("--lesson", metavar="NAME", default=None, help="open this lesson in every tab")
+    p.add_argument("--lesson-seed", metavar="N", type=int, default=None,
+                   help="draw every student's lesson instances (varied arms and states, option "
+                        "orders) from seed N, so the class works the same ones (default: one "
+                        "seed per browser)")
     p.add_argument("--instructor-token", metavar="TOKEN", default=None,
                    help="secret that unlocks the lecturer's controls (at least 12 characters; "
                         "default: a random one)")
@@ -106,7 +114,10 @@ def parse_args(argv: list[str]) -> ServerConfig:
         except ValueError as e:
             parser.error(f"--lesson: {e}")
     try:
+        if ns.lesson_seed is not None and not 0 <= ns.lesson_seed < 2**31:
+            raise ValueError("--lesson-seed must be in 0..2147483647")
         return ServerConfig(host=ns.host, port=ns.port, lesson=ns.lesson,
+                            lesson_seed=ns.lesson_seed,
                             instructor_token=ns.instructor_token,
                             presentation=ns.presentation, theme=ns.theme,
                             max_sessions=ns.max_sessions)

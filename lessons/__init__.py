@@ -5,7 +5,15 @@ pure Python over ``rpr_core``; the app's Lessons panel (``app/panels/lessons.py`
 Validate lessons with ``python -m lessons check [files...]``.
 """
 
-from lessons.check import CheckReport, Scene, check_files, check_lesson, scene_at, solution_scene
+from lessons.check import (
+    CheckReport,
+    Scene,
+    check_files,
+    check_lesson,
+    scene_at,
+    solution_scene,
+    task_scene,
+)
 from lessons.expr import Expression, ExpressionError, compile_expression
 from lessons.lesson import (
     Lesson,
@@ -45,6 +53,7 @@ __all__ = [
     "parse_lesson",
     "scene_at",
     "solution_scene",
+    "task_scene",
 ]
 
 

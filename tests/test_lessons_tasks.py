@@ -5,6 +5,7 @@ instances, shuffled choices with feedback, the checker's honesty findings and co
 from __future__ import annotations
 
 import textwrap
+from pathlib import Path
 
 import pytest
 
@@ -211,7 +212,6 @@ def test_coverage_comes_from_what_tasks_read() -> None:
 def test_the_cli_prints_the_coverage_table_and_the_visible_count() -> None:
     import subprocess
     import sys
-    from pathlib import Path
 
     repo = Path(__file__).resolve().parents[1]
     out = subprocess.run([sys.executable, "-m", "lessons", "check"], cwd=repo, check=False,
@@ -220,3 +220,27 @@ def test_the_cli_prints_the_coverage_table_and_the_visible_count() -> None:
     rows = [line[5:].split()[0] for line in out.splitlines() if line.startswith("(")]
     assert len(rows) == 46 and set(rows) <= {"exercised", "shown", "missing"}
     assert "asked-for quantities visible before an answer is committed: " in out
+
+
+def test_the_readme_examples_pass_the_strict_checker(tmp_path: Path) -> None:
+    """Every complete lesson in lessons/README.md passes ``check --strict``, and together they
+    show each new task kind and key."""
+    import re
+
+    from lessons.check import check_files
+
+    readme = (Path(__file__).resolve().parents[1] / "lessons" / "README.md").read_text()
+    blocks = re.findall(r"````markdown\n(.*?)\n````", readme, re.S)
+    paths = []
+    for i, text in enumerate(blocks):
+        p = tmp_path / f"{i + 1:02d}-example.md"
+        p.write_text(text + "\n", encoding="utf-8")
+        paths.append(p)
+    report = check_files(paths, strict=True)
+    assert report.ok, [str(p) for p in report.problems]
+    assert report.visible == 0 and len(report.lessons) == len(blocks) >= 4
+    kinds = {s.task.kind for les in report.lessons for s in les.steps if s.task is not None}
+    assert kinds == {"condition", "number", "formula", "choice"}
+    joined = "\n".join(blocks)
+    for key in ("hide:", "vary:", "feedback:", "formula:"):
+        assert key in joined

@@ -5,7 +5,15 @@ this module only shows them and applies their set-ups through the ``Session`` AP
 task is re-checked after every display update (``session.add_listener``); a numeric answer is
 typed and checked on Enter or "Check answer"; a multiple choice is one button per option.
 
-Progress (the open lesson, its step, the tasks done) survives a page reload: it is written to the
+Issue 13: a task with ``hide:`` keeps what it asks about off the screen (the panels' numbers with
+those ``data-k`` keys, through one ``<style>`` element, and the 3D layers that label them) until
+the student commits an answer; then it reveals, compares and explains. Numeric answers are judged
+at the step's frozen state (``lessons.task_scene``: the set-up's, or an instance drawn from the
+student's seed), never the live one. Formula answers are judged by ``lessons.check.judge_formula``
+and shown back as MathML. The status line never shows the quantities of an unmet check.
+
+Progress (the open lesson, its step, the tasks done, attempts, hints and solutions used, the
+student's seed) survives a page reload and can be downloaded as JSON or CSV: it is written to the
 browser's localStorage through viser's ``client.local_storage`` and read back when the tab
 connects again. (``add_html`` content is set with innerHTML, so a script in the page could not do
 this; the round trip goes through the websocket instead.) ``rpr-lab --lesson NAME`` opens that
@@ -14,9 +22,12 @@ lesson in every new tab.
 
 from __future__ import annotations
 
+import csv
 import html
+import io
 import json
 import math
+import random
 import sys
 import threading
 from collections.abc import Mapping
@@ -29,9 +40,11 @@ if TYPE_CHECKING:
     from app.session import Session
     from lessons import Lesson, Task
 
-__all__ = ["STORAGE_KEY", "LessonsPanel", "Progress", "build", "parse_answer"]
+__all__ = ["STORAGE_KEY", "LessonsPanel", "Progress", "build", "data_keys", "hide_style",
+           "parse_answer"]
 
 STORAGE_KEY = "rpr-lab.lessons"
+NICKNAME_CHARS = 40
 NO_LESSON = "Choose a lesson…"
 _UNREAD = object()  # saved progress not read (yet, or the browser did not answer)
 
@@ -101,48 +114,131 @@ def _shown(answer: str) -> str:
     return answer if len(answer) <= EXCERPT_CHARS else excerpt(answer)
 
 
+def _counts(raw: Any) -> dict[str, dict[int, int]]:
+    return {str(k): {int(i): int(n) for i, n in dict(v).items()} for k, v in dict(raw).items()}
+
+
+def _sets(raw: Any) -> dict[str, set[int]]:
+    return {str(k): {int(i) for i in v} for k, v in dict(raw).items()}
+
+
 @dataclass
 class Progress:
-    """Which lesson is open, at which step, and which steps' tasks are done (per lesson)."""
+    """Which lesson is open, at which step, which steps' tasks are done (per lesson), and how:
+    attempts, hints and solutions used, answers committed; the student's instance seed."""
 
     current: str | None = None
     steps: dict[str, int] = field(default_factory=dict)
     done: dict[str, set[int]] = field(default_factory=dict)
+    attempts: dict[str, dict[int, int]] = field(default_factory=dict)
+    hints: dict[str, dict[int, int]] = field(default_factory=dict)
+    solutions: dict[str, set[int]] = field(default_factory=dict)
+    committed: dict[str, set[int]] = field(default_factory=dict)  # answers revealed
+    instances: dict[str, dict[int, int]] = field(default_factory=dict)  # new instances asked
+    seed: int | None = None
+    nickname: str = ""  # shown to the lecturer only if the student typed one
+
+    def count(self, table: dict[str, dict[int, int]], lesson: str, step: int) -> int:
+        return table.get(lesson, {}).get(step, 0)
+
+    def bump(self, table: dict[str, dict[int, int]], lesson: str, step: int,
+             to: int | None = None) -> int:
+        row = table.setdefault(lesson, {})
+        row[step] = row.get(step, 0) + 1 if to is None else max(row.get(step, 0), to)
+        return row[step]
 
     def to_json(self) -> str:
-        return json.dumps({"v": 1, "current": self.current, "steps": self.steps,
-                           "done": {k: sorted(v) for k, v in self.done.items()}},
-                          sort_keys=True)
+        def counts(t: dict[str, dict[int, int]]) -> dict[str, dict[str, int]]:
+            return {k: {str(i): n for i, n in sorted(v.items())} for k, v in t.items()}
+
+        return json.dumps({"v": 2, "current": self.current, "steps": self.steps,
+                           "done": {k: sorted(v) for k, v in self.done.items()},
+                           "attempts": counts(self.attempts), "hints": counts(self.hints),
+                           "solutions": {k: sorted(v) for k, v in self.solutions.items()},
+                           "committed": {k: sorted(v) for k, v in self.committed.items()},
+                           "instances": counts(self.instances), "seed": self.seed,
+                           "nickname": self.nickname}, sort_keys=True)
 
     @classmethod
     def from_json(cls, text: str | None) -> Progress:
-        """Progress from stored JSON; anything malformed gives empty progress."""
+        """Progress from stored JSON (version 1 or 2); anything malformed gives empty
+        progress."""
         if not text:
             return cls()
         try:
             data = json.loads(text)
             current = data.get("current")
             steps = {str(k): int(v) for k, v in dict(data.get("steps", {})).items()}
-            done = {str(k): {int(i) for i in v} for k, v in dict(data.get("done", {})).items()}
+            done = _sets(data.get("done", {}))
+            attempts = _counts(data.get("attempts", {}))
+            hints = _counts(data.get("hints", {}))
+            solutions = _sets(data.get("solutions", {}))
+            committed = _sets(data.get("committed", {}))
+            instances = _counts(data.get("instances", {}))
+            seed = data.get("seed")
+            nickname = data.get("nickname", "")
+            if not isinstance(nickname, str):
+                raise ValueError("nickname")
             if current is not None and not isinstance(current, str):
                 raise ValueError("current")
+            if seed is not None and (not isinstance(seed, int) or not 0 <= seed < 2**31):
+                raise ValueError("seed")
         except (ValueError, TypeError, AttributeError, OverflowError, RecursionError):
             return cls()  # OverflowError: int(1e400); RecursionError: [[[[...]]]]
-        return cls(current=current, steps=steps, done=done)
+        return cls(current=current, steps=steps, done=done, attempts=attempts, hints=hints,
+                   solutions=solutions, committed=committed, instances=instances, seed=seed,
+                   nickname=nickname.strip()[:NICKNAME_CHARS])
+
+    def to_csv(self, lessons: list[Lesson]) -> str:
+        """One row per step with a task of every lesson the student opened."""
+        out = io.StringIO()
+        w = csv.writer(out, lineterminator="\n")
+        w.writerow(["lesson", "step", "title", "kind", "solved", "attempts", "hints",
+                    "solution_used", "seed"])
+        for lesson in lessons:
+            if lesson.name not in self.steps:
+                continue
+            for i, step in enumerate(lesson.steps):
+                if step.task is None:
+                    continue
+                w.writerow([lesson.name, i + 1, step.title, step.task.kind,
+                            int(i in self.done.get(lesson.name, set())),
+                            self.count(self.attempts, lesson.name, i),
+                            self.count(self.hints, lesson.name, i),
+                            int(i in self.solutions.get(lesson.name, set())),
+                            "" if self.seed is None else self.seed])
+        return out.getvalue()
 
 
-def _values_now(names: frozenset[str], live: Mapping[str, float]) -> str:
-    """The live values a check reads (not the arm's fixed parameters), e.g. "now: d12 = -0.1683"."""
-    from rpr_core import RPRParams
+# --- hiding what a task asks about -----------------------------------------------------------
+_NE_PARTS = {"omega": "omega", "alpha": "alpha", "ac": "a_c", "f": "f", "tau": "tau"}
 
-    fixed = set(RPRParams.field_names())
-    parts = []
-    for n in sorted(names - fixed):
-        try:
-            parts.append(f"<code>{html.escape(n)}</code> = {live[n]:.4g}")
-        except KeyError:
-            parts.append(f"<code>{html.escape(n)}</code> —")
-    return f'<br><span class="note">now: {", ".join(parts)}</span>' if parts else ""
+
+def data_keys(name: str) -> tuple[str, ...]:
+    """The ``data-k`` keys under which the app's panels show a live quantity.
+
+    >>> data_keys("d12"), data_keys("g2"), data_keys("f3x")
+    (('d12', 'd12_'), ('g2', 'gq2'), ('f3x', 'ne_f3x'))
+    """
+    import re
+
+    keys = [name, name + "_"] if re.fullmatch(r"(d|C)\d\d|u\d", name) else [name]
+    if re.fullmatch(r"g\d", name):
+        keys.append("gq" + name[1])
+    m = re.fullmatch(r"(omega|alpha|ac|f|tau)(\d)([xyz])", name)
+    if m:
+        keys.append(f"ne_{_NE_PARTS[m.group(1)]}{m.group(2)}{m.group(3)}")
+    keys += {"P": ["V"], "t": ["sim_t", "sim_time"], "drift": ["balance"]}.get(name, [])
+    return tuple(keys)
+
+
+def hide_style(names: frozenset[str] | set[str]) -> str:
+    """One ``<style>`` element that hides the panels' numbers of ``names`` (empty: none)."""
+    if not names:
+        return ""
+    sel = ",".join(f'[data-k="{html.escape(k)}"]' for n in sorted(names) for k in data_keys(n))
+    return (f'<style data-lesson-hide="{html.escape(" ".join(sorted(names)))}">{sel}'
+            "{visibility:hidden!important;color:transparent!important}</style>")
 
 
 def _label(lesson: Lesson) -> str:
@@ -164,6 +260,11 @@ class LessonsPanel:
         self.solution_shown = False
         self.feedback = ""  # result of the last typed answer / choice
         self._status = ""
+        self.hidden: frozenset[str] = frozenset()  # hidden until the answer is committed
+        self.view_before: dict[str, bool] = {}  # 3D layers turned off while hidden
+        self.order: list[int] = []  # the shown order of a choice task's options
+        self.choice_closed = False  # no more picks for this choice task
+        self.frozen: Any = None  # (lesson name, step, seed) -> live quantities of the answer
         # While a step's set-up is being applied the state is half old, half new: no checking
         # (a check could pass on the previous step's state and mark the new task done).
         self.applying = 0
@@ -171,6 +272,7 @@ class LessonsPanel:
         gui = session.client.gui
         with gui.add_folder("Lessons", expand_by_default=expand) as folder:
             self.folder = folder
+            self.hide_html = gui.add_html("")
             self.pick = gui.add_dropdown("Lesson", (NO_LESSON, *self.by_label),
                                          initial_value=NO_LESSON,
                                          hint="Open a lesson; your progress is kept")
@@ -188,8 +290,18 @@ class LessonsPanel:
             self.solution = gui.add_html("", visible=False)
             self.apply_button = gui.add_button("Apply solution", visible=False,
                                                hint="Put the app in the worked solution's state")
+            self.instance_button = gui.add_button("Try a new instance", visible=False,
+                                                  hint="The same question on another arm")
             self.prev_button = gui.add_button("◀ Previous step", visible=False)
             self.next_button = gui.add_button("Next step ▶", visible=False)
+            self.json_button = gui.add_button("Download progress (JSON)",
+                                              hint="Your attempts, hints and solutions used")
+            self.csv_button = gui.add_button("Download progress (CSV)",
+                                             hint="One row per task, for a spreadsheet")
+            self.nickname = gui.add_text("Nickname (optional)", "",
+                                         hint="In a classroom the lecturer sees how many "
+                                              "students are on each step; with a nickname, "
+                                              "yours too. Empty: anonymous")
         session.register_panel("lessons", folder)
         self.pick.on_update(self._on_pick)
         self.answer.on_update(self._on_answer)
@@ -198,6 +310,10 @@ class LessonsPanel:
         self.hint_button.on_click(self._on_hint)
         self.solution_button.on_click(self._on_solution)
         self.apply_button.on_click(self._on_apply)
+        self.instance_button.on_click(self._on_new_instance)
+        self.json_button.on_click(lambda _: self.download("json"))
+        self.csv_button.on_click(lambda _: self.download("csv"))
+        self.nickname.on_update(self._on_nickname)
         self.prev_button.on_click(lambda _: self.go(-1))
         self.next_button.on_click(lambda _: self.go(+1))
         session.add_listener(self._on_state)
@@ -266,9 +382,54 @@ class LessonsPanel:
             lesson, index = self.lesson, self.index
         if lesson is None:
             return
-        if not full and lesson.steps[index].setup is None:
+        task = lesson.steps[index].task
+        varied = task is not None and bool(task.vary)
+        if not full and lesson.steps[index].setup is None and not varied:
             return
-        self._apply(scene_at(lesson, index))
+        self._apply(self.instance() if varied else scene_at(lesson, index))
+
+    # --- seeds and frozen states ---------------------------------------------------------
+    def seed(self) -> int:
+        """The seed instances and option orders are drawn from: the class's (``--lesson-seed``)
+        if the lecturer fixed one, else this student's (drawn once, kept with the progress)."""
+        fixed = getattr(getattr(self.session.server, "config", None), "lesson_seed", None)
+        if fixed is not None:
+            return int(fixed)
+        with self.lock:
+            if self.progress.seed is None:
+                self.progress.seed = random.SystemRandom().randrange(1, 1_000_000)
+            return self.progress.seed
+
+    def instance_seed(self) -> int:
+        """This step's seed: the student's, moved on by each "Try a new instance"."""
+        with self.lock:
+            name = self.lesson.name if self.lesson is not None else ""
+            extra = self.progress.count(self.progress.instances, name, self.index)
+        return self.seed() + 7919 * extra
+
+    def instance(self) -> Any:
+        """The frozen state the current step's answer is judged at (``lessons.task_scene``)."""
+        from lessons import task_scene
+
+        with self.lock:
+            lesson, k = self.lesson, self.index
+        assert lesson is not None
+        return task_scene(lesson, k, self.instance_seed())
+
+    def frozen_live(self) -> Mapping[str, float]:
+        """The live quantities at that frozen state (computed once per step and instance)."""
+        from dataclasses import replace
+
+        from lessons.check import evaluate_scene
+
+        with self.lock:
+            key = (self.lesson.name if self.lesson else "", self.index, self.instance_seed())
+            if self.frozen is not None and self.frozen[0] == key:
+                return self.frozen[1]
+        live = evaluate_scene(replace(self.instance(), run=0.0, simulate=None))
+        with self.lock:
+            self.frozen = (key, live)
+        return live
 
     def _apply(self, scene: Any) -> None:
         from rpr_core import RPRParams
@@ -302,14 +463,17 @@ class LessonsPanel:
             self.solution_shown = False
             self.feedback = ""
             self._status = ""
+            if lesson is not None:
+                self.hints_shown = self.progress.count(self.progress.hints, lesson.name, k)
         widgets = (self.task_html, self.answer, self.check_button, self.choice, self.status,
                    self.hint_button, self.hints, self.solution_button, self.solution,
-                   self.apply_button, self.prev_button, self.next_button)
+                   self.apply_button, self.instance_button, self.prev_button, self.next_button)
         if lesson is None:
             self.header.content = ""
             self.body.content = self._intro_html()
             for w in widgets:
                 w.visible = False
+            self.set_hidden(frozenset())
             return
         step = lesson.steps[k]
         task = step.task
@@ -326,35 +490,93 @@ class LessonsPanel:
                              f'<h3>Step {k + 1}: {render_inline(lesson.path, step.title)}</h3>'
                              f'{render(lesson.path, step.text)}{last}</div>')
         self.answer.value = ""  # type: ignore[misc]
+        committed = k in self.progress.committed.get(lesson.name, set())
+        self.set_hidden(frozenset(task.hide) if task is not None and not committed
+                        else frozenset())
         if task is not None:
             prompt = render(lesson.path, task.prompt)
             if task.kind == "choice":
-                opts = "".join(f"<li>{render_inline(lesson.path, o)}</li>"
-                               for o in task.options)
+                from lessons.check import option_order
+
+                order = option_order(task, self.seed())
+                with self.lock:
+                    self.order = order
+                opts = "".join(f'<li data-option="{i + 1}">'
+                               f"{render_inline(lesson.path, task.options[i])}</li>"
+                               for i in order)
                 prompt += f"<ol>{opts}</ol>"
+            seed_note = ""
+            if task.vary or (task.kind == "choice" and task.shuffle):
+                seed_note = (f'<div class="note" data-lesson-seed="{self.instance_seed()}">'
+                             f"Your instance: seed {self.instance_seed()}</div>")
+            predict = ('<div class="note">Predict first: the panels show the asked-for values '
+                       "once you have answered.</div>" if self.hidden else "")
             self.task_html.content = (f'<div class="rpr box" data-lesson-task="{task.kind}">'
-                                      f'<strong>Task</strong> {prompt}</div>')
+                                      f"<strong>Task</strong> {prompt}{predict}{seed_note}</div>")
             if task.kind == "choice":
                 self.choice.options = tuple(str(i + 1) for i in range(len(task.options)))
+        typed = task is not None and task.kind in ("number", "formula")
         self.task_html.visible = task is not None
-        self.answer.visible = self.check_button.visible = (task is not None
-                                                          and task.kind == "number")
+        self.answer.visible = self.check_button.visible = typed
+        self.answer.disabled = False
+        if task is not None and task.kind == "formula":
+            self.answer.hint = "Type a formula in q1, qd1, qdd1, m3, lc3, … and press Enter"
+        elif typed:
+            self.answer.hint = "Type a number and press Enter"
         self.choice.visible = task is not None and task.kind == "choice"
+        with self.lock:
+            self.choice_closed = False
         self.status.visible = task is not None
         self.hint_button.visible = task is not None and bool(task.hints)
         self.hint_button.disabled = False
         self.hints.content = ""
         self.hints.visible = False
-        self.solution_button.visible = task is not None
+        if task is not None and self.hints_shown:
+            self.show_hints(task)
         self.solution.content = ""
         self.solution.visible = False
         self.apply_button.visible = False
+        self.instance_button.visible = False
+        self.offer_solution()
         self.prev_button.visible = True
         self.next_button.visible = True
         self.prev_button.disabled = k == 0
         self.next_button.disabled = k == len(lesson.steps) - 1
         self.update_header()
         self.recheck()
+
+    def set_hidden(self, names: frozenset[str]) -> None:
+        """Hide ``names`` from the panels and the 3D labels (empty: show everything again)."""
+        from lessons.quantities import VIEW_SHOWS
+
+        with self.lock:
+            if names == self.hidden:
+                return
+            self.hidden = names
+            restore, self.view_before = self.view_before, {}
+        self.hide_html.content = hide_style(names)
+        view = dict(getattr(self.session.state, "view", {}) or {})
+        off = {layer: bool(view.get(layer)) for layer, shown in VIEW_SHOWS.items()
+               if shown & names and view.get(layer)}
+        changes = {**{k: v for k, v in restore.items() if k not in off}, **dict.fromkeys(off,
+                                                                                         False)}
+        with self.lock:
+            self.view_before = {**{k: v for k, v in restore.items() if k in off}, **off}
+        if changes:
+            try:
+                self.session.set_view(**changes)
+            except (ValueError, AttributeError):
+                pass
+
+    def offer_solution(self) -> None:
+        """"Show solution" only after an attempt or once every hint is out (issue 13)."""
+        task = self._task()
+        with self.lock:
+            if self.lesson is None or task is None:
+                return
+            tries = self.progress.count(self.progress.attempts, self.lesson.name, self.index)
+            offered = tries > 0 or self.hints_shown >= len(task.hints)
+        self.solution_button.visible = offered
 
     def update_header(self) -> None:
         with self.lock:
@@ -395,7 +617,11 @@ class LessonsPanel:
         self.recheck()
 
     def recheck(self) -> None:
-        """Re-evaluate the current task against the live state and show the result."""
+        """Re-evaluate the current task against the live state and show the result.
+
+        An unmet check shows no values: reading them would let a student hill-climb one slider
+        without any formula (issue 13).
+        """
         from lessons import ExpressionError
 
         with self.lock:
@@ -413,10 +639,8 @@ class LessonsPanel:
             live = self.live()
             try:
                 holds = bool(task.check.evaluate(live))
-                why = ""
-            except ExpressionError as e:
-                holds, why = False, str(e)
-            now = _values_now(task.check.names, live)
+            except ExpressionError:
+                holds = False
             if holds and not done:
                 self.mark_done()
                 done = True
@@ -428,17 +652,17 @@ class LessonsPanel:
                           '</span> <span class="note">(the check does not hold at the current '
                           'state any more)</span></div>')
             else:
-                extra = f' <span class="note">({html.escape(why)})</span>' if why else ""
                 status = ('<div class="rpr" data-lesson-status="open"><span class="bad">✗ Not '
-                          f'yet</span> — the check is live: keep going.{extra}{now}</div>')
+                          'yet</span> — the check is live: keep going.</div>')
         elif done:
             status = ('<div class="rpr" data-lesson-status="pass"><span class="ok">✔ Correct'
                       f'</span> {feedback}</div>')
         elif feedback:
             status = f'<div class="rpr" data-lesson-status="wrong">{feedback}</div>'
         else:
-            how = ("Type your answer above and press Enter." if task.kind == "number"
-                   else "Pick an option above.")
+            how = {"number": "Type your answer above and press Enter.",
+                   "formula": "Type your formula above and press Enter."}.get(
+                       task.kind, "Pick an option above.")
             status = (f'<div class="rpr" data-lesson-status="open"><span class="note">{how}'
                       '</span></div>')
         with self.lock:
@@ -461,52 +685,165 @@ class LessonsPanel:
                 return None
             return self.lesson.steps[self.index].task
 
+    def _attempt(self) -> int:
+        """Record one attempt at the current task; returns how many there have been."""
+        with self.lock:
+            if self.lesson is None:
+                return 0
+            n = self.progress.bump(self.progress.attempts, self.lesson.name, self.index)
+        self.offer_solution()
+        return n
+
+    def commit(self, task: Task) -> str:
+        """The student has committed an answer: reveal what was hidden, and explain."""
+        with self.lock:
+            if self.lesson is None:
+                return ""
+            self.progress.committed.setdefault(self.lesson.name, set()).add(self.index)
+            path = self.lesson.path
+        was_hidden = bool(self.hidden)
+        self.set_hidden(frozenset())
+        if task.vary:
+            self.instance_button.visible = True
+        if not was_hidden:
+            return ""
+        explain = render(path, task.explain) if task.explain else ""
+        return (f'<div class="note" data-lesson-revealed="1">The panels show the values now.'
+                f"</div>{explain}")
+
     def _on_answer(self, event: Any) -> None:
         from lessons import ExpressionError
 
         task = self._task()
-        if task is None or task.kind != "number" or task.answer is None:
+        if task is None or task.kind not in ("number", "formula") or self.answer.disabled:
             return
         text = str(self.answer.value)
         if not text.strip():
             return
+        if task.kind == "formula":
+            self._on_formula(task, text)
+            return
+        assert task.answer is not None
         try:
             value = parse_answer(text)
-            expected = float(task.answer.evaluate(self.live()))
-        except (ValueError, ExpressionError) as e:
+        except ValueError as e:  # not an attempt: nothing was committed
             self._answered(False, f'<span class="bad">{html.escape(str(e))}</span>')
             return
+        try:
+            expected = float(task.answer.evaluate(self.frozen_live()))
+        except (ValueError, RuntimeError, ExpressionError) as e:
+            self._answered(False, f'<span class="bad">{html.escape(str(e))}</span>')
+            return
+        self._attempt()
         shown = html.escape(_shown(text.strip()))
-        if task.accepts(value, expected):
-            self._answered(True, f"— {shown} is right.")
+        hidden = bool(self.hidden)
+        right = task.accepts(value, expected)
+        reveal = self.commit(task)
+        if right:
+            self._answered(True, f"— {shown} is right (the value at this step's state is "
+                                 f"{expected:.6g}).{reveal}")
+        elif hidden:
+            # predict, then see: a second try after the values are on screen proves nothing
+            self.answer.disabled = True
+            more = (" “Try a new instance” asks the same on another arm." if task.vary
+                    else "")
+            self._answered(False, f'<span class="bad">✗ {shown} is not right</span> — the '
+                                  f"value at this step's state is {expected:.6g}.{more}{reveal}")
         else:
             self._answered(False, f'<span class="bad">✗ {shown} is not '
                                   'right</span> — try again, or ask for a hint.')
 
+    def _on_formula(self, task: Task, text: str) -> None:
+        from lessons.check import judge_formula
+        from lessons.render import MathError, to_mathml
+
+        with self.lock:
+            lesson, k = self.lesson, self.index
+        if lesson is None:
+            return
+        from lessons import scene_at
+
+        verdict = judge_formula(task, scene_at(lesson, k), text)
+        if not verdict.latex:  # malformed: say what is wrong, nothing is committed
+            self._answered(False, f'<span class="bad">✗ {html.escape(verdict.message)}</span>')
+            return
+        try:
+            typed = to_mathml(verdict.latex, display=False)
+        except MathError:
+            typed = f"<code>{html.escape(_shown(text.strip()))}</code>"
+        self._attempt()
+        reveal = self.commit(task)
+        echo = f'<div data-lesson-typed="1">You typed {typed}</div>'
+        if verdict.ok:
+            self._answered(True, f"— {html.escape(verdict.message)}.{echo}{reveal}")
+        else:
+            self._answered(False, f'<span class="bad">✗ {html.escape(verdict.message)}</span>'
+                                  f"{echo}{reveal}")
+
     def _on_choice(self, event: Any) -> None:
         task = self._task()
-        if task is None or task.kind != "choice":
+        if task is None or task.kind != "choice" or self.choice_closed:
             return
-        picked = str(self.choice.value)
-        if picked == str(task.solution):
-            self._answered(True, f"— option {picked}.")
+        with self.lock:
+            order = self.order or list(range(len(task.options)))
+            path = self.lesson.path if self.lesson is not None else ""
+        try:
+            shown_at = int(str(self.choice.value))
+            picked = order[shown_at - 1]  # 0-based index in the file
+        except (ValueError, IndexError):
+            return
+        n = self._attempt()
+        allowed = max(1, len(task.options) - 2)  # 3 options: one try; 4: two; ...
+        said = (render_inline(path, task.feedback[picked])
+                if task.feedback and task.feedback[picked] else "")
+        said = f" {said}" if said else ""
+        right_at = order.index(task.solution - 1) + 1
+        if picked == task.solution - 1:
+            self.commit(task)
+            self._answered(True, f"— option {shown_at}.{said}")
+        elif n >= allowed:
+            self.close_choice()
+            reveal = self.commit(task)
+            right = (render_inline(path, task.feedback[task.solution - 1])
+                     if task.feedback and task.feedback[task.solution - 1] else "")
+            self._answered(False, f'<span class="bad">✗ Option {shown_at} is not right.'
+                                  f"</span>{said} The right one is option {right_at}. {right}"
+                                  f"{reveal}")
         else:
-            self._answered(False, f'<span class="bad">✗ Option {html.escape(picked)} is not '
-                                  'right</span> — think again, or ask for a hint.')
+            self._answered(False, f'<span class="bad">✗ Option {shown_at} is not right.'
+                                  f"</span>{said} One more try.")
+
+    def close_choice(self) -> None:
+        """No more picks (viser's button groups cannot be disabled: the buttons go)."""
+        with self.lock:
+            self.choice_closed = True
+        self.choice.visible = False
 
     def _answered(self, right: bool, feedback: str) -> None:
         with self.lock:
             self.feedback = feedback
         if right:
             self.mark_done()
+        else:
+            self.save()
         self.recheck()
 
-    def _on_hint(self, _event: Any) -> None:
-        task = self._task()
-        if task is None:
-            return
+    def _on_new_instance(self, _event: Any) -> None:
         with self.lock:
-            self.hints_shown = min(self.hints_shown + 1, len(task.hints))
+            if self.lesson is None:
+                return
+            self.progress.bump(self.progress.instances, self.lesson.name, self.index)
+            self.progress.committed.get(self.lesson.name, set()).discard(self.index)
+            self.applying += 1
+        try:
+            self.apply_scene()
+            self.show_step()
+        finally:
+            self._applied()
+        self.save()
+
+    def show_hints(self, task: Task) -> None:
+        with self.lock:
             n = self.hints_shown
             path = self.lesson.path if self.lesson is not None else ""
         items = "".join(f'<li data-lesson-hint="{i + 1}">{render_inline(path, h)}</li>'
@@ -515,17 +852,64 @@ class LessonsPanel:
         self.hints.visible = True
         self.hint_button.disabled = n >= len(task.hints)
 
-    def _on_solution(self, _event: Any) -> None:
+    def _on_hint(self, _event: Any) -> None:
         task = self._task()
         if task is None:
             return
         with self.lock:
+            self.hints_shown = min(self.hints_shown + 1, len(task.hints))
+            if self.lesson is not None:
+                self.progress.bump(self.progress.hints, self.lesson.name, self.index,
+                                   to=self.hints_shown)
+        self.show_hints(task)
+        self.offer_solution()
+        self.save()
+
+    def _used_solution(self) -> None:
+        with self.lock:
+            if self.lesson is None:
+                return
+            self.progress.solutions.setdefault(self.lesson.name, set()).add(self.index)
+        self.save()
+
+    def _on_solution(self, _event: Any) -> None:
+        task = self._task()
+        if task is None or not self.solution_button.visible:
+            return
+        with self.lock:
             self.solution_shown = True
             path = self.lesson.path if self.lesson is not None else ""
+        self._used_solution()
+        self.commit(task)
+        if task.kind == "choice":
+            self.close_choice()
         if task.kind == "number":
-            what = f"<p>The answer at the step's set-up: <strong>{task.solution:.6g}</strong></p>"
+            if task.vary:
+                try:
+                    assert task.answer is not None
+                    value = float(task.answer.evaluate(self.frozen_live()))
+                except Exception:  # shown best effort; the checker proved the set-up's value
+                    value = float(task.solution)
+                what = f"<p>The answer for your instance: <strong>{value:.6g}</strong></p>"
+            else:
+                what = (f"<p>The answer at the step's set-up: <strong>{task.solution:.6g}"
+                        "</strong></p>")
+            self.answer.disabled = True
+        elif task.kind == "formula":
+            from lessons.expr import to_latex
+            from lessons.render import MathError, to_mathml
+
+            try:
+                ml = to_mathml(to_latex(task.solution.text), display=True)
+            except (MathError, ValueError):
+                ml = f"<code>{html.escape(task.solution.text)}</code>"
+            what = f"<p>A formula that is right: {ml}</p>"
+            self.answer.disabled = True
         elif task.kind == "choice":
-            what = f"<p>The right option: <strong>{task.solution}</strong></p>"
+            with self.lock:
+                order = self.order or list(range(len(task.options)))
+            what = (f"<p>The right option: <strong>{order.index(task.solution - 1) + 1}"
+                    "</strong></p>")
         else:
             what = "<p>“Apply solution” puts the app in a state that passes the check.</p>"
         explain = render(path, task.explain) if task.explain else ""
@@ -539,13 +923,39 @@ class LessonsPanel:
 
         with self.lock:
             lesson, k = self.lesson, self.index
-            if lesson is None or lesson.steps[k].task is None:
+            if lesson is None or lesson.steps[k].task is None or not self.solution_shown:
                 return
             self.applying += 1
+        self._used_solution()
         try:
             self._apply(solution_scene(lesson, k))
         finally:
             self._applied()
+
+    def _on_nickname(self, event: Any) -> None:
+        if getattr(event, "client", None) is None:  # our own assignment in restore()
+            return
+        with self.lock:
+            self.progress.nickname = str(self.nickname.value).strip()[:NICKNAME_CHARS]
+        self.save()
+
+    def tell_classroom(self) -> None:
+        """Let the lecturer's live counts know (classroom mode only)."""
+        panel = getattr(self.session, "classroom_panel", None)
+        hub = getattr(panel, "hub", None)
+        if hub is not None:
+            hub.lessons_changed()
+
+    def download(self, fmt: str) -> None:
+        """Send this student's progress to their browser as a file (JSON or CSV)."""
+        with self.lock:
+            data = (self.progress.to_json() if fmt == "json"
+                    else self.progress.to_csv(self.lessons))
+        try:
+            self.session.client.send_file_download(f"rpr-lab-progress.{fmt}",
+                                                   data.encode("utf-8"))
+        except Exception as e:  # a closing tab
+            print(f"[rpr-lab] lessons: could not send progress: {e!r}", file=sys.stderr)
 
     def _on_pick(self, event: Any) -> None:
         if event.client is None:  # our own assignment in open()
@@ -559,13 +969,15 @@ class LessonsPanel:
     # --- persistence --------------------------------------------------------------------
     def save(self) -> None:
         with self.lock:
-            if not self.can_save:
-                return
-            data = self.progress.to_json()
+            can_save, data = self.can_save, self.progress.to_json()
+        if not can_save:
+            self.tell_classroom()
+            return
         try:
             self.session.client.local_storage.set_item(STORAGE_KEY, data)
         except Exception as e:  # a closing tab; progress is best effort
             print(f"[rpr-lab] lessons: could not save progress: {e!r}", file=sys.stderr)
+        self.tell_classroom()
 
     def restore(self, wanted: str | None, stored: Any = _UNREAD) -> None:
         """Read saved progress from the browser, then open ``wanted`` or the saved lesson.
@@ -586,6 +998,9 @@ class LessonsPanel:
         progress = Progress.from_json(stored)
         with self.lock:
             self.progress = progress
+        self.seed()  # drawn once per browser, kept with the progress
+        if progress.nickname:
+            self.nickname.value = progress.nickname  # type: ignore[misc]
         target = None
         if wanted:
             try:

@@ -128,19 +128,19 @@ def test_walk_lesson_end_to_end_and_reload(lab_page: Any, lab_server: Any,
     wait_status(lp, "pass")
     assert lp.session.state.q[1] > 0.28
 
-    # Step 5 (number), step 6 (multiple choice: a wrong pick, then the right one).
+    # Step 5 (number), step 6 (multiple choice, shown in the order the student's seed draws).
     click(lp, "Next step ▶")
     step_shown(lp, 5)
     type_into(lp, "Your answer", "0.175")
     wait_status(lp, "pass")
     click(lp, "Next step ▶")
     step_shown(lp, 6)
-    click(lp, "1")
-    wait_status(lp, "wrong")
-    click(lp, "Show solution")
-    page.locator("[data-lesson-solution]").first.wait_for(state="visible", timeout=60_000)
-    click(lp, "2")
+    panel = lp.session.lessons_panel
+    task = panel.lesson.steps[5].task
+    click(lp, str(panel.order.index(task.solution - 1) + 1))
     wait_status(lp, "pass")
+    click(lp, "Show solution")  # offered after an attempt; its use is recorded
+    page.locator("[data-lesson-solution]").first.wait_for(state="visible", timeout=60_000)
     lp.wait_for(lambda: progress(page) == "6/6", 60, "progress 6/6")
     assert "lesson complete" in str(page.locator("[data-lesson-progress]").first.text_content())
     page.locator("[data-lesson-step]").first.scroll_into_view_if_needed()
@@ -169,12 +169,17 @@ def test_walk_lesson_end_to_end_and_reload(lab_page: Any, lab_server: Any,
                                                                      timeout=60_000)
     lp.wait_for(lambda: session.state.q == (0.3, 0.1, 0.4), 60, "lesson 1's set-up")
     wait_status(lp, "open")
+    for _ in session.lessons_panel.lesson.steps[0].task.hints:  # solutions come after the hints
+        click(lp, "Hint")
     click(lp, "Show solution")
     click(lp, "Apply solution")
     wait_status(lp, "pass")
     assert session.state.q[0] == pytest.approx(1.5707963267948966)
-    lp.wait_for(lambda: progress(page) == "1/4", 60, "lesson 1 progress 1/4")
+    n1 = sum(s.task is not None for s in session.lessons_panel.lesson.steps)
+    lp.wait_for(lambda: progress(page) == f"1/{n1}", 60, f"lesson 1 progress 1/{n1}")
     assert lp.errors == []
+    # the browser context is shared: the next test starts without this progress
+    page.evaluate("window.localStorage.clear()")
 
 
 def test_a_simulation_task_is_checked_live(lab_page: Any) -> None:
@@ -188,6 +193,8 @@ def test_a_simulation_task_is_checked_live(lab_page: Any) -> None:
     step_shown(lp, 2)
     lp.wait_for(lambda: lp.session.state.qd == (3.0, 0.0, 0.0), 60, "the spinning set-up")
     wait_status(lp, "open")
+    for _ in panel.lesson.steps[1].task.hints:
+        click(lp, "Hint")
     click(lp, "Show solution")
     click(lp, "Apply solution")  # starts the free simulation: the slide is flung outward
     wait_status(lp, "pass")
