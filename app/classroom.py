@@ -502,6 +502,42 @@ class ClassroomHub:
             students = [m for m in self._members.values() if m.role == STUDENT]
             return len(students), sum(1 for m in students if m.attached)
 
+    def lesson_counts(self) -> dict[str, dict[int, tuple[int, int, tuple[str, ...]]]]:
+        """Per lesson and step (0-based): (students on it now, students who solved it, the
+        nicknames of those on it). Counts only: a student without a nickname is not named."""
+        with self._lock:
+            sessions = [m.session for m in self._members.values() if m.role == STUDENT]
+        out: dict[str, dict[int, list[Any]]] = {}
+        for session in sessions:
+            lp = getattr(session, "lessons_panel", None)
+            if lp is None:
+                continue
+            with lp.lock:
+                lesson, index = lp.lesson, int(lp.index)
+                done = {k: set(v) for k, v in lp.progress.done.items()}
+                nick = str(getattr(lp.progress, "nickname", "") or "")
+            for name, steps in done.items():
+                for k in steps:
+                    out.setdefault(name, {}).setdefault(k, [0, 0, []])[1] += 1
+            if lesson is not None:
+                row = out.setdefault(lesson.name, {}).setdefault(index, [0, 0, []])
+                row[0] += 1
+                if nick:
+                    row[2].append(nick)
+        return {name: {k: (v[0], v[1], tuple(sorted(v[2]))) for k, v in sorted(steps.items())}
+                for name, steps in sorted(out.items())}
+
+    def lessons_changed(self) -> None:
+        """A student moved to another step or solved one: redraw the lecturers' counts."""
+        with self._lock:
+            callbacks = [cb for m in self._members.values() if m.role == LECTURER
+                         for cb in m.watchers]
+        for cb in callbacks:
+            try:
+                cb()
+            except Exception as e:  # a closing tab
+                print(f"[rpr-lab] classroom panel update failed: {e!r}", file=sys.stderr)
+
     @property
     def broadcasting(self) -> bool:
         with self._lock:

@@ -188,6 +188,7 @@ class ClassroomPanel:
             self.signin.visible = False
             with self.folder:
                 self.summary = gui.add_html("")
+                self.lesson_counts = gui.add_html("")
                 self.broadcast_button = gui.add_button(
                     START_LABEL, color="green", hint="Every attached student's view follows "
                     "yours: state, parameters, view options, lesson step, simulation")
@@ -242,6 +243,8 @@ class ClassroomPanel:
                           f'<span style="font-size:1.2em"><strong>{students}</strong> '
                           f'student{"s" if students != 1 else ""} connected · '
                           f"<strong>{following}</strong> following</span><br>{state}</div>")
+                self._set("lessons", self.lesson_counts, "content",
+                          lesson_counts_html(hub.lesson_counts()))
                 self._set("bcast_label", self.broadcast_button, "label",
                           STOP_LABEL if mine else START_LABEL)
                 self._set("bcast_color", self.broadcast_button, "color",
@@ -267,6 +270,25 @@ class ClassroomPanel:
                       DETACH_LABEL if attached else ATTACH_LABEL)
             self._set("follow_color", self.follow_button, "color",
                       None if attached else "blue")
+
+
+def lesson_counts_html(counts: dict[str, dict[int, tuple[int, int, tuple[str, ...]]]]) -> str:
+    """The lecturer's live table: per lesson step, students on it and students who solved it
+    (counts only; nicknames where students chose one, escaped)."""
+    if not counts:
+        return ('<div class="rpr" data-classroom-lessons="0"><span class="note">No student has '
+                "opened a lesson yet.</span></div>")
+    rows = []
+    for name, steps in counts.items():
+        for k, (on, solved, nicks) in steps.items():
+            who = f' <span class="note">{html.escape(", ".join(nicks))}</span>' if nicks else ""
+            rows.append(f'<tr data-classroom-step="{html.escape(name)}:{k + 1}">'
+                        f"<td>{html.escape(name)}</td><td>{k + 1}</td>"
+                        f'<td class="num">{on}</td><td class="num">{solved}</td>'
+                        f"<td>{who}</td></tr>")
+    return ('<div class="rpr" data-classroom-lessons="1"><strong>Lessons</strong>'
+            "<table><tr><th>lesson</th><th>step</th><th>on it</th><th>solved</th><th></th></tr>"
+            + "".join(rows) + "</table></div>")
 
 
 def build(session: Session) -> None:
