@@ -62,9 +62,15 @@ def check(files: list[str], *, strict: bool = False, table: bool = True) -> int:
     missing = [n for n in SEED_EQUATIONS if n not in covered]
     print(f"\n{len(paths)} lesson file(s), {len(report.problems)} problem(s); "
           f"seed equations covered: {_ranges(sorted(covered))}"
-          + (f"; not covered: {_ranges(missing)}" if missing else " (all of 1-46)"))
+          + (f"; not covered: {_ranges(missing)}" if missing else " (all of 1-46)")
+          + " (as the front matter lists them)")
     if not files and missing:
         print("ERROR the shipped lessons must cover every seed equation (1)-(46)")
+        return 1
+    unexercised = [eq for eq, (status, _) in cov.items() if status != "exercised"]
+    if strict and not files and unexercised:
+        print(f"ERROR no task exercises equations {_ranges(unexercised)} (--strict: every "
+              "equation (1)-(46) must be read by a task)")
         return 1
     return 1 if report.problems else 0
 
