@@ -391,3 +391,21 @@ def test_13_computed_torque_with_a_10_percent_mass_error() -> None:
     e4 = run(4.0, model)
     assert np.allclose(e4, (0.00009, 0.0006, 0.0072), atol=1e-4)
     assert np.allclose(e4 * 4, e, rtol=0.05)  # "about four times smaller"
+
+
+# -- 14: formulas by hand ------------------------------------------------------------------------
+
+def test_14_d13_minus_d33_is_the_joint_3_velocity_overlap() -> None:
+    p = RPRParams()
+    rng = np.random.default_rng(14)
+    for _ in range(10):
+        q = rng.uniform(-3, 3, 3)
+        q[1] = rng.uniform(p.q2_min, p.q2_max)
+        D = rpr_core.inertia_matrix(q, p)
+        Jv3 = rpr_core.linear_jacobians(q, p)[2]
+        v_o2 = (p.l1 + q[1]) * np.array([-math.sin(q[0]), math.cos(q[0]), 0.0])
+        assert math.isclose(D[0, 2] - D[2, 2], p.m3 * v_o2 @ Jv3[:, 2], abs_tol=1e-12)
+    q = (0.3, 0.1, math.pi / 2)
+    Jv3 = rpr_core.linear_jacobians(q, p)[2]
+    slide = np.array([math.cos(0.3), math.sin(0.3), 0.0])
+    assert np.allclose(np.cross(Jv3[:, 2], slide), 0, atol=1e-12)  # along the slide at q3 = π/2
