@@ -200,3 +200,54 @@ def test_a_simulation_task_is_checked_live(lab_page: Any) -> None:
     wait_status(lp, "pass")
     assert lp.session.state.q[1] == pytest.approx(lp.session.state.params.q2_max)
     assert lp.errors == []
+
+
+HIDDEN = """\
+---
+title: Predict, then see
+goals:
+  - predict first
+equations: [7]
+---
+## Step: d13 before you see it
+
+```setup
+q: [0.3, 0.1, 1.0]
+panels: [state, params, euler_lagrange, lessons]
+```
+
+```task
+prompt: What is $d_{13}$?
+answer: d13
+hide: [d13]
+tolerance: 1e-6
+hint: Eq. (7).
+solution: SOLUTION
+```
+"""
+
+
+def test_hidden_numbers_are_hidden_in_the_browser_until_the_answer(lab_page: Any) -> None:
+    """Issue 13: the style the panel sends through innerHTML really hides the panels' numbers
+    (every element with that data-k), and the answer reveals them."""
+    from lessons import live_quantities, parse_lesson
+    from rpr_core import RPRParams
+
+    lp = lab_page
+    panel = lp.session.lessons_panel
+    lp.wait_for(lambda: panel.lesson is not None, 60, "--lesson restored")
+    value = live_quantities((0.3, 0.1, 1.0), (0, 0, 0), (0, 0, 0), RPRParams())["d13"]
+    panel.open(parse_lesson(HIDDEN.replace("SOLUTION", repr(value)), "<lesson>"))
+    step_shown(lp, 1)
+    lp.page.locator('style[data-lesson-hide="d13"]').first.wait_for(state="attached",
+                                                                     timeout=60_000)
+    shown = ("() => [...document.querySelectorAll('[data-k=\"d13\"], [data-k=\"d13_\"]')]"
+             ".map(e => getComputedStyle(e).visibility)")
+    lp.wait_for(lambda: lp.page.evaluate(shown), 60, "the d13 entries")
+    assert set(lp.page.evaluate(shown)) == {"hidden"}
+    other = "() => getComputedStyle(document.querySelector('[data-k=\"d11\"]')).visibility"
+    assert lp.page.evaluate(other) == "visible"
+    type_into(lp, "Your answer", f"{value:.9f}")
+    wait_status(lp, "pass")
+    lp.wait_for(lambda: set(lp.page.evaluate(shown)) == {"visible"}, 60, "d13 revealed")
+    assert lp.errors == []
