@@ -259,6 +259,7 @@ def test_09_moving_state_values_and_the_reference_point_of_tau2() -> None:
               "f1z": (r.f[0][2], 12.9152)}
     for name, (got, want) in quoted.items():
         assert math.isclose(got, want, abs_tol=6e-4), name
+    assert np.allclose(r.a_c[2], (-0.0407, 3.1338, 0.0), atol=1e-4)  # quoted from lesson 08
     tau = rpr_core.inverse_dynamics(*MOVING, p)
     assert math.isclose(tau[1], 6.40, abs_tol=0.005) and math.isclose(tau[1], -r.f[1][1])
     # τ_2,z is the moment on links 2 and 3 about the base (o_1 = o_0), from their COM motion
