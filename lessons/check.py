@@ -39,6 +39,7 @@ from lessons.quantities import (
     EQUATIONS_OF,
     PANEL_SHOWS,
     SIM_NAMES,
+    UNHIDEABLE,
     VIEW_SHOWS,
     SimValues,
     live_quantities,
@@ -285,7 +286,7 @@ def _shown_names(scene: Scene, hidden: frozenset[str]) -> dict[str, str]:
     out: dict[str, str] = {}
     panels = scene.panels if scene.panels is not None else tuple(PANEL_SHOWS)
     for panel in panels:
-        for n in PANEL_SHOWS[panel] - hidden:
+        for n in PANEL_SHOWS[panel] - (hidden - UNHIDEABLE.get(panel, frozenset())):
             out.setdefault(n, f"the {PANEL_TITLES.get(panel, panel)} panel")
     view = {**VIEW_DEFAULTS, **scene.view}
     for layer, names in VIEW_SHOWS.items():

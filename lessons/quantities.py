@@ -344,6 +344,9 @@ PANEL_SHOWS: dict[str, frozenset[str]] = {
     "lessons": frozenset(),
     "export": frozenset(),
 }
+# What a panel shows without a data-k key of its own, so ``hide`` cannot hide it there (the
+# Newton-Euler panel prints τ of eq. (25) beside u, eqs. (44)-(46)).
+UNHIDEABLE: dict[str, frozenset[str]] = {"newton_euler": frozenset(["tau1", "tau2", "tau3"])}
 # The 3D view's layers that show a quantity (force and moment labels carry magnitudes).
 VIEW_SHOWS: dict[str, frozenset[str]] = {
     "show_forces": frozenset(_per_link("f") + _per_link("fw") + ["u2"]),

@@ -244,3 +244,18 @@ def test_the_readme_examples_pass_the_strict_checker(tmp_path: Path) -> None:
     joined = "\n".join(blocks)
     for key in ("hide:", "vary:", "feedback:", "formula:"):
         assert key in joined
+
+
+def test_a_quantity_a_panel_cannot_hide_counts_as_visible() -> None:
+    task = """\
+    prompt: What is $\\tau_2$ now?
+    answer: tau2
+    hide: [tau2]
+    hint: Eq. (25).
+    solution: 0
+    tolerance: 1e-9
+    """
+    front = FRONT.replace("panels: [state, params, euler_lagrange]",
+                          "panels: [state, params, euler_lagrange, newton_euler]")
+    assert [n for _, n, _ in visible_asked(lesson(task, front))] == ["tau2"]
+    assert visible_asked(lesson(task)) == []  # the Euler-Lagrange panel can hide it
