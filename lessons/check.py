@@ -9,7 +9,14 @@ stroke), and then, per task kind:
   the solution starts a simulation, the checker runs it for ``run`` simulated seconds first;
 - number (``answer:``): the worked ``solution`` must match the answer expression evaluated at the
   step's state within the tolerance (the lecturer's hand calculation against the library);
-- choice (``options:``): the solution names an existing option and ``verify:``, if given, holds.
+- choice (``options:``): the solution names an existing option and ``verify:``, if given, holds;
+- formula (``formula:``): the solution formula equals the quantity at random arms and states
+  (``judge_formula``, the same judge the app uses for a student's formula).
+
+``honesty`` finds what makes a lesson undoable or dishonest (a hidden panel named, a solution
+only a hidden panel can set, an asked-for quantity on screen before the answer); ``coverage``
+says per seed equation whether a task reads it. ``task_scene`` is the frozen state a numeric
+answer is judged at (a varied instance drawn from a seed, or the step's own state).
 """
 
 from __future__ import annotations
