@@ -199,8 +199,11 @@ def test_panel_walks_a_lesson_and_restores_progress() -> None:
     assert session.state.params.g == 0.0 and session.state.q == (0.0, 0.1, 0.0)
     assert session.shown == {"state", "euler_lagrange", "lessons"}
     assert _status(panel) == "open"
-    gui.by_label["Your answer"].fire("3")
-    assert _status(panel) == "wrong"
+    first = lesson.steps[0].task
+    assert first is not None
+    if not first.hide:  # a hidden answer is judged once (see LESSON13's tests)
+        gui.by_label["Your answer"].fire("3")
+        assert _status(panel) == "wrong"
     gui.by_label["Your answer"].fire("2,5")
     assert _status(panel) == "pass"
     # Step 2's set-up arrives in pieces (parameters, then q); the listener runs in between, when
@@ -296,11 +299,9 @@ def test_build_reads_progress_and_opens_the_saved_lesson() -> None:
 @pytest.mark.parametrize("name", list(PAYLOADS))
 def test_typed_answers_stay_text(name: str) -> None:
     """Issue 11: an answer is quoted back escaped, and only an excerpt of a long one."""
-    from lessons import find_lesson
-
-    panel, session = _panel()
+    panel, session, lesson, _ = _panel13(hide=False)
     gui: Any = session.client.gui
-    panel.open(find_lesson("03-inertia-matrix", panel.lessons))
+    panel.open(lesson)
     for text in (PAYLOADS[name], "1" + "0" * 400, "0." + "0" * 100_000 + "1"):
         gui.by_label["Your answer"].fire(text)
         assert _status(panel) == "wrong"
@@ -373,19 +374,20 @@ solution: {d13}
 """
 
 
-def _lesson13() -> Any:
+def _lesson13(hide: bool = True) -> Any:
     from lessons import parse_lesson, scene_at
     from lessons.check import evaluate_scene
 
-    draft = parse_lesson(LESSON13.replace("{d13}", "1"), "<lesson>")
+    text = LESSON13 if hide else LESSON13.replace("hide: [d13, f3x]\n", "")
+    draft = parse_lesson(text.replace("{d13}", "1"), "<lesson>")
     value = evaluate_scene(scene_at(draft, 0))["d13"]
-    return parse_lesson(LESSON13.replace("{d13}", repr(value)), "<lesson>"), value
+    return parse_lesson(text.replace("{d13}", repr(value)), "<lesson>"), value
 
 
-def _panel13(seed: int | None = None) -> tuple[Any, _Session, Any, float]:
+def _panel13(seed: int | None = None, *, hide: bool = True) -> tuple[Any, _Session, Any, float]:
     from app.panels.lessons import LessonsPanel
 
-    lesson, value = _lesson13()
+    lesson, value = _lesson13(hide)
     session = _Session(_Storage())
     session.server.config.lesson_seed = seed
     sent: list[tuple[str, bytes]] = []
