@@ -410,3 +410,24 @@ def test_14_d13_minus_d33_is_the_joint_3_velocity_overlap() -> None:
     Jv3 = rpr_core.linear_jacobians(q, p)[2]
     slide = np.array([math.cos(0.3), math.sin(0.3), 0.0])
     assert np.allclose(np.cross(Jv3[:, 2], slide), 0, atol=1e-12)  # along the slide at q3 = π/2
+
+
+# -- the statements issue 13 found wrong stay gone -----------------------------------------------
+
+WRONG = {
+    "pushes link 3's centre of mass sideways": "03: sliding moves COM 3 along the slide",
+    "always symmetric positive": "03: D is positive definite for the arms RPRParams accepts",
+    "particular to this arm": "04: c121 + c112 = ∂d12/∂q1",
+    "centrifugal pull outward": "07: −1.691 N is the inward effort",
+    "is what the\nprismatic actuator pushes": "09: the actuator supplies −f2,y",
+    "read it from either panel": "10: a number on screen is no question",
+    "consequence of the skew-symmetry": "11: energy follows from the energy identity",
+}
+
+
+def test_the_wrong_statements_are_gone() -> None:
+    from lessons import lesson_files
+
+    text = "\n".join(p.read_text(encoding="utf-8") for p in lesson_files()).lower()
+    for phrase, why in WRONG.items():
+        assert phrase.lower() not in text, why
