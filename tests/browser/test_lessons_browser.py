@@ -97,8 +97,9 @@ def test_walk_lesson_end_to_end_and_reload(lab_page: Any, lab_server: Any,
 
     # Step 1 (number): a wrong answer is refused, a hint appears on request, the right one passes.
     wait_status(lp, "open")
-    type_into(lp, "Your answer", "3")
-    wait_status(lp, "wrong")
+    if not lp.session.lessons_panel.lesson.steps[0].task.hide:  # hidden: judged once
+        type_into(lp, "Your answer", "3")
+        wait_status(lp, "wrong")
     click(lp, "Hint")
     page.locator('[data-lesson-hint="1"]').first.wait_for(state="visible", timeout=60_000)
     type_into(lp, "Your answer", "2.5")
