@@ -259,3 +259,18 @@ def test_a_quantity_a_panel_cannot_hide_counts_as_visible() -> None:
                           "panels: [state, params, euler_lagrange, newton_euler]")
     assert [n for _, n, _ in visible_asked(lesson(task, front))] == ["tau2"]
     assert visible_asked(lesson(task)) == []  # the Euler-Lagrange panel can hide it
+
+
+def test_the_shipped_lessons_are_honest_strict() -> None:
+    """CI runs the checker strictly over every shipped lesson: no hidden panel named, every
+    solution doable from the panels shown, no asked-for quantity on screen before the answer,
+    and every equation (1)-(46) read by some task."""
+    import subprocess
+    import sys
+
+    repo = Path(__file__).resolve().parents[1]
+    result = subprocess.run([sys.executable, "-m", "lessons", "check", "--strict", "--no-table"],
+                            cwd=repo, check=False, capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert "asked-for quantities visible before an answer is committed: 0" in result.stdout
+    assert "exercised by tasks: 46, only shown: 0, missing: 0" in result.stdout
