@@ -404,6 +404,8 @@ def test_a_hidden_answer_is_judged_at_the_frozen_state_then_revealed() -> None:
     style = panel.hide_html.content
     assert '[data-k="d13"]' in style and '[data-k="ne_f3x"]' in style and "hidden" in style
     assert session.state.view["show_forces"] is False  # f3x's 3D label is off too
+    session.set_view(show_forces=True)  # turned on again (view options, "follow me"): off
+    assert session.state.view["show_forces"] is False
     assert "d13" not in panel.status.content
     # moving the arm to rest makes d13 something else; the answer is judged at the step's state
     session.set_state(q=(0.0, 0.0, 0.0))

@@ -614,7 +614,36 @@ class LessonsPanel:
         return live_quantities(state.q, state.qd, state.qdd, state.params, sim)
 
     def _on_state(self, _session: Any) -> None:
+        self.enforce_hidden()
         self.recheck()
+
+    def enforce_hidden(self) -> None:
+        """Keep the 3D layers that would label a hidden quantity off when the student turns
+        them on. (Not while the tab follows the lecturer: changing the view would detach it;
+        the lecturer's view is the class's.)"""
+        from lessons.quantities import VIEW_SHOWS
+
+        with self.lock:
+            names = self.hidden
+            if not names or self.applying:
+                return
+        hub = getattr(getattr(self.session, "classroom_panel", None), "hub", None)
+        try:
+            if hub is not None and hub.following(self.session):
+                return
+        except KeyError:  # the tab left
+            return
+        view = dict(getattr(self.session.state, "view", {}) or {})
+        on = [layer for layer, shown in VIEW_SHOWS.items() if shown & names and view.get(layer)]
+        if not on:
+            return
+        with self.lock:
+            for layer in on:
+                self.view_before[layer] = True
+        try:
+            self.session.set_view(**dict.fromkeys(on, False))
+        except (ValueError, AttributeError):
+            pass
 
     def recheck(self) -> None:
         """Re-evaluate the current task against the live state and show the result.
