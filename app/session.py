@@ -62,7 +62,7 @@ PUSH_ALL = frozenset({"q", "qd", "qdd", "params", "view", "sim", "camera"})
 FRAME_DT = 1.0 / 30.0  # display period while a simulation plays [s]
 MAX_FRAME_ADVANCE = 0.1  # never advance more than this per frame (slow machine) [s]
 # Share of one core that the displays of all playing simulations may use together: with many tabs
-# simulating at once each display slows down instead of the whole server (issue 7).
+# simulating at once each display slows down instead of the whole server.
 FRAME_BUDGET = 0.3
 # Wall-clock time the solver may take in one display frame [s]: one frame's share of
 # FRAME_BUDGET. A motion it cannot integrate in time advances less, and the simulation runs

@@ -4,7 +4,7 @@ Run from the repository root::
 
     python3 bench/bench_dynamics.py [--quick]
 
-Prints per-call times (min over repeats of ``timeit``) and the ratios of issue 2's goals:
+Prints per-call times (min over repeats of ``timeit``) and the ratios of its goals:
 single-state ``inverse_dynamics`` / ``pin.rnea`` and ``forward_dynamics`` / ``pin.aba`` (goal
 <= 1.5), and batched ``inverse_dynamics`` over 100 000 states against a Python loop of
 ``pin.rnea`` (goal >= 20x faster per state). Same arm, numpy float64 (3,) inputs.

@@ -1,7 +1,7 @@
-"""Issue 11, "no freeze from a gain": the cost of the stiffest simulations the GUI allows.
+"""No freeze from a gain: the cost of the stiffest simulations the GUI allows.
 
 1. Per-frame solver time of ``LiveSimulator.advance(1/30)`` with every gain at its maximum
-   (app.torque.LIMITS), PD and computed torque, without a budget (as before issue 11) and with
+   (app.torque.LIMITS), PD and computed torque, without a budget (as the lab did before) and with
    the app's per-frame budget (``app.session.SOLVER_BUDGET``), against the lessons' gains in
    the same run; and the real-time factor the budget leaves.
 2. A LabServer with protocol tabs: the display rate of a tab playing the worst allowed
@@ -88,7 +88,7 @@ def solver_table(n: int) -> None:
         b, t = frames(spec, n, SOLVER_BUDGET, LIGHT)
         print(f"{name}: DOP853 alone (budget): {alone}\n{'':28s} LSODA takes over: "
               f"{statistics.mean(b) * 1e3:.1f} / {max(b) * 1e3:.1f} ms, {t / (n / 30):.2f}x")
-    # What a gain far over today's maximum did before (3 frames, as in issue 11).
+    # What a gain far over today's maximum did before (3 frames, as measured then).
     from rpr_core import PDGravityCompensation
 
     sim = LiveSimulator([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], RPRParams(),
@@ -96,7 +96,7 @@ def solver_table(n: int) -> None:
     t0 = time.perf_counter()
     for _ in range(3):
         sim.advance(1 / 30, budget=SOLVER_BUDGET)
-    print(f"{'PD, Kp 1e9 (now refused)':28s} {'(issue: 7 s per frame)':>24s} "
+    print(f"{'PD, Kp 1e9 (now refused)':28s} {'(before: 7 s per frame)':>24s} "
           f"{(time.perf_counter() - t0) / 3 * 1e3:9.1f} ms/frame; real-time factor "
           f"{sim.t / 0.1:.2g}x")
 

@@ -264,7 +264,7 @@ class CheckReport:
 
     lessons: list[Lesson] = field(default_factory=list)
     problems: list[Problem] = field(default_factory=list)
-    # honesty findings (issue 13, item 6): errors with ``strict``, else reported as warnings
+    # honesty findings: errors with ``strict``, else reported as warnings
     warnings: list[Problem] = field(default_factory=list)
     visible: int = 0  # asked-for quantities visible before an answer is committed
 
@@ -321,7 +321,7 @@ _PANEL_MENTION = re.compile(r"\b(" + "|".join(re.escape(t) for t in PANEL_TITLES
 
 
 def honesty(lesson: Lesson) -> list[Problem]:
-    """Is each step doable with what it shows, and does it hide what it asks? (issue 13)"""
+    """Is each step doable with what it shows, and does it hide what it asks?"""
     out: list[Problem] = []
     titles = {v: k for k, v in PANEL_TITLES.items()}
     for k, step in enumerate(lesson.steps):

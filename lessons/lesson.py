@@ -541,7 +541,7 @@ class _Parser:
         return expr
 
     def task_extras(self, by: dict[str, Entry], kind: str, kw: dict[str, Any]) -> None:
-        """The keys added for issue 13: hide, vary, feedback, shuffle."""
+        """The optional task keys hide, vary, feedback and shuffle."""
         if "hide" in by:
             e = by["hide"]
             v = [e.value] if isinstance(e.value, str) else e.value

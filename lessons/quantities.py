@@ -288,7 +288,7 @@ def live_quantities(q: Sequence[float], qd: Sequence[float], qdd: Sequence[float
 
 # --- what the seed's equations and the app's panels have to do with the names ---------------
 def _equations_of() -> dict[str, tuple[int, ...]]:
-    """Seed equation numbers each live quantity comes from (coverage of tasks, issue 13)."""
+    """Seed equation numbers each live quantity comes from (coverage of tasks)."""
     out: dict[str, tuple[int, ...]] = {}
     for n in GROUPS["jacobians"][0]:
         out[n] = (1,) if n.startswith("Jw") else (2,)

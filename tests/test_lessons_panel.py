@@ -298,7 +298,7 @@ def test_build_reads_progress_and_opens_the_saved_lesson() -> None:
 
 @pytest.mark.parametrize("name", list(PAYLOADS))
 def test_typed_answers_stay_text(name: str) -> None:
-    """Issue 11: an answer is quoted back escaped, and only an excerpt of a long one."""
+    """An answer is quoted back escaped, and only an excerpt of a long one."""
     panel, session, lesson, _ = _panel13(hide=False)
     gui: Any = session.client.gui
     panel.open(lesson)
@@ -324,7 +324,7 @@ def test_hostile_progress_is_empty(stored: str) -> None:
     assert Progress.from_json(stored) == Progress()
 
 
-# --- issue 13: predict then see, frozen states, formulas, instances, progress -----------------
+# --- predict then see, frozen states, formulas, instances, progress -----------------
 LESSON13 = """\
 ---
 title: Predict, then see

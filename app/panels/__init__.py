@@ -28,7 +28,7 @@ ORDER = (
     ("simulation", "simulation"),
     ("lessons", "lessons"),
     ("export", "export"),
-    ("classroom", "classroom"),  # follow the lecturer / lecturer's controls (issue 7); after
+    ("classroom", "classroom"),  # follow the lecturer / lecturer's controls; after
     # the design's order so that students see the arm's State panel first
 )
 

@@ -5,12 +5,13 @@ this module only shows them and applies their set-ups through the ``Session`` AP
 task is re-checked after every display update (``session.add_listener``); a numeric answer is
 typed and checked on Enter or "Check answer"; a multiple choice is one button per option.
 
-Issue 13: a task with ``hide:`` keeps what it asks about off the screen (the panels' numbers with
-those ``data-k`` keys, through one ``<style>`` element, and the 3D layers that label them) until
-the student commits an answer; then it reveals, compares and explains. Numeric answers are judged
-at the step's frozen state (``lessons.task_scene``: the set-up's, or an instance drawn from the
-student's seed), never the live one. Formula answers are judged by ``lessons.check.judge_formula``
-and shown back as MathML. The status line never shows the quantities of an unmet check.
+Predict, then see: a task with ``hide:`` keeps what it asks about off the screen (the panels'
+numbers with those ``data-k`` keys, through one ``<style>`` element, and the 3D layers that label
+them) until the student commits an answer; then it reveals, compares and explains. Numeric answers
+are judged at the step's frozen state (``lessons.task_scene``: the set-up's, or an instance drawn
+from the student's seed), never the live one. Formula answers are judged by
+``lessons.check.judge_formula`` and shown back as MathML. The status line never shows the
+quantities of an unmet check.
 
 Progress (the open lesson, its step, the tasks done, attempts, hints and solutions used, the
 student's seed) survives a page reload and can be downloaded as JSON or CSV: it is written to the
@@ -569,7 +570,7 @@ class LessonsPanel:
                 pass
 
     def offer_solution(self) -> None:
-        """"Show solution" only after an attempt or once every hint is out (issue 13)."""
+        """"Show solution" only after an attempt or once every hint is out."""
         task = self._task()
         with self.lock:
             if self.lesson is None or task is None:
@@ -649,7 +650,7 @@ class LessonsPanel:
         """Re-evaluate the current task against the live state and show the result.
 
         An unmet check shows no values: reading them would let a student hill-climb one slider
-        without any formula (issue 13).
+        without any formula.
         """
         from lessons import ExpressionError
 
