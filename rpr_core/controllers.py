@@ -37,6 +37,7 @@ __all__ = [
     "ComputedTorque",
     "Controller",
     "GravityCompensation",
+    "PDControl",
     "PDGravityCompensation",
     "QuinticReference",
     "Reference",
@@ -80,7 +81,10 @@ def _floats3(x: Any) -> Vec3:
 
 
 MassAndBias = Callable[[float, float, float, float, float, float], tuple[float, ...]]
-_last_kernel: tuple[Any, Any] = (None, None)
+# The last few (params, function) built, newest first, replaced as a whole (threads may read it
+# meanwhile). More than one: a controller with its own model and the simulated arm alternate.
+_kernels: tuple[tuple[RPRParams, MassAndBias], ...] = ()
+_KERNELS_KEPT = 4
 
 
 def mass_and_bias_kernel(params: RPRParams) -> tuple[Callable[..., tuple[float, ...]], Any]:
@@ -109,17 +113,19 @@ def mass_and_bias_kernel(params: RPRParams) -> tuple[Callable[..., tuple[float, 
 
 def mass_and_bias_function(params: RPRParams) -> MassAndBias:
     """``f(q1, q2, q3, qd1, qd2, qd3) -> (d11, d12, d13, d22, d23, d33, h1, h2, h3)``, see
-    :func:`mass_and_bias_kernel`; the last one built is cached."""
-    global _last_kernel
-    last_params, last_fn = _last_kernel
-    if params is last_params:
-        return last_fn
+    :func:`mass_and_bias_kernel`; the last few built are cached (by identity: a frozen params
+    object never changes)."""
+    global _kernels
+    kept = _kernels
+    for p, f in kept:
+        if p is params:
+            return f
     kernel, args = mass_and_bias_kernel(params)
 
     def fn(q1: float, q2: float, q3: float, v1: float, v2: float, v3: float  # noqa: PLR0917
            ) -> tuple[float, ...]:
         return kernel(q1, q2, q3, v1, v2, v3, args)
-    _last_kernel = (params, fn)
+    _kernels = ((params, fn), *kept[:_KERNELS_KEPT - 1])
     return fn
 
 
@@ -291,6 +297,47 @@ class GravityCompensation(Controller):
     def _law(self, t: float, q: Vec3, qd: Vec3, params: RPRParams) -> Vec3:
         g1, g2, g3 = _gravity(q, self.model or params)
         return g1, g2, g3
+
+
+@dataclass(frozen=True)
+class PDControl(Controller):
+    """Plain joint-space PD control, no model term: τ = K_p (q_ref − q) − K_d q̇.
+
+    The textbook independent-joint PD law. Without gravity compensation the arm does not reach
+    ``q_ref``: at rest seed eq. (25) leaves K_p (q_ref − q) = g(q), eq. (24), so it settles
+    where the springs K_p carry its weight, with the sag e = q_ref − q ≈ K_p⁻¹ g(q_ref) to first
+    order in 1/K_p (compare :class:`PDGravityCompensation`).
+
+    Parameters
+    ----------
+    q_ref : array_like, shape (3,)
+        Set point (θ1 [rad], d2 [m], θ3 [rad]).
+    Kp : array_like, shape (3,) or scalar
+        Stiffness [N·m/rad, N/m, N·m/rad], >= 0.
+    Kd : array_like, shape (3,) or scalar
+        Damping [N·m·s/rad, N·s/m, N·m·s/rad], >= 0.
+
+    Examples
+    --------
+    >>> pd = PDControl(q_ref=[1.0, 0.2, 0.0], Kp=[400.0, 400.0, 100.0], Kd=[40.0, 60.0, 10.0])
+    >>> pd(0.0, [1.0, 0.15, 0.0], [0.0, 0.1, 0.0], RPRParams()).round(6).tolist()
+    [0.0, 14.0, 0.0]
+    """
+
+    q_ref: Vec3Like
+    Kp: Vec3Like
+    Kd: Vec3Like
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "q_ref", _vector("q_ref", self.q_ref, scalar_ok=False))
+        object.__setattr__(self, "Kp", _vector("Kp", self.Kp, non_negative=True))
+        object.__setattr__(self, "Kd", _vector("Kd", self.Kd, non_negative=True))
+
+    def _law(self, t: float, q: Vec3, qd: Vec3, params: RPRParams) -> Vec3:
+        (r1, r2, r3), (p1, p2, p3), (k1, k2, k3) = self.q_ref, self.Kp, self.Kd
+        return (p1 * (r1 - q[0]) - k1 * qd[0],
+                p2 * (r2 - q[1]) - k2 * qd[1],
+                p3 * (r3 - q[2]) - k3 * qd[2])
 
 
 @dataclass(frozen=True)

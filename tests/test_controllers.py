@@ -13,6 +13,7 @@ from rpr_core import (
     Controller,
     GravityCompensation,
     LiveSimulator,
+    PDControl,
     PDGravityCompensation,
     QuinticReference,
     RPRParams,
@@ -76,6 +77,62 @@ def test_pd_law() -> None:
         expected = (np.array([10.0, 20.0, 30.0]) * (np.array([0.5, 0.2, -1.0]) - q)
                     - 2.0 * qd + gravity_vector(q, p))
         np.testing.assert_allclose(c(1.0, q, qd, p), expected, rtol=1e-12, atol=1e-12)
+
+
+def test_plain_pd_law_has_no_model_term() -> None:
+    c = PDControl(q_ref=[0.5, 0.2, -1.0], Kp=[10.0, 20.0, 30.0], Kd=2.0)
+    for p in (RPRParams(), RPRParams(m3=3.0, g=0.0)):  # the arm does not enter the law
+        for q, qd in STATES:
+            expected = np.array([10.0, 20.0, 30.0]) * (np.array([0.5, 0.2, -1.0]) - q) - 2.0 * qd
+            np.testing.assert_allclose(c(1.0, q, qd, p), expected, rtol=1e-12, atol=1e-12)
+
+
+def test_plain_pd_settles_at_the_sag_of_eq_24() -> None:
+    """At rest K_p e = g(q_ref − e) exactly, e = K_p⁻¹ g(q_ref) to first order in 1/K_p, and
+    PD + gravity compensation removes the sag."""
+    p = RPRParams(q2_min=0.0, q2_max=0.4)
+    q_ref = np.array([1.0, 0.2, 0.0])
+    for gain in (1.0, 10.0):
+        Kp, Kd = gain * np.array([400.0, 400.0, 100.0]), np.sqrt(gain) * np.array([40.0, 60, 10])
+        r = simulate(q_ref, [0, 0, 0], 8.0, p, torque=PDControl(q_ref, Kp, Kd))
+        assert r.events == [] and abs(r.qd[-1]).max() < 1e-7
+        e = q_ref - r.q[-1]
+        np.testing.assert_allclose(Kp * e, gravity_vector(r.q[-1], p), atol=1e-5)
+        first = gravity_vector(q_ref, p) / Kp
+        # the first-order error shrinks like 1/K_p², i.e. 100× for 10× the gains
+        assert abs(e - first).max() < 0.0015 / gain ** 2
+        assert abs(e[1]) > 0.004  # it never vanishes
+    r = simulate(q_ref, [0, 0, 0], 8.0, p,
+                 torque=PDGravityCompensation(q_ref, [400, 400, 100], [40, 60, 10]))
+    np.testing.assert_allclose(r.q[-1], q_ref, atol=1e-7)
+
+
+def test_computed_torque_with_a_wrong_m3_settles_at_the_model_error_offset() -> None:
+    """Exact model: exact tracking; m̂3 = 0.9 m3: the rest error e = K_p⁻¹ D̂⁻¹ (g − ĝ) of
+    lesson 13, (0.00035, 0.0023, 0.0289)."""
+    p = RPRParams()
+    goal = np.array([1.0, 0.3, -0.5])
+    ref = QuinticReference([0.0, 0.1, 0.0], goal, 2.0)
+    ct = ComputedTorque(ref, Kp=100.0, Kd=20.0)
+    r = simulate([0, 0.1, 0], [0, 0, 0], 3.0, p, torque=ct, sample_rate=50)
+    q_r = np.array([ref.evaluate(t)[0] for t in r.t])
+    assert abs(r.q - q_r).max() < 1e-8  # along the whole move, not only at the goal
+    model = p.replace(m3=0.9 * p.m3)
+    r = simulate([0, 0.1, 0], [0, 0, 0], 6.0, p, torque=ct.replace(model=model))
+    assert r.events == [] and abs(r.qd[-1]).max() < 1e-6
+    e = goal - r.q[-1]
+    np.testing.assert_allclose(e, [0.00035, 0.0023, 0.0289], atol=5e-5)
+    q = r.q[-1]
+    g_err = gravity_vector(q, p) - gravity_vector(q, model)
+    np.testing.assert_allclose(e, np.linalg.solve(inertia_matrix(q, model), g_err) / 100.0,
+                               atol=1e-8)
+
+
+def test_kernel_cache_keeps_a_model_and_the_true_arm() -> None:
+    p, model = RPRParams(), RPRParams(m3=0.9)
+    f, f_hat = mass_and_bias_function(p), mass_and_bias_function(model)
+    assert mass_and_bias_function(p) is f and mass_and_bias_function(model) is f_hat
+    assert f(1, 0.3, -0.5, 0, 0, 0) != f_hat(1, 0.3, -0.5, 0, 0, 0)
 
 
 def test_computed_torque_law() -> None:
@@ -148,6 +205,8 @@ def test_sinusoid_values() -> None:
     (lambda: PDGravityCompensation([0, np.inf, 0], Kp=1.0, Kd=1.0), "q_ref"),
     (lambda: PDGravityCompensation(0.0, Kp=1.0, Kd=1.0), "q_ref"),
     (lambda: PDGravityCompensation([0, 0, 0], Kp="x", Kd=1.0), "Kp"),
+    (lambda: PDControl([0, 0, 0], Kp=1.0, Kd=-1.0), "Kd"),
+    (lambda: PDControl(0.0, Kp=1.0, Kd=1.0), "q_ref"),
     (lambda: ComputedTorque("not a reference", Kp=1.0, Kd=1.0), "reference"),  # type: ignore[arg-type]
     (lambda: ComputedTorque(QuinticReference([0] * 3, [1] * 3, 1.0), Kp=1.0, Kd=-1), "Kd"),
     (lambda: GravityCompensation(model="arm"), "model"),  # type: ignore[arg-type]
