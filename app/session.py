@@ -454,7 +454,7 @@ class Session:
         from app.torque import torque_from_spec
         from rpr_core.simulation import LiveSimulator
 
-        torque = torque_from_spec(spec, q_start=state.q)
+        torque = torque_from_spec(spec, q_start=state.q, params=state.params)
         return LiveSimulator(np.array(state.q), np.array(state.qd), state.params, torque=torque)
 
     def start_simulation(self, spec: dict[str, Any] | None = None) -> None:
@@ -492,7 +492,8 @@ class Session:
             if self._sim is None:
                 self._sim_spec = spec
                 return
-            torque = torque_from_spec(spec, q_start=self._state.q, t_start=float(self._sim.t))
+            torque = torque_from_spec(spec, q_start=self._state.q, t_start=float(self._sim.t),
+                                      params=self._state.params)
             self._sim.set_torque(torque)
             self._sim_spec = spec
             self._push.add("sim")

@@ -5,11 +5,16 @@ A spec is plain data (JSON-ready), so lessons can carry it::
     {"source": "free"}
     {"source": "constant", "tau": [τ1, f2, τ3]}
     {"source": "gravity"}
-    {"source": "pd", "q_ref": [..], "Kp": [..], "Kd": [..]}
+    {"source": "pd_plain", "q_ref": [..], "Kp": [..], "Kd": [..]}
+    {"source": "pd", "q_ref": [..], "Kp": [..], "Kd": [..], "model": {"m3": 0.9}}
     {"source": "computed_torque",
      "reference": {"kind": "quintic", "q_goal": [..], "duration": s}
                 | {"kind": "sinusoid", "center": [..], "amplitude": [..], "frequency": f},
-     "Kp": [..], "Kd": [..]}
+     "Kp": [..], "Kd": [..], "model": {"m3": 0.9}}
+
+``pd_plain`` is PD without gravity compensation; ``pd`` adds ĝ(q). The optional ``model`` of
+``pd`` and ``computed_torque`` is the controller's model of the arm as scale factors of the true
+parameters (``MODEL_FIELDS``, each in [0.5, 2]); without it the controller's model is exact.
 
 ``validate_spec`` checks a spec without importing the simulation code; ``torque_from_spec`` builds
 the controller of ``rpr_core.controllers`` (imported lazily: it is not needed at start-up).
@@ -22,16 +27,20 @@ from typing import Any
 from app.state import finite_float
 from rpr_core._excerpt import excerpt, excerpt_names
 
-__all__ = ["LIMITS", "SOURCES", "torque_from_spec", "validate_spec"]
+__all__ = ["LIMITS", "MODEL_FIELDS", "SOURCES", "torque_from_spec", "validate_spec"]
 
-SOURCES = ("free", "constant", "gravity", "pd", "computed_torque")
+SOURCES = ("free", "constant", "gravity", "pd_plain", "pd", "computed_torque")
 _KEYS: dict[str, set[str]] = {
     "free": set(),
     "constant": {"tau"},
     "gravity": set(),
+    "pd_plain": {"q_ref", "Kp", "Kd"},
     "pd": {"q_ref", "Kp", "Kd"},
     "computed_torque": {"reference", "Kp", "Kd"},
 }
+_OPTIONAL_KEYS: dict[str, set[str]] = {"pd": {"model"}, "computed_torque": {"model"}}
+# The RPRParams fields that enter D, C and g (seed eqs. (5)-(24)): what a model can get wrong.
+MODEL_FIELDS = ("m1", "m2", "m3", "l1", "lc1", "lc3", "I1z", "I2z", "I3z", "g")
 _REF_KEYS: dict[str, set[str]] = {
     "quintic": {"q_goal", "duration"},
     "sinusoid": {"center", "amplitude", "frequency"},
@@ -51,6 +60,8 @@ LIMITS: dict[str, float] = {
     "frequency": 5.0,  # [Hz]
     "duration_min": 0.1,  # [s] a quintic over less asks for accelerations ~ Δq / T²
     "duration": 60.0,  # [s]
+    "model_min": 0.5,  # factor of a true parameter in the controller's model: -50 % ...
+    "model": 2.0,      # ... to +100 %
     # Not of a torque source, but of the same panel: simulated s per wall-clock s.
     "speed_min": 0.1,
     "speed": 2.0,
@@ -95,6 +106,19 @@ def _ref(where: str, value: Any) -> list[float]:
     return _vec3(where, value, maximum=LIMITS["reference"])
 
 
+def _model(value: Any) -> dict[str, float]:
+    if not isinstance(value, dict):
+        raise ValueError("model must be an object of parameter scale factors, like {m3: 0.9} "
+                         f"(got {excerpt(value)})")
+    unknown = set(value) - set(MODEL_FIELDS)
+    if unknown:
+        raise ValueError(f"model has unknown field(s): {excerpt_names(unknown)} "
+                         f"(it may scale {', '.join(MODEL_FIELDS)})")
+    return {name: _number(f"model.{name}", value[name], minimum=LIMITS["model_min"],
+                          maximum=LIMITS["model"])
+            for name in MODEL_FIELDS if name in value}
+
+
 def _exact_keys(where: str, data: dict[str, Any], required: set[str], extra: set[str]) -> None:
     missing = required - set(data)
     if missing:
@@ -124,17 +148,26 @@ def validate_spec(spec: Any) -> dict[str, Any]:
     Traceback (most recent call last):
     ...
     ValueError: Kp must be <= 10000 (got [1000000000.0, 1, 1])
+    >>> validate_spec({"source": "pd", "q_ref": [0, 0, 0], "Kp": [1, 1, 1], "Kd": [1, 1, 1],
+    ...                "model": {"m3": 0.9}})["model"]
+    {'m3': 0.9}
+    >>> validate_spec({"source": "pd", "q_ref": [0, 0, 0], "Kp": [1, 1, 1], "Kd": [1, 1, 1],
+    ...                "model": {"m3": 3}})
+    Traceback (most recent call last):
+    ...
+    ValueError: model.m3 must be <= 2 (got 3)
     """
     if not isinstance(spec, dict):
         raise ValueError(f"a torque source must be an object with a 'source' (got {excerpt(spec)})")
     source = spec.get("source")
     if source not in SOURCES:
         raise ValueError(f"source must be one of {', '.join(SOURCES)} (got {excerpt(source)})")
-    _exact_keys(f"torque source {source!r}", spec, _KEYS[source] | {"source"}, set())
+    _exact_keys(f"torque source {source!r}", spec, _KEYS[source] | {"source"},
+                _OPTIONAL_KEYS.get(source, set()))
     out: dict[str, Any] = {"source": source}
     if source == "constant":
         out["tau"] = _vec3("tau", spec["tau"], maximum=LIMITS["tau"])
-    elif source == "pd":
+    elif source in ("pd_plain", "pd"):
         out["q_ref"] = _ref("q_ref", spec["q_ref"])
         out["Kp"] = _gain("Kp", spec["Kp"])
         out["Kd"] = _gain("Kd", spec["Kd"])
@@ -163,10 +196,13 @@ def validate_spec(spec: Any) -> dict[str, Any]:
         out["reference"] = r
         out["Kp"] = _gain("Kp", spec["Kp"])
         out["Kd"] = _gain("Kd", spec["Kd"])
+    if "model" in spec:
+        out["model"] = _model(spec["model"])
     return out
 
 
-def torque_from_spec(spec: Any, *, q_start: Any = None, t_start: float = 0.0) -> Any:
+def torque_from_spec(spec: Any, *, q_start: Any = None, t_start: float = 0.0,
+                     params: Any = None) -> Any:
     """The rpr_core torque for ``spec``: None (free), a constant 3-vector, or a controller.
 
     Parameters
@@ -178,6 +214,11 @@ def torque_from_spec(spec: Any, *, q_start: Any = None, t_start: float = 0.0) ->
     t_start : float
         Simulation time at which a quintic reference starts (the current time when a source is
         chosen mid-run) [s].
+    params : RPRParams, optional
+        The true arm (default ``RPRParams()``) that a spec's ``model`` scales: the controller
+        keeps that model, as a real controller keeps its identified one, while the simulated
+        arm may change. Without ``model`` (or with every factor 1) the controller uses the
+        simulated arm's own parameters, whatever they become.
 
     Raises
     ------
@@ -196,8 +237,16 @@ def torque_from_spec(spec: Any, *, q_start: Any = None, t_start: float = 0.0) ->
 
     if source == "gravity":
         return controllers.GravityCompensation()
+    if source == "pd_plain":
+        return controllers.PDControl(s["q_ref"], s["Kp"], s["Kd"])
+    model = None
+    if any(f != 1.0 for f in s.get("model", {}).values()):
+        from rpr_core.params import RPRParams
+
+        true = params if params is not None else RPRParams()
+        model = true.replace(**{k: f * getattr(true, k) for k, f in s["model"].items()})
     if source == "pd":
-        return controllers.PDGravityCompensation(s["q_ref"], s["Kp"], s["Kd"])
+        return controllers.PDGravityCompensation(s["q_ref"], s["Kp"], s["Kd"], model=model)
     ref = s["reference"]
     if ref["kind"] == "quintic":
         start = ref.get("q_start", q_start)
@@ -209,4 +258,4 @@ def torque_from_spec(spec: Any, *, q_start: Any = None, t_start: float = 0.0) ->
     else:
         reference = controllers.SinusoidReference(ref["center"], ref["amplitude"],
                                                   ref["frequency"])
-    return controllers.ComputedTorque(reference, s["Kp"], s["Kd"])
+    return controllers.ComputedTorque(reference, s["Kp"], s["Kd"], model=model)

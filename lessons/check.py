@@ -242,7 +242,7 @@ def evaluate_scene(scene: Scene) -> Mapping[str, float]:
     except ImportError as e:
         raise RuntimeError(f"the simulation engine is not available: {e}") from None
 
-    torque = torque_from_spec(scene.simulate, q_start=scene.q)
+    torque = torque_from_spec(scene.simulate, q_start=scene.q, params=params)
     sim = LiveSimulator(list(scene.q), list(scene.qd), params, torque=torque)
     T0, V0 = energy(scene.q, scene.qd, params)
     events: list[Any] = []

@@ -35,6 +35,11 @@ def test_controllers_are_built_with_their_gains():
                            "reference": {"kind": "quintic", "q_goal": [1, 0.2, 0],
                                          "duration": 2.0}, **GAINS}, q_start=[0, 0, 0])
     assert isinstance(ct, controllers.ComputedTorque)
+    plain = torque_from_spec({"source": "pd_plain", "q_ref": [0.3, 0.1, -0.2], **GAINS})
+    assert isinstance(plain, controllers.PDControl)
+    assert plain.Kp == (50.0, 40.0, 30.0) and plain.Kd == (10.0, 9.0, 8.0)
+    # at its set point and at rest plain PD gives nothing: gravity is left uncompensated
+    np.testing.assert_array_equal(plain(0.0, q, np.zeros(3), p), np.zeros(3))
     sin = torque_from_spec({"source": "computed_torque",
                             "reference": {"kind": "sinusoid", "center": [0, 0.2, 0],
                                           "amplitude": [0.3, 0.1, 0.2], "frequency": 0.5},
@@ -51,6 +56,18 @@ def test_controllers_are_built_with_their_gains():
     ({"source": "constant", "tau": [1, 2, 3], "extra": 1}, "unknown field"),
     ({"source": "pd", "q_ref": [0, 0, 0], "Kp": [1, 1, -1], "Kd": [1, 1, 1]}, "Kp must be >= 0"),
     ({"source": "pd", "q_ref": [0, 0, 0], "Kp": [1, 1, 1], "Kd": [1, True, 1]}, "Kd"),
+    ({"source": "pd_plain", "q_ref": [0, 0, 0], "Kp": [1, 1, -1], "Kd": [1, 1, 1]},
+     "Kp must be >= 0"),
+    ({"source": "pd_plain", "q_ref": [0, 0, 0], **GAINS, "model": {"m3": 0.9}},
+     "unknown field.*model"),  # plain PD has no model to get wrong
+    ({"source": "gravity", "model": {"m3": 0.9}}, "unknown field.*model"),
+    ({"source": "pd", "q_ref": [0, 0, 0], **GAINS, "model": 0.9}, "model must be an object"),
+    ({"source": "pd", "q_ref": [0, 0, 0], **GAINS, "model": {"m4": 0.9, "l3": 2}},
+     r"model has unknown field\(s\): 'l3', 'm4' \(it may scale m1, "),
+    ({"source": "pd", "q_ref": [0, 0, 0], **GAINS, "model": {"m3": 0.4}},
+     r"^model.m3 must be >= 0.5 \(got 0.4\)"),
+    ({"source": "pd", "q_ref": [0, 0, 0], **GAINS, "model": {"I3z": "x"}},
+     "model.I3z must be a finite number"),
     ({"source": "computed_torque", "reference": {"kind": "spline"}, **GAINS}, "quintic"),
     ({"source": "computed_torque", "reference": {"kind": "quintic", "q_goal": [0, 0, 0],
                                                  "duration": 0}, **GAINS}, "duration must be > 0"),
@@ -69,7 +86,8 @@ def test_every_source_has_a_valid_example():
         "free": {"source": "free"},
         "constant": {"source": "constant", "tau": [0, 0, 0]},
         "gravity": {"source": "gravity"},
-        "pd": {"source": "pd", "q_ref": [0, 0, 0], **GAINS},
+        "pd_plain": {"source": "pd_plain", "q_ref": [0, 0, 0], **GAINS},
+        "pd": {"source": "pd", "q_ref": [0, 0, 0], **GAINS, "model": {"m3": 0.9}},
         "computed_torque": {"source": "computed_torque",
                             "reference": {"kind": "quintic", "q_goal": [0, 0, 0],
                                           "duration": 1, "q_start": [0, 0, 0]}, **GAINS},
@@ -104,6 +122,40 @@ def _sinusoid(**ref: Any) -> dict[str, Any]:
     return {"source": "computed_torque", "reference": r, **GAINS}
 
 
+def test_a_model_scales_the_true_arm_it_is_given():
+    p = RPRParams(m3=2.0, lc3=0.3)
+    q = np.array([1.0, 0.3, -0.5])
+    spec = {"source": "pd", "q_ref": q.tolist(), **GAINS, "model": {"m3": 0.9, "lc3": 1.5}}
+    assert validate_spec(spec)["model"] == {"m3": 0.9, "lc3": 1.5}
+    pd = torque_from_spec(spec, params=p)
+    assert pd.model == p.replace(m3=0.9 * 2.0, lc3=1.5 * 0.3)
+    np.testing.assert_allclose(pd(0.0, q, np.zeros(3), p), gravity_vector(q, pd.model),
+                               atol=1e-12)
+    d = RPRParams()  # the default arm when none is given
+    assert torque_from_spec(spec).model == d.replace(m3=0.9 * d.m3, lc3=1.5 * d.lc3)
+    ct_spec = {**_quintic(), "model": {"m3": 0.9}}
+    ct = torque_from_spec(ct_spec, q_start=[0, 0.2, 0], params=p)
+    assert isinstance(ct, controllers.ComputedTorque) and ct.model == p.replace(m3=0.9 * 2.0)
+    # without a model, or with every factor 1, the controller follows the simulated arm
+    for exact in (_quintic(), {**_quintic(), "model": {"m3": 1, "g": 1.0}}, {**ct_spec,
+                                                                            "model": {}}):
+        assert torque_from_spec(exact, q_start=[0, 0.2, 0], params=p).model is None
+    validate_spec({**_quintic(), "model": {"m3": 0.5, "g": 2}})  # the bounds themselves
+
+
+def test_the_lesson_13_model_error_offset_through_the_spec():
+    """m3 10 % low in computed torque: the rest error lesson 13 quotes."""
+    from rpr_core import simulate
+
+    spec = {"source": "computed_torque",
+            "reference": {"kind": "quintic", "q_goal": [1, 0.3, -0.5], "duration": 2},
+            "Kp": [100] * 3, "Kd": [20] * 3, "model": {"m3": 0.9}}
+    r = simulate([0, 0.1, 0], [0, 0, 0], 6.0, RPRParams(),
+                 torque=torque_from_spec(spec, q_start=[0, 0.1, 0], params=RPRParams()))
+    np.testing.assert_allclose(np.array([1, 0.3, -0.5]) - r.q[-1], [0.00035, 0.0023, 0.0289],
+                               atol=5e-5)
+
+
 def _pd(**kw: Any) -> dict[str, Any]:
     return {"source": "pd", "q_ref": [0, 0.2, 0], **GAINS, **kw}
 
@@ -113,6 +165,10 @@ def _bounded_fields() -> list[tuple[str, Any, str]]:
     return [
         ("Kp", lambda v: _pd(Kp=[1, v, 1]), "Kp"),
         ("Kd", lambda v: _pd(Kd=[1, 1, v]), "Kd"),
+        ("Kp", lambda v: {**_pd(Kp=[v, 1, 1]), "source": "pd_plain"}, "Kp"),
+        ("q_ref", lambda v: {**_pd(q_ref=[0, v, 0]), "source": "pd_plain"}, "reference"),
+        ("model.m3", lambda v: _pd(model={"m3": v}), "model"),
+        ("model.I2z", lambda v: {**_quintic(), "model": {"I2z": v}}, "model"),
         ("Kp", lambda v: {**_quintic(), "Kp": [v, 1, 1]}, "Kp"),
         ("Kd", lambda v: {**_sinusoid(), "Kd": [v, 1, 1]}, "Kd"),
         ("tau", lambda v: {"source": "constant", "tau": [0, -v, 0]}, "tau"),
