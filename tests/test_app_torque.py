@@ -231,3 +231,17 @@ def test_huge_numbers_and_long_text_give_short_value_errors(spec):
     with pytest.raises(ValueError) as info:
         validate_spec(spec)
     assert len(str(info.value)) < 160, str(info.value)[:200]
+
+
+def test_the_simulation_panel_builds_plain_pd_and_a_model_error():
+    from app.panels.simulation import SOURCE_LABELS, spec_from_inputs
+
+    assert set(SOURCE_LABELS) == set(SOURCES)
+    values = {"q_ref": (1, 0.2, 0), "Kp": (400, 400, 100), "Kd": (40, 60, 10), "model_m3": 0.9}
+    plain = validate_spec(spec_from_inputs("pd_plain", values))
+    assert plain["source"] == "pd_plain" and "model" not in plain  # no model to get wrong
+    assert validate_spec(spec_from_inputs("pd", values))["model"] == {"m3": 0.9}
+    ct = spec_from_inputs("computed_torque", {**values, "q_goal": (1, 0.3, -0.5),
+                                              "duration": 2.0})
+    assert validate_spec(ct)["model"] == {"m3": 0.9}
+    assert "model" not in spec_from_inputs("pd", {**values, "model_m3": 1.0})  # exact

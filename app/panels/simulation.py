@@ -12,7 +12,7 @@ import numpy as np
 from app.panels._live import Live, num, wrap
 from app.snapshot import Snapshot
 from app.style import LINK_COLORS, hex_color
-from app.torque import LIMITS
+from app.torque import LIMITS, validate_spec
 
 if TYPE_CHECKING:
     from app.session import Session
@@ -23,6 +23,7 @@ SOURCE_LABELS = {
     "free": "free motion (τ = 0)",
     "constant": "constant τ",
     "gravity": "gravity compensation (τ = g(q))",
+    "pd_plain": "PD (no gravity compensation)",
     "pd": "PD + gravity compensation",
     "computed_torque": "computed torque",
 }
@@ -35,14 +36,22 @@ def spec_from_inputs(source: str, values: dict[str, Any]) -> dict[str, Any]:
 
     >>> spec_from_inputs("pd", {"q_ref": (0, 0.1, 0), "Kp": (40, 40, 40), "Kd": (9, 9, 9)})
     {'source': 'pd', 'q_ref': [0.0, 0.1, 0.0], 'Kp': [40.0, 40.0, 40.0], 'Kd': [9.0, 9.0, 9.0]}
+    >>> spec_from_inputs("pd", {"q_ref": (0, 0.1, 0), "Kp": (40, 40, 40), "Kd": (9, 9, 9),
+    ...                         "model_m3": 0.9})["model"]
+    {'m3': 0.9}
     """
     def v3(key: str) -> list[float]:
         return [float(x) for x in values[key]]
 
+    # An exact model is no "model" key, so the spec equals a lesson's that names none.
+    m3 = float(values.get("model_m3", 1.0))
+    model: dict[str, Any] = {} if m3 == 1.0 else {"model": {"m3": m3}}
     if source == "constant":
         return {"source": "constant", "tau": v3("tau")}
+    if source == "pd_plain":
+        return {"source": "pd_plain", "q_ref": v3("q_ref"), "Kp": v3("Kp"), "Kd": v3("Kd")}
     if source == "pd":
-        return {"source": "pd", "q_ref": v3("q_ref"), "Kp": v3("Kp"), "Kd": v3("Kd")}
+        return {"source": "pd", "q_ref": v3("q_ref"), "Kp": v3("Kp"), "Kd": v3("Kd"), **model}
     if source == "computed_torque":
         if values.get("reference", "quintic") == "quintic":
             ref: dict[str, Any] = {"kind": "quintic", "q_goal": v3("q_goal"),
@@ -50,7 +59,8 @@ def spec_from_inputs(source: str, values: dict[str, Any]) -> dict[str, Any]:
         else:
             ref = {"kind": "sinusoid", "center": v3("center"), "amplitude": v3("amplitude"),
                    "frequency": float(values["frequency"])}
-        return {"source": "computed_torque", "reference": ref, "Kp": v3("Kp"), "Kd": v3("Kd")}
+        return {"source": "computed_torque", "reference": ref, "Kp": v3("Kp"), "Kd": v3("Kd"),
+                **model}
     return {"source": source}
 
 
@@ -93,6 +103,11 @@ def build(session: Session) -> None:
                                   **_bounds("Kp", signed=False))
         kd: Any = gui.add_vector3("Kd [1/s]", (15.0, 15.0, 15.0), step=0.5, visible=False,
                                   **_bounds("Kd", signed=False))
+        model_m3: Any = gui.add_number(
+            "Model error: m₃ ×", 1.0, min=LIMITS["model_min"], max=LIMITS["model"], step=0.05,
+            visible=False,
+            hint=f"the controller's m₃ is this times the arm's ({LIMITS['model_min']:g} … "
+                 f"{LIMITS['model']:g}; 1 = exact model)")
         msg = Live(gui)
         status = Live(gui)
         empty = (np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(1))
@@ -115,8 +130,10 @@ def build(session: Session) -> None:
 
     per_source = {
         "constant": (tau_c,),
-        "pd": (q_ref, kp, kd),
-        "computed_torque": (reference, q_goal, duration, center, amplitude, frequency, kp, kd),
+        "pd_plain": (q_ref, kp, kd),
+        "pd": (q_ref, kp, kd, model_m3),
+        "computed_torque": (reference, q_goal, duration, center, amplitude, frequency, kp, kd,
+                            model_m3),
     }
 
     def current_source() -> str:
@@ -127,7 +144,7 @@ def build(session: Session) -> None:
             "tau": tau_c.value, "q_ref": q_ref.value, "Kp": kp.value, "Kd": kd.value,
             "reference": reference.value, "q_goal": q_goal.value, "duration": duration.value,
             "center": center.value, "amplitude": amplitude.value,
-            "frequency": frequency.value})
+            "frequency": frequency.value, "model_m3": model_m3.value})
 
     def show_inputs() -> None:
         src = current_source()
@@ -141,6 +158,8 @@ def build(session: Session) -> None:
             q_goal.visible = duration.visible = quintic
             center.visible = amplitude.visible = frequency.visible = not quintic
 
+    sent: list[dict[str, Any] | None] = [None]  # the last spec this panel gave the session
+
     def error(e: Exception) -> None:
         msg.set(wrap(f'<div class="msg">{html.escape(str(e))}</div>'))
 
@@ -152,6 +171,7 @@ def build(session: Session) -> None:
             if what in ("Play", "Step"):  # both run with the torque source chosen now
                 spec = current_spec()
                 if session.simulation_spec != spec:
+                    sent[0] = validate_spec(spec)
                     session.set_torque(spec)
                 if what == "Play":
                     session.resume_simulation()
@@ -177,16 +197,14 @@ def build(session: Session) -> None:
         show_inputs()
         try:
             spec = current_spec()
-            from app.torque import validate_spec
-
-            validate_spec(spec)
+            sent[0] = validate_spec(spec)
             msg.set("")
             session.set_torque(spec)
         except (ValueError, RuntimeError) as e:
             error(e)
 
     for h in (source, tau_c, q_ref, reference, q_goal, duration, center, amplitude, frequency,
-              kp, kd):
+              kp, kd, model_m3):
         h.on_update(on_torque_input)
 
     frame = [0]
@@ -199,6 +217,12 @@ def build(session: Session) -> None:
             if source.value != want and sim.active:
                 source.value = want
                 show_inputs()
+            # A spec from elsewhere (a lesson's set-up): show its model error. Not one this panel
+            # sent, whose input may already hold a newer value.
+            spec = session.simulation_spec
+            m3 = spec.get("model", {}).get("m3", 1.0)
+            if sim.active and spec != sent[0] and model_m3.value != m3:
+                model_m3.value = m3
         state = ("playing" if sim.running else "paused" if sim.active else "stopped")
         err = (f'<div class="msg">{html.escape(sim.error)}</div>' if sim.error else "")
         src = html.escape(SOURCE_LABELS.get(sim.source, sim.source))

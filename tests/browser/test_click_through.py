@@ -49,9 +49,10 @@ SOURCE_INPUTS = {
     "free": (),
     "constant": ("τ constant [N·m, N, N·m]",),
     "gravity": (),
-    "pd": ("q_ref [rad, m, rad]", "Kp [1/s²]", "Kd [1/s]"),
+    "pd_plain": ("q_ref [rad, m, rad]", "Kp [1/s²]", "Kd [1/s]"),
+    "pd": ("q_ref [rad, m, rad]", "Kp [1/s²]", "Kd [1/s]", "Model error: m₃ ×"),
     "computed_torque": ("Reference", "q_goal [rad, m, rad]", "Duration [s]", "Kp [1/s²]",
-                        "Kd [1/s]"),
+                        "Kd [1/s]", "Model error: m₃ ×"),
 }
 SINUSOID_INPUTS = ("Centre [rad, m, rad]", "Amplitude [rad, m, rad]", "Frequency [Hz]")
 ALL_SOURCE_INPUTS = sorted({lab for labs in SOURCE_INPUTS.values() for lab in labs}
