@@ -8,6 +8,7 @@ changing its words (or the other way round) fails here.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -392,6 +393,52 @@ def test_13_computed_torque_with_a_10_percent_mass_error() -> None:
     e4 = run(4.0, model)
     assert np.allclose(e4, (0.00009, 0.0006, 0.0072), atol=1e-4)
     assert np.allclose(e4 * 4, e, rtol=0.05)  # "about four times smaller"
+
+
+def _run_setup(sc: Scene, duration: float,
+               **changes: object) -> tuple[np.ndarray, rpr_core.SimulationResult]:
+    """The step's own ``simulate`` set-up (with ``changes`` to its spec), run as the app runs
+    it: through app.torque on the step's arm. Returns the spec's goal minus the rest state."""
+    from app.torque import torque_from_spec
+
+    assert sc.simulate is not None
+    spec = {**sc.simulate, **changes}
+    p = arm(sc)
+    torque = torque_from_spec(spec, q_start=sc.q, params=p)
+    r = rpr_core.simulate(sc.q, sc.qd, duration, p, torque=torque)
+    assert r.events == [] and abs(r.qd[-1]).max() < 1e-6
+    goal = spec["q_ref"] if "q_ref" in spec else spec["reference"]["q_goal"]
+    return np.asarray(goal) - r.q[-1], r
+
+
+def test_13_the_lesson_runs_plain_pd_and_shows_the_quoted_sag() -> None:
+    sc = step_scene("13", "Watch plain PD sag")
+    assert sc.simulate is not None and sc.simulate["source"] == "pd_plain"
+    assert np.allclose(sc.q, step_scene("13", "Plain PD sags").q) and not any(sc.qd)
+    assert sc.simulate["Kp"] == [400, 400, 100] and sc.simulate["Kd"] == [40, 60, 10]
+    e, _ = _run_setup(sc, 6.0)
+    assert np.allclose(e, (0.0324, 0.0505, 0.0113), atol=1e-4)
+    assert np.allclose(step_scene("13", "Gravity compensation removes").q, sc.q - e, atol=1e-4)
+    # the same arm, but with the lab's PD + gravity compensation: no sag
+    e_pd, _ = _run_setup(sc, 6.0, source="pd")
+    assert abs(e_pd).max() < 1e-6
+
+
+def test_13_the_lesson_runs_the_wrong_model_and_shows_the_quoted_offset() -> None:
+    sc = step_scene("13", "Watch the offset")
+    assert sc.simulate is not None and sc.simulate["model"] == {"m3": 0.9}
+    assert np.allclose(sc.q, (0, 0.1, 0)) and not any(sc.qd)  # lesson 12's quintic
+    assert sc.simulate["reference"] == {"kind": "quintic", "q_goal": [1, 0.3, -0.5],
+                                        "duration": 2}
+    e, _ = _run_setup(sc, 6.0)
+    assert np.allclose(e, (0.00035, 0.0023, 0.0289), atol=1e-4) and np.argmax(abs(e)) == 2
+    exact = {k: v for k, v in sc.simulate.items() if k != "model"}
+    e_exact, _ = _run_setup(dataclasses.replace(sc, simulate=exact), 6.0)
+    assert abs(e_exact).max() < 1e-9  # "the same move arrives within 1e-9"
+    e_one, _ = _run_setup(sc, 6.0, model={"m3": 1.0})  # the panel's "× 1"
+    assert abs(e_one).max() < 1e-9
+    e4, _ = _run_setup(sc, 6.0, Kp=[400] * 3, Kd=[80] * 3)
+    assert np.allclose(e4, (0.00009, 0.0006, 0.0072), atol=1e-4)
 
 
 # -- 14: formulas by hand ------------------------------------------------------------------------
