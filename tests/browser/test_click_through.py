@@ -190,6 +190,9 @@ class ClickThrough:
     # --- one control of each kind -----------------------------------------------------------
     def use(self, c: dict[str, Any]) -> None:
         kind, key = c["kind"], c["key"]
+        el = self.loc(c)
+        if not el.is_visible():  # an earlier click took it away (e.g. the other answer choices
+            return  # once one is picked); a later pass uses it if it comes back
         self.done.add(key)
         if c.get("disabled"):
             self.skipped.append(f"{kind} {c.get('text', key)!r} (disabled)")
@@ -197,7 +200,7 @@ class ClickThrough:
         if kind == "button" and c["text"] in self.skip:
             self.skipped.append(f"{kind} {c['text']!r} (skipped on this device)")
             return
-        getattr(self, f"_use_{kind}")(c, self.loc(c))
+        getattr(self, f"_use_{kind}")(c, el)
         if LOG:
             with open(LOG, "a", encoding="utf-8") as f:
                 f.write(f"{time.monotonic() - T0[0]:6.1f}s {kind} {c.get('text', '')!r}\n")
