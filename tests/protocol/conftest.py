@@ -1,0 +1,20 @@
+"""Fixtures of the protocol tests: a running lab for each test module."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from typing import Any
+
+import pytest
+
+
+@pytest.fixture(scope="module")
+def lab() -> Iterator[Any]:
+    """A ``LabServer`` on a free port (a module that needs a lecturer token defines its own)."""
+    from app.server import LabServer, ServerConfig
+
+    server = LabServer(ServerConfig(port=0)).start()
+    try:
+        yield server
+    finally:
+        server.stop()
