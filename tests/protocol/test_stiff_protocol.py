@@ -24,6 +24,17 @@ from rpr_core import inverse_dynamics
 Q1 = "q₁ [rad]"
 
 
+@pytest.fixture(scope="module")
+def lab() -> Iterator[Any]:
+    from app.server import LabServer, ServerConfig
+
+    server = LabServer(ServerConfig(port=0)).start()
+    try:
+        yield server
+    finally:
+        server.stop()
+
+
 class Tab:
     def __init__(self, lab: Any) -> None:
         before = {s.client_id for s in lab.sessions}

@@ -20,6 +20,17 @@ Q1 = "q₁ [rad]"
 PART = 512 * 1024
 
 
+@pytest.fixture(scope="module")
+def lab() -> Iterator[Any]:
+    from app.server import LabServer, ServerConfig
+
+    server = LabServer(ServerConfig(port=0)).start()
+    try:
+        yield server
+    finally:
+        server.stop()
+
+
 @pytest.fixture
 def tab(lab: Any) -> Iterator[tuple[ProtocolClient, Any]]:
     before = {s.client_id for s in lab.sessions}
