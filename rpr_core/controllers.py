@@ -341,7 +341,7 @@ class PDControl(Controller):
 
 
 @dataclass(frozen=True)
-class PDGravityCompensation(Controller):
+class PDGravityCompensation(PDControl):
     """Joint-space PD with gravity compensation: τ = K_p (q_ref − q) − K_d q̇ + ĝ(q).
 
     With an exact model and K_p, K_d > 0 the set point ``q_ref`` is globally asymptotically
@@ -359,23 +359,16 @@ class PDGravityCompensation(Controller):
         The controller's model for ĝ; ``None`` uses the simulated arm's parameters.
     """
 
-    q_ref: Vec3Like
-    Kp: Vec3Like
-    Kd: Vec3Like
     model: RPRParams | None = None
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "q_ref", _vector("q_ref", self.q_ref, scalar_ok=False))
-        object.__setattr__(self, "Kp", _vector("Kp", self.Kp, non_negative=True))
-        object.__setattr__(self, "Kd", _vector("Kd", self.Kd, non_negative=True))
+        super().__post_init__()
         _check_model(self.model)
 
     def _law(self, t: float, q: Vec3, qd: Vec3, params: RPRParams) -> Vec3:
+        u1, u2, u3 = super()._law(t, q, qd, params)  # the plain PD part
         g1, g2, g3 = _gravity(q, self.model or params)
-        (r1, r2, r3), (p1, p2, p3), (k1, k2, k3) = self.q_ref, self.Kp, self.Kd
-        return (p1 * (r1 - q[0]) - k1 * qd[0] + g1,
-                p2 * (r2 - q[1]) - k2 * qd[1] + g2,
-                p3 * (r3 - q[2]) - k3 * qd[2] + g3)
+        return (u1 + g1, u2 + g2, u3 + g3)
 
 
 @dataclass(frozen=True)
