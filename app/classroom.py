@@ -55,7 +55,7 @@ from typing import TYPE_CHECKING, Any
 from urllib.parse import quote
 
 if TYPE_CHECKING:
-    from app.state import LabState
+    from rpr_core.lab_state import LabState
 
 __all__ = [
     "LECTURER", "MAX_SIGN_IN_ATTEMPTS", "MIN_TOKEN_LENGTH", "PUSH_RATE", "SIGN_IN_LOCKOUT",

@@ -9,7 +9,7 @@ it at most ``MAX_RATE`` times a second, not on every frame.
 Examples
 --------
 >>> from app.snapshot import compute_snapshot
->>> from app.state import LabState
+>>> from rpr_core.lab_state import LabState
 >>> text = describe_arm(compute_snapshot(LabState(q=(0.5235987755982988, 0.2, 0.0))))
 >>> for part in text.split(". ")[1].split(", "):
 ...     print(part)

@@ -41,9 +41,9 @@ from app.geometry import (
     unit_cylinder,
 )
 from app.snapshot import Snapshot
-from app.state import Camera
 from app.style import LINK_COLOR_NAMES, LINK_COLORS, VECTOR_COLORS
 from rpr_core import RPRParams, linear_jacobians
+from rpr_core.lab_state import Camera
 
 if TYPE_CHECKING:
     from app.session import Session

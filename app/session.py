@@ -41,9 +41,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from app.snapshot import SimInfo, Snapshot, compute_snapshot
-from app.state import VIEW_DEFAULTS, Camera, LabState
 from rpr_core import RPRParams
 from rpr_core._excerpt import excerpt
+from rpr_core.lab_state import VIEW_DEFAULTS, Camera, LabState
 
 if TYPE_CHECKING:
     import viser
@@ -356,7 +356,7 @@ class Session:
                                    _from_widget=_from_widget)
 
     def set_view(self, _from_widget: bool = False, **options: Any) -> LabState:
-        """Change view options (keys of ``app.state.VIEW_DEFAULTS``)."""
+        """Change view options (keys of ``rpr_core.lab_state.VIEW_DEFAULTS``)."""
         with self._lock:
             view = dict(self._state.view)
             view.update(options)
@@ -451,8 +451,8 @@ class Session:
             return float(self._sim.t) if self._sim is not None else 0.0
 
     def _new_simulator(self, spec: dict[str, Any], state: LabState) -> Any:
-        from app.torque import torque_from_spec
         from rpr_core.simulation import LiveSimulator
+        from rpr_core.torque_spec import torque_from_spec
 
         torque = torque_from_spec(spec, q_start=state.q, params=state.params)
         return LiveSimulator(np.array(state.q), np.array(state.qd), state.params, torque=torque)
@@ -460,9 +460,9 @@ class Session:
     def start_simulation(self, spec: dict[str, Any] | None = None) -> None:
         """Start a simulation from the current state with the torque source ``spec``.
 
-        Raises ``ValueError`` for a malformed spec (app.torque).
+        Raises ``ValueError`` for a malformed spec (rpr_core.torque_spec).
         """
-        from app.torque import validate_spec
+        from rpr_core.torque_spec import validate_spec
 
         spec = validate_spec(spec if spec is not None else {"source": "free"})
         state = self.state
@@ -485,7 +485,7 @@ class Session:
 
     def set_torque(self, spec: dict[str, Any]) -> None:
         """Change the torque source of the running (or paused) simulation."""
-        from app.torque import torque_from_spec, validate_spec
+        from rpr_core.torque_spec import torque_from_spec, validate_spec
 
         spec = validate_spec(spec)
         with self._lock:
@@ -561,9 +561,9 @@ class Session:
 
     def set_speed(self, speed: float) -> None:
         """Simulated seconds per wall-clock second, within the Simulation panel slider's range
-        (``app.torque.LIMITS``)."""
-        from app.torque import LIMITS
+        (``rpr_core.torque_spec.LIMITS``)."""
         from rpr_core._excerpt import excerpt
+        from rpr_core.torque_spec import LIMITS
 
         lo, hi = LIMITS["speed_min"], LIMITS["speed"]
         if not (isinstance(speed, (int, float)) and not isinstance(speed, bool)
@@ -631,7 +631,7 @@ class Session:
                 a1, a2, a3 = snap["qdd"]
                 try:
                     new = self._state.replace(q=q, qd=(qd1, qd2, qd3), qdd=(a1, a2, a3))
-                except ValueError as e:  # beyond app.state.JOINT_LIMIT: stop, keep the last
+                except ValueError as e:  # beyond JOINT_LIMIT: stop, keep the last
                     error = f"the motion left the range the lab can show: {e}"
                     self._sim_running = False
                     self._sim_error = error

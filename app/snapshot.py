@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 import rpr_core
-from app.state import LabState
+from rpr_core.lab_state import LabState
 
 __all__ = ["SimInfo", "Snapshot", "compute_snapshot"]
 

@@ -1,7 +1,8 @@
 """No freeze from a gain: the cost of the stiffest simulations the GUI allows.
 
 1. Per-frame solver time of ``LiveSimulator.advance(1/30)`` with every gain at its maximum
-   (app.torque.LIMITS), PD and computed torque, without a budget (as the lab did before) and with
+   (rpr_core.torque_spec.LIMITS), PD and computed torque, without a budget (as the lab did
+   before) and with
    the app's per-frame budget (``app.session.SOLVER_BUDGET``), against the lessons' gains in
    the same run; and the real-time factor the budget leaves.
 2. A LabServer with protocol tabs: the display rate of a tab playing the worst allowed
@@ -27,9 +28,9 @@ sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "tests" / "protocol"))
 
 from app.session import SOLVER_BUDGET  # noqa: E402
-from app.torque import LIMITS, torque_from_spec  # noqa: E402
 from rpr_core import RPRParams  # noqa: E402
 from rpr_core.simulation import LiveSimulator, SimulationError  # noqa: E402
+from rpr_core.torque_spec import LIMITS, torque_from_spec  # noqa: E402
 
 KP, KD, R = [LIMITS["Kp"]] * 3, [LIMITS["Kd"]] * 3, LIMITS["reference"]
 CASES: dict[str, dict[str, Any]] = {

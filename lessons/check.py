@@ -51,6 +51,10 @@ from lessons.quantities import (
     SimValues,
     live_quantities,
 )
+from rpr_core import RPRParams, energy
+from rpr_core.lab_state import VIEW_DEFAULTS
+from rpr_core.simulation import LiveSimulator
+from rpr_core.torque_spec import torque_from_spec
 
 __all__ = ["FORMULA_SAMPLES", "CheckReport", "FormulaVerdict", "Scene", "check_files",
            "check_lesson", "coverage", "instance_seed", "judge_formula", "option_order",
@@ -80,8 +84,6 @@ class Scene:
 
     def arm(self) -> Any:
         """The ``RPRParams`` (``ValueError`` if the merged parameters are invalid)."""
-        from rpr_core import RPRParams
-
         return RPRParams().replace(**self.params)
 
     def merged(self, s: Setup) -> Scene:
@@ -234,14 +236,6 @@ def evaluate_scene(scene: Scene) -> Mapping[str, float]:
                          f"{params.q2_max:g}] m")
     if scene.simulate is None:
         return live_quantities(scene.q, scene.qd, scene.qdd, params)
-    from app.torque import torque_from_spec
-    from rpr_core import energy
-
-    try:
-        from rpr_core.simulation import LiveSimulator
-    except ImportError as e:
-        raise RuntimeError(f"the simulation engine is not available: {e}") from None
-
     torque = torque_from_spec(scene.simulate, q_start=scene.q, params=params)
     sim = LiveSimulator(list(scene.q), list(scene.qd), params, torque=torque)
     T0, V0 = energy(scene.q, scene.qd, params)
@@ -288,8 +282,6 @@ def _describe(names: Iterable[str], live: Mapping[str, float]) -> str:
 
 def _shown_names(scene: Scene, hidden: frozenset[str]) -> dict[str, str]:
     """What a student sees at a scene: quantity -> where ("the Euler-Lagrange panel")."""
-    from app.state import VIEW_DEFAULTS
-
     out: dict[str, str] = {}
     panels = scene.panels if scene.panels is not None else tuple(PANEL_SHOWS)
     for panel in panels:

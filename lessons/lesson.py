@@ -41,6 +41,9 @@ from lessons.expr import CONDITION, NUMBER, Expression, ExpressionError, compile
 from lessons.quantities import INPUT_NAMES, NAMES
 from lessons.render import MathError, math_fragments, to_mathml
 from lessons.values import Entry, ValueSyntaxError, as_number, parse_block
+from rpr_core import RPRParams
+from rpr_core.lab_state import VIEW_DEFAULTS
+from rpr_core.torque_spec import validate_spec
 
 __all__ = ["FORMULA_NAMES", "LESSON_FILE", "PANELS", "SEED_EQUATIONS", "Lesson", "LessonError",
            "Problem", "Setup", "Step", "Task", "lesson_files", "parse_lesson", "load_lesson"]
@@ -454,8 +457,6 @@ class _Parser:
         return Setup(line=line, params=params, **kw)
 
     def params(self, e: Entry) -> dict[str, float]:
-        from rpr_core import RPRParams
-
         if not isinstance(e.value, dict):
             self.problem(e.line, "params must be a mapping like {g: 0, m3: 2}")
             return {}
@@ -474,8 +475,6 @@ class _Parser:
         return out
 
     def view(self, e: Entry) -> dict[str, Any]:
-        from app.state import VIEW_DEFAULTS
-
         if not isinstance(e.value, dict):
             self.problem(e.line, "view must be a mapping like {show_forces: true}")
             return {}
@@ -503,8 +502,6 @@ class _Parser:
         return tuple(v)
 
     def torque_spec(self, e: Entry) -> dict[str, Any] | None:
-        from app.torque import validate_spec
-
         def numbers(x: Any) -> Any:
             if isinstance(x, dict):
                 return {k: (v if k in ("source", "kind") else numbers(v)) for k, v in x.items()}

@@ -15,9 +15,9 @@ from app.describe import ArmDescription, compass, describe_arm, link_directions
 from app.format import MINUS, fmt
 from app.geometry import arm_geometry
 from app.snapshot import compute_snapshot
-from app.state import LabState
 from app.style import LINK_COLOR_NAMES
 from rpr_core import RPRParams
+from rpr_core.lab_state import LabState
 
 ANGLES = st.floats(-math.pi, math.pi, allow_nan=False)
 

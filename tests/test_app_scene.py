@@ -83,7 +83,7 @@ def test_the_framed_content_fills_the_free_view(device, presentation):
 
 def test_projection_agrees_with_the_field_of_view():
     # Independent route: a point at the edge of the 75° vertical field of view, by hand.
-    from app.state import Camera
+    from rpr_core.lab_state import Camera
 
     cam = Camera(position=(1.0, 2.0, 3.0), look_at=(1.0, 2.0, 0.0))
     top = 3.0 * math.tan(math.radians(37.5))

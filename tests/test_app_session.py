@@ -15,8 +15,8 @@ import pytest
 import rpr_core
 from app.server import ServerConfig
 from app.session import Session
-from app.state import LabState
 from rpr_core import RPRParams
+from rpr_core.lab_state import LabState
 
 
 class _Client:
@@ -291,7 +291,8 @@ def test_frame_period_shares_one_core_budget_among_playing_tabs():
 
 
 def _stiff(session: Session) -> Any:
-    """A paused simulation far stiffer than app.torque allows (Kp = 1e9): seconds per frame."""
+    """A paused simulation far stiffer than rpr_core.torque_spec allows (Kp = 1e9):
+    seconds per frame."""
     session.set_state(q=(0.0, 0.2, 0.0))
     session.start_simulation({"source": "free"})
     session.pause_simulation()
@@ -417,7 +418,7 @@ def test_a_stiff_motion_from_the_gui_is_taken_over_by_an_implicit_method(session
 
 
 def test_speed_is_bounded_like_the_panels_slider(session):
-    from app.torque import LIMITS
+    from rpr_core.torque_spec import LIMITS
 
     session.set_speed(LIMITS["speed"])
     session.set_speed(LIMITS["speed_min"])
@@ -442,7 +443,7 @@ def test_a_burst_of_step_clicks_costs_a_bounded_solve(session):
 
 
 def test_a_motion_beyond_the_states_range_stops_the_simulation_cleanly(session, monkeypatch):
-    monkeypatch.setattr("app.state.JOINT_LIMIT", 0.5)  # the fall's q̈ is larger at once
+    monkeypatch.setattr("rpr_core.lab_state.JOINT_LIMIT", 0.5)  # the fall's q̈ is larger at once
     session.set_state(q=(0.0, 0.1, 0.0))
     before = session.state
     session.start_simulation({"source": "free"})

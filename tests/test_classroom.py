@@ -27,8 +27,8 @@ from app.classroom import (
     qr_svg,
     token_matches,
 )
-from app.state import LabState
 from rpr_core import RPRParams
+from rpr_core.lab_state import LabState
 
 TOKEN = "correct-horse-battery-staple"
 
@@ -377,7 +377,7 @@ def test_a_simulating_student_is_stopped_before_following(hub: ClassroomHub) -> 
 
 
 def test_push_now_sends_the_camera(hub: ClassroomHub) -> None:
-    from app.state import Camera
+    from rpr_core.lab_state import Camera
 
     lec, stu = lecturer_of(hub), FakeSession()
     hub.register(stu)

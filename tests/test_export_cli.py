@@ -16,8 +16,8 @@ import pytest
 
 from app.export import pack
 from app.export.cli import main
-from app.state import Camera, LabState
 from rpr_core import RPRParams, energy, gravity_vector, inertia_matrix, inverse_dynamics
+from rpr_core.lab_state import Camera, LabState
 
 ROOT = Path(__file__).resolve().parents[1]
 HUGE = "1" + "0" * 400  # a JSON integer too large for a float

@@ -18,9 +18,9 @@ from app.export.figures import (
     nice_scale,
     simulation_figure,
 )
-from app.state import LabState
 from app.style import LINK_COLORS, VECTOR_COLORS, hex_color
 from rpr_core import RPRParams
+from rpr_core.lab_state import LabState
 
 SVG_NS = "{http://www.w3.org/2000/svg}"
 STATE = LabState(q=(0.6, 0.25, -0.9), qd=(0.7, -0.2, 1.1), qdd=(0.3, 0.4, -0.6),

@@ -17,8 +17,8 @@ from app.export.latex import (
     split_terms,
     symbolic_latex,
 )
-from app.state import LabState
 from rpr_core import RPRParams, coriolis_matrix, formulas, newton_euler
+from rpr_core.lab_state import LabState
 
 NUMBER = re.compile(r"(-?\d+(?:\.\d+)?)(?:\s*\\times\s*10\^\{(-?\d+)\})?")
 

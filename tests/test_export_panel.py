@@ -18,8 +18,8 @@ from PIL import Image
 from app.export.pack import decode_render, screenshot_png, state_from_text, state_link
 from app.panels.export import ExportPanel, link_bridge_html
 from app.session import SimHistory
-from app.state import LabState
 from rpr_core import RPRParams
+from rpr_core.lab_state import LabState
 
 
 class FakeClient:

@@ -398,8 +398,9 @@ def test_13_computed_torque_with_a_10_percent_mass_error() -> None:
 def _run_setup(sc: Scene, duration: float,
                **changes: object) -> tuple[np.ndarray, rpr_core.SimulationResult]:
     """The step's own ``simulate`` set-up (with ``changes`` to its spec), run as the app runs
-    it: through app.torque on the step's arm. Returns the spec's goal minus the rest state."""
-    from app.torque import torque_from_spec
+    it: through rpr_core.torque_spec on the step's arm. Returns the spec's goal minus the rest
+    state."""
+    from rpr_core.torque_spec import torque_from_spec
 
     assert sc.simulate is not None
     spec = {**sc.simulate, **changes}

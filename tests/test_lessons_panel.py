@@ -9,8 +9,8 @@ import pytest
 from hostile_text import LONG, PAYLOADS, assert_inert
 
 from app.panels.lessons import Progress, parse_answer, render
-from app.state import VIEW_DEFAULTS
 from lessons.lesson import PANELS
+from rpr_core.lab_state import VIEW_DEFAULTS
 
 
 def test_progress_round_trip() -> None:
@@ -132,7 +132,7 @@ class _Session:
     """Calls the listeners after every change, like the app's update thread does."""
 
     def __init__(self, storage: _Storage) -> None:
-        from app.state import LabState
+        from rpr_core.lab_state import LabState
 
         self.client = type("Client", (), {"gui": _Gui(), "local_storage": storage})()
         self.server = type("Server", (), {"config": type("Config", (), {"lesson": None})()})()

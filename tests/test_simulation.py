@@ -626,7 +626,7 @@ def test_live_simulator_frame_cost() -> None:
 # A wall-clock budget per advance (issue 11: no freeze from a gain)
 # ------------------------------------------------------------------------------------------
 
-# Far stiffer than the app allows (app.torque caps Kp at 1e4 and Kd at 200): DOP853 needs
+# Far stiffer than the app allows (rpr_core.torque_spec caps Kp at 1e4 and Kd at 200): DOP853 needs
 # tens of thousands of steps per simulated second.
 STIFF = PDGravityCompensation([0.5, 0.3, -0.5], Kp=1e9, Kd=1e3)
 

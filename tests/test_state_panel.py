@@ -9,8 +9,8 @@ import pytest
 from hostile_text import PAYLOADS, assert_inert
 
 from app.panels.state import build, parse_triple
-from app.state import LabState
 from rpr_core._excerpt import excerpt
+from rpr_core.lab_state import LabState
 
 
 class _Handle:

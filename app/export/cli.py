@@ -21,8 +21,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from app.state import LabState
 from app.style import SIG_DIGITS
+from rpr_core.lab_state import LabState
 
 __all__ = ["ExportError", "load_state", "main", "write_files"]
 

@@ -13,7 +13,7 @@ hash salt, creation dates), so the same state gives byte-identical files.
 
 Examples
 --------
->>> from app.state import LabState
+>>> from rpr_core.lab_state import LabState
 >>> svg = figure_bytes(arm_figure(LabState(q=(0.4, 0.1, -0.6))), "svg")
 >>> svg.startswith(b"<?xml")
 True
@@ -40,7 +40,6 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
 from app.geometry import ROD_FRACTION  # noqa: E402  (link 2's rod, as the 3D view draws it)
-from app.state import LabState  # noqa: E402
 from app.style import (  # noqa: E402
     LINK_COLOR_NAMES,
     LINK_COLORS,
@@ -54,6 +53,7 @@ from rpr_core import (  # noqa: E402
     linear_jacobians,
     newton_euler,
 )
+from rpr_core.lab_state import LabState  # noqa: E402
 
 __all__ = [
     "FORMATS",

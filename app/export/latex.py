@@ -25,9 +25,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from app.state import LabState
 from app.style import SIG_DIGITS
 from rpr_core import coriolis_matrix, formulas, gravity_vector, inertia_matrix, inverse_dynamics
+from rpr_core.lab_state import LabState
 
 __all__ = [
     "ZERO_TOL",

@@ -14,8 +14,8 @@ from collections.abc import Mapping
 from typing import Any
 from urllib.parse import urlsplit
 
-from app.state import LabState
 from app.style import SIG_DIGITS
+from rpr_core.lab_state import LabState
 
 __all__ = [
     "BACKGROUNDS",

@@ -33,7 +33,7 @@ from rpr_core._excerpt import excerpt
 
 if TYPE_CHECKING:
     from app.session import Session
-    from app.state import LabState
+    from rpr_core.lab_state import LabState
 
 __all__ = ["OPEN_LINK_LABEL", "RESOLUTIONS", "ExportPanel", "build", "link_bridge_html",
            "panel_of"]
@@ -258,7 +258,7 @@ class ExportPanel:
                 + html.escape(", ".join(files)) + ".")
 
     def load_upload(self) -> str:
-        from app.state import LabState
+        from rpr_core.lab_state import LabState
 
         f = self.upload.value
         if len(f.content) > MAX_STATE_FILE_BYTES:

@@ -12,7 +12,7 @@ import numpy as np
 from app.panels._live import Live, num, wrap
 from app.snapshot import Snapshot
 from app.style import LINK_COLORS, hex_color
-from app.torque import LIMITS, validate_spec
+from rpr_core.torque_spec import LIMITS, validate_spec
 
 if TYPE_CHECKING:
     from app.session import Session
@@ -32,7 +32,7 @@ PLOT_EVERY = 6  # frames between plot refreshes (30 fps → 5 Hz)
 
 
 def spec_from_inputs(source: str, values: dict[str, Any]) -> dict[str, Any]:
-    """The torque-source spec (app.torque) from the panel's input values.
+    """The torque-source spec (rpr_core.torque_spec) from the panel's input values.
 
     >>> spec_from_inputs("pd", {"q_ref": (0, 0.1, 0), "Kp": (40, 40, 40), "Kd": (9, 9, 9)})
     {'source': 'pd', 'q_ref': [0.0, 0.1, 0.0], 'Kp': [40.0, 40.0, 40.0], 'Kd': [9.0, 9.0, 9.0]}
@@ -65,7 +65,8 @@ def spec_from_inputs(source: str, values: dict[str, Any]) -> dict[str, Any]:
 
 
 def _bounds(key: str, *, signed: bool = True) -> dict[str, Any]:
-    """``min``/``max``/``hint`` of a vector input: the server-side bound of app.torque.LIMITS."""
+    """``min``/``max``/``hint`` of a vector input: the server-side bound
+    (rpr_core.torque_spec.LIMITS)."""
     m = LIMITS[key]
     lo = -m if signed else 0.0
     return {"min": (lo,) * 3, "max": (m,) * 3,

@@ -339,7 +339,7 @@ def module_lab_page(browser_pool: BrowserPool, lab_server: Any) -> Iterator[LabP
 
 def reset_lab_page(lp: LabPage) -> LabPage:
     """Put a shared tab back to the default state (no simulation, default view and camera)."""
-    from app.state import LabState
+    from rpr_core.lab_state import LabState
 
     s = lp.session
     s.reset_simulation()

@@ -31,7 +31,7 @@ import pytest
 
 from app.panels.export import panel_of
 from app.panels.simulation import SOURCE_LABELS
-from app.state import LabState
+from rpr_core.lab_state import LabState
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]
 

@@ -15,8 +15,8 @@ from PIL import Image
 
 import rpr_core
 from app.panels.export import panel_of
-from app.state import LabState
 from rpr_core import RPRParams
+from rpr_core.lab_state import LabState
 
 pytestmark = pytest.mark.browser
 

@@ -23,8 +23,8 @@ from hostile_text import LONG, PAYLOADS
 from app.classroom import hub_for
 from app.panels.classroom import SIGN_IN_LABEL, TOKEN_LABEL
 from app.panels.export import MAX_STATE_FILE_BYTES, OPEN_LINK_LABEL, panel_of
-from app.state import LabState
 from rpr_core._excerpt import excerpt
+from rpr_core.lab_state import LabState
 
 pytestmark = pytest.mark.browser
 

@@ -39,8 +39,8 @@ import numpy as np
 import pytest
 from viser_client import ProtocolClient
 
-from app.state import LabState
 from rpr_core import RPRParams, inverse_dynamics
+from rpr_core.lab_state import LabState
 
 pytestmark = pytest.mark.slow
 

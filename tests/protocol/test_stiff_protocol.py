@@ -18,8 +18,8 @@ import pytest
 from viser_client import ProtocolClient
 
 from app.panels.simulation import SOURCE_LABELS
-from app.torque import LIMITS
 from rpr_core import inverse_dynamics
+from rpr_core.torque_spec import LIMITS
 
 Q1 = "q₁ [rad]"
 

@@ -12,8 +12,8 @@ from typing import Any
 import pytest
 from viser_client import ProtocolClient
 
-from app.state import LabState
 from app.viser_compat import MAX_MESSAGE_BYTES, MAX_UPLOAD_BYTES
+from rpr_core.lab_state import LabState
 
 UPLOAD_LABEL = "Load a state file"
 Q1 = "q₁ [rad]"

@@ -1,4 +1,5 @@
-"""app/state.py: a LabState from JSON, a link or a file refuses bad input with one clear message."""
+"""rpr_core/lab_state.py: a LabState from JSON, a link or a file refuses bad input with one clear
+message."""
 
 from __future__ import annotations
 
@@ -7,8 +8,8 @@ import math
 
 import pytest
 
-from app.state import Camera, LabState
 from rpr_core._excerpt import EXCERPT_CHARS
+from rpr_core.lab_state import Camera, LabState
 
 HUGE = "1" + "0" * 400  # a JSON integer too large for a float
 LONG = "<svg><script>window.__pwned=1</script></svg>" + "x" * 100_000

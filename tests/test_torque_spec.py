@@ -1,4 +1,4 @@
-"""app/torque.py: torque-source specs are validated and map to rpr_core controllers."""
+"""rpr_core/torque_spec.py: torque-source specs are validated and map to rpr_core controllers."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from app.torque import SOURCES, torque_from_spec, validate_spec
 from rpr_core import RPRParams, gravity_vector
+from rpr_core.torque_spec import SOURCES, torque_from_spec, validate_spec
 
 controllers = pytest.importorskip("rpr_core.controllers")
 
@@ -185,7 +185,7 @@ def _bounded_fields() -> list[tuple[str, Any, str]]:
 @pytest.mark.parametrize("field, make, key", _bounded_fields(),
                          ids=[f"{f}-{i}" for i, (f, _, _) in enumerate(_bounded_fields())])
 def test_every_field_has_a_server_side_maximum_named_in_the_message(field, make, key):
-    from app.torque import LIMITS
+    from rpr_core.torque_spec import LIMITS
 
     m = LIMITS[key]
     validate_spec(make(m))  # the maximum itself is allowed
@@ -195,7 +195,7 @@ def test_every_field_has_a_server_side_maximum_named_in_the_message(field, make,
 
 
 def test_a_quintic_has_a_minimum_duration():
-    from app.torque import LIMITS
+    from rpr_core.torque_spec import LIMITS
 
     lo = LIMITS["duration_min"]
     validate_spec(_quintic(duration=lo))
@@ -208,7 +208,7 @@ def test_a_quintic_has_a_minimum_duration():
 def test_the_simulation_panel_shows_the_same_maxima():
     """The panel's inputs carry LIMITS as their max (and say so in their hint)."""
     import app.panels.simulation as panel
-    from app.torque import LIMITS
+    from rpr_core.torque_spec import LIMITS
 
     for key, signed in (("Kp", False), ("Kd", False), ("tau", True), ("reference", True)):
         b = panel._bounds(key, signed=signed)

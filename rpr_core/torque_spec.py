@@ -16,16 +16,20 @@ A spec is plain data (JSON-ready), so lessons can carry it::
 ``pd`` and ``computed_torque`` is the controller's model of the arm as scale factors of the true
 parameters (``MODEL_FIELDS``, each in [0.5, 2]); without it the controller's model is exact.
 
-``validate_spec`` checks a spec without importing the simulation code; ``torque_from_spec`` builds
-the controller of ``rpr_core.controllers`` (imported lazily: it is not needed at start-up).
+``validate_spec`` checks a spec; ``torque_from_spec`` builds the controller of
+``rpr_core.controllers``.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from app.state import finite_float
+import numpy as np
+
+from rpr_core import controllers
 from rpr_core._excerpt import excerpt, excerpt_names
+from rpr_core.lab_state import finite_float
+from rpr_core.params import RPRParams
 
 __all__ = ["LIMITS", "MODEL_FIELDS", "SOURCES", "torque_from_spec", "validate_spec"]
 
@@ -230,19 +234,13 @@ def torque_from_spec(spec: Any, *, q_start: Any = None, t_start: float = 0.0,
     if source == "free":
         return None
     if source == "constant":
-        import numpy as np
-
         return np.array(s["tau"])
-    from rpr_core import controllers
-
     if source == "gravity":
         return controllers.GravityCompensation()
     if source == "pd_plain":
         return controllers.PDControl(s["q_ref"], s["Kp"], s["Kd"])
     model = None
     if any(f != 1.0 for f in s.get("model", {}).values()):
-        from rpr_core.params import RPRParams
-
         true = params if params is not None else RPRParams()
         model = true.replace(**{k: f * getattr(true, k) for k, f in s["model"].items()})
     if source == "pd":
