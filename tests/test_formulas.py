@@ -11,7 +11,7 @@ import pytest
 
 from rpr_core import _generated, formulas
 
-SEED_TEXT = Path("/work/shared/seed/problem-7.9-rpr.txt")
+SEED_TEXT = Path(__file__).resolve().parents[1] / "docs" / "seed" / "problem-7.9-rpr.txt"
 MATHML_NS = "{http://www.w3.org/1998/Math/MathML}"
 
 
@@ -68,7 +68,6 @@ def _normalise(tex: str) -> str:
     return re.sub(r"\s+|\{|\}", "", tex)
 
 
-@pytest.mark.skipif(not SEED_TEXT.exists(), reason="seed text not on this machine")
 @pytest.mark.parametrize("key", ["d11", "d12", "d13", "d22", "d33", "C11", "C12", "C13", "C21",
                                  "C23", "C31", "C32", "P", "f3x", "f2x", "f2y", "f1x", "f1z",
                                  "u3"])
