@@ -98,9 +98,14 @@ _FIND = """(sel) => sel.startsWith('xpath:')
 
 # Where the scene's meshes are: changes when the arm (or the bare app's box) moves. Three.js
 # updates world matrices inside ``render()``, so a changed signature means the frame showing the
-# new pose has been drawn.
+# new pose has been drawn. The lab's links are instances of viser's batched meshes (one
+# InstancedMesh2 each, whose own matrix does not move): their instance matrices live in the
+# mesh's ``matricesTexture``, which viser fills when the new pose arrives and draws on the next
+# frame.
 _SIGNATURE = """() => { let s = 0; window.__viserMutable.scene.traverse((o) => {
   if (o.isMesh) { const e = o.matrixWorld.elements; s += e[12] * 1.3 + e[13] * 1.7 + e[14] + e[0]; }
+  const d = o.matricesTexture && o.matricesTexture._data;
+  if (d) { for (let i = 0; i < d.length; i += 16) s += d[i + 12] * 1.1 + d[i + 13] * 0.9 + d[i]; }
 }); return s; }"""
 
 
