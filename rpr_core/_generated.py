@@ -96,37 +96,6 @@ def kinetic(q1, q2, q3, qd1, qd2, qd3, p, sin=_sin, cos=_cos):
     return (I1z*x2 + I2z*x2 + I3z*x0 + I3z*x2 + I3z*x3 + l1*x0*x11 + lc1*lc1*m1*x2 + m2*x4 + m2*x6 + m3*x4 + m3*x6 + x0*x12 + x0*x8 + x1*x12 + x11*x5 + x13*x14 + x13*x15 + x14*x16 + x15*x16 + x15*x7 + x3*x8 - qd1*x10 - qd3*x10,)
 
 
-def mass_and_bias(q1, q2, q3, qd1, qd2, qd3, p, sin=_sin, cos=_cos):
-    """d11, d12, d13, d22, d23, d33 of D, then h = C q̇ + g."""
-    m1, m2, m3, l1, lc1, lc3, I1z, I2z, I3z, g = p
-    x0 = l1*l1
-    x1 = q2*q2
-    x2 = l1*m2
-    x3 = 2.0*q2
-    x4 = l1*m3
-    x5 = cos(q3)
-    x6 = lc3*x5
-    x7 = x4*x6
-    x8 = m3*q2
-    x9 = x6*x8
-    x10 = I3z + lc3*lc3*m3
-    x11 = sin(q3)
-    x12 = lc3*m3
-    x13 = x11*x12
-    x14 = -x13
-    x15 = g*cos(q1)
-    x16 = m2*q2
-    x17 = g*cos(q1 + q3)
-    x18 = l1*qd1
-    x19 = q2*qd1
-    x20 = x12*x5
-    x21 = qd2*x5
-    x22 = lc3*qd3*x11
-    x23 = g*sin(q1)
-    x24 = qd3*x20
-    return (I1z + I2z + lc1*lc1*m1 + m2*x0 + m2*x1 + m3*x0 + m3*x1 + x10 + x2*x3 + x3*x4 + 2.0*x7 + 2.0*x9, x14, x10 + x7 + x9, m2 + m3, x14, x10, lc1*m1*x15 + qd1*qd2*(x16 + x2 + x20 + x4 + x8) + qd1*(qd2*x16 + qd2*x2 + qd2*x4 + qd2*x8 + x12*x21 - x22*x4 - x22*x8) + x12*x17 + x15*x16 + x15*x2 + x15*x4 + x15*x8 - qd3*x13*(l1*qd3 + q2*qd3 + x18 + x19), m2*x23 + m3*x23 - qd1*(qd1*x16 + qd1*x2 + qd1*x20 + qd1*x4 + qd1*x8 + x24) - x24*(qd1 + qd3), x12*(qd1*x21 + qd1*(x11*x18 + x11*x19 + x21) + x17),)
-
-
 def inertia_dot(q1, q2, q3, qd1, qd2, qd3, p, sin=_sin, cos=_cos):
     """Upper triangle of dD/dt = Σ_i ∂D/∂q_i q̇_i."""
     m1, m2, m3, l1, lc1, lc3, I1z, I2z, I3z, g = p
@@ -145,25 +114,6 @@ def constants(p):
     """Parameter groups of the planar kernels, from ``RPRParams.kernel_args``."""
     m1, m2, m3, l1, lc1, lc3, I1z, I2z, I3z, g = p
     return (l1, g, m2 + m3, lc3*m3, I3z + lc3*lc3*m3, I1z + I2z + lc1*lc1*m1, g*lc1*m1,)
-
-
-def tau(q1, q2, q3, qd1, qd2, qd3, qdd1, qdd2, qdd3, k, sin=_sin, cos=_cos):
-    """τ = (τ1, f2, τ3) of eq. (25), by the planar Newton-Euler recursion."""
-    l1, g, M23, K3, B3, A12, G1 = k
-    c1 = cos(q1)
-    s1 = sin(q1)
-    c3 = cos(q3)
-    s3 = sin(q3)
-    d = l1 + q2
-    X = g*s1 + qdd2 - d*qd1*qd1
-    Y = c1*g + d*qdd1 + 2.0*qd1*qd2
-    w3 = qd1 + qd3
-    w3s = w3*w3
-    a3 = qdd1 + qdd3
-    kc = K3*c3
-    ks = K3*s3
-    u3 = B3*a3 + Y*kc - X*ks
-    return (A12*qdd1 + G1*c1 + d*(M23*Y + a3*kc - ks*w3s) + u3, M23*X - a3*ks - kc*w3s, u3,)
 
 
 def tau_batch(q1, q2, q3, qd1, qd2, qd3, qdd1, qdd2, qdd3, k, sincos):
@@ -203,71 +153,8 @@ def mass_bias(q1, q2, q3, qd1, qd2, qd3, k, sin=_sin, cos=_cos):
     return (A12 + d*(M23*d + kc) + d13, d12, d13, M23, d12, B3, G1*c1 + d*(M23*Y - ks*w3s) + h3, M23*X - kc*w3s, h3,)
 
 
-def mass_bias_batch(q1, q2, q3, qd1, qd2, qd3, k, sincos):
-    """d11, d12, d13, d22, d23, d33 of D (5)-(10), then h = C q̇ + g, planar recursion."""
-    l1, g, M23, K3, B3, A12, G1 = k
-    c1, s1 = sincos(q1)
-    c3, s3 = sincos(q3)
-    d = l1 + q2
-    X = g*s1 - d*qd1*qd1
-    Y = c1*g + 2.0*qd1*qd2
-    w3 = qd1 + qd3
-    w3s = w3*w3
-    kc = K3*c3
-    ks = K3*s3
-    d12 = -ks
-    d13 = B3 + d*kc
-    h3 = Y*kc - X*ks
-    return (A12 + d*(M23*d + kc) + d13, d12, d13, M23, d12, B3, G1*c1 + d*(M23*Y - ks*w3s) + h3, M23*X - kc*w3s, h3,)
-
-
-def inverse_dynamics_state(q, qd, qdd, k, sin=_sin, cos=_cos, empty=_empty):
-    """τ of eq. (25) at one state, or None (see above)."""
-    try:
-        if len(q) != 3 or len(qd) != 3 or len(qdd) != 3:
-            return None
-        q1, q2, q3 = q.tolist()
-        qd1, qd2, qd3 = qd.tolist()
-        qdd1, qdd2, qdd3 = qdd.tolist()
-        s = q1 + q2 + q3 + qd1 + qd2 + qd3 + qdd1 + qdd2 + qdd3
-    except (AttributeError, TypeError, ValueError):
-        return None
-    if type(s) is not float or s - s != 0.0:
-        return None
-    l1, g, M23, K3, B3, A12, G1 = k
-    c1 = cos(q1)
-    s1 = sin(q1)
-    c3 = cos(q3)
-    s3 = sin(q3)
-    d = l1 + q2
-    X = g*s1 + qdd2 - d*qd1*qd1
-    Y = c1*g + d*qdd1 + 2.0*qd1*qd2
-    w3 = qd1 + qd3
-    w3s = w3*w3
-    a3 = qdd1 + qdd3
-    kc = K3*c3
-    ks = K3*s3
-    u3 = B3*a3 + Y*kc - X*ks
-    out = empty(3)
-    out[0] = A12*qdd1 + G1*c1 + d*(M23*Y + a3*kc - ks*w3s) + u3
-    out[1] = M23*X - a3*ks - kc*w3s
-    out[2] = u3
-    return out
-
-
-def forward_dynamics_state(q, qd, tau, k, sin=_sin, cos=_cos, empty=_empty):
-    """q̈ solving D q̈ = τ − C q̇ − g at one state, or None."""
-    try:
-        if len(q) != 3 or len(qd) != 3 or len(tau) != 3:
-            return None
-        q1, q2, q3 = q.tolist()
-        qd1, qd2, qd3 = qd.tolist()
-        tau1, tau2, tau3 = tau.tolist()
-        s = q1 + q2 + q3 + qd1 + qd2 + qd3 + tau1 + tau2 + tau3
-    except (AttributeError, TypeError, ValueError):
-        return None
-    if type(s) is not float or s - s != 0.0:
-        return None
+def forward_dynamics(q1, q2, q3, qd1, qd2, qd3, tau1, tau2, tau3, k, sin=_sin, cos=_cos):
+    """q̈ solving D q̈ = τ − C q̇ − g, eq. (25), by LDLᵀ of D; None where D is not positive definite."""
     l1, g, M23, K3, B3, A12, G1 = k
     c1 = cos(q1)
     s1 = sin(q1)
@@ -307,6 +194,102 @@ def forward_dynamics_state(q, qd, tau, k, sin=_sin, cos=_cos, empty=_empty):
     x3 = (b3 - l31 * b1 - l32 * y2) / p3
     x2 = y2 / p2 - l32 * x3
     x1 = b1 / d11 - l21 * x2 - l31 * x3
+    return (x1, x2, x3,)
+
+
+def forward_dynamics_batch(q1, q2, q3, qd1, qd2, qd3, tau1, tau2, tau3, k, sincos):
+    """q̈ solving D q̈ = τ − C q̇ − g, eq. (25), by LDLᵀ of D; None where D is not positive definite."""
+    l1, g, M23, K3, B3, A12, G1 = k
+    c1, s1 = sincos(q1)
+    c3, s3 = sincos(q3)
+    d = l1 + q2
+    X = g*s1 - d*qd1*qd1
+    Y = c1*g + 2.0*qd1*qd2
+    w3 = qd1 + qd3
+    w3s = w3*w3
+    kc = K3*c3
+    ks = K3*s3
+    d12 = -ks
+    d13 = B3 + d*kc
+    h3 = Y*kc - X*ks
+    d11 = A12 + d*(M23*d + kc) + d13
+    d22 = M23
+    d23 = d12
+    d33 = B3
+    h1 = G1*c1 + d*(M23*Y - ks*w3s) + h3
+    h2 = M23*X - kc*w3s
+    b1 = tau1 - h1
+    b2 = tau2 - h2
+    b3 = tau3 - h3
+    if not (d11 > 0.0).all():
+        return None
+    l21 = d12 / d11
+    l31 = d13 / d11
+    p2 = d22 - l21 * d12
+    if not (p2 > 0.0).all():
+        return None
+    l32 = (d23 - l31 * d12) / p2
+    p3 = d33 - l31 * d13 - l32 * l32 * p2
+    if not (p3 > 0.0).all():
+        return None
+    y2 = b2 - l21 * b1
+    x3 = (b3 - l31 * b1 - l32 * y2) / p3
+    x2 = y2 / p2 - l32 * x3
+    x1 = b1 / d11 - l21 * x2 - l31 * x3
+    return (x1, x2, x3,)
+
+
+def inverse_dynamics_state(q, qd, qdd, k, sin=_sin, cos=_cos, empty=_empty):
+    """τ of eq. (25) at one state, or None (see above)."""
+    try:
+        if len(q) != 3 or len(qd) != 3 or len(qdd) != 3:
+            return None
+        q1, q2, q3 = q.tolist()
+        qd1, qd2, qd3 = qd.tolist()
+        qdd1, qdd2, qdd3 = qdd.tolist()
+        s = q1 + q2 + q3 + qd1 + qd2 + qd3 + qdd1 + qdd2 + qdd3
+    except (AttributeError, TypeError, ValueError):
+        return None
+    if type(s) is not float or s - s != 0.0:
+        return None
+    l1, g, M23, K3, B3, A12, G1 = k
+    c1 = cos(q1)
+    s1 = sin(q1)
+    c3 = cos(q3)
+    s3 = sin(q3)
+    d = l1 + q2
+    X = g*s1 + qdd2 - d*qd1*qd1
+    Y = c1*g + d*qdd1 + 2.0*qd1*qd2
+    w3 = qd1 + qd3
+    w3s = w3*w3
+    a3 = qdd1 + qdd3
+    kc = K3*c3
+    ks = K3*s3
+    u3 = B3*a3 + Y*kc - X*ks
+    out = empty(3)
+    out[0] = A12*qdd1 + G1*c1 + d*(M23*Y + a3*kc - ks*w3s) + u3
+    out[1] = M23*X - a3*ks - kc*w3s
+    out[2] = u3
+    return out
+
+
+def forward_dynamics_state(q, qd, tau, k, empty=_empty):
+    """q̈ of ``forward_dynamics`` at one state, or None."""
+    try:
+        if len(q) != 3 or len(qd) != 3 or len(tau) != 3:
+            return None
+        q1, q2, q3 = q.tolist()
+        qd1, qd2, qd3 = qd.tolist()
+        tau1, tau2, tau3 = tau.tolist()
+        s = q1 + q2 + q3 + qd1 + qd2 + qd3 + tau1 + tau2 + tau3
+    except (AttributeError, TypeError, ValueError):
+        return None
+    if type(s) is not float or s - s != 0.0:
+        return None
+    x = forward_dynamics(q1, q2, q3, qd1, qd2, qd3, tau1, tau2, tau3, k)
+    if x is None:
+        return None
+    x1, x2, x3 = x
     out = empty(3)
     out[0] = x1
     out[1] = x2

@@ -131,7 +131,7 @@ def _plan_kernel(plan: symbolic.KernelPlan, names: dict[sp.Symbol, sp.Symbol], *
 # checks there are: a list, a wrong shape or a non-float raise or fail ``type(s) is float``; inf
 # and nan make ``s - s`` nan.
 _STATE_HEAD = """\
-def {name}({a}, {b}, {c}, k, sin=_sin, cos=_cos, empty=_empty):
+def {name}({a}, {b}, {c}, k, {extra}empty=_empty):
     \"\"\"{doc}\"\"\"
     try:
         if len({a}) != 3 or len({b}) != 3 or len({c}) != 3:
@@ -153,44 +153,65 @@ _STATE_TAIL = """\
     return out
 """
 
-# D q̈ = τ − h by LDLᵀ in plain floats; a pivot that is not positive means D is not positive
-# definite here, and the general path reports it.
+# D q̈ = τ − h by LDLᵀ: the one forward-dynamics solve, printed into the float kernel and its
+# batched twin. A pivot that is not positive (zero, negative or nan) means D is not positive
+# definite at this state: the kernel returns None and the caller reports it.
 _SOLVE = """\
     b1 = tau1 - h1
     b2 = tau2 - h2
     b3 = tau3 - h3
-    if not d11 > 0.0:
+    if not {d11}:
         return None
     l21 = d12 / d11
     l31 = d13 / d11
     p2 = d22 - l21 * d12
-    if not p2 > 0.0:
+    if not {p2}:
         return None
     l32 = (d23 - l31 * d12) / p2
     p3 = d33 - l31 * d13 - l32 * l32 * p2
-    if not p3 > 0.0:
+    if not {p3}:
         return None
     y2 = b2 - l21 * b1
     x3 = (b3 - l31 * b1 - l32 * y2) / p3
     x2 = y2 / p2 - l32 * x3
     x1 = b1 / d11 - l21 * x2 - l31 * x3
+    return (x1, x2, x3,)
 """
+_MASS_BIAS_NAMES = ("d11", "d12", "d13", "d22", "d23", "d33", "h1", "h2", "h3")
 
 
-def _state_kernels(tau: symbolic.KernelPlan, mass_bias: symbolic.KernelPlan,
-                   names: dict[sp.Symbol, sp.Symbol]) -> str:
+def _forward_kernel(mass_bias: symbolic.KernelPlan, names: dict[sp.Symbol, sp.Symbol], *,
+                    batch: bool = False) -> str:
+    """q̈ solving D q̈ = τ − h, eq. (25): the ``mass_bias`` plan, then ``_SOLVE``; over floats,
+    or, for ``batch``, over arrays (every pivot of the batch must be positive)."""
+    args = ", ".join(str(a.xreplace(names)) for a in mass_bias.args) + ", tau1, tau2, tau3"
+    name, extra = ("forward_dynamics_batch", "sincos") if batch else (
+        "forward_dynamics", "sin=_sin, cos=_cos")
+    doc = ("q̈ solving D q̈ = τ − C q̇ − g, eq. (25), by LDLᵀ of D; None where D is not "
+           "positive definite.")
+    lines = [f"def {name}({args}, k, {extra}):", f'    """{doc}"""']
+    lines += _plan_body(mass_bias, names, paired=batch)
+    lines += [f"    {n} = {_code(e.xreplace(names))}"
+              for n, e in zip(_MASS_BIAS_NAMES, mass_bias.outputs) if str(e) != n]
+    positive = "({} > 0.0).all()" if batch else "{} > 0.0"
+    lines.append(_SOLVE.format(**{n: positive.format(n) for n in ("d11", "p2", "p3")}))
+    return "\n".join(lines)
+
+
+def _state_kernels(tau: symbolic.KernelPlan, names: dict[sp.Symbol, sp.Symbol]) -> str:
     lines = [_STATE_HEAD.format(name="inverse_dynamics_state", a="q", b="qd", c="qdd",
+                                extra="sin=_sin, cos=_cos, ",
                                 doc="τ of eq. (25) at one state, or None (see above).")]
     lines += _plan_body(tau, names)
     lines.append(_STATE_TAIL.format(*(_code(e.xreplace(names)) for e in tau.outputs)))
     text = "\n".join(lines)
-    lines = [_STATE_HEAD.format(name="forward_dynamics_state", a="q", b="qd", c="tau",
-                                doc="q̈ solving D q̈ = τ − C q̇ − g at one state, or None.")]
-    lines += _plan_body(mass_bias, names)
-    out_names = ("d11", "d12", "d13", "d22", "d23", "d33", "h1", "h2", "h3")
-    lines += [f"    {n} = {_code(e.xreplace(names))}" for n, e in zip(out_names, mass_bias.outputs)
-              if str(e) != n]
-    lines.append(_SOLVE + _STATE_TAIL.format("x1", "x2", "x3"))
+    lines = [_STATE_HEAD.format(name="forward_dynamics_state", a="q", b="qd", c="tau", extra="",
+                                doc="q̈ of ``forward_dynamics`` at one state, or None."),
+             "    x = forward_dynamics(q1, q2, q3, qd1, qd2, qd3, tau1, tau2, tau3, k)",
+             "    if x is None:",
+             "        return None",
+             "    x1, x2, x3 = x",
+             _STATE_TAIL.format("x1", "x2", "x3")]
     return text + "\n\n" + "\n".join(lines)
 
 
@@ -223,8 +244,6 @@ def generate() -> str:
         ("gravity", "g(q) = ∂P/∂q, eq. (24).", q, list(d.g)),
         ("potential", "P(q), eq. (23).", q, [d.P]),
         ("kinetic", "T = ½ q̇ᵀ D(q) q̇.", q + qd, [d.T]),
-        ("mass_and_bias", "d11, d12, d13, d22, d23, d33 of D, then h = C q̇ + g.", q + qd,
-         [d.D[i, j] for i, j in upper] + list(h)),
         ("inertia_dot", "Upper triangle of dD/dt = Σ_i ∂D/∂q_i q̇_i.", q + qd,
          [d.D_dot[i, j] for i, j in upper]),
     ]
@@ -236,10 +255,11 @@ def generate() -> str:
     _check_plan(tau, list(d.tau))
     _check_plan(mass_bias, [d.D[i, j] for i, j in upper] + list(h))
     parts.append("\n\n" + _constants(tau, names))
-    for plan in (tau, mass_bias):
-        parts.append("\n\n" + _plan_kernel(plan, names))
-        parts.append("\n\n" + _plan_kernel(plan, names, batch=True))
-    parts.append("\n\n" + _state_kernels(tau, mass_bias, names))
+    parts.append("\n\n" + _plan_kernel(tau, names, batch=True))
+    parts.append("\n\n" + _plan_kernel(mass_bias, names))
+    parts.append("\n\n" + _forward_kernel(mass_bias, names))
+    parts.append("\n\n" + _forward_kernel(mass_bias, names, batch=True))
+    parts.append("\n\n" + _state_kernels(tau, names))
 
     seed_mathml = {key: _mathml(formulas.latex(key)) for key in formulas.keys()}
     c_latex = {}

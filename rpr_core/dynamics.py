@@ -82,7 +82,11 @@ def _chunked(kernel: Any, k: tuple[float, ...], n_out: int, shape: tuple[int, ..
     for start in range(0, n, _CHUNK):
         rows = slice(start, start + _CHUNK)
         cols = (a[rows, i] for a in flat for i in range(3))
-        for j, v in enumerate(kernel(*cols, k, sincos=_sincos)):
+        values = kernel(*cols, k, sincos=_sincos)
+        if values is None:  # a pivot of D's LDLᵀ that is not positive
+            raise ValueError("D(q) is not positive definite at this state: q̈ is not determined "
+                             "(check that link 3 has mass or inertia about joint 3)")
+        for j, v in enumerate(values):
             out[rows, j] = v
     return out.reshape(shape + (n_out,))
 
@@ -226,7 +230,8 @@ def inverse_dynamics(q: Any, qd: Any, qdd: Any, params: RPRParams) -> np.ndarray
 def forward_dynamics(q: Any, qd: Any, tau: Any, params: RPRParams) -> np.ndarray:
     """Joint accelerations q̈ solving D(q) q̈ = τ − C(q, q̇) q̇ − g(q), seed eq. (25).
 
-    D is factored numerically (LDLᵀ, or numpy's solver for batches), never inverted symbolically.
+    D is factored numerically (LDLᵀ, the generated ``forward_dynamics`` kernel over floats and its
+    batched twin over arrays), never inverted symbolically.
 
     Parameters
     ----------
@@ -260,16 +265,7 @@ def forward_dynamics(q: Any, qd: Any, tau: Any, params: RPRParams) -> np.ndarray
     qdd = _k.forward_dynamics_state(q, qd, tau, k)  # one plain float state, else None
     if qdd is not None:
         return qdd
-    shape, (q_, qd_, tau_) = as_batch(q=q, qd=qd, tau=tau)
-    mb = _chunked(_k.mass_bias_batch, k, 9, shape, [q_, qd_])  # D's upper triangle, then h
-    D = _symmetric(tuple(mb[..., n] for n in range(6)), shape)
-    rhs = tau_ - mb[..., 6:]
-    try:
-        np.linalg.cholesky(D)
-    except np.linalg.LinAlgError:
-        raise ValueError("D(q) is not positive definite at this state: q̈ is not determined "
-                         "(check that link 3 has mass or inertia about joint 3)") from None
-    return np.linalg.solve(D, rhs[..., None])[..., 0]
+    return _chunked(_k.forward_dynamics_batch, k, 3, *as_batch(q=q, qd=qd, tau=tau))
 
 
 def inertia_matrix_dot(q: Any, qd: Any, params: RPRParams) -> np.ndarray:

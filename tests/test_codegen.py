@@ -15,9 +15,8 @@ def test_generated_module_is_up_to_date(derivation):
 
 def test_generated_module_has_every_kernel():
     for name in ("inertia", "christoffel", "coriolis", "gravity", "potential", "kinetic",
-                 "mass_and_bias", "inertia_dot", "constants", "tau", "mass_bias", "tau_batch",
-                 "mass_bias_batch",
-                 "inverse_dynamics_state", "forward_dynamics_state"):
+                 "inertia_dot", "constants", "tau_batch", "mass_bias", "forward_dynamics",
+                 "forward_dynamics_batch", "inverse_dynamics_state", "forward_dynamics_state"):
         assert callable(getattr(_generated, name)), name
 
 
@@ -39,23 +38,39 @@ def test_printer_avoids_pow_for_squares():
 
 
 def test_float_and_batch_plan_kernels_agree_with_the_public_functions():
-    """``tau`` / ``mass_bias`` over floats (the simulation's hot path calls ``mass_bias``) and
-    their ``_batch`` twins over arrays give the library's τ, D and h."""
+    """``mass_bias`` and ``forward_dynamics`` over floats (the simulation's hot path calls them)
+    and the ``_batch`` kernels over arrays give the library's τ, D, h and q̈."""
     import numpy as np
 
-    from rpr_core import RPRParams, dynamics, inertia_matrix, inverse_dynamics
+    from rpr_core import RPRParams, dynamics, forward_dynamics, inertia_matrix, inverse_dynamics
 
     p = RPRParams()
     k = p.kernel_constants
     q, qd, qdd = [0.3, 0.1, -0.2], [0.5, -0.1, 1.0], [1.0, 2.0, 3.0]
-    np.testing.assert_allclose(_generated.tau(*q, *qd, *qdd, k),
-                               inverse_dynamics(q, qd, qdd, p), rtol=1e-14)
     out = _generated.mass_bias(*q, *qd, k)
     D = inertia_matrix(q, p)
     np.testing.assert_allclose(out[:6], [D[0, 0], D[0, 1], D[0, 2], D[1, 1], D[1, 2], D[2, 2]],
                                rtol=1e-14)
     np.testing.assert_allclose(out[6:], inverse_dynamics(q, qd, [0.0] * 3, p), rtol=1e-14)
+    tau = inverse_dynamics(q, qd, qdd, p)
+    np.testing.assert_allclose(_generated.forward_dynamics(*q, *qd, *tau.tolist(), k), qdd,
+                               rtol=1e-12)
     cols = [np.array([v, v]) for v in q + qd + qdd]
     batch = _generated.tau_batch(*cols, k, sincos=dynamics._sincos)
-    np.testing.assert_allclose(np.array(batch)[:, 1], inverse_dynamics(q, qd, qdd, p),
-                               rtol=1e-14)
+    np.testing.assert_allclose(np.array(batch)[:, 1], tau, rtol=1e-14)
+    cols = [np.array([v, v]) for v in q + qd + tau.tolist()]
+    batch = _generated.forward_dynamics_batch(*cols, k, sincos=dynamics._sincos)
+    np.testing.assert_allclose(np.array(batch)[:, 1], forward_dynamics(q, qd, tau, p),
+                               rtol=1e-12)
+
+
+def test_a_pivot_that_is_not_positive_gives_none():
+    """The LDLᵀ solve of the forward kernels returns None where D is not positive definite (the
+    caller raises); a D with d33 = 0 (link 3 without mass or inertia) is one."""
+    import numpy as np
+
+    k = (0.5, 9.81, 2.0, 0.0, 0.0, 0.1, 1.0)  # l1, g, M23, K3 = lc3 m3, B3 = d33, A12, G1
+    assert _generated.forward_dynamics(0.3, 0.1, -0.2, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, k) is None
+    cols = [np.array([v, v]) for v in (0.3, 0.1, -0.2, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0)]
+    assert _generated.forward_dynamics_batch(*cols, k, sincos=lambda x: (np.cos(x), np.sin(x))
+                                             ) is None
