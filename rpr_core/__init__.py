@@ -36,13 +36,8 @@ from rpr_core.kinematics import (
 from rpr_core.newton_euler import NewtonEulerResult, newton_euler
 from rpr_core.params import RPRParams
 from rpr_core.properties import el_ne_residual, inertia_eigenvalues, skew_residual
-from rpr_core.simulation import (
-    LiveSimulator,
-    SimulationError,
-    SimulationResult,
-    StrokeEvent,
-    simulate,
-)
+from rpr_core.simulation import LiveSimulator, SimulationError, simulate
+from rpr_core.trajectory import SimulationResult, StrokeEvent
 
 __all__ = [
     "ComputedTorque",

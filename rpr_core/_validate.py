@@ -1,4 +1,9 @@
-"""Checks of the shape and finiteness of state arguments, shared by the numeric modules."""
+"""The one check of each kind of input: a number, a 3-vector, a state array, the parameters.
+
+``finite_float`` and ``vec3`` serve everything that reads a 3-vector or a number from a caller, a
+file, a link or a torque spec; ``single_state``, ``as_state`` and ``as_batch`` are the state
+checks of the numeric modules (a fast path, then the explained general path).
+"""
 
 from __future__ import annotations
 
@@ -10,7 +15,88 @@ import numpy as np
 from rpr_core._excerpt import excerpt
 from rpr_core.params import RPRParams
 
-__all__ = ["all_finite", "as_batch", "as_state", "check_params", "single_state"]
+__all__ = ["all_finite", "as_batch", "as_state", "check_params", "finite_float", "single_state",
+           "vec3"]
+
+Vec3 = tuple[float, float, float]
+
+
+def finite_float(v: Any) -> float | None:
+    """``v`` as a float if it is a finite real number (not a bool), else ``None``.
+
+    The one check of a number in a state, a link or a torque spec. An int too large for a float
+    (JSON ``1`` followed by 400 zeros) is not one: ``float`` and ``math.isfinite`` raise
+    ``OverflowError`` on it.
+
+    >>> finite_float(2), finite_float(True), finite_float(10 ** 400), finite_float(float("nan"))
+    (2.0, None, None, None)
+    """
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return None
+    try:
+        f = float(v)
+    except OverflowError:
+        return None
+    return f if math.isfinite(f) else None
+
+
+def vec3(name: str, value: Any, *, strict: bool = False, scalar: bool = False,
+         non_negative: bool = False, maximum: float | None = None) -> Vec3:
+    """``value`` as three finite floats; a ``ValueError`` naming ``name`` otherwise.
+
+    Parameters
+    ----------
+    name : str
+        How the message names the value (``"q0"``, ``"camera.up"``, ``"Kp"``).
+    value
+        With ``strict``, a JSON list: a list or tuple of exactly 3 numbers, none a bool (what a
+        state file, a link or a torque spec holds). Otherwise anything numpy reads as 3 numbers
+        (a sequence, an array) and, with ``scalar``, one number that stands for all three.
+    non_negative, maximum
+        Bounds of each entry: >= 0; |v| <= ``maximum`` (``<= maximum`` with ``non_negative``).
+
+    Examples
+    --------
+    >>> vec3("Kp", 2, scalar=True)
+    (2.0, 2.0, 2.0)
+    >>> vec3("q", [0, True, 0], strict=True)
+    Traceback (most recent call last):
+    ...
+    ValueError: q must hold 3 finite numbers (got [0, True, 0])
+    """
+    floats = _strict3(name, value) if strict else _array3(name, value, scalar)
+    for v in floats:
+        if non_negative and v < 0.0:
+            raise ValueError(f"{name} must be >= 0 (got {excerpt(value)})")
+        if maximum is not None and abs(v) > maximum:
+            bound = f"<= {maximum:g}" if non_negative else f"within ±{maximum:g}"
+            raise ValueError(f"{name} must be {bound} (got {excerpt(value)})")
+    return (floats[0], floats[1], floats[2])
+
+
+def _strict3(name: str, value: Any) -> list[float]:
+    if not isinstance(value, (list, tuple)) or len(value) != 3:
+        raise ValueError(f"{name} must be a list of 3 numbers (got {excerpt(value)})")
+    floats = [finite_float(v) for v in value]
+    if None in floats:
+        raise ValueError(f"{name} must hold 3 finite numbers (got {excerpt(value)})")
+    return floats  # type: ignore[return-value]
+
+
+def _array3(name: str, value: Any, scalar: bool) -> list[float]:
+    what = "a number or 3 numbers" if scalar else "3 numbers"
+    try:
+        a = np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError):  # OverflowError: an int beyond a float
+        raise ValueError(f"{name} must be {what} (got {excerpt(value)})") from None
+    if a.ndim == 0 and scalar:
+        a = np.full(3, float(a))
+    if a.shape != (3,):
+        raise ValueError(f"{name} must be {what} (got {excerpt(value)}, of shape {a.shape})")
+    floats: list[float] = a.tolist()
+    if not all_finite(floats):
+        raise ValueError(f"{name} must be finite (got {excerpt(value)})")
+    return floats
 
 
 def single_state(x: Any) -> list[float] | None:

@@ -4,7 +4,8 @@ A controller is a small frozen object with named gains. It is called as
 ``controller(t, q, qd, params) -> tau`` so that it always uses the parameters the simulation is
 running with (the app may change them live); pass ``model=`` to give it its own, possibly wrong,
 model of the arm instead. Every model-based term is computed from seed eq. (25),
-``D(q) q̈ + C(q, q̇) q̇ + g(q) = τ``, through :func:`rpr_core.inverse_dynamics`.
+``D(q) q̈ + C(q, q̇) q̇ + g(q) = τ``, by the generated kernel of D(q) and h = C q̇ + g over floats
+(``mass_bias`` of ``rpr_core._generated``), with the constants of the parameters it is given.
 
 Gains and vectors accept a scalar (the same value on every joint) or a sequence of three numbers;
 they are validated on construction (finite, shape (3,), gains >= 0) and stored as tuples of floats.
@@ -25,12 +26,11 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
 from rpr_core import _generated
-from rpr_core.dynamics import inertia_matrix, inverse_dynamics
 from rpr_core.params import RPRParams
 
 __all__ = [
@@ -48,7 +48,8 @@ Vec3 = tuple[float, float, float]
 # What the constructors accept for a vector or gains: a number or 3 numbers (any sequence or
 # array). After validation the field holds a ``Vec3`` (a tuple of 3 floats).
 Vec3Like = Any
-_ZERO3 = [0.0, 0.0, 0.0]
+# The generated kernels, untyped: they run over floats.
+_k: Any = _generated
 
 
 def _vector(name: str, value: Any, *, non_negative: bool = False, scalar_ok: bool = True) -> Vec3:
@@ -78,55 +79,6 @@ def _floats3(x: Any) -> Vec3:
         return x
     a = np.asarray(x, dtype=float).reshape(3)
     return (float(a[0]), float(a[1]), float(a[2]))
-
-
-MassAndBias = Callable[[float, float, float, float, float, float], tuple[float, ...]]
-# The last few (params, function) built, newest first, replaced as a whole (threads may read it
-# meanwhile). More than one: a controller with its own model and the simulated arm alternate.
-_kernels: tuple[tuple[RPRParams, MassAndBias], ...] = ()
-_KERNELS_KEPT = 4
-
-
-def mass_and_bias_kernel(params: RPRParams) -> tuple[Callable[..., tuple[float, ...]], Any]:
-    """``(kernel, args)`` with ``kernel(q1, q2, q3, qd1, qd2, qd3, args)`` returning
-    ``(d11, d12, d13, d22, d23, d33, h1, h2, h3)`` in floats.
-
-    D(q) of seed eqs. (5)-(10) and h = C(q, q̇) q̇ + g(q) of eqs. (12)-(24): the generated kernel
-    of the moment (the planar-recursion one over the parameter groups if present, else the
-    expanded one over the raw parameters), else the public functions.
-    """
-    kernel, args = getattr(_generated, "mass_bias", None), getattr(params, "kernel_constants", None)
-    if kernel is None or args is None:
-        kernel = getattr(_generated, "mass_and_bias", None)
-        args = getattr(params, "kernel_args", None)
-    if kernel is not None and args is not None:
-        return kernel, args
-
-    def public(q1: float, q2: float, q3: float, v1: float, v2: float, v3: float,  # noqa: PLR0917
-               p: RPRParams) -> tuple[float, ...]:  # pragma: no cover - kernels changed
-        q, qd = [q1, q2, q3], [v1, v2, v3]
-        D = inertia_matrix(q, p)
-        h = inverse_dynamics(q, qd, _ZERO3, p)
-        return (D[0, 0], D[0, 1], D[0, 2], D[1, 1], D[1, 2], D[2, 2], *h.tolist())
-    return public, params
-
-
-def mass_and_bias_function(params: RPRParams) -> MassAndBias:
-    """``f(q1, q2, q3, qd1, qd2, qd3) -> (d11, d12, d13, d22, d23, d33, h1, h2, h3)``, see
-    :func:`mass_and_bias_kernel`; the last few built are cached (by identity: a frozen params
-    object never changes)."""
-    global _kernels
-    kept = _kernels
-    for p, f in kept:
-        if p is params:
-            return f
-    kernel, args = mass_and_bias_kernel(params)
-
-    def fn(q1: float, q2: float, q3: float, v1: float, v2: float, v3: float  # noqa: PLR0917
-           ) -> tuple[float, ...]:
-        return kernel(q1, q2, q3, v1, v2, v3, args)
-    _kernels = ((params, fn), *kept[:_KERNELS_KEPT - 1])
-    return fn
 
 
 class _Replaceable:
@@ -276,7 +228,7 @@ class Controller(_Replaceable):
 
 def _gravity(q: Vec3, p: RPRParams) -> tuple[float, ...]:
     """g(q) of seed eq. (24): the bias h = C q̇ + g of eq. (25) at q̇ = 0."""
-    return mass_and_bias_function(p)(q[0], q[1], q[2], 0.0, 0.0, 0.0)[6:]
+    return _k.mass_bias(q[0], q[1], q[2], 0.0, 0.0, 0.0, p.kernel_constants)[6:]
 
 
 @dataclass(frozen=True)
@@ -411,8 +363,9 @@ class ComputedTorque(Controller):
         v1 = a1 + k1 * (u1 - qd[0]) + p1 * (r1 - q[0])
         v2 = a2 + k2 * (u2 - qd[1]) + p2 * (r2 - q[1])
         v3 = a3 + k3 * (u3 - qd[2]) + p3 * (r3 - q[2])
-        d11, d12, d13, d22, d23, d33, h1, h2, h3 = mass_and_bias_function(
-            self.model or params)(q[0], q[1], q[2], qd[0], qd[1], qd[2])
+        # D(q) of eqs. (5)-(10) and h = C q̇ + g of eqs. (12)-(24), of the controller's model
+        d11, d12, d13, d22, d23, d33, h1, h2, h3 = _k.mass_bias(
+            q[0], q[1], q[2], qd[0], qd[1], qd[2], (self.model or params).kernel_constants)
         return (d11 * v1 + d12 * v2 + d13 * v3 + h1,
                 d12 * v1 + d22 * v2 + d23 * v3 + h2,
                 d13 * v1 + d23 * v2 + d33 * v3 + h3)

@@ -37,15 +37,17 @@ import math
 import threading
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Callable, Optional, Union
 
 import numpy as np
 
-from rpr_core._validate import check_params
-from rpr_core.controllers import Controller, mass_and_bias_function, mass_and_bias_kernel
+from rpr_core import _generated
+from rpr_core._validate import check_params, vec3
+from rpr_core.controllers import Controller
 from rpr_core.dynamics import energy, forward_dynamics
 from rpr_core.params import RPRParams
+from rpr_core.trajectory import SimulationResult, StrokeEvent
 
 __all__ = [
     "DEFAULT_ATOL",
@@ -55,8 +57,6 @@ __all__ = [
     "STIFF_METHOD",
     "LiveSimulator",
     "SimulationError",
-    "SimulationResult",
-    "StrokeEvent",
     "simulate",
 ]
 
@@ -91,134 +91,17 @@ _RHO_FIRST_STEP = 1e3  # [1/s]
 
 TorqueSource = Union[None, Controller, Callable[..., Any], Any]
 Vec3 = tuple[float, float, float]
+# The generated kernels, untyped: they run over floats.
+_k: Any = _generated
 
 
 class SimulationError(RuntimeError):
     """The integration could not continue; the message names the cause."""
 
 
-@dataclass(frozen=True)
-class StrokeEvent:
-    """An impact of the prismatic joint on its end stop.
-
-    Attributes
-    ----------
-    t : float
-        Time of the impact [s].
-    limit : str
-        ``"q2_min"`` or ``"q2_max"``.
-    energy_lost : float
-        Kinetic energy removed by the inelastic impact [J], >= 0.
-    q : tuple of 3 floats
-        Joint positions at the impact, q2 clamped to the limit.
-    qd_before, qd_after : tuple of 3 floats
-        Joint velocities just before and just after the impact (``qd_after[1] == 0``).
-    """
-
-    t: float
-    limit: str
-    energy_lost: float
-    q: Vec3 = (0.0, 0.0, 0.0)
-    qd_before: Vec3 = (0.0, 0.0, 0.0)
-    qd_after: Vec3 = (0.0, 0.0, 0.0)
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready dict."""
-        return {"t": self.t, "limit": self.limit, "energy_lost": self.energy_lost,
-                "q": list(self.q), "qd_before": list(self.qd_before),
-                "qd_after": list(self.qd_after)}
-
-    @classmethod
-    def from_dict(cls, d: dict[str, Any]) -> StrokeEvent:
-        """Inverse of :meth:`to_dict`."""
-        return cls(float(d["t"]), str(d["limit"]), float(d["energy_lost"]),
-                   _state3("q", d["q"]), _state3("qd_before", d["qd_before"]),
-                   _state3("qd_after", d["qd_after"]))
-
-
-@dataclass(frozen=True, eq=False)
-class SimulationResult:
-    """Sampled trajectory returned by :func:`simulate`.
-
-    Attributes
-    ----------
-    t : ndarray, shape (N,)
-        Sample times [s].
-    q, qd, qdd : ndarray, shape (N, 3)
-        Joint positions [rad, m, rad], velocities and accelerations (q̈2 = 0 while on a stop).
-    tau : ndarray, shape (N, 3)
-        Actuator efforts (τ1 [N·m], f2 [N], τ3 [N·m]); the end-stop reaction is not included.
-    kinetic, potential : ndarray, shape (N,)
-        T and V (seed eq. (23)) [J].
-    work : ndarray, shape (N,)
-        Actuator work W(t) = ∫₀ᵗ q̇ᵀτ dt [J].
-    dissipated : ndarray, shape (N,)
-        Kinetic energy removed at end-stop impacts up to t [J].
-    events : list of StrokeEvent
-        End-stop impacts, in time order.
-    params : RPRParams
-    info : dict
-        Solver settings and statistics (``method``, ``rtol``, ``atol``, ``nfev``, ``nsteps``).
-    """
-
-    t: np.ndarray
-    q: np.ndarray
-    qd: np.ndarray
-    qdd: np.ndarray
-    tau: np.ndarray
-    kinetic: np.ndarray
-    potential: np.ndarray
-    work: np.ndarray
-    dissipated: np.ndarray
-    events: list[StrokeEvent]
-    params: RPRParams
-    info: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def energy(self) -> np.ndarray:
-        """Total energy E = T + V [J], shape (N,)."""
-        return self.kinetic + self.potential
-
-    @property
-    def energy_residual(self) -> np.ndarray:
-        """E(t) − E(0) − W(t) + dissipated(t) [J], shape (N,): zero up to solver error."""
-        E = self.energy
-        return E - E[0] - self.work + self.dissipated
-
-    def to_csv(self, path: Any = None) -> str:
-        """CSV text (header ``t,q1,q2,q3,qd1,qd2,qd3,tau1,tau2,tau3,T,V``); also written to
-        ``path`` if given. See :func:`rpr_core.trajectory.to_csv`."""
-        from rpr_core.trajectory import to_csv
-        return to_csv(self, path)
-
-    def to_json(self, path: Any = None) -> str:
-        """JSON text of every array, the events and the parameters; also written to ``path`` if
-        given. See :func:`rpr_core.trajectory.to_json`."""
-        from rpr_core.trajectory import to_json
-        return to_json(self, path)
-
-    @classmethod
-    def from_json(cls, text: str) -> SimulationResult:
-        """Inverse of :meth:`to_json` (exact)."""
-        from rpr_core.trajectory import from_json
-        return from_json(text)
-
-
 # --------------------------------------------------------------------------------------------
 # Argument checks
 # --------------------------------------------------------------------------------------------
-
-
-def _state3(name: str, x: Any) -> Vec3:
-    try:
-        a = np.asarray(x, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be 3 numbers (got {x!r})") from None
-    if a.shape != (3,):
-        raise ValueError(f"{name} must have shape (3,), got shape {a.shape}")
-    if not np.isfinite(a).all():
-        raise ValueError(f"{name} must be finite (got {a.tolist()!r})")
-    return (float(a[0]), float(a[1]), float(a[2]))
 
 
 def _positive(name: str, x: Any, *, allow_zero: bool = False) -> float:
@@ -259,7 +142,8 @@ def _describe(torque: Any) -> str:
 
 
 def _solve2(a: float, b: float, c: float, r1: float, r2: float) -> tuple[float, float]:
-    """Solve [[a, b], [b, c]] x = r (symmetric positive definite)."""
+    """Solve [[a, b], [b, c]] x = r (symmetric positive definite): the locked 2×2 of eq. (25),
+    rows and columns 1 and 3 of D while joint 2 rests on a stop."""
     det = a * c - b * b
     return (c * r1 - b * r2) / det, (a * r2 - b * r1) / det
 
@@ -269,7 +153,7 @@ class _Model:
 
     def __init__(self, params: RPRParams, torque: TorqueSource) -> None:
         self.params = params
-        self.mab = mass_and_bias_function(params)
+        self.k = params.kernel_constants
         self.q2_min = params.q2_min
         self.q2_max = params.q2_max
         # The slack beyond each stop, at least a few ulps of the limit itself.
@@ -297,7 +181,7 @@ class _Model:
             def call(t: float, q: Vec3, qd: Vec3) -> Any:
                 return torque(t, np.array(q), np.array(qd))
         else:
-            const = _state3("torque", torque)
+            const = vec3("torque", torque)
             if const == (0.0, 0.0, 0.0):
                 return None
             return lambda t, q, qd: const
@@ -344,9 +228,10 @@ class _Model:
         return (a1, a2, a3), tau
 
     def _build_rhs_free(self) -> Callable[[float, np.ndarray], np.ndarray]:
-        """d/dt (q, q̇, W) = (q̇, q̈, q̇ᵀτ), q̈ solving eq. (25) D q̈ = τ − C q̇ − g by an LDLᵀ
-        factorisation of D. The solver's hot path: one closure over plain floats."""
-        kernel, args = mass_and_bias_kernel(self.params)
+        """d/dt (q, q̇, W) = (q̇, q̈, q̇ᵀτ), q̈ solving eq. (25) D q̈ = τ − C q̇ − g by the generated
+        LDLᵀ kernel (``forward_dynamics``). The solver's hot path: one closure over plain floats."""
+        accel = _k.forward_dynamics
+        k = self.k
         f = self.tau_fn
         array = np.array
 
@@ -356,17 +241,12 @@ class _Model:
                 t1 = t2 = t3 = 0.0
             else:
                 t1, t2, t3 = f(t, (q1, q2, q3), (v1, v2, v3))
-            d11, d12, d13, d22, d23, d33, h1, h2, h3 = kernel(q1, q2, q3, v1, v2, v3, args)
-            l21 = d12 / d11
-            l31 = d13 / d11
-            p2 = d22 - l21 * d12
-            l32 = (d23 - l31 * d12) / p2
-            p3 = d33 - l31 * d13 - l32 * l32 * p2
-            z1 = t1 - h1
-            z2 = t2 - h2 - l21 * z1
-            a3 = (t3 - h3 - l31 * z1 - l32 * z2) / p3
-            a2 = z2 / p2 - l32 * a3
-            a1 = z1 / d11 - l21 * a2 - l31 * a3
+            qdd = accel(q1, q2, q3, v1, v2, v3, t1, t2, t3, k)
+            if qdd is None:  # a pivot of D that is not positive (or not a number)
+                raise SimulationError(
+                    f"D(q) is not positive definite at t = {t:.9g} s (q = {[q1, q2, q3]!r}): "
+                    f"it is singular to round-off, or the state diverged")
+            a1, a2, a3 = qdd
             s = a1 + a2 + a3
             if s - s != 0.0:
                 raise SimulationError(
@@ -386,7 +266,7 @@ class _Model:
             t1 = t2 = t3 = 0.0
         else:
             t1, t2, t3 = f(t, (q1, L, q3), (v1, 0.0, v3))
-        d11, d12, d13, _, d23, d33, h1, h2, h3 = self.mab(q1, L, q3, v1, 0.0, v3)
+        d11, d12, d13, _, d23, d33, h1, h2, h3 = _k.mass_bias(q1, L, q3, v1, 0.0, v3, self.k)
         a1, a3 = _solve2(d11, d13, d33, t1 - h1, t3 - h3)
         if (a1 + a3) - (a1 + a3) != 0.0:
             raise SimulationError(
@@ -396,28 +276,16 @@ class _Model:
         return a1, a3, lam, (t1, t2, t3)
 
     def rhs_locked(self, L: float) -> Callable[[float, np.ndarray], np.ndarray]:
-        """d/dt (q1, q3, q̇1, q̇3, W, J) on the stop at q2 = L, from rows 1 and 3 of eq. (25) with
-        q̇2 = q̈2 = 0. J = ∫λ dt, the stop's impulse, is integrated so that the step size also
-        resolves how fast the stop's force λ changes."""
-        kernel, args = mass_and_bias_kernel(self.params)
-        f = self.tau_fn
+        """d/dt (q1, q3, q̇1, q̇3, W, J) on the stop at q2 = L, by :meth:`locked_accel`. J = ∫λ dt,
+        the stop's impulse, is integrated so that the step size also resolves how fast the
+        stop's force λ changes."""
+        accel = self.locked_accel
         array = np.array
 
         def rhs(t: float, y: np.ndarray) -> np.ndarray:
             q1, q3, v1, v3, _, _ = y.tolist()
-            if f is None:
-                t1 = t2 = t3 = 0.0
-            else:
-                t1, t2, t3 = f(t, (q1, L, q3), (v1, 0.0, v3))
-            d11, d12, d13, _, d23, d33, h1, h2, h3 = kernel(q1, L, q3, v1, 0.0, v3, args)
-            r1, r3 = t1 - h1, t3 - h3
-            det = d11 * d33 - d13 * d13
-            a1 = (d33 * r1 - d13 * r3) / det
-            a3 = (d11 * r3 - d13 * r1) / det
-            if (a1 + a3) - (a1 + a3) != 0.0:
-                raise SimulationError(
-                    f"non-finite joint acceleration at t = {t:.9g} s (q = {[q1, L, q3]!r})")
-            return array((v1, v3, a1, a3, v1 * t1 + v3 * t3, d12 * a1 + d23 * a3 + h2 - t2))
+            a1, a3, lam, (t1, _, t3) = accel(t, q1, L, q3, v1, v3)
+            return array((v1, v3, a1, a3, v1 * t1 + v3 * t3, lam))
 
         return rhs
 
@@ -433,7 +301,7 @@ class _Model:
         p = D q̇ (eqs. (5)-(10)) are kept and q̇2 becomes 0."""
         L = self.q2_max if limit == "q2_max" else self.q2_min
         q1, _, q3, v1, v2, v3, W = full
-        d11, d12, d13, d22, d23, d33 = self.mab(q1, L, q3, 0.0, 0.0, 0.0)[:6]
+        d11, d12, d13, d22, d23, d33 = _k.mass_bias(q1, L, q3, 0.0, 0.0, 0.0, self.k)[:6]
         p1 = d11 * v1 + d12 * v2 + d13 * v3
         p3 = d13 * v1 + d23 * v2 + d33 * v3
         w1, w3 = _solve2(d11, d13, d33, p1, p3)
@@ -916,7 +784,7 @@ def simulate(q0: Any, qd0: Any, duration: float, params: RPRParams, *,
     >>> r.q.shape, bool(abs(r.energy_residual).max() < 1e-9)
     ((101, 3), True)
     """
-    q0_, qd0_ = _state3("q0", q0), _state3("qd0", qd0)
+    q0_, qd0_ = vec3("q0", q0), vec3("qd0", qd0)
     duration = _positive("duration", duration, allow_zero=True)
     params = check_params(params)
     _check_stroke(q0_, params)
@@ -1018,7 +886,7 @@ class LiveSimulator:
         self._preempt = threading.Event()  # a change waits for the lock: stop the solve
         self._advanced = 0.0
         self._solve_time = 0.0
-        q0_, qd0_ = _state3("q0", q0), _state3("qd0", qd0)
+        q0_, qd0_ = vec3("q0", q0), vec3("qd0", qd0)
         params = check_params(params)
         _check_stroke(q0_, params)
         self._rtol, self._atol = _positive("rtol", rtol), _positive("atol", atol)
@@ -1148,8 +1016,8 @@ class LiveSimulator:
         Work, dissipated energy, events and any error are cleared; a pause is kept.
         """
         with self._changing():
-            q0_ = self._q0 if q0 is None else _state3("q0", q0)
-            qd0_ = self._qd0 if qd0 is None else _state3("qd0", qd0)
+            q0_ = self._q0 if q0 is None else vec3("q0", q0)
+            qd0_ = self._qd0 if qd0 is None else vec3("qd0", qd0)
             _check_stroke(q0_, self._params)
             self._restart(self._params, self._torque, 0.0, q0_ + qd0_ + (0.0,), 0.0, [])
             self._q0, self._qd0 = q0_, qd0_
@@ -1187,8 +1055,8 @@ class LiveSimulator:
         is put on a stop while moving outward).
         """
         with self._changing():
-            q_ = tuple(self._full[:3]) if q is None else _state3("q", q)
-            qd_ = tuple(self._full[3:6]) if qd is None else _state3("qd", qd)
+            q_ = tuple(self._full[:3]) if q is None else vec3("q", q)
+            qd_ = tuple(self._full[3:6]) if qd is None else vec3("qd", qd)
             if not self._params.q2_min <= q_[1] <= self._params.q2_max:
                 raise ValueError(f"q[1] (q2 = {q_[1]!r}) must lie within the stroke "
                                  f"[{self._params.q2_min!r}, {self._params.q2_max!r}]")

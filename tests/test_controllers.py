@@ -18,13 +18,14 @@ from rpr_core import (
     QuinticReference,
     RPRParams,
     SinusoidReference,
+    _generated,
     gravity_vector,
     inertia_matrix,
     inverse_dynamics,
     simulate,
 )
 from rpr_core import controllers as ctl
-from rpr_core.controllers import Reference, mass_and_bias_function
+from rpr_core.controllers import Reference
 
 RNG = np.random.default_rng(11)
 STATES = [(RNG.uniform(-2, 2, 3), RNG.uniform(-2, 2, 3)) for _ in range(5)]
@@ -34,11 +35,12 @@ def test_doctests() -> None:
     assert doctest.testmod(ctl).failed == 0
 
 
-def test_mass_and_bias_function_matches_public_dynamics() -> None:
+def test_the_mass_and_bias_kernel_matches_public_dynamics() -> None:
+    """The kernel the controllers' model terms come from, for a non-default arm."""
     p = RPRParams(m3=1.7, lc3=0.3)
-    f = mass_and_bias_function(p)
     for q, qd in STATES:
-        d11, d12, d13, d22, d23, d33, *h_ = f(*q.tolist(), *qd.tolist())
+        d11, d12, d13, d22, d23, d33, *h_ = _generated.mass_bias(*q.tolist(), *qd.tolist(),
+                                                                 p.kernel_constants)
         D = inertia_matrix(q, p)
         np.testing.assert_allclose([[d11, d12, d13], [d12, d22, d23], [d13, d23, d33]], D,
                                    rtol=1e-12, atol=1e-12)
@@ -128,11 +130,18 @@ def test_computed_torque_with_a_wrong_m3_settles_at_the_model_error_offset() -> 
                                atol=1e-8)
 
 
-def test_kernel_cache_keeps_a_model_and_the_true_arm() -> None:
+def test_a_model_and_the_true_arm_alternate_without_mixing() -> None:
+    """A controller with its own model and one on the simulated arm, called in turn (as when two
+    tabs simulate different arms), each use their own arm's constants."""
     p, model = RPRParams(), RPRParams(m3=0.9)
-    f, f_hat = mass_and_bias_function(p), mass_and_bias_function(model)
-    assert mass_and_bias_function(p) is f and mass_and_bias_function(model) is f_hat
-    assert f(1, 0.3, -0.5, 0, 0, 0) != f_hat(1, 0.3, -0.5, 0, 0, 0)
+    own, exact = GravityCompensation(model=model), GravityCompensation()
+    q = [1.0, 0.3, -0.5]
+    for _ in range(3):
+        np.testing.assert_allclose(own(0.0, q, [0, 0, 0], p), gravity_vector(q, model),
+                                   rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(exact(0.0, q, [0, 0, 0], p), gravity_vector(q, p),
+                                   rtol=1e-12, atol=1e-12)
+    assert abs(gravity_vector(q, model) - gravity_vector(q, p)).max() > 0.1
 
 
 def test_computed_torque_law() -> None:

@@ -6,6 +6,7 @@ import doctest
 import math
 import subprocess
 import sys
+import types
 from typing import Any
 
 import numpy as np
@@ -762,19 +763,19 @@ def test_budget_is_validated() -> None:
 
 
 def test_singular_to_round_off_is_a_simulation_error(monkeypatch: pytest.MonkeyPatch) -> None:
-    """RPRParams refuses every singular D; should round-off still divide by zero in the LDLᵀ
-    solve, simulate and advance say so with a SimulationError, never a ZeroDivisionError."""
-    def zero_kernel(params: Any) -> Any:
-        def k(*a: Any) -> tuple[float, ...]:
-            return (1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # d33 = 0
-
-        return k, ()
-
-    monkeypatch.setattr(simulation, "mass_and_bias_kernel", zero_kernel)
-    with pytest.raises(SimulationError, match="singular"):
-        simulate(Q0, QD0, 0.1, RPRParams())
-    with pytest.raises(SimulationError, match="singular"):
-        LiveSimulator(Q0, QD0, RPRParams())
+    """RPRParams refuses every singular D; should round-off still leave a pivot of the LDLᵀ solve
+    that is not positive (free motion) or divide by zero in the locked 2×2 solve (on a stop),
+    simulate and advance say so with a SimulationError, never a ZeroDivisionError."""
+    d33_zero = (1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    monkeypatch.setattr(simulation, "_k", types.SimpleNamespace(
+        forward_dynamics=lambda *a: None, mass_bias=lambda *a: d33_zero))
+    p = RPRParams()
+    on_stop = [Q0[0], p.q2_max, Q0[2]]
+    for q0 in (Q0, on_stop):
+        with pytest.raises(SimulationError, match="singular"):
+            simulate(q0, [0.0, 0.0, 0.0], 0.1, p)
+        with pytest.raises(SimulationError, match="singular"):
+            LiveSimulator(q0, [0.0, 0.0, 0.0], p)
 
 
 # ------------------------------------------------------------------------------------------
