@@ -42,7 +42,7 @@ import numpy as np
 
 from app.snapshot import SimInfo, Snapshot, compute_snapshot
 from rpr_core import RPRParams
-from rpr_core._excerpt import excerpt
+from rpr_core._validate import vec3
 from rpr_core.lab_state import VIEW_DEFAULTS, Camera, LabState
 
 if TYPE_CHECKING:
@@ -76,18 +76,6 @@ HISTORY_LEN = 1800  # samples kept for the live plots
 SCENE_LAG = 0.01
 STEP_BACKLOG = 10  # Step requests that may wait; each frame's solve is within SOLVER_BUDGET
 RATE_HOLD = 15  # frames the "running at ...× real time" note stays after the solver caught up
-
-
-def _vec3(name: str, value: Any) -> tuple[float, float, float]:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError, OverflowError):  # OverflowError: an int too large for a float
-        raise ValueError(f"{name} must be 3 numbers (got {excerpt(value)})") from None
-    if arr.shape != (3,):
-        raise ValueError(f"{name} must be 3 numbers (got {excerpt(value)})")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite (got {excerpt(value)})")
-    return (float(arr[0]), float(arr[1]), float(arr[2]))
 
 
 @dataclass
@@ -269,7 +257,7 @@ class Session:
         changes: dict[str, tuple[float, float, float]] = {}
         for name, value in (("q", q), ("qd", qd), ("qdd", qdd)):
             if value is not None:
-                changes[name] = _vec3(name, value)
+                changes[name] = vec3(name, value)
         if not changes:
             return self.state
         with self._lock:
@@ -398,9 +386,9 @@ class Session:
         """The tab's current camera pose, if the browser has reported one."""
         try:
             cam = self.client.camera
-            return Camera(position=_vec3("camera.position", cam.position),
-                          look_at=_vec3("camera.look_at", cam.look_at),
-                          up=_vec3("camera.up", cam.up_direction))
+            return Camera(position=vec3("camera.position", cam.position),
+                          look_at=vec3("camera.look_at", cam.look_at),
+                          up=vec3("camera.up", cam.up_direction))
         except Exception:
             return None
 

@@ -31,6 +31,8 @@ from typing import Any
 import numpy as np
 
 from rpr_core import _generated
+from rpr_core._excerpt import excerpt
+from rpr_core._validate import finite_float, vec3
 from rpr_core.params import RPRParams
 
 __all__ = [
@@ -50,23 +52,6 @@ Vec3 = tuple[float, float, float]
 Vec3Like = Any
 # The generated kernels, untyped: they run over floats.
 _k: Any = _generated
-
-
-def _vector(name: str, value: Any, *, non_negative: bool = False, scalar_ok: bool = True) -> Vec3:
-    """``value`` as three finite floats; ``ValueError`` naming ``name`` otherwise."""
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number or 3 numbers (got {value!r})") from None
-    if a.ndim == 0 and scalar_ok:
-        a = np.full(3, float(a))
-    if a.shape != (3,):
-        raise ValueError(f"{name} must have shape (3,), got shape {a.shape}")
-    if not np.isfinite(a).all():
-        raise ValueError(f"{name} must be finite (got {value!r})")
-    if non_negative and (a < 0.0).any():
-        raise ValueError(f"{name} must be >= 0 (got {a.tolist()!r})")
-    return (float(a[0]), float(a[1]), float(a[2]))
 
 
 def _check_model(model: Any) -> None:
@@ -137,13 +122,14 @@ class QuinticReference(Reference):
     t_start: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "q_start", _vector("q_start", self.q_start, scalar_ok=False))
-        object.__setattr__(self, "q_goal", _vector("q_goal", self.q_goal, scalar_ok=False))
+        object.__setattr__(self, "q_start", vec3("q_start", self.q_start))
+        object.__setattr__(self, "q_goal", vec3("q_goal", self.q_goal))
         for name in ("duration", "t_start"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ValueError(f"{name} must be a finite number (got {v!r})")
-            object.__setattr__(self, name, float(v))
+            f = finite_float(v)
+            if f is None:
+                raise ValueError(f"{name} must be a finite number (got {excerpt(v)})")
+            object.__setattr__(self, name, f)
         if self.duration <= 0.0:
             raise ValueError(f"duration must be > 0 (got {self.duration!r})")
 
@@ -188,11 +174,11 @@ class SinusoidReference(Reference):
     phase: Vec3Like = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center", _vector("center", self.center))
-        object.__setattr__(self, "amplitude", _vector("amplitude", self.amplitude))
+        object.__setattr__(self, "center", vec3("center", self.center, scalar=True))
+        object.__setattr__(self, "amplitude", vec3("amplitude", self.amplitude, scalar=True))
         object.__setattr__(self, "frequency",
-                           _vector("frequency", self.frequency, non_negative=True))
-        object.__setattr__(self, "phase", _vector("phase", self.phase))
+                           vec3("frequency", self.frequency, scalar=True, non_negative=True))
+        object.__setattr__(self, "phase", vec3("phase", self.phase, scalar=True))
 
     def _eval(self, t: float) -> tuple[Vec3, Vec3, Vec3]:
         """Reference position [rad, m, rad], velocity and acceleration at time ``t`` [s]."""
@@ -281,9 +267,9 @@ class PDControl(Controller):
     Kd: Vec3Like
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "q_ref", _vector("q_ref", self.q_ref, scalar_ok=False))
-        object.__setattr__(self, "Kp", _vector("Kp", self.Kp, non_negative=True))
-        object.__setattr__(self, "Kd", _vector("Kd", self.Kd, non_negative=True))
+        object.__setattr__(self, "q_ref", vec3("q_ref", self.q_ref))
+        object.__setattr__(self, "Kp", vec3("Kp", self.Kp, scalar=True, non_negative=True))
+        object.__setattr__(self, "Kd", vec3("Kd", self.Kd, scalar=True, non_negative=True))
 
     def _law(self, t: float, q: Vec3, qd: Vec3, params: RPRParams) -> Vec3:
         (r1, r2, r3), (p1, p2, p3), (k1, k2, k3) = self.q_ref, self.Kp, self.Kd
@@ -353,8 +339,8 @@ class ComputedTorque(Controller):
             raise ValueError(
                 f"reference must be a Reference (e.g. QuinticReference), "
                 f"got {type(self.reference).__name__}")
-        object.__setattr__(self, "Kp", _vector("Kp", self.Kp, non_negative=True))
-        object.__setattr__(self, "Kd", _vector("Kd", self.Kd, non_negative=True))
+        object.__setattr__(self, "Kp", vec3("Kp", self.Kp, scalar=True, non_negative=True))
+        object.__setattr__(self, "Kd", vec3("Kd", self.Kd, scalar=True, non_negative=True))
         _check_model(self.model)
 
     def _law(self, t: float, q: Vec3, qd: Vec3, params: RPRParams) -> Vec3:

@@ -9,15 +9,15 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 from dataclasses import dataclass, field
 from typing import Any
 from urllib.parse import parse_qsl, urlencode
 
 from rpr_core import RPRParams
 from rpr_core._excerpt import excerpt, excerpt_names
+from rpr_core._validate import vec3
 
-__all__ = ["JOINT_LIMIT", "VIEW_DEFAULTS", "Camera", "LabState", "finite_float"]
+__all__ = ["JOINT_LIMIT", "VIEW_DEFAULTS", "Camera", "LabState"]
 
 FORMAT = "rpr-lab-state"
 VERSION = 1
@@ -40,37 +40,6 @@ _THEMES = ("light", "dark")
 JOINT_LIMIT = 1e12
 
 
-def finite_float(v: Any) -> float | None:
-    """``v`` as a float if it is a finite real number (not a bool), else ``None``.
-
-    The one check of a number in a state, a link or a torque spec. An int too large for a float
-    (JSON ``1`` followed by 400 zeros) is not one: ``float`` and ``math.isfinite`` raise
-    ``OverflowError`` on it.
-
-    >>> finite_float(2), finite_float(True), finite_float(10 ** 400), finite_float(float("nan"))
-    (2.0, None, None, None)
-    """
-    if isinstance(v, bool) or not isinstance(v, (int, float)):
-        return None
-    try:
-        f = float(v)
-    except OverflowError:
-        return None
-    return f if math.isfinite(f) else None
-
-
-def _vec3(name: str, value: Any) -> tuple[float, float, float]:
-    if not isinstance(value, (list, tuple)) or len(value) != 3:
-        raise ValueError(f"{name} must be a list of 3 numbers (got {excerpt(value)})")
-    out = []
-    for v in value:
-        f = finite_float(v)
-        if f is None:
-            raise ValueError(f"{name} must hold 3 finite numbers (got {excerpt(value)})")
-        out.append(f)
-    return (out[0], out[1], out[2])
-
-
 @dataclass(frozen=True)
 class Camera:
     """Camera pose in frame 0 [m]."""
@@ -89,9 +58,9 @@ class Camera:
         for key in ("position", "look_at"):
             if key not in data:
                 raise ValueError(f"camera.{key} is missing")
-        return cls(position=_vec3("camera.position", data["position"]),
-                   look_at=_vec3("camera.look_at", data["look_at"]),
-                   up=_vec3("camera.up", data.get("up", (0.0, 1.0, 0.0))))
+        return cls(position=vec3("camera.position", data["position"], strict=True),
+                   look_at=vec3("camera.look_at", data["look_at"], strict=True),
+                   up=vec3("camera.up", data.get("up", (0.0, 1.0, 0.0)), strict=True))
 
 
 @dataclass(frozen=True)
@@ -116,7 +85,7 @@ class LabState:
 
     def __post_init__(self) -> None:
         for name in ("q", "qd", "qdd"):
-            vec = _vec3(name, list(getattr(self, name)))
+            vec = vec3(name, list(getattr(self, name)), strict=True)
             for i, v in enumerate(vec):
                 if abs(v) > JOINT_LIMIT:
                     raise ValueError(f"{name}[{i}] must lie within ±{JOINT_LIMIT:g} "
@@ -172,7 +141,7 @@ class LabState:
         kwargs: dict[str, Any] = {}
         for name in ("q", "qd", "qdd"):
             if name in data:
-                kwargs[name] = _vec3(name, data[name])
+                kwargs[name] = vec3(name, data[name], strict=True)
         if "params" in data:
             try:
                 kwargs["params"] = RPRParams.from_dict(data["params"])

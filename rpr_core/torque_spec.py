@@ -28,7 +28,7 @@ import numpy as np
 
 from rpr_core import controllers
 from rpr_core._excerpt import excerpt, excerpt_names
-from rpr_core.lab_state import finite_float
+from rpr_core._validate import finite_float, vec3
 from rpr_core.params import RPRParams
 
 __all__ = ["LIMITS", "MODEL_FIELDS", "SOURCES", "torque_from_spec", "validate_spec"]
@@ -72,23 +72,6 @@ LIMITS: dict[str, float] = {
 }
 
 
-def _vec3(where: str, value: Any, *, non_negative: bool = False,
-          maximum: float | None = None) -> list[float]:
-    if not isinstance(value, (list, tuple)) or len(value) != 3:
-        raise ValueError(f"{where} must be a list of 3 numbers (got {excerpt(value)})")
-    out = []
-    for v in value:
-        if finite_float(v) is None:
-            raise ValueError(f"{where} must hold 3 finite numbers (got {excerpt(value)})")
-        if non_negative and v < 0:
-            raise ValueError(f"{where} must be >= 0 (got {excerpt(value)})")
-        if maximum is not None and abs(v) > maximum:
-            bound = f"<= {maximum:g}" if non_negative else f"within ±{maximum:g}"
-            raise ValueError(f"{where} must be {bound} (got {excerpt(value)})")
-        out.append(float(v))
-    return out
-
-
 def _number(where: str, value: Any, *, positive: bool = False, minimum: float | None = None,
             maximum: float | None = None) -> float:
     if finite_float(value) is None:
@@ -103,11 +86,11 @@ def _number(where: str, value: Any, *, positive: bool = False, minimum: float | 
 
 
 def _gain(name: str, value: Any) -> list[float]:
-    return _vec3(name, value, non_negative=True, maximum=LIMITS[name])
+    return list(vec3(name, value, strict=True, non_negative=True, maximum=LIMITS[name]))
 
 
 def _ref(where: str, value: Any) -> list[float]:
-    return _vec3(where, value, maximum=LIMITS["reference"])
+    return list(vec3(where, value, strict=True, maximum=LIMITS["reference"]))
 
 
 def _model(value: Any) -> dict[str, float]:
@@ -170,7 +153,7 @@ def validate_spec(spec: Any) -> dict[str, Any]:
                 _OPTIONAL_KEYS.get(source, set()))
     out: dict[str, Any] = {"source": source}
     if source == "constant":
-        out["tau"] = _vec3("tau", spec["tau"], maximum=LIMITS["tau"])
+        out["tau"] = list(vec3("tau", spec["tau"], strict=True, maximum=LIMITS["tau"]))
     elif source in ("pd_plain", "pd"):
         out["q_ref"] = _ref("q_ref", spec["q_ref"])
         out["Kp"] = _gain("Kp", spec["Kp"])
@@ -250,7 +233,7 @@ def torque_from_spec(spec: Any, *, q_start: Any = None, t_start: float = 0.0,
         start = ref.get("q_start", q_start)
         if start is None:
             raise ValueError("a quintic reference needs q_start (or the current q)")
-        q0 = _vec3("q_start", [float(v) for v in start])
+        q0 = list(vec3("q_start", [float(v) for v in start], strict=True))
         reference: Any = controllers.QuinticReference((q0[0], q0[1], q0[2]), ref["q_goal"],
                                                       ref["duration"], t_start=t_start)
     else:
