@@ -114,6 +114,15 @@ def _positive(name: str, x: Any, *, allow_zero: bool = False) -> float:
     return v
 
 
+def _start(q0: Any, qd0: Any, params: Any, rtol: Any, atol: Any
+           ) -> tuple[Vec3, Vec3, RPRParams, float, float]:
+    """The checked initial state, parameters and tolerances of a simulation."""
+    q0_, qd0_ = vec3("q0", q0), vec3("qd0", qd0)
+    params = check_params(params)
+    _check_stroke(q0_, params)
+    return q0_, qd0_, params, _positive("rtol", rtol), _positive("atol", atol)
+
+
 def _check_stroke(q0: Vec3, params: RPRParams) -> None:
     if not params.q2_min <= q0[1] <= params.q2_max:
         raise ValueError(f"q0[1] (q2 = {q0[1]!r}) must lie within the stroke "
@@ -762,9 +771,8 @@ def simulate(q0: Any, qd0: Any, duration: float, params: RPRParams, *,
         Passed to the solver.
     stiff_method : str or OdeSolver subclass or None
         The implicit method that takes over when an explicit ``method`` stalls on a stiff motion
-        (``STIFF_METHOD``, LSODA; see ``STALL_STEPS``); ``None``: never switch. No switch when
-        ``max_step`` is given. ``info["method"]`` then names it and ``info["switched"]`` says
-        when it took over.
+        (``STIFF_METHOD``, LSODA; see ``STALL_STEPS``; never with ``max_step``); ``None``: never.
+        ``info["method"]`` then names it and ``info["switched"]`` says when it took over.
 
     Returns
     -------
@@ -775,7 +783,7 @@ def simulate(q0: Any, qd0: Any, duration: float, params: RPRParams, *,
     ValueError
         Malformed ``q0``, ``qd0``, ``duration``, ``torque``, tolerances or ``method``.
     SimulationError
-        The torque source returned a non-finite or mis-shaped torque, or the solver failed.
+        A non-finite or mis-shaped torque from the torque source, or a solver failure.
 
     Examples
     --------
@@ -784,11 +792,8 @@ def simulate(q0: Any, qd0: Any, duration: float, params: RPRParams, *,
     >>> r.q.shape, bool(abs(r.energy_residual).max() < 1e-9)
     ((101, 3), True)
     """
-    q0_, qd0_ = vec3("q0", q0), vec3("qd0", qd0)
+    q0_, qd0_, params, rtol, atol = _start(q0, qd0, params, rtol, atol)
     duration = _positive("duration", duration, allow_zero=True)
-    params = check_params(params)
-    _check_stroke(q0_, params)
-    rtol, atol = _positive("rtol", rtol), _positive("atol", atol)
     times = _sample_times(duration, sample_rate, t_eval)
     with _singular_as_error():
         return _simulate(q0_, qd0_, duration, params, torque, rtol, atol, method, times,
@@ -886,10 +891,7 @@ class LiveSimulator:
         self._preempt = threading.Event()  # a change waits for the lock: stop the solve
         self._advanced = 0.0
         self._solve_time = 0.0
-        q0_, qd0_ = vec3("q0", q0), vec3("qd0", qd0)
-        params = check_params(params)
-        _check_stroke(q0_, params)
-        self._rtol, self._atol = _positive("rtol", rtol), _positive("atol", atol)
+        q0_, qd0_, params, self._rtol, self._atol = _start(q0, qd0, params, rtol, atol)
         _solver_class(method)
         if stiff_method is not None:
             _solver_class(stiff_method)

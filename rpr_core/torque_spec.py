@@ -115,6 +115,31 @@ def _exact_keys(where: str, data: dict[str, Any], required: set[str], extra: set
         raise ValueError(f"{where} has unknown field(s): {excerpt_names(unknown)}")
 
 
+def _reference(ref: Any) -> dict[str, Any]:
+    """The reference of a computed-torque spec: a quintic move or a sinusoid, normalized."""
+    if not isinstance(ref, dict) or ref.get("kind") not in _REF_KEYS:
+        raise ValueError("reference must be an object with kind 'quintic' or 'sinusoid' "
+                         f"(got {excerpt(ref)})")
+    kind = ref["kind"]
+    _exact_keys(f"reference {kind!r}", ref, _REF_KEYS[kind] | {"kind"}, {"q_start"})
+    r: dict[str, Any] = {"kind": kind}
+    if kind == "quintic":
+        r["q_goal"] = _ref("reference.q_goal", ref["q_goal"])
+        r["duration"] = _number("reference.duration", ref["duration"], positive=True,
+                                minimum=LIMITS["duration_min"],
+                                maximum=LIMITS["duration"])
+        if "q_start" in ref:
+            r["q_start"] = _ref("reference.q_start", ref["q_start"])
+    else:
+        if "q_start" in ref:
+            raise ValueError("reference 'sinusoid' has unknown field(s): q_start")
+        r["center"] = _ref("reference.center", ref["center"])
+        r["amplitude"] = _ref("reference.amplitude", ref["amplitude"])
+        r["frequency"] = _number("reference.frequency", ref["frequency"], positive=True,
+                                 maximum=LIMITS["frequency"])
+    return r
+
+
 def validate_spec(spec: Any) -> dict[str, Any]:
     """Check a torque-source spec; return a normalized copy (floats, lists).
 
@@ -159,28 +184,7 @@ def validate_spec(spec: Any) -> dict[str, Any]:
         out["Kp"] = _gain("Kp", spec["Kp"])
         out["Kd"] = _gain("Kd", spec["Kd"])
     elif source == "computed_torque":
-        ref = spec["reference"]
-        if not isinstance(ref, dict) or ref.get("kind") not in _REF_KEYS:
-            raise ValueError("reference must be an object with kind 'quintic' or 'sinusoid' "
-                             f"(got {excerpt(ref)})")
-        kind = ref["kind"]
-        _exact_keys(f"reference {kind!r}", ref, _REF_KEYS[kind] | {"kind"}, {"q_start"})
-        r: dict[str, Any] = {"kind": kind}
-        if kind == "quintic":
-            r["q_goal"] = _ref("reference.q_goal", ref["q_goal"])
-            r["duration"] = _number("reference.duration", ref["duration"], positive=True,
-                                    minimum=LIMITS["duration_min"],
-                                    maximum=LIMITS["duration"])
-            if "q_start" in ref:
-                r["q_start"] = _ref("reference.q_start", ref["q_start"])
-        else:
-            if "q_start" in ref:
-                raise ValueError("reference 'sinusoid' has unknown field(s): q_start")
-            r["center"] = _ref("reference.center", ref["center"])
-            r["amplitude"] = _ref("reference.amplitude", ref["amplitude"])
-            r["frequency"] = _number("reference.frequency", ref["frequency"], positive=True,
-                                     maximum=LIMITS["frequency"])
-        out["reference"] = r
+        out["reference"] = _reference(spec["reference"])
         out["Kp"] = _gain("Kp", spec["Kp"])
         out["Kd"] = _gain("Kd", spec["Kd"])
     if "model" in spec:
