@@ -5,9 +5,10 @@ when the committed file is stale. Each kernel is plain Python over floats with c
 subexpressions eliminated; ``sin`` and ``cos`` are keyword defaults (``math``'s), so that the
 batched wrappers can pass numpy's and run the very same code over arrays.
 
-The hot kernels (τ, and D with h = C q̇ + g for forward dynamics) are printed from the straight-line
-plans of ``symbolic.kernel_plans()``, which are checked identical to ``derive()`` before printing;
-their parameter groups come from ``constants(p)``, cached in ``RPRParams.kernel_constants``.
+The hot kernels (τ; D with h = C q̇ + g; and q̈, which solves D q̈ = τ − h by the one LDLᵀ of
+``_SOLVE``, over floats and over arrays) are printed from the straight-line plans of
+``symbolic.kernel_plans()``, which are checked identical to ``derive()`` before printing; their
+parameter groups come from ``constants(p)``, cached in ``RPRParams.kernel_constants``.
 """
 
 from __future__ import annotations
