@@ -1,10 +1,10 @@
 """Time integration of the RPR arm: seed eq. (25) solved for q̈ and integrated with scipy.
 
-The equations of motion D(q) q̈ + C(q, q̇) q̇ + g(q) = τ (seed eq. (25)) are solved for q̈ by a
-Cholesky factorisation of D at every evaluation and integrated with one of scipy's ``OdeSolver``
-classes (DOP853 by default). The state carries, besides q and q̇, the actuator work
-W(t) = ∫ q̇ᵀτ dt, so that the power balance E(t) − E(0) = W(t) − (energy lost at the end stops) can
-be checked.
+The equations of motion D(q) q̈ + C(q, q̇) q̇ + g(q) = τ (seed eq. (25)) are solved for q̈ by the
+LDLᵀ factorisation of D of the generated ``forward_dynamics`` kernel at every evaluation and
+integrated with one of scipy's ``OdeSolver`` classes (DOP853 by default). The state carries,
+besides q and q̇, the actuator work W(t) = ∫ q̇ᵀτ dt, so that the power balance
+E(t) − E(0) = W(t) − (energy lost at the end stops) can be checked.
 
 One stepping core (``_Stepper``) serves both :func:`simulate` and :class:`LiveSimulator`. The
 solver runs with ``t_bound = inf`` and states between its steps are read from its dense output,
@@ -662,7 +662,8 @@ class _Stepper:
 
 @contextlib.contextmanager
 def _singular_as_error() -> Iterator[None]:
-    """A float division by zero in the LDLᵀ solve of eq. (25) becomes a SimulationError.
+    """A float division by zero in a solve of eq. (25) (the locked 2×2, ``_solve2``) becomes a
+    SimulationError; the free motion's LDLᵀ reports a pivot that is not positive itself.
 
     ``RPRParams`` refuses every arm whose D(q) is singular in the stroke, so this is only a net
     for D(q) singular to round-off (e.g. joint 3 within 1e-17 m of a massless base axis)."""

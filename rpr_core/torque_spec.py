@@ -51,7 +51,7 @@ _REF_KEYS: dict[str, set[str]] = {
 }
 
 # Server-side bounds of every field (the Simulation panel shows the same ones), so that no spec
-# a client sends can make one display frame's solve run away (issue 11). Measured with
+# a client sends can make one display frame's solve run away. Measured with
 # bench/bench_stiff.py: with every gain at its maximum one 1/30 s frame of DOP853 costs about
 # 10 ms (PD) and 1-5 ms (computed torque); at Kp = 1e9 it cost 7 s. A very high Kp is a fast
 # oscillation, not a stiff decay, so no implicit method would help: the bound teaches that a
