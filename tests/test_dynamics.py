@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import doctest
 import itertools
+import types
 
 import numpy as np
 import pytest
@@ -325,3 +326,14 @@ def test_batched_sin_cos_by_the_half_angle_tangent():
     assert np.abs(s - np.sin(x)).max() <= 5e-16
     assert np.all(c[x == 0.0] == 1.0) and np.all(s[x == 0.0] == 0.0)
     assert np.all(np.isfinite(c)) and np.all(np.isfinite(s))
+
+
+def test_forward_dynamics_refuses_a_D_that_is_not_positive_definite():
+    """Where a pivot of D's LDLᵀ is not positive, the single-state path and the batch path raise
+    the same ValueError. ``RPRParams`` refuses such an arm, so kernel constants with d33 = 0
+    (link 3 without mass or inertia) stand in for one."""
+    singular = types.SimpleNamespace(kernel_constants=(0.5, 9.81, 2.0, 0.0, 0.0, 0.1, 1.0))
+    q, qd, tau = np.array([0.3, 0.1, -0.2]), np.zeros(3), np.ones(3)
+    for args in ((q, qd, tau), (np.tile(q, (4, 1)), qd, tau)):
+        with pytest.raises(ValueError, match="^D\\(q\\) is not positive definite at this state"):
+            forward_dynamics(*args, singular)
