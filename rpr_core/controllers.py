@@ -4,7 +4,8 @@ A controller is a small frozen object with named gains. It is called as
 ``controller(t, q, qd, params) -> tau`` so that it always uses the parameters the simulation is
 running with (the app may change them live); pass ``model=`` to give it its own, possibly wrong,
 model of the arm instead. Every model-based term is computed from seed eq. (25),
-``D(q) q̈ + C(q, q̇) q̇ + g(q) = τ``, through :func:`rpr_core.inverse_dynamics`.
+``D(q) q̈ + C(q, q̇) q̇ + g(q) = τ``, by the generated kernel of D(q) and h = C q̇ + g over floats
+(``mass_bias`` of ``rpr_core._generated``), with the constants of the parameters it is given.
 
 Gains and vectors accept a scalar (the same value on every joint) or a sequence of three numbers;
 they are validated on construction (finite, shape (3,), gains >= 0) and stored as tuples of floats.
@@ -25,12 +26,13 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
 from rpr_core import _generated
-from rpr_core.dynamics import inertia_matrix, inverse_dynamics
+from rpr_core._excerpt import excerpt
+from rpr_core._validate import finite_float, vec3
 from rpr_core.params import RPRParams
 
 __all__ = [
@@ -48,24 +50,8 @@ Vec3 = tuple[float, float, float]
 # What the constructors accept for a vector or gains: a number or 3 numbers (any sequence or
 # array). After validation the field holds a ``Vec3`` (a tuple of 3 floats).
 Vec3Like = Any
-_ZERO3 = [0.0, 0.0, 0.0]
-
-
-def _vector(name: str, value: Any, *, non_negative: bool = False, scalar_ok: bool = True) -> Vec3:
-    """``value`` as three finite floats; ``ValueError`` naming ``name`` otherwise."""
-    try:
-        a = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number or 3 numbers (got {value!r})") from None
-    if a.ndim == 0 and scalar_ok:
-        a = np.full(3, float(a))
-    if a.shape != (3,):
-        raise ValueError(f"{name} must have shape (3,), got shape {a.shape}")
-    if not np.isfinite(a).all():
-        raise ValueError(f"{name} must be finite (got {value!r})")
-    if non_negative and (a < 0.0).any():
-        raise ValueError(f"{name} must be >= 0 (got {a.tolist()!r})")
-    return (float(a[0]), float(a[1]), float(a[2]))
+# The generated kernels, untyped: they run over floats.
+_k: Any = _generated
 
 
 def _check_model(model: Any) -> None:
@@ -78,55 +64,6 @@ def _floats3(x: Any) -> Vec3:
         return x
     a = np.asarray(x, dtype=float).reshape(3)
     return (float(a[0]), float(a[1]), float(a[2]))
-
-
-MassAndBias = Callable[[float, float, float, float, float, float], tuple[float, ...]]
-# The last few (params, function) built, newest first, replaced as a whole (threads may read it
-# meanwhile). More than one: a controller with its own model and the simulated arm alternate.
-_kernels: tuple[tuple[RPRParams, MassAndBias], ...] = ()
-_KERNELS_KEPT = 4
-
-
-def mass_and_bias_kernel(params: RPRParams) -> tuple[Callable[..., tuple[float, ...]], Any]:
-    """``(kernel, args)`` with ``kernel(q1, q2, q3, qd1, qd2, qd3, args)`` returning
-    ``(d11, d12, d13, d22, d23, d33, h1, h2, h3)`` in floats.
-
-    D(q) of seed eqs. (5)-(10) and h = C(q, q̇) q̇ + g(q) of eqs. (12)-(24): the generated kernel
-    of the moment (the planar-recursion one over the parameter groups if present, else the
-    expanded one over the raw parameters), else the public functions.
-    """
-    kernel, args = getattr(_generated, "mass_bias", None), getattr(params, "kernel_constants", None)
-    if kernel is None or args is None:
-        kernel = getattr(_generated, "mass_and_bias", None)
-        args = getattr(params, "kernel_args", None)
-    if kernel is not None and args is not None:
-        return kernel, args
-
-    def public(q1: float, q2: float, q3: float, v1: float, v2: float, v3: float,  # noqa: PLR0917
-               p: RPRParams) -> tuple[float, ...]:  # pragma: no cover - kernels changed
-        q, qd = [q1, q2, q3], [v1, v2, v3]
-        D = inertia_matrix(q, p)
-        h = inverse_dynamics(q, qd, _ZERO3, p)
-        return (D[0, 0], D[0, 1], D[0, 2], D[1, 1], D[1, 2], D[2, 2], *h.tolist())
-    return public, params
-
-
-def mass_and_bias_function(params: RPRParams) -> MassAndBias:
-    """``f(q1, q2, q3, qd1, qd2, qd3) -> (d11, d12, d13, d22, d23, d33, h1, h2, h3)``, see
-    :func:`mass_and_bias_kernel`; the last few built are cached (by identity: a frozen params
-    object never changes)."""
-    global _kernels
-    kept = _kernels
-    for p, f in kept:
-        if p is params:
-            return f
-    kernel, args = mass_and_bias_kernel(params)
-
-    def fn(q1: float, q2: float, q3: float, v1: float, v2: float, v3: float  # noqa: PLR0917
-           ) -> tuple[float, ...]:
-        return kernel(q1, q2, q3, v1, v2, v3, args)
-    _kernels = ((params, fn), *kept[:_KERNELS_KEPT - 1])
-    return fn
 
 
 class _Replaceable:
@@ -185,13 +122,14 @@ class QuinticReference(Reference):
     t_start: float = 0.0
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "q_start", _vector("q_start", self.q_start, scalar_ok=False))
-        object.__setattr__(self, "q_goal", _vector("q_goal", self.q_goal, scalar_ok=False))
+        object.__setattr__(self, "q_start", vec3("q_start", self.q_start))
+        object.__setattr__(self, "q_goal", vec3("q_goal", self.q_goal))
         for name in ("duration", "t_start"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise ValueError(f"{name} must be a finite number (got {v!r})")
-            object.__setattr__(self, name, float(v))
+            f = finite_float(v)
+            if f is None:
+                raise ValueError(f"{name} must be a finite number (got {excerpt(v)})")
+            object.__setattr__(self, name, f)
         if self.duration <= 0.0:
             raise ValueError(f"duration must be > 0 (got {self.duration!r})")
 
@@ -236,11 +174,11 @@ class SinusoidReference(Reference):
     phase: Vec3Like = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "center", _vector("center", self.center))
-        object.__setattr__(self, "amplitude", _vector("amplitude", self.amplitude))
+        object.__setattr__(self, "center", vec3("center", self.center, scalar=True))
+        object.__setattr__(self, "amplitude", vec3("amplitude", self.amplitude, scalar=True))
         object.__setattr__(self, "frequency",
-                           _vector("frequency", self.frequency, non_negative=True))
-        object.__setattr__(self, "phase", _vector("phase", self.phase))
+                           vec3("frequency", self.frequency, scalar=True, non_negative=True))
+        object.__setattr__(self, "phase", vec3("phase", self.phase, scalar=True))
 
     def _eval(self, t: float) -> tuple[Vec3, Vec3, Vec3]:
         """Reference position [rad, m, rad], velocity and acceleration at time ``t`` [s]."""
@@ -276,7 +214,7 @@ class Controller(_Replaceable):
 
 def _gravity(q: Vec3, p: RPRParams) -> tuple[float, ...]:
     """g(q) of seed eq. (24): the bias h = C q̇ + g of eq. (25) at q̇ = 0."""
-    return mass_and_bias_function(p)(q[0], q[1], q[2], 0.0, 0.0, 0.0)[6:]
+    return _k.mass_bias(q[0], q[1], q[2], 0.0, 0.0, 0.0, p.kernel_constants)[6:]
 
 
 @dataclass(frozen=True)
@@ -329,9 +267,9 @@ class PDControl(Controller):
     Kd: Vec3Like
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "q_ref", _vector("q_ref", self.q_ref, scalar_ok=False))
-        object.__setattr__(self, "Kp", _vector("Kp", self.Kp, non_negative=True))
-        object.__setattr__(self, "Kd", _vector("Kd", self.Kd, non_negative=True))
+        object.__setattr__(self, "q_ref", vec3("q_ref", self.q_ref))
+        object.__setattr__(self, "Kp", vec3("Kp", self.Kp, scalar=True, non_negative=True))
+        object.__setattr__(self, "Kd", vec3("Kd", self.Kd, scalar=True, non_negative=True))
 
     def _law(self, t: float, q: Vec3, qd: Vec3, params: RPRParams) -> Vec3:
         (r1, r2, r3), (p1, p2, p3), (k1, k2, k3) = self.q_ref, self.Kp, self.Kd
@@ -401,8 +339,8 @@ class ComputedTorque(Controller):
             raise ValueError(
                 f"reference must be a Reference (e.g. QuinticReference), "
                 f"got {type(self.reference).__name__}")
-        object.__setattr__(self, "Kp", _vector("Kp", self.Kp, non_negative=True))
-        object.__setattr__(self, "Kd", _vector("Kd", self.Kd, non_negative=True))
+        object.__setattr__(self, "Kp", vec3("Kp", self.Kp, scalar=True, non_negative=True))
+        object.__setattr__(self, "Kd", vec3("Kd", self.Kd, scalar=True, non_negative=True))
         _check_model(self.model)
 
     def _law(self, t: float, q: Vec3, qd: Vec3, params: RPRParams) -> Vec3:
@@ -411,8 +349,9 @@ class ComputedTorque(Controller):
         v1 = a1 + k1 * (u1 - qd[0]) + p1 * (r1 - q[0])
         v2 = a2 + k2 * (u2 - qd[1]) + p2 * (r2 - q[1])
         v3 = a3 + k3 * (u3 - qd[2]) + p3 * (r3 - q[2])
-        d11, d12, d13, d22, d23, d33, h1, h2, h3 = mass_and_bias_function(
-            self.model or params)(q[0], q[1], q[2], qd[0], qd[1], qd[2])
+        # D(q) of eqs. (5)-(10) and h = C q̇ + g of eqs. (12)-(24), of the controller's model
+        d11, d12, d13, d22, d23, d33, h1, h2, h3 = _k.mass_bias(
+            q[0], q[1], q[2], qd[0], qd[1], qd[2], (self.model or params).kernel_constants)
         return (d11 * v1 + d12 * v2 + d13 * v3 + h1,
                 d12 * v1 + d22 * v2 + d23 * v3 + h2,
                 d13 * v1 + d23 * v2 + d33 * v3 + h3)

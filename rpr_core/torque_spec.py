@@ -28,7 +28,7 @@ import numpy as np
 
 from rpr_core import controllers
 from rpr_core._excerpt import excerpt, excerpt_names
-from rpr_core.lab_state import finite_float
+from rpr_core._validate import finite_float, vec3
 from rpr_core.params import RPRParams
 
 __all__ = ["LIMITS", "MODEL_FIELDS", "SOURCES", "torque_from_spec", "validate_spec"]
@@ -51,7 +51,7 @@ _REF_KEYS: dict[str, set[str]] = {
 }
 
 # Server-side bounds of every field (the Simulation panel shows the same ones), so that no spec
-# a client sends can make one display frame's solve run away (issue 11). Measured with
+# a client sends can make one display frame's solve run away. Measured with
 # bench/bench_stiff.py: with every gain at its maximum one 1/30 s frame of DOP853 costs about
 # 10 ms (PD) and 1-5 ms (computed torque); at Kp = 1e9 it cost 7 s. A very high Kp is a fast
 # oscillation, not a stiff decay, so no implicit method would help: the bound teaches that a
@@ -72,23 +72,6 @@ LIMITS: dict[str, float] = {
 }
 
 
-def _vec3(where: str, value: Any, *, non_negative: bool = False,
-          maximum: float | None = None) -> list[float]:
-    if not isinstance(value, (list, tuple)) or len(value) != 3:
-        raise ValueError(f"{where} must be a list of 3 numbers (got {excerpt(value)})")
-    out = []
-    for v in value:
-        if finite_float(v) is None:
-            raise ValueError(f"{where} must hold 3 finite numbers (got {excerpt(value)})")
-        if non_negative and v < 0:
-            raise ValueError(f"{where} must be >= 0 (got {excerpt(value)})")
-        if maximum is not None and abs(v) > maximum:
-            bound = f"<= {maximum:g}" if non_negative else f"within ±{maximum:g}"
-            raise ValueError(f"{where} must be {bound} (got {excerpt(value)})")
-        out.append(float(v))
-    return out
-
-
 def _number(where: str, value: Any, *, positive: bool = False, minimum: float | None = None,
             maximum: float | None = None) -> float:
     if finite_float(value) is None:
@@ -103,11 +86,11 @@ def _number(where: str, value: Any, *, positive: bool = False, minimum: float | 
 
 
 def _gain(name: str, value: Any) -> list[float]:
-    return _vec3(name, value, non_negative=True, maximum=LIMITS[name])
+    return list(vec3(name, value, strict=True, non_negative=True, maximum=LIMITS[name]))
 
 
 def _ref(where: str, value: Any) -> list[float]:
-    return _vec3(where, value, maximum=LIMITS["reference"])
+    return list(vec3(where, value, strict=True, maximum=LIMITS["reference"]))
 
 
 def _model(value: Any) -> dict[str, float]:
@@ -130,6 +113,31 @@ def _exact_keys(where: str, data: dict[str, Any], required: set[str], extra: set
     unknown = set(data) - required - extra
     if unknown:
         raise ValueError(f"{where} has unknown field(s): {excerpt_names(unknown)}")
+
+
+def _reference(ref: Any) -> dict[str, Any]:
+    """The reference of a computed-torque spec: a quintic move or a sinusoid, normalized."""
+    if not isinstance(ref, dict) or ref.get("kind") not in _REF_KEYS:
+        raise ValueError("reference must be an object with kind 'quintic' or 'sinusoid' "
+                         f"(got {excerpt(ref)})")
+    kind = ref["kind"]
+    _exact_keys(f"reference {kind!r}", ref, _REF_KEYS[kind] | {"kind"}, {"q_start"})
+    r: dict[str, Any] = {"kind": kind}
+    if kind == "quintic":
+        r["q_goal"] = _ref("reference.q_goal", ref["q_goal"])
+        r["duration"] = _number("reference.duration", ref["duration"], positive=True,
+                                minimum=LIMITS["duration_min"],
+                                maximum=LIMITS["duration"])
+        if "q_start" in ref:
+            r["q_start"] = _ref("reference.q_start", ref["q_start"])
+    else:
+        if "q_start" in ref:
+            raise ValueError("reference 'sinusoid' has unknown field(s): q_start")
+        r["center"] = _ref("reference.center", ref["center"])
+        r["amplitude"] = _ref("reference.amplitude", ref["amplitude"])
+        r["frequency"] = _number("reference.frequency", ref["frequency"], positive=True,
+                                 maximum=LIMITS["frequency"])
+    return r
 
 
 def validate_spec(spec: Any) -> dict[str, Any]:
@@ -170,34 +178,13 @@ def validate_spec(spec: Any) -> dict[str, Any]:
                 _OPTIONAL_KEYS.get(source, set()))
     out: dict[str, Any] = {"source": source}
     if source == "constant":
-        out["tau"] = _vec3("tau", spec["tau"], maximum=LIMITS["tau"])
+        out["tau"] = list(vec3("tau", spec["tau"], strict=True, maximum=LIMITS["tau"]))
     elif source in ("pd_plain", "pd"):
         out["q_ref"] = _ref("q_ref", spec["q_ref"])
         out["Kp"] = _gain("Kp", spec["Kp"])
         out["Kd"] = _gain("Kd", spec["Kd"])
     elif source == "computed_torque":
-        ref = spec["reference"]
-        if not isinstance(ref, dict) or ref.get("kind") not in _REF_KEYS:
-            raise ValueError("reference must be an object with kind 'quintic' or 'sinusoid' "
-                             f"(got {excerpt(ref)})")
-        kind = ref["kind"]
-        _exact_keys(f"reference {kind!r}", ref, _REF_KEYS[kind] | {"kind"}, {"q_start"})
-        r: dict[str, Any] = {"kind": kind}
-        if kind == "quintic":
-            r["q_goal"] = _ref("reference.q_goal", ref["q_goal"])
-            r["duration"] = _number("reference.duration", ref["duration"], positive=True,
-                                    minimum=LIMITS["duration_min"],
-                                    maximum=LIMITS["duration"])
-            if "q_start" in ref:
-                r["q_start"] = _ref("reference.q_start", ref["q_start"])
-        else:
-            if "q_start" in ref:
-                raise ValueError("reference 'sinusoid' has unknown field(s): q_start")
-            r["center"] = _ref("reference.center", ref["center"])
-            r["amplitude"] = _ref("reference.amplitude", ref["amplitude"])
-            r["frequency"] = _number("reference.frequency", ref["frequency"], positive=True,
-                                     maximum=LIMITS["frequency"])
-        out["reference"] = r
+        out["reference"] = _reference(spec["reference"])
         out["Kp"] = _gain("Kp", spec["Kp"])
         out["Kd"] = _gain("Kd", spec["Kd"])
     if "model" in spec:
@@ -250,7 +237,7 @@ def torque_from_spec(spec: Any, *, q_start: Any = None, t_start: float = 0.0,
         start = ref.get("q_start", q_start)
         if start is None:
             raise ValueError("a quintic reference needs q_start (or the current q)")
-        q0 = _vec3("q_start", [float(v) for v in start])
+        q0 = list(vec3("q_start", [float(v) for v in start], strict=True))
         reference: Any = controllers.QuinticReference((q0[0], q0[1], q0[2]), ref["q_goal"],
                                                       ref["duration"], t_start=t_start)
     else:
