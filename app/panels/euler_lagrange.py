@@ -3,7 +3,8 @@ non-zero Christoffel symbols, and τ = D q̈ + C q̇ + g term by term, seed eqs.
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -38,72 +39,111 @@ def _c_unit(key: str) -> str:
     return C_UNITS.get(key, "")
 
 
+def _add_entries(gui: Any, definition: str, keys: list[str]) -> dict[str, Live]:
+    """The definition, then each entry's seed formula with its live value below it."""
+    gui.add_html(wrap(mathml_block(definition)))
+    entries = {}
+    for key in keys:
+        gui.add_html(wrap(mathml_block(key)))
+        entries[key] = Live(gui)
+    return entries
+
+
+def _add_christoffel_entries(gui: Any) -> dict[str, Live]:
+    """Eq. (11), then each non-zero c_ijk of this arm with its live value."""
+    gui.add_html(wrap(mathml_block("christoffel")
+                      + '<div class="note">The non-zero ones for this arm '
+                        "(c_ijk = c_jik); all others are 0.</div>"))
+    entries = {}
+    for key, ml in _generated.CHRISTOFFEL_MATHML.items():
+        gui.add_html(wrap(f'<div style="overflow-x:auto">{ml}</div>'))
+        entries[key] = Live(gui)
+    return entries
+
+
+@dataclass(frozen=True)
+class _Blocks:
+    """The live blocks of the panel: D, C, g and τ, and the entries of D, C and c_ijk."""
+
+    d: Live
+    d_entries: dict[str, Live]
+    c: Live
+    c_entries: dict[str, Live]
+    christoffel: dict[str, Live]
+    g: Live
+    tau: Live
+
+
+def _add_blocks(gui: Any) -> _Blocks:
+    d = Live(gui)
+    with gui.add_folder("Entries of D(q), eqs. (3)-(10)", expand_by_default=False):
+        d_entries = _add_entries(gui, "D_def", ["d11", "d12", "d13", "d22", "d23", "d33"])
+    c = Live(gui)
+    with gui.add_folder("Entries of C(q, q̇), eqs. (12)-(22)", expand_by_default=False):
+        c_entries = _add_entries(gui, "C_def", [key for row in C_KEYS for key in row])
+    with gui.add_folder("Christoffel symbols c_ijk, eq. (11)", expand_by_default=False):
+        christoffel = _add_christoffel_entries(gui)
+    g = Live(gui)
+    with gui.add_folder("Potential energy and g(q), eqs. (23)-(24)",
+                        expand_by_default=False):
+        gui.add_html(wrap(mathml_block("P") + mathml_block("g")))
+    tau = Live(gui)
+    with gui.add_folder("The equations of motion, eq. (25)", expand_by_default=False):
+        gui.add_html(wrap(mathml_block("euler_lagrange")))
+    return _Blocks(d, d_entries, c, c_entries, christoffel, g, tau)
+
+
+def _entry(value: str) -> str:
+    return wrap(f'<div class="entry">= {value}</div>')
+
+
+def _show_d_and_c(blocks: _Blocks, snap: Snapshot, ch: Changes) -> None:
+    """D(q), eq. (4), and C(q, q̇), eq. (13), as matrices and entry by entry."""
+    D, C = snap.D, snap.C
+    blocks.d.set(wrap(matrix_html(_D_NAME, D_KEYS, D, ch, const=D_CONST, tag="(4)")))
+    for key, live in blocks.d_entries.items():
+        i, j = int(key[1]) - 1, int(key[2]) - 1
+        live.set(_entry(num(key + "_", D[i, j], unit=D_UNITS[key])))
+    blocks.c.set(wrap(matrix_html(_C_NAME, C_KEYS, C, ch, zero=C_ZERO, tag="(13)")))
+    for key, live in blocks.c_entries.items():
+        i, j = int(key[1]) - 1, int(key[2]) - 1
+        live.set(_entry(num(key + "_", C[i, j], unit=_c_unit(key),
+                            structural_zero=key in C_ZERO)))
+
+
+def _g_html(snap: Snapshot, ch: Changes) -> str:
+    """g(q), eq. (24), as a vector; zero by structure in the horizontal plane."""
+    g = snap.g
+    g_keys = ["g1", "g2", "g3"]
+    zero_g = snap.state.params.horizontal
+    g_cells = [fmt(float(v), structural_zero=zero_g) for v in g]
+    g_cls = ["const" if zero_g else ("changed" if ch.changed(k, float(v)) else "")
+             for k, v in zip(g_keys, g)]
+    g_attrs = [f' class="{c}" data-k="{k}" data-v="{float(v)!r}"'
+               for c, k, v in zip(g_cls, g_keys, g)]
+    note = ('<div class="note">Horizontal plane: gravity off, g(q) = 0.</div>'
+            if zero_g else "")
+    return wrap('<span class="tag">(24)</span><div style="overflow-x:auto">' + math_el(
+        '<mrow><mi>g</mi><mo stretchy="false">(</mo><mi>q</mi><mo stretchy="false">)</mo>'
+        "<mo>=</mo>"
+        + mathml_vector(g_cells, attrs=g_attrs) + "</mrow>", display=True) + "</div>" + note)
+
+
 def build(session: Session) -> None:
     gui = session.client.gui
     ch = Changes()
     with gui.add_folder("Euler-Lagrange  D, C, g, τ") as folder:
-        d_live = Live(gui)
-        with gui.add_folder("Entries of D(q), eqs. (3)-(10)", expand_by_default=False):
-            gui.add_html(wrap(mathml_block("D_def")))
-            d_entries = {}
-            for key in ("d11", "d12", "d13", "d22", "d23", "d33"):
-                gui.add_html(wrap(mathml_block(key)))
-                d_entries[key] = Live(gui)
-        c_live = Live(gui)
-        with gui.add_folder("Entries of C(q, q̇), eqs. (12)-(22)", expand_by_default=False):
-            gui.add_html(wrap(mathml_block("C_def")))
-            c_entries = {}
-            for row in C_KEYS:
-                for key in row:
-                    gui.add_html(wrap(mathml_block(key)))
-                    c_entries[key] = Live(gui)
-        with gui.add_folder("Christoffel symbols c_ijk, eq. (11)", expand_by_default=False):
-            gui.add_html(wrap(mathml_block("christoffel")
-                              + '<div class="note">The non-zero ones for this arm '
-                                "(c_ijk = c_jik); all others are 0.</div>"))
-            chr_entries = {}
-            for key, ml in _generated.CHRISTOFFEL_MATHML.items():
-                gui.add_html(wrap(f'<div style="overflow-x:auto">{ml}</div>'))
-                chr_entries[key] = Live(gui)
-        g_live = Live(gui)
-        with gui.add_folder("Potential energy and g(q), eqs. (23)-(24)",
-                            expand_by_default=False):
-            gui.add_html(wrap(mathml_block("P") + mathml_block("g")))
-        tau_live = Live(gui)
-        with gui.add_folder("The equations of motion, eq. (25)", expand_by_default=False):
-            gui.add_html(wrap(mathml_block("euler_lagrange")))
+        blocks = _add_blocks(gui)
     session.register_panel("euler_lagrange", folder)
 
     def render(snap: Snapshot, pushed: frozenset[str]) -> None:
-        D, C, g = snap.D, snap.C, snap.g
-        d_live.set(wrap(matrix_html(_D_NAME, D_KEYS, D, ch, const=D_CONST, tag="(4)")))
-        for key, live in d_entries.items():
-            i, j = int(key[1]) - 1, int(key[2]) - 1
-            live.set(wrap(f'<div class="entry">= {num(key + "_", D[i, j], unit=D_UNITS[key])}'
-                          "</div>"))
-        c_live.set(wrap(matrix_html(_C_NAME, C_KEYS, C, ch, zero=C_ZERO, tag="(13)")))
-        for key, live in c_entries.items():
-            i, j = int(key[1]) - 1, int(key[2]) - 1
-            value = num(key + "_", C[i, j], unit=_c_unit(key), structural_zero=key in C_ZERO)
-            live.set(wrap(f'<div class="entry">= {value}</div>'))
+        _show_d_and_c(blocks, snap, ch)
         cs = snap.christoffel
-        for key, live in chr_entries.items():
+        for key, live in blocks.christoffel.items():
             i, j, k = (int(c) - 1 for c in key[1:])
-            live.set(wrap(f'<div class="entry">= {num(key, cs[i, j, k])}</div>'))
-        g_keys = ["g1", "g2", "g3"]
-        zero_g = snap.state.params.horizontal
-        g_cells = [fmt(float(v), structural_zero=zero_g) for v in g]
-        g_cls = ["const" if zero_g else ("changed" if ch.changed(k, float(v)) else "")
-                 for k, v in zip(g_keys, g)]
-        g_attrs = [f' class="{c}" data-k="{k}" data-v="{float(v)!r}"'
-                   for c, k, v in zip(g_cls, g_keys, g)]
-        note = ('<div class="note">Horizontal plane: gravity off, g(q) = 0.</div>'
-                if zero_g else "")
-        g_live.set(wrap('<span class="tag">(24)</span><div style="overflow-x:auto">' + math_el(
-            '<mrow><mi>g</mi><mo stretchy="false">(</mo><mi>q</mi><mo stretchy="false">)</mo>'
-            "<mo>=</mo>"
-            + mathml_vector(g_cells, attrs=g_attrs) + "</mrow>", display=True) + "</div>" + note))
-        tau_live.set(wrap(_tau_breakdown(snap, ch)))
+            live.set(_entry(num(key, cs[i, j, k])))
+        blocks.g.set(_g_html(snap, ch))
+        blocks.tau.set(wrap(_tau_breakdown(snap, ch)))
 
     session.on_render(render)
 
