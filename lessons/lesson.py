@@ -254,7 +254,22 @@ class _Parser:
         except StopIteration:
             self.problem(1, "front matter is not closed by a line '---'")
             return out, len(self.lines)
-        entries = self.block(self.lines[1:end], 2)
+        seen = self.front_entries(self.block(self.lines[1:end], 2))
+        for key in ("title", "goals", "equations"):
+            if key not in seen:
+                self.problem(end + 1, f"front matter is missing {key}:")
+        if "title" in seen:
+            out["title"] = self.title(seen["title"])
+        if "summary" in seen:
+            out["summary"] = str(seen["summary"].value)
+        if "goals" in seen:
+            out["goals"] = self.goals(seen["goals"])
+        if "equations" in seen:
+            out["equations"] = self.equations(seen["equations"])
+        return out, end + 1
+
+    def front_entries(self, entries: list[Entry]) -> dict[str, Entry]:
+        """The front matter's entries by key (unknown and repeated keys are problems)."""
         seen: dict[str, Entry] = {}
         for e in entries:
             if e.key not in FRONT_KEYS:
@@ -263,31 +278,24 @@ class _Parser:
                 self.problem(e.line, f"{e.key} given twice (first on line {seen[e.key].line})")
             else:
                 seen[e.key] = e
-        for key in ("title", "goals", "equations"):
-            if key not in seen:
-                self.problem(end + 1, f"front matter is missing {key}:")
-        if "title" in seen:
-            t = seen["title"].value
-            if not isinstance(t, str) or not t:
-                self.problem(seen["title"].line, "title must be a line of text")
-            else:
-                out["title"] = t
-        if "summary" in seen:
-            out["summary"] = str(seen["summary"].value)
-        if "goals" in seen:
-            g = seen["goals"].value
-            if isinstance(g, str) and g:
-                g = [g]
-            if not isinstance(g, list) or not g or not all(isinstance(x, str) and x for x in g):
-                self.problem(seen["goals"].line,
-                             "goals must be a list of text items (lines '  - ...')")
-            else:
-                out["goals"] = tuple(g)
-                for goal in g:
-                    self.check_math(goal, seen["goals"].line)
-        if "equations" in seen:
-            out["equations"] = self.equations(seen["equations"])
-        return out, end + 1
+        return seen
+
+    def title(self, e: Entry) -> str:
+        if not isinstance(e.value, str) or not e.value:
+            self.problem(e.line, "title must be a line of text")
+            return ""
+        return e.value
+
+    def goals(self, e: Entry) -> tuple[str, ...]:
+        g = e.value
+        if isinstance(g, str) and g:
+            g = [g]
+        if not isinstance(g, list) or not g or not all(isinstance(x, str) and x for x in g):
+            self.problem(e.line, "goals must be a list of text items (lines '  - ...')")
+            return ()
+        for goal in g:
+            self.check_math(goal, e.line)
+        return tuple(g)
 
     def equations(self, e: Entry) -> tuple[int, ...]:
         value = e.value
@@ -325,10 +333,7 @@ class _Parser:
             if m:
                 if cur is not None:
                     steps.append(self.finish_step(cur))
-                cur = {"title": m.group(1).strip(), "line": n, "text": [], "text_line": n + 1,
-                       "setup": None, "task": None}
-                if not cur["title"]:
-                    self.problem(n, "a step needs a title: '## Step: title'")
+                cur = self.start_step(m.group(1).strip(), n)
                 i += 1
                 continue
             if line.startswith("## ") or line.startswith("# "):
@@ -336,25 +341,9 @@ class _Parser:
                                 "to start a step, '###' inside one")
             fence = _FENCE.match(line)
             if fence:
-                kind = fence.group(1)
-                close = next((j for j in range(i + 1, len(self.lines))
-                              if self.lines[j].strip() == "```"), None)
+                close = self.fenced_block(fence.group(1), i, cur, intro)
                 if close is None:
-                    self.problem(n, f"fenced block ```{kind} is not closed by ```")
                     break
-                inner = self.lines[i + 1:close]
-                if kind in ("setup", "task"):
-                    if cur is None:
-                        self.problem(n, f"```{kind} before the first '## Step:'")
-                    elif cur[kind] is not None:
-                        self.problem(n, f"a step has at most one ```{kind} block "
-                                        f"(another on line {cur[kind].line})")
-                    else:
-                        cur[kind] = (self.setup(inner, n + 1, n, SETUP_KEYS) if kind == "setup"
-                                     else self.task(inner, n + 1, n))
-                else:
-                    target = cur["text"] if cur is not None else intro
-                    target.extend(self.lines[i:close + 1])
                 i = close + 1
                 continue
             (cur["text"] if cur is not None else intro).append(line)
@@ -364,6 +353,36 @@ class _Parser:
         intro_text = "\n".join(intro).strip()
         self.check_math(intro_text, start + 1)
         return intro_text, steps
+
+    def start_step(self, title: str, n: int) -> dict[str, Any]:
+        """A step begun by '## Step: title' on line ``n``: its parts as the body collects them."""
+        if not title:
+            self.problem(n, "a step needs a title: '## Step: title'")
+        return {"title": title, "line": n, "text": [], "text_line": n + 1, "setup": None,
+                "task": None}
+
+    def fenced_block(self, kind: str, i: int, cur: dict[str, Any] | None,
+                     intro: list[str]) -> int | None:
+        """The fenced block opened on line index ``i``: a step's ```setup or ```task, or text
+        kept as it is. Returns the index of its closing fence, None if it is not closed."""
+        n = i + 1
+        close = next((j for j in range(i + 1, len(self.lines))
+                      if self.lines[j].strip() == "```"), None)
+        if close is None:
+            self.problem(n, f"fenced block ```{kind} is not closed by ```")
+            return None
+        inner = self.lines[i + 1:close]
+        if kind not in ("setup", "task"):
+            (cur["text"] if cur is not None else intro).extend(self.lines[i:close + 1])
+        elif cur is None:
+            self.problem(n, f"```{kind} before the first '## Step:'")
+        elif cur[kind] is not None:
+            self.problem(n, f"a step has at most one ```{kind} block "
+                            f"(another on line {cur[kind].line})")
+        else:
+            cur[kind] = (self.setup(inner, n + 1, n, SETUP_KEYS) if kind == "setup"
+                         else self.task(inner, n + 1, n))
+        return close
 
     def finish_step(self, cur: dict[str, Any]) -> Step:
         text = "\n".join(cur["text"]).strip()
@@ -415,6 +434,7 @@ class _Parser:
     def setup_from(self, entries: list[Entry], line: int, keys: set[str], where: str) -> Setup:
         kw: dict[str, Any] = {}
         params: dict[str, float] = {}
+        plane: Entry | None = None
         seen: set[str] = set()
         for e in entries:
             if e.key not in keys:
@@ -424,37 +444,51 @@ class _Parser:
                 self.problem(e.line, f"{e.key} given twice in {where}")
                 continue
             seen.add(e.key)
-            if e.key in ("q", "qd", "qdd"):
-                kw[e.key] = self.vec3(e, e.key)
-            elif e.key == "params":
+            if e.key == "params":
                 params.update(self.params(e))
             elif e.key == "plane":
-                if e.value not in PLANES:
-                    self.problem(e.line, f"plane must be vertical or horizontal (got {e.value!r})")
-                else:
-                    kw["plane"] = e
-            elif e.key == "view":
-                kw["view"] = self.view(e)
-            elif e.key == "panels":
-                kw["panels"] = self.panels(e)
-            elif e.key == "simulate":
-                kw["simulate"] = self.torque_spec(e)
+                plane = self.plane(e)
             elif e.key == "run":
-                try:
-                    run = as_number(e.value)
-                    if not 0 < run <= MAX_RUN:
-                        raise ValueError(f"run must be in (0, {MAX_RUN:g}] seconds (got {run})")
+                run = self.run(e)
+                if run is not None:
                     kw["run"] = run
-                except ValueError as err:
-                    self.problem(e.line, str(err))
-        plane = kw.pop("plane", None)
+            else:
+                kw[e.key] = self.setup_value(e)
         if plane is not None:
-            g = PLANES[plane.value]
-            if "g" in params and (params["g"] == 0.0) != (g == 0.0):
-                self.problem(plane.line, f"plane: {plane.value} contradicts params g = "
-                                         f"{params['g']}")
-            params.setdefault("g", g)
+            self.fold_plane(plane, params)
         return Setup(line=line, params=params, **kw)
+
+    def setup_value(self, e: Entry) -> Any:
+        """The value of a set-up's q, qd, qdd, view, panels or simulate."""
+        if e.key in ("q", "qd", "qdd"):
+            return self.vec3(e, e.key)
+        read = {"view": self.view, "panels": self.panels, "simulate": self.torque_spec}[e.key]
+        return read(e)
+
+    def plane(self, e: Entry) -> Entry | None:
+        if e.value not in PLANES:
+            self.problem(e.line, f"plane must be vertical or horizontal (got {e.value!r})")
+            return None
+        return e
+
+    def fold_plane(self, plane: Entry, params: dict[str, float]) -> None:
+        """``plane`` sets g unless params gives it, and must not contradict it."""
+        g = PLANES[plane.value]
+        if "g" in params and (params["g"] == 0.0) != (g == 0.0):
+            self.problem(plane.line, f"plane: {plane.value} contradicts params g = "
+                                     f"{params['g']}")
+        params.setdefault("g", g)
+
+    def run(self, e: Entry) -> float | None:
+        """A solution's simulated seconds before the check is judged."""
+        try:
+            run = as_number(e.value)
+            if not 0 < run <= MAX_RUN:
+                raise ValueError(f"run must be in (0, {MAX_RUN:g}] seconds (got {run})")
+        except ValueError as err:
+            self.problem(e.line, str(err))
+            return None
+        return run
 
     def params(self, e: Entry) -> dict[str, float]:
         if not isinstance(e.value, dict):
@@ -540,52 +574,97 @@ class _Parser:
     def task_extras(self, by: dict[str, Entry], kind: str, kw: dict[str, Any]) -> None:
         """The optional task keys hide, vary, feedback and shuffle."""
         if "hide" in by:
-            e = by["hide"]
-            v = [e.value] if isinstance(e.value, str) else e.value
-            if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):
-                self.problem(e.line, "hide must be a list of live quantities, like [d12, d13]")
-            else:
-                bad = [x for x in v if x not in NAMES]
-                if bad:
-                    close = difflib.get_close_matches(bad[0], NAMES, n=1)
-                    hint = f" (did you mean {close[0]}?)" if close else ""
-                    self.problem(e.line, f"hide: unknown quantity {bad[0]!r}{hint}")
-                else:
-                    kw["hide"] = tuple(v)
+            self.put(kw, "hide", self.hide(by["hide"]))
         if "vary" in by:
-            e = by["vary"]
-            v = [e.value] if isinstance(e.value, str) else e.value
-            if kind != "answer":
-                self.problem(e.line, "vary: applies to answer: tasks only")
-            elif not isinstance(v, list) or not v or not all(x in VARY_KEYS for x in v):
-                self.problem(e.line, f"vary must be a list from {', '.join(VARY_KEYS)}")
-            else:
-                kw["vary"] = tuple(v)
+            self.put(kw, "vary", self.vary(by["vary"], kind))
         if "feedback" in by:
-            e = by["feedback"]
-            n = len(by["options"].value) if "options" in by and isinstance(
-                by["options"].value, list) else -1
-            if kind != "options":
-                self.problem(e.line, "feedback: applies to options: tasks only")
-            elif (not isinstance(e.value, list) or len(e.value) != n
-                    or not all(isinstance(x, str) for x in e.value)):
-                self.problem(e.line, "feedback must be a list with one text per option "
-                                     "(lines '  - ...')")
-            else:
-                kw["feedback"] = tuple(e.value)
-                for x in e.value:
-                    self.check_math(x, e.line)
+            options = by["options"].value if "options" in by else None
+            n = len(options) if isinstance(options, list) else -1
+            self.put(kw, "feedback", self.feedback(by["feedback"], kind, n))
         if "shuffle" in by:
-            e = by["shuffle"]
-            if kind != "options":
-                self.problem(e.line, "shuffle: applies to options: tasks only")
-            elif e.value not in (True, False, "true", "false"):
-                self.problem(e.line, "shuffle must be true or false")
-            else:
-                kw["shuffle"] = e.value in (True, "true")
+            self.put(kw, "shuffle", self.shuffle(by["shuffle"], kind))
+
+    @staticmethod
+    def put(kw: dict[str, Any], key: str, value: Any) -> None:
+        """Set ``kw[key]`` to a value that parsed (None: it did not, a problem says why)."""
+        if value is not None:
+            kw[key] = value
+
+    def hide(self, e: Entry) -> tuple[str, ...] | None:
+        v = [e.value] if isinstance(e.value, str) else e.value
+        if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):
+            self.problem(e.line, "hide must be a list of live quantities, like [d12, d13]")
+            return None
+        bad = [x for x in v if x not in NAMES]
+        if bad:
+            close = difflib.get_close_matches(bad[0], NAMES, n=1)
+            hint = f" (did you mean {close[0]}?)" if close else ""
+            self.problem(e.line, f"hide: unknown quantity {bad[0]!r}{hint}")
+            return None
+        return tuple(v)
+
+    def vary(self, e: Entry, kind: str) -> tuple[str, ...] | None:
+        v = [e.value] if isinstance(e.value, str) else e.value
+        if kind != "answer":
+            self.problem(e.line, "vary: applies to answer: tasks only")
+        elif not isinstance(v, list) or not v or not all(x in VARY_KEYS for x in v):
+            self.problem(e.line, f"vary must be a list from {', '.join(VARY_KEYS)}")
+        else:
+            return tuple(v)
+        return None
+
+    def feedback(self, e: Entry, kind: str, n_options: int) -> tuple[str, ...] | None:
+        if kind != "options":
+            self.problem(e.line, "feedback: applies to options: tasks only")
+        elif (not isinstance(e.value, list) or len(e.value) != n_options
+                or not all(isinstance(x, str) for x in e.value)):
+            self.problem(e.line, "feedback must be a list with one text per option "
+                                 "(lines '  - ...')")
+        else:
+            for x in e.value:
+                self.check_math(x, e.line)
+            return tuple(e.value)
+        return None
+
+    def shuffle(self, e: Entry, kind: str) -> bool | None:
+        if kind != "options":
+            self.problem(e.line, "shuffle: applies to options: tasks only")
+        elif e.value not in (True, False, "true", "false"):
+            self.problem(e.line, "shuffle must be true or false")
+        else:
+            return e.value in (True, "true")
+        return None
 
     def task(self, lines: list[str], first: int, fence_line: int) -> Task | None:
-        entries = self.block(lines, first)
+        by, hints = self.task_entries(self.block(lines, first))
+        n_before = len(self.problems)
+        kinds = [k for k in KINDS if k in by]
+        if len(kinds) != 1:
+            self.problem(fence_line, "a task has exactly one of check: (a live condition), "
+                                     "answer: (a numeric question), formula: (an expression to "
+                                     "type) or options: (multiple choice)"
+                                     + (f"; found {', '.join(kinds)}" if kinds else ""))
+            return None
+        self.task_requirements(by, hints, fence_line)
+        explain = by["explain"].value if "explain" in by else ""
+        if explain:
+            self.check_math(str(explain), by["explain"].line)
+        kw: dict[str, Any] = {}
+        kind = kinds[0]
+        self.task_extras(by, kind, kw)
+        {"formula": self.formula_task, "check": self.check_task, "answer": self.answer_task,
+         "options": self.choice_task}[kind](by, kw)
+        if "verify" in by and kind != "check":
+            kw["verify"] = self.expression(by["verify"], CONDITION)
+        if len(self.problems) > n_before or None in (kw.get("check", 0), kw.get("answer", 0),
+                                                     kw.get("verify", 0), kw.get("formula", 0)):
+            return None
+        return Task(line=fence_line, prompt=by["prompt"].value, hints=tuple(hints),
+                    explain=str(explain),
+                    solution_line=by["solution"].line, **kw)
+
+    def task_entries(self, entries: list[Entry]) -> tuple[dict[str, Entry], list[str]]:
+        """A task's entries by key, and its hints (the one key that may repeat)."""
         by: dict[str, Entry] = {}
         hints: list[str] = []
         for e in entries:
@@ -601,14 +680,10 @@ class _Parser:
                 self.problem(e.line, f"{e.key} given twice in ```task")
             else:
                 by[e.key] = e
-        n_before = len(self.problems)
-        kinds = [k for k in KINDS if k in by]
-        if len(kinds) != 1:
-            self.problem(fence_line, "a task has exactly one of check: (a live condition), "
-                                     "answer: (a numeric question), formula: (an expression to "
-                                     "type) or options: (multiple choice)"
-                                     + (f"; found {', '.join(kinds)}" if kinds else ""))
-            return None
+        return by, hints
+
+    def task_requirements(self, by: dict[str, Entry], hints: list[str], fence_line: int) -> None:
+        """What every task needs: a prompt, a hint and a solution."""
         if "prompt" not in by or not isinstance(by["prompt"].value, str) or not by["prompt"].value:
             self.problem(fence_line, "a task needs prompt: (what the student should do or answer)")
         else:
@@ -619,96 +694,92 @@ class _Parser:
             self.problem(fence_line, "a task needs solution: (a set-up for check:, the number "
                                      "for answer:, the expression for formula:, the option "
                                      "number for options:)")
-        explain = by["explain"].value if "explain" in by else ""
-        if explain:
-            self.check_math(str(explain), by["explain"].line)
-        kw: dict[str, Any] = {}
-        kind = kinds[0]
-        self.task_extras(by, kind, kw)
-        if kind == "formula":
-            kw["kind"] = "formula"
-            kw["formula"] = self.expression(by["formula"], NUMBER)
-            kw["tolerance"], kw["rel"] = 1e-6, True
-            for k in ("options", "verify", "tolerance"):
-                if k in by:
-                    self.problem(by[k].line, f"{k}: does not apply to a formula: task")
-            if "solution" in by:
-                s = by["solution"]
-                try:
-                    sol = compile_expression(str(s.value), FORMULA_NAMES)
-                    if sol.kind != NUMBER:
-                        raise ExpressionError("the solution of a formula: task is a number "
-                                              "expression")
-                    kw["solution"] = sol
-                except ExpressionError as err:
-                    self.problem(s.line, f"solution: {err} (a formula over q1..qdd3 and the "
-                                         "parameters)")
-        elif kind == "check":
-            kw["kind"] = "condition"
-            kw["check"] = self.expression(by["check"], CONDITION)
-            for k in ("tolerance", "options", "verify"):
-                if k in by:
-                    self.problem(by[k].line, f"{k}: does not apply to a check: task")
-            if "solution" in by:
-                s = by["solution"]
-                if not isinstance(s.value, dict):
-                    self.problem(s.line, "the solution of a check: task is a set-up mapping, "
-                                         "like {q: [0, 0.1, 0]} or {simulate: {source: free}, "
-                                         "run: 2}")
-                else:
-                    entries = [Entry(k, v, s.line) for k, v in s.value.items()]
-                    kw["solution"] = self.setup_from(entries, s.line, SOLUTION_KEYS, "solution")
-        elif kind == "answer":
-            kw["kind"] = "number"
-            kw["answer"] = self.expression(by["answer"], NUMBER)
-            kw["tolerance"], kw["rel"] = 0.01, True
-            if "tolerance" in by:
-                t = by["tolerance"]
-                text = str(t.value).strip()
-                try:
-                    if text.endswith("%"):
-                        kw["tolerance"], kw["rel"] = as_number(text[:-1]) / 100.0, True
-                    else:
-                        kw["tolerance"], kw["rel"] = as_number(t.value), False
-                    if not kw["tolerance"] > 0:
-                        raise ValueError("tolerance must be > 0")
-                except ValueError as err:
-                    self.problem(t.line, f"tolerance: {err} (write 0.01 or 2%)")
-            if "options" in by:
-                self.problem(by["options"].line, "options: does not apply to an answer: task")
-            if "solution" in by:
-                try:
-                    kw["solution"] = as_number(by["solution"].value)
-                except ValueError as err:
-                    self.problem(by["solution"].line, f"solution: {err}")
-        else:
-            kw["kind"] = "choice"
-            o = by["options"]
-            if (not isinstance(o.value, list) or len(o.value) < 2
-                    or not all(isinstance(x, str) and x for x in o.value)):
-                self.problem(o.line, "options must be a list of at least two text items "
-                                     "(lines '  - ...')")
+
+    def not_applicable(self, by: dict[str, Entry], keys: tuple[str, ...], task: str) -> None:
+        for k in keys:
+            if k in by:
+                self.problem(by[k].line, f"{k}: does not apply to {task}")
+
+    def formula_task(self, by: dict[str, Entry], kw: dict[str, Any]) -> None:
+        """formula: the student types an expression over the state and the parameters."""
+        kw["kind"] = "formula"
+        kw["formula"] = self.expression(by["formula"], NUMBER)
+        kw["tolerance"], kw["rel"] = 1e-6, True
+        self.not_applicable(by, ("options", "verify", "tolerance"), "a formula: task")
+        if "solution" in by:
+            s = by["solution"]
+            try:
+                sol = compile_expression(str(s.value), FORMULA_NAMES)
+                if sol.kind != NUMBER:
+                    raise ExpressionError("the solution of a formula: task is a number "
+                                          "expression")
+                kw["solution"] = sol
+            except ExpressionError as err:
+                self.problem(s.line, f"solution: {err} (a formula over q1..qdd3 and the "
+                                     "parameters)")
+
+    def check_task(self, by: dict[str, Entry], kw: dict[str, Any]) -> None:
+        """check: the student brings the live app to a state where the condition holds."""
+        kw["kind"] = "condition"
+        kw["check"] = self.expression(by["check"], CONDITION)
+        self.not_applicable(by, ("tolerance", "options", "verify"), "a check: task")
+        if "solution" in by:
+            s = by["solution"]
+            if not isinstance(s.value, dict):
+                self.problem(s.line, "the solution of a check: task is a set-up mapping, "
+                                     "like {q: [0, 0.1, 0]} or {simulate: {source: free}, "
+                                     "run: 2}")
             else:
-                kw["options"] = tuple(o.value)
-                for x in o.value:
-                    self.check_math(x, o.line)
-            if "tolerance" in by:
-                self.problem(by["tolerance"].line, "tolerance: does not apply to options:")
-            if "solution" in by:
-                try:
-                    pick = as_number(by["solution"].value)
-                except ValueError:
-                    pick = math.nan
-                if not pick.is_integer():
-                    self.problem(by["solution"].line, "the solution of an options: task is "
-                                                      "the number of the right option, 1 ...")
-                else:
-                    kw["solution"] = int(pick)
-        if "verify" in by and kind != "check":
-            kw["verify"] = self.expression(by["verify"], CONDITION)
-        if len(self.problems) > n_before or None in (kw.get("check", 0), kw.get("answer", 0),
-                                                     kw.get("verify", 0), kw.get("formula", 0)):
-            return None
-        return Task(line=fence_line, prompt=by["prompt"].value, hints=tuple(hints),
-                    explain=str(explain),
-                    solution_line=by["solution"].line, **kw)
+                entries = [Entry(k, v, s.line) for k, v in s.value.items()]
+                kw["solution"] = self.setup_from(entries, s.line, SOLUTION_KEYS, "solution")
+
+    def answer_task(self, by: dict[str, Entry], kw: dict[str, Any]) -> None:
+        """answer: the student types a number, judged within a tolerance."""
+        kw["kind"] = "number"
+        kw["answer"] = self.expression(by["answer"], NUMBER)
+        kw["tolerance"], kw["rel"] = 0.01, True
+        if "tolerance" in by:
+            self.tolerance(by["tolerance"], kw)
+        self.not_applicable(by, ("options",), "an answer: task")
+        if "solution" in by:
+            try:
+                kw["solution"] = as_number(by["solution"].value)
+            except ValueError as err:
+                self.problem(by["solution"].line, f"solution: {err}")
+
+    def tolerance(self, t: Entry, kw: dict[str, Any]) -> None:
+        """An answer's tolerance: absolute (0.01) or relative (2%)."""
+        text = str(t.value).strip()
+        try:
+            if text.endswith("%"):
+                kw["tolerance"], kw["rel"] = as_number(text[:-1]) / 100.0, True
+            else:
+                kw["tolerance"], kw["rel"] = as_number(t.value), False
+            if not kw["tolerance"] > 0:
+                raise ValueError("tolerance must be > 0")
+        except ValueError as err:
+            self.problem(t.line, f"tolerance: {err} (write 0.01 or 2%)")
+
+    def choice_task(self, by: dict[str, Entry], kw: dict[str, Any]) -> None:
+        """options: the student picks one of the options."""
+        kw["kind"] = "choice"
+        o = by["options"]
+        if (not isinstance(o.value, list) or len(o.value) < 2
+                or not all(isinstance(x, str) and x for x in o.value)):
+            self.problem(o.line, "options must be a list of at least two text items "
+                                 "(lines '  - ...')")
+        else:
+            kw["options"] = tuple(o.value)
+            for x in o.value:
+                self.check_math(x, o.line)
+        self.not_applicable(by, ("tolerance",), "options:")
+        if "solution" in by:
+            try:
+                pick = as_number(by["solution"].value)
+            except ValueError:
+                pick = math.nan
+            if not pick.is_integer():
+                self.problem(by["solution"].line, "the solution of an options: task is "
+                                                  "the number of the right option, 1 ...")
+            else:
+                kw["solution"] = int(pick)
