@@ -352,26 +352,32 @@ def honesty(lesson: Lesson) -> list[Problem]:
     return out
 
 
+def _task_reads(task: Task | None) -> set[str]:
+    """The quantities a task's check, answer or formula reads."""
+    read: set[str] = set()
+    if task is not None:
+        for e in (task.check, task.answer, task.formula):
+            if e is not None:
+                read |= e.names
+    return read
+
+
 def coverage(lessons: Iterable[Lesson]) -> dict[int, tuple[str, list[str]]]:
     """Per seed equation: ("exercised" | "shown" | "missing", where) from what tasks read and
     what the steps' panels show."""
     exercised: dict[int, list[str]] = {}
     shown: dict[int, list[str]] = {}
+
+    def note(names: Iterable[str], found: dict[int, list[str]], where: str) -> None:
+        for n in names:
+            for eq in EQUATIONS_OF.get(n, ()):
+                found.setdefault(eq, []).append(where)
+
     for lesson in lessons:
         for k, step in enumerate(lesson.steps):
             where = f"{lesson.number:02d}.{k + 1}"
-            task = step.task
-            read: set[str] = set()
-            if task is not None:
-                for e in (task.check, task.answer, task.formula):
-                    if e is not None:
-                        read |= e.names
-            for n in read:
-                for eq in EQUATIONS_OF.get(n, ()):
-                    exercised.setdefault(eq, []).append(where)
-            for n in _shown_names(scene_at(lesson, k), frozenset()):
-                for eq in EQUATIONS_OF.get(n, ()):
-                    shown.setdefault(eq, []).append(where)
+            note(_task_reads(step.task), exercised, where)
+            note(_shown_names(scene_at(lesson, k), frozenset()), shown, where)
     out: dict[int, tuple[str, list[str]]] = {}
     for eq in SEED_EQUATIONS:
         if eq in exercised:
@@ -410,88 +416,117 @@ def _check_task(step: Step, k: int, task: Task, lesson: Lesson, *, live: Mapping
                 add: Any) -> None:
     label = f"step {k + 1} ({step.title})"
     if task.kind == "condition":
-        assert task.check is not None
-        sol: Setup = task.solution
-        after = solution_scene(lesson, k)
-        reads_sim = bool(task.check.names & SIM_NAMES)
-        if reads_sim and after.simulate is None:
-            sim_names = ", ".join(sorted(task.check.names & SIM_NAMES))
-            add(task.line, f"{label}: the check reads {sim_names}"
-                           " but neither the step nor its solution starts a simulation "
-                           "(simulate: {source: free})")
-            return
-        if after.simulate is not None and reads_sim and sol.run <= 0:
-            add(task.solution_line, f"{label}: the solution must say how long to simulate "
-                                    "before the check is judged (run: seconds)")
-            return
-        try:
-            before = task.check.evaluate(live)
-        except ExpressionError:
-            before = False  # e.g. needs a simulation value not there yet: not passed
-        if before:
-            add(task.line, f"{label}: the check {task.check.text!r} already passes at the "
-                           f"step's state ({_describe(task.check.names, live)}): the student "
-                           "has nothing to do")
-        try:
-            live_after = evaluate_scene(after)
-            passed = task.check.evaluate(live_after)
-        except (ValueError, RuntimeError) as e:
-            add(task.solution_line, f"{label}: the solution cannot be judged: {e}")
-            return
-        if not passed:
-            add(task.solution_line, f"{label}: the solution does not pass its check "
-                                    f"{task.check.text!r}: "
-                                    f"{_describe(task.check.names, live_after)}")
+        _check_condition(task, label, lesson, k, live=live, add=add)
+    elif task.kind == "formula":
+        _check_formula(task, label, lesson, k, add=add)
+    elif _judged_at_the_state(task, label, add) and _verify_holds(task, label, live, add):
+        if task.kind == "number":
+            _check_number(task, label, lesson, k, live=live, add=add)
+        elif not 1 <= task.solution <= len(task.options):
+            add(task.solution_line, f"{label}: the solution is option {task.solution}, but "
+                                    f"there are {len(task.options)} options")
+
+
+def _check_condition(task: Task, label: str, lesson: Lesson, k: int, *,
+                     live: Mapping[str, float], add: Any) -> None:
+    """A check: task is false at the step's state and true once its solution is applied (after
+    ``run`` simulated seconds when it reads the simulation)."""
+    assert task.check is not None
+    sol: Setup = task.solution
+    after = solution_scene(lesson, k)
+    reads_sim = bool(task.check.names & SIM_NAMES)
+    if reads_sim and after.simulate is None:
+        sim_names = ", ".join(sorted(task.check.names & SIM_NAMES))
+        add(task.line, f"{label}: the check reads {sim_names}"
+                       " but neither the step nor its solution starts a simulation "
+                       "(simulate: {source: free})")
         return
-    if task.kind == "formula":
-        assert task.formula is not None
-        if task.formula.names & SIM_NAMES:
-            add(task.line, f"{label}: formula {task.formula.text!r} reads simulation values")
-            return
-        verdict = judge_formula(task, scene_at(lesson, k), task.solution.text)
-        if not verdict.ok:
-            add(task.solution_line, f"{label}: the solution {task.solution.text!r} is not "
-                                    f"{task.formula.text}: {verdict.message}")
+    if after.simulate is not None and reads_sim and sol.run <= 0:
+        add(task.solution_line, f"{label}: the solution must say how long to simulate "
+                                "before the check is judged (run: seconds)")
         return
+    try:
+        before = task.check.evaluate(live)
+    except ExpressionError:
+        before = False  # e.g. needs a simulation value not there yet: not passed
+    if before:
+        add(task.line, f"{label}: the check {task.check.text!r} already passes at the "
+                       f"step's state ({_describe(task.check.names, live)}): the student "
+                       "has nothing to do")
+    try:
+        live_after = evaluate_scene(after)
+        passed = task.check.evaluate(live_after)
+    except (ValueError, RuntimeError) as e:
+        add(task.solution_line, f"{label}: the solution cannot be judged: {e}")
+        return
+    if not passed:
+        add(task.solution_line, f"{label}: the solution does not pass its check "
+                                f"{task.check.text!r}: "
+                                f"{_describe(task.check.names, live_after)}")
+
+
+def _check_formula(task: Task, label: str, lesson: Lesson, k: int, *, add: Any) -> None:
+    """A formula: task's solution equals its quantity (``judge_formula``)."""
+    assert task.formula is not None
+    if task.formula.names & SIM_NAMES:
+        add(task.line, f"{label}: formula {task.formula.text!r} reads simulation values")
+        return
+    verdict = judge_formula(task, scene_at(lesson, k), task.solution.text)
+    if not verdict.ok:
+        add(task.solution_line, f"{label}: the solution {task.solution.text!r} is not "
+                                f"{task.formula.text}: {verdict.message}")
+
+
+def _judged_at_the_state(task: Task, label: str, add: Any) -> bool:
+    """An answer or a verify reads no simulation value (they are judged at the step's state)."""
     for expr in (task.answer, task.verify):
         if expr is not None and expr.names & SIM_NAMES:
             add(task.line, f"{label}: {expr.text!r} reads simulation values; answers are "
                            "judged at the step's state, use a check: task instead")
-            return
-    if task.verify is not None:
+            return False
+    return True
+
+
+def _verify_holds(task: Task, label: str, live: Mapping[str, float], add: Any) -> bool:
+    """False only if ``verify:`` cannot be evaluated (a false one is a problem, checked on)."""
+    if task.verify is None:
+        return True
+    try:
+        ok = task.verify.evaluate(live)
+    except ExpressionError as e:
+        add(task.line, f"{label}: verify: {e}")
+        return False
+    if not ok:
+        add(task.line, f"{label}: verify {task.verify.text!r} is false at the step's "
+                       f"state ({_describe(task.verify.names, live)})")
+    return True
+
+
+def _check_number(task: Task, label: str, lesson: Lesson, k: int, *,
+                  live: Mapping[str, float], add: Any) -> None:
+    """An answer: task's worked solution matches the answer at the step's state, and every
+    varied instance can be answered."""
+    assert task.answer is not None
+    try:
+        expected = task.answer.evaluate(live)
+    except ExpressionError as e:
+        add(task.line, f"{label}: answer: {e}")
+        return
+    for seed in range(VARY_SAMPLES) if task.vary else ():
+        inst = task_scene(lesson, k, seed)
         try:
-            ok = task.verify.evaluate(live)
-        except ExpressionError as e:
-            add(task.line, f"{label}: verify: {e}")
-            return
-        if not ok:
-            add(task.line, f"{label}: verify {task.verify.text!r} is false at the step's "
-                           f"state ({_describe(task.verify.names, live)})")
-    if task.kind == "number":
-        assert task.answer is not None
-        try:
-            expected = task.answer.evaluate(live)
-        except ExpressionError as e:
-            add(task.line, f"{label}: answer: {e}")
-            return
-        for seed in range(VARY_SAMPLES) if task.vary else ():
-            inst = task_scene(lesson, k, seed)
-            try:
-                value = task.answer.evaluate(evaluate_scene(replace(inst, run=0.0)))
-                if not math.isfinite(value):
-                    raise ExpressionError("not finite")
-            except (ValueError, RuntimeError) as e:
-                add(task.line, f"{label}: vary: the instance of seed {seed} cannot be "
-                               f"answered: {e}")
-                break
-        if not task.accepts(task.solution, expected):
-            tol = f"{task.tolerance:.3g}" + (" (relative)" if task.rel else "")
-            add(task.solution_line, f"{label}: the solution {task.solution:.6g} does not match "
-                                    f"the answer {task.answer.text} = {expected:.6g} at the "
-                                    f"step's state (tolerance {tol})")
-    elif not 1 <= task.solution <= len(task.options):
-        add(task.solution_line, f"{label}: the solution is option {task.solution}, but "
-                                f"there are {len(task.options)} options")
+            value = task.answer.evaluate(evaluate_scene(replace(inst, run=0.0)))
+            if not math.isfinite(value):
+                raise ExpressionError("not finite")
+        except (ValueError, RuntimeError) as e:
+            add(task.line, f"{label}: vary: the instance of seed {seed} cannot be "
+                           f"answered: {e}")
+            break
+    if not task.accepts(task.solution, expected):
+        tol = f"{task.tolerance:.3g}" + (" (relative)" if task.rel else "")
+        add(task.solution_line, f"{label}: the solution {task.solution:.6g} does not match "
+                                f"the answer {task.answer.text} = {expected:.6g} at the "
+                                f"step's state (tolerance {tol})")
 
 
 def check_files(paths: Iterable[str | Path], *, strict: bool = False) -> CheckReport:
