@@ -35,6 +35,7 @@ import ast
 import difflib
 import math
 import operator
+import re
 from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -185,60 +186,73 @@ class _Compiler:
     def compile(self, node: ast.expr, depth: int) -> tuple[_Eval, str]:
         if depth > MAX_DEPTH:
             raise self.fail(node, "expression nested too deeply")
-        d = depth + 1
-        if isinstance(node, ast.Constant):
-            value = node.value
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise self.fail(node, f"only numbers are allowed as literals (got {value!r})")
-            number = float(value)
-            return (lambda ns: number), NUMBER
-        if isinstance(node, ast.Name):
-            return self.name(node), NUMBER
-        if isinstance(node, ast.UnaryOp):
-            if isinstance(node.op, ast.Not):
-                inner = self.want(node.operand, d, CONDITION, "'not'")
-                return (lambda ns: not inner(ns)), CONDITION
-            if isinstance(node.op, (ast.USub, ast.UAdd)):
-                inner = self.want(node.operand, d, NUMBER, f"unary '{_SYMBOL[type(node.op)]}'")
-                if isinstance(node.op, ast.USub):
-                    return (lambda ns: -inner(ns)), NUMBER
-                return inner, NUMBER
-            raise self.fail(node, f"operator {type(node.op).__name__} is not allowed")
-        if isinstance(node, ast.BinOp):
-            fn = _BINARY.get(type(node.op))
+        handler = {
+            ast.Constant: self.constant, ast.Name: self.name_node, ast.UnaryOp: self.unary,
+            ast.BinOp: self.binary, ast.BoolOp: self.boolean, ast.Compare: self.compare,
+            ast.Call: self.call_node,
+        }.get(type(node))
+        if handler is None:
+            raise self.fail(node, f"{type(node).__name__} is not allowed in an expression "
+                                  f"({ast.unparse(node)!r})")
+        return handler(node, depth + 1)
+
+    def constant(self, node: Any, depth: int) -> tuple[_Eval, str]:
+        value = node.value
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.fail(node, f"only numbers are allowed as literals (got {value!r})")
+        number = float(value)
+        return (lambda ns: number), NUMBER
+
+    def name_node(self, node: Any, depth: int) -> tuple[_Eval, str]:
+        return self.name(node), NUMBER
+
+    def call_node(self, node: Any, depth: int) -> tuple[_Eval, str]:
+        return self.call(node, depth), NUMBER
+
+    def unary(self, node: Any, depth: int) -> tuple[_Eval, str]:
+        if isinstance(node.op, ast.Not):
+            inner = self.want(node.operand, depth, CONDITION, "'not'")
+            return (lambda ns: not inner(ns)), CONDITION
+        if isinstance(node.op, (ast.USub, ast.UAdd)):
+            inner = self.want(node.operand, depth, NUMBER, f"unary '{_SYMBOL[type(node.op)]}'")
+            if isinstance(node.op, ast.USub):
+                return (lambda ns: -inner(ns)), NUMBER
+            return inner, NUMBER
+        raise self.fail(node, f"operator {type(node.op).__name__} is not allowed")
+
+    def binary(self, node: Any, depth: int) -> tuple[_Eval, str]:
+        fn = _BINARY.get(type(node.op))
+        if fn is None:
+            raise self.fail(node, f"operator {type(node.op).__name__} is not allowed "
+                                  "(use + - * / ** %)")
+        sym = _SYMBOL[type(node.op)]
+        left = self.want(node.left, depth, NUMBER, f"'{sym}'")
+        right = self.want(node.right, depth, NUMBER, f"'{sym}'")
+        return (lambda ns: _finite(fn(left(ns), right(ns)))), NUMBER
+
+    def boolean(self, node: Any, depth: int) -> tuple[_Eval, str]:
+        parts = [self.want(v, depth, CONDITION, f"'{_SYMBOL[type(node.op)]}'")
+                 for v in node.values]
+        if isinstance(node.op, ast.And):
+            return (lambda ns: all(p(ns) for p in parts)), CONDITION
+        return (lambda ns: any(p(ns) for p in parts)), CONDITION
+
+    def compare(self, node: Any, depth: int) -> tuple[_Eval, str]:
+        operands = [self.want(v, depth, NUMBER, "a comparison")
+                    for v in [node.left, *node.comparators]]
+        ops = []
+        for op in node.ops:
+            fn = _COMPARE.get(type(op))
             if fn is None:
-                raise self.fail(node, f"operator {type(node.op).__name__} is not allowed "
-                                      "(use + - * / ** %)")
-            sym = _SYMBOL[type(node.op)]
-            left = self.want(node.left, d, NUMBER, f"'{sym}'")
-            right = self.want(node.right, d, NUMBER, f"'{sym}'")
-            return (lambda ns: _finite(fn(left(ns), right(ns)))), NUMBER
-        if isinstance(node, ast.BoolOp):
-            parts = [self.want(v, d, CONDITION, f"'{_SYMBOL[type(node.op)]}'")
-                     for v in node.values]
-            if isinstance(node.op, ast.And):
-                return (lambda ns: all(p(ns) for p in parts)), CONDITION
-            return (lambda ns: any(p(ns) for p in parts)), CONDITION
-        if isinstance(node, ast.Compare):
-            operands = [self.want(v, d, NUMBER, "a comparison")
-                        for v in [node.left, *node.comparators]]
-            ops = []
-            for op in node.ops:
-                fn = _COMPARE.get(type(op))
-                if fn is None:
-                    raise self.fail(node, f"comparison {type(op).__name__} is not allowed "
-                                          "(use < <= > >= == !=)")
-                ops.append(fn)
+                raise self.fail(node, f"comparison {type(op).__name__} is not allowed "
+                                      "(use < <= > >= == !=)")
+            ops.append(fn)
 
-            def compare(ns: Mapping[str, Any]) -> bool:
-                values = [o(ns) for o in operands]
-                return all(op(a, b) for op, a, b in zip(ops, values, values[1:]))
+        def compare(ns: Mapping[str, Any]) -> bool:
+            values = [o(ns) for o in operands]
+            return all(op(a, b) for op, a, b in zip(ops, values, values[1:]))
 
-            return compare, CONDITION
-        if isinstance(node, ast.Call):
-            return self.call(node, d), NUMBER
-        raise self.fail(node, f"{type(node).__name__} is not allowed in an expression "
-                              f"({ast.unparse(node)!r})")
+        return compare, CONDITION
 
     def name(self, node: ast.Name) -> _Eval:
         ident = node.id
@@ -294,8 +308,6 @@ def latex_name(ident: str) -> str:
     >>> latex_name("qdd2"), latex_name("I3z"), latex_name("d12")
     ('\\\\ddot{q}_{2}', 'I_{3z}', 'd_{12}')
     """
-    import re
-
     if ident in _GREEK:
         return _GREEK[ident]
     if len(ident) == 1:
@@ -327,40 +339,47 @@ def to_latex(text: str) -> str:
         tree = ast.parse(text.strip(), mode="eval")
     except SyntaxError as e:
         raise ExpressionError(f"syntax error: {e.msg}") from None
+    return _latex(tree.body)
 
-    def go(node: ast.expr, parent: int = 0) -> str:
-        if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
-            return f"{node.value:g}" if isinstance(node.value, float) else str(node.value)
-        if isinstance(node, ast.Name):
-            return latex_name(node.id)
-        if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
-            inner = go(node.operand, 3)
-            return ("-" if isinstance(node.op, ast.USub) else "+") + inner
-        if isinstance(node, ast.BinOp) and type(node.op) in _PREC:
-            p = _PREC[type(node.op)]
-            if isinstance(node.op, ast.Div):
-                out = rf"\frac{{{go(node.left)}}}{{{go(node.right)}}}"
-                return out
-            if isinstance(node.op, ast.Pow):
-                out = f"{{{go(node.left, 5)}}}^{{{go(node.right)}}}"
-            else:
-                sym = {ast.Add: " + ", ast.Sub: " - ", ast.Mult: r" \cdot ",
-                       ast.Mod: r" \bmod "}[type(node.op)]
-                right_p = p + 1 if isinstance(node.op, (ast.Sub, ast.Mod)) else p
-                out = go(node.left, p) + sym + go(node.right, right_p)
-            return rf"\left({out}\right)" if p < parent else out
-        if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
-            args = ", ".join(go(a) for a in node.args)
-            f = node.func.id
-            if f == "sqrt" and len(node.args) == 1:
-                return rf"\sqrt{{{args}}}"
-            if f == "abs" and len(node.args) == 1:
-                return rf"\left|{args}\right|"
-            head = _LATEX_FUNCS.get(f, r"\operatorname{" + f + "}")
-            return rf"{head}\left({args}\right)"
-        raise ExpressionError(f"{type(node).__name__} is not allowed in an expression")
 
-    return go(tree.body)
+def _latex(node: ast.expr, parent: int = 0) -> str:
+    """LaTeX of ``node``, in parentheses when it binds less tightly than ``parent``."""
+    if isinstance(node, ast.Constant) and isinstance(node.value, (int, float)):
+        return f"{node.value:g}" if isinstance(node.value, float) else str(node.value)
+    if isinstance(node, ast.Name):
+        return latex_name(node.id)
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+        inner = _latex(node.operand, 3)
+        return ("-" if isinstance(node.op, ast.USub) else "+") + inner
+    if isinstance(node, ast.BinOp) and type(node.op) in _PREC:
+        return _latex_binary(node, parent)
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+        return _latex_call(node.func.id, node.args)
+    raise ExpressionError(f"{type(node).__name__} is not allowed in an expression")
+
+
+def _latex_binary(node: ast.BinOp, parent: int) -> str:
+    p = _PREC[type(node.op)]
+    if isinstance(node.op, ast.Div):
+        return rf"\frac{{{_latex(node.left)}}}{{{_latex(node.right)}}}"
+    if isinstance(node.op, ast.Pow):
+        out = f"{{{_latex(node.left, 5)}}}^{{{_latex(node.right)}}}"
+    else:
+        sym = {ast.Add: " + ", ast.Sub: " - ", ast.Mult: r" \cdot ",
+               ast.Mod: r" \bmod "}[type(node.op)]
+        right_p = p + 1 if isinstance(node.op, (ast.Sub, ast.Mod)) else p
+        out = _latex(node.left, p) + sym + _latex(node.right, right_p)
+    return rf"\left({out}\right)" if p < parent else out
+
+
+def _latex_call(f: str, arguments: list[ast.expr]) -> str:
+    args = ", ".join(_latex(a) for a in arguments)
+    if f == "sqrt" and len(arguments) == 1:
+        return rf"\sqrt{{{args}}}"
+    if f == "abs" and len(arguments) == 1:
+        return rf"\left|{args}\right|"
+    head = _LATEX_FUNCS.get(f, r"\operatorname{" + f + "}")
+    return rf"{head}\left({args}\right)"
 
 
 def explain_error(err: ExpressionError) -> str:
