@@ -20,6 +20,8 @@ import html
 import re
 import xml.etree.ElementTree as ET
 
+from latex2mathml.converter import convert
+
 __all__ = ["MathError", "math_fragments", "to_html", "to_mathml"]
 
 _MATH = re.compile(r"(?<!\\)\$\$(.+?)(?<!\\)\$\$|(?<!\\)\$(.+?)(?<!\\)\$", re.S)
@@ -58,8 +60,6 @@ def _check_safe(mathml: str, latex: str) -> None:
 
 def to_mathml(latex: str, *, display: bool) -> str:
     """One LaTeX fragment as a ``<math>`` element; ``MathError`` if it does not convert."""
-    from latex2mathml.converter import convert
-
     try:
         out = convert(latex, display="block" if display else "inline")
     except Exception as e:  # latex2mathml raises assorted exception types
@@ -98,6 +98,72 @@ def _inline(text: str, maths: list[str]) -> str:
     return re.sub(r"\x00M(\d+)\x00", lambda m: maths[int(m.group(1))], text)
 
 
+def _math_to_placeholders(text: str, maths: list[str]) -> str:
+    """``text`` with each math fragment converted into ``maths`` and replaced by a
+    placeholder (so that Markdown formatting never reaches inside a formula)."""
+    def keep_math(m: re.Match[str]) -> str:
+        if m.group(1) is not None:
+            maths.append(to_mathml(m.group(1).strip(), display=True))
+        else:
+            maths.append(to_mathml(m.group(2).strip(), display=False))
+        return f"\x00M{len(maths) - 1}\x00"
+
+    return _MATH.sub(keep_math, text)
+
+
+class _Blocks:
+    """The HTML blocks of a text: paragraphs, headings and lists, built line by line."""
+
+    def __init__(self, maths: list[str]) -> None:
+        self.maths = maths
+        self.blocks: list[str] = []
+        self.para: list[str] = []
+        self.items: list[str] = []
+        self.list_tag = ""
+
+    def flush(self) -> None:
+        """End the paragraph or list being collected."""
+        if self.para:
+            self.blocks.append(f"<p>{_inline(' '.join(self.para), self.maths)}</p>")
+            self.para.clear()
+        if self.items:
+            lis = "".join(f"<li>{_inline(i, self.maths)}</li>" for i in self.items)
+            self.blocks.append(f"<{self.list_tag}>{lis}</{self.list_tag}>")
+            self.items.clear()
+            self.list_tag = ""
+
+    def heading(self, hashes: str, text: str) -> None:
+        self.flush()
+        level = min(6, len(hashes) + 2)  # the step title is the page's heading
+        self.blocks.append(f"<h{level}>{_inline(text, self.maths)}</h{level}>")
+
+    def item(self, tag: str, text: str) -> None:
+        if self.para or (self.items and self.list_tag != tag):
+            self.flush()
+        self.list_tag = tag
+        self.items.append(text)
+
+    def line(self, raw: str) -> None:
+        line = raw.strip()
+        bullet = re.match(r"^[-*]\s+(.*)$", line)
+        numbered = re.match(r"^\d+[.)]\s+(.*)$", line)
+        heading = re.match(r"^(#{1,6})\s+(.*)$", line)
+        if not line:
+            self.flush()
+        elif heading:
+            self.heading(heading.group(1), heading.group(2))
+        elif bullet:
+            self.item("ul", bullet.group(1))
+        elif numbered:
+            self.item("ol", numbered.group(1))
+        elif self.items and raw[:1] in (" ", "\t"):
+            self.items[-1] += " " + line  # continuation of a list item
+        else:
+            if self.items:
+                self.flush()
+            self.para.append(line)
+
+
 def to_html(text: str) -> str:
     """Render lesson Markdown with LaTeX math to an HTML fragment (MathML inside).
 
@@ -107,53 +173,8 @@ def to_html(text: str) -> str:
         If a math fragment does not convert.
     """
     maths: list[str] = []
-
-    def keep_math(m: re.Match[str]) -> str:
-        if m.group(1) is not None:
-            maths.append(to_mathml(m.group(1).strip(), display=True))
-        else:
-            maths.append(to_mathml(m.group(2).strip(), display=False))
-        return f"\x00M{len(maths) - 1}\x00"
-
-    body = _MATH.sub(keep_math, text)
-    blocks: list[str] = []
-    para: list[str] = []
-    items: list[str] = []
-    list_tag = ""
-
-    def flush() -> None:
-        nonlocal list_tag
-        if para:
-            blocks.append(f"<p>{_inline(' '.join(para), maths)}</p>")
-            para.clear()
-        if items:
-            lis = "".join(f"<li>{_inline(i, maths)}</li>" for i in items)
-            blocks.append(f"<{list_tag}>{lis}</{list_tag}>")
-            items.clear()
-            list_tag = ""
-
-    for raw in body.splitlines():
-        line = raw.strip()
-        bullet = re.match(r"^[-*]\s+(.*)$", line)
-        numbered = re.match(r"^\d+[.)]\s+(.*)$", line)
-        heading = re.match(r"^(#{1,6})\s+(.*)$", line)
-        if not line:
-            flush()
-        elif heading:
-            flush()
-            level = min(6, len(heading.group(1)) + 2)  # the step title is the page's heading
-            blocks.append(f"<h{level}>{_inline(heading.group(2), maths)}</h{level}>")
-        elif bullet or numbered:
-            tag = "ul" if bullet else "ol"
-            if para or (items and list_tag != tag):
-                flush()
-            list_tag = tag
-            items.append((bullet or numbered).group(1))  # type: ignore[union-attr]
-        elif items and raw[:1] in (" ", "\t"):
-            items[-1] += " " + line  # continuation of a list item
-        else:
-            if items:
-                flush()
-            para.append(line)
-    flush()
-    return "\n".join(blocks)
+    blocks = _Blocks(maths)
+    for raw in _math_to_placeholders(text, maths).splitlines():
+        blocks.line(raw)
+    blocks.flush()
+    return "\n".join(blocks.blocks)
