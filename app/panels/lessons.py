@@ -29,17 +29,32 @@ import io
 import json
 import math
 import random
+import re
 import sys
 import threading
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
+from lessons import (
+    ExpressionError,
+    Lesson,
+    Task,
+    find_lesson,
+    load_all,
+    scene_at,
+    solution_scene,
+    task_scene,
+)
+from lessons.check import evaluate_scene, judge_formula, option_order
+from lessons.expr import to_latex
+from lessons.quantities import VIEW_SHOWS
+from lessons.render import MathError, to_html, to_mathml
+from rpr_core import RPRParams
 from rpr_core._excerpt import EXCERPT_CHARS, excerpt
 
 if TYPE_CHECKING:
     from app.session import Session
-    from lessons import Lesson, Task
 
 __all__ = ["STORAGE_KEY", "LessonsPanel", "Progress", "build", "data_keys", "hide_style",
            "parse_answer"]
@@ -59,16 +74,12 @@ def shipped_lessons() -> list[Lesson]:
     global _lessons_cache
     with _cache_lock:
         if _lessons_cache is None:
-            from lessons import load_all
-
             _lessons_cache = load_all(check_math=False)
         return _lessons_cache
 
 
 def render(key: str, text: str) -> str:
     """Lesson Markdown + LaTeX as HTML with MathML (cached); an error shows inline."""
-    from lessons.render import MathError, to_html
-
     k = (key, text)
     with _cache_lock:
         if k in _html_cache:
@@ -221,8 +232,6 @@ def data_keys(name: str) -> tuple[str, ...]:
     >>> data_keys("d12"), data_keys("g2"), data_keys("f3x")
     (('d12', 'd12_'), ('g2', 'gq2'), ('f3x', 'ne_f3x'))
     """
-    import re
-
     keys = [name, name + "_"] if re.fullmatch(r"(d|C)\d\d|u\d", name) else [name]
     if re.fullmatch(r"g\d", name):
         keys.append("gq" + name[1])
@@ -377,8 +386,6 @@ class LessonsPanel:
         On entering a step, only a step with its own set-up changes the app; ``full`` (opening
         a lesson) applies the state built up to this step even if the step itself has none.
         """
-        from lessons import scene_at
-
         with self.lock:
             lesson, index = self.lesson, self.index
         if lesson is None:
@@ -410,8 +417,6 @@ class LessonsPanel:
 
     def instance(self) -> Any:
         """The frozen state the current step's answer is judged at (``lessons.task_scene``)."""
-        from lessons import task_scene
-
         with self.lock:
             lesson, k = self.lesson, self.index
         assert lesson is not None
@@ -419,10 +424,6 @@ class LessonsPanel:
 
     def frozen_live(self) -> Mapping[str, float]:
         """The live quantities at that frozen state (computed once per step and instance)."""
-        from dataclasses import replace
-
-        from lessons.check import evaluate_scene
-
         with self.lock:
             key = (self.lesson.name if self.lesson else "", self.index, self.instance_seed())
             if self.frozen is not None and self.frozen[0] == key:
@@ -433,8 +434,6 @@ class LessonsPanel:
         return live
 
     def _apply(self, scene: Any) -> None:
-        from rpr_core import RPRParams
-
         s = self.session
         try:
             s.reset_simulation()
@@ -497,8 +496,6 @@ class LessonsPanel:
         if task is not None:
             prompt = render(lesson.path, task.prompt)
             if task.kind == "choice":
-                from lessons.check import option_order
-
                 order = option_order(task, self.seed())
                 with self.lock:
                     self.order = order
@@ -548,8 +545,6 @@ class LessonsPanel:
 
     def set_hidden(self, names: frozenset[str]) -> None:
         """Hide ``names`` from the panels and the 3D labels (empty: show everything again)."""
-        from lessons.quantities import VIEW_SHOWS
-
         with self.lock:
             if names == self.hidden:
                 return
@@ -622,8 +617,6 @@ class LessonsPanel:
         """Keep the 3D layers that would label a hidden quantity off when the student turns
         them on. (Not while the tab follows the lecturer: changing the view would detach it;
         the lecturer's view is the class's.)"""
-        from lessons.quantities import VIEW_SHOWS
-
         with self.lock:
             names = self.hidden
             if not names or self.applying:
@@ -652,8 +645,6 @@ class LessonsPanel:
         An unmet check shows no values: reading them would let a student hill-climb one slider
         without any formula.
         """
-        from lessons import ExpressionError
-
         with self.lock:
             lesson, k = self.lesson, self.index
             feedback = self.feedback
@@ -742,8 +733,6 @@ class LessonsPanel:
                 f"</div>{explain}")
 
     def _on_answer(self, event: Any) -> None:
-        from lessons import ExpressionError
-
         task = self._task()
         if task is None or task.kind not in ("number", "formula") or self.answer.disabled:
             return
@@ -784,15 +773,10 @@ class LessonsPanel:
                                   'right</span> — try again, or ask for a hint.')
 
     def _on_formula(self, task: Task, text: str) -> None:
-        from lessons.check import judge_formula
-        from lessons.render import MathError, to_mathml
-
         with self.lock:
             lesson, k = self.lesson, self.index
         if lesson is None:
             return
-        from lessons import scene_at
-
         verdict = judge_formula(task, scene_at(lesson, k), text)
         if not verdict.latex:  # malformed: say what is wrong, nothing is committed
             self._answered(False, f'<span class="bad">✗ {html.escape(verdict.message)}</span>')
@@ -926,9 +910,6 @@ class LessonsPanel:
                         "</strong></p>")
             self.answer.disabled = True
         elif task.kind == "formula":
-            from lessons.expr import to_latex
-            from lessons.render import MathError, to_mathml
-
             try:
                 ml = to_mathml(to_latex(task.solution.text), display=True)
             except (MathError, ValueError):
@@ -949,8 +930,6 @@ class LessonsPanel:
         self.apply_button.visible = task.kind == "condition"
 
     def _on_apply(self, _event: Any) -> None:
-        from lessons import solution_scene
-
         with self.lock:
             lesson, k = self.lesson, self.index
             if lesson is None or lesson.steps[k].task is None or not self.solution_shown:
@@ -1016,8 +995,6 @@ class LessonsPanel:
         If the browser cannot be read, nothing is saved from this tab either: saving would
         overwrite progress that is still there.
         """
-        from lessons import find_lesson
-
         if stored is _UNREAD:
             try:
                 stored = self.session.client.local_storage.get_item(STORAGE_KEY, timeout=30.0)
