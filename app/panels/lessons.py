@@ -36,6 +36,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
+from viser import GuiApi
+
 from lessons import (
     ExpressionError,
     Lesson,
@@ -255,6 +257,21 @@ def _label(lesson: Lesson) -> str:
     return f"{lesson.number:02d} · {lesson.title}"
 
 
+def _answer_status(task: Task, done: bool, feedback: str) -> str:
+    """The status line of a number, formula or choice task: right, the feedback on the last
+    try, or what to do."""
+    if done:
+        return ('<div class="rpr" data-lesson-status="pass"><span class="ok">✔ Correct'
+                f'</span> {feedback}</div>')
+    if feedback:
+        return f'<div class="rpr" data-lesson-status="wrong">{feedback}</div>'
+    how = {"number": "Type your answer above and press Enter.",
+           "formula": "Type your formula above and press Enter."}.get(
+               task.kind, "Pick an option above.")
+    return (f'<div class="rpr" data-lesson-status="open"><span class="note">{how}'
+            '</span></div>')
+
+
 class LessonsPanel:
     """The Lessons folder of one tab."""
 
@@ -282,37 +299,57 @@ class LessonsPanel:
         gui = session.client.gui
         with gui.add_folder("Lessons", expand_by_default=expand) as folder:
             self.folder = folder
-            self.hide_html = gui.add_html("")
-            self.pick = gui.add_dropdown("Lesson", (NO_LESSON, *self.by_label),
-                                         initial_value=NO_LESSON,
-                                         hint="Open a lesson; your progress is kept")
-            self.header = gui.add_html("")
-            self.body = gui.add_html(self._intro_html())
-            self.task_html = gui.add_html("", visible=False)
-            self.answer = gui.add_text("Your answer", "", visible=False,
-                                       hint="Type a number and press Enter")
-            self.check_button = gui.add_button("Check answer", visible=False)
-            self.choice = gui.add_button_group("Your choice", ("1", "2"), visible=False)
-            self.status = gui.add_html("", visible=False)
-            self.hint_button = gui.add_button("Hint", visible=False, icon=None)
-            self.hints = gui.add_html("", visible=False)
-            self.solution_button = gui.add_button("Show solution", visible=False)
-            self.solution = gui.add_html("", visible=False)
-            self.apply_button = gui.add_button("Apply solution", visible=False,
-                                               hint="Put the app in the worked solution's state")
-            self.instance_button = gui.add_button("Try a new instance", visible=False,
-                                                  hint="The same question on another arm")
+            self._add_lesson_view(gui)
+            self._add_task_controls(gui)
+            self._add_help(gui)
             self.prev_button = gui.add_button("◀ Previous step", visible=False)
             self.next_button = gui.add_button("Next step ▶", visible=False)
-            self.json_button = gui.add_button("Download progress (JSON)",
-                                              hint="Your attempts, hints and solutions used")
-            self.csv_button = gui.add_button("Download progress (CSV)",
-                                             hint="One row per task, for a spreadsheet")
-            self.nickname = gui.add_text("Nickname (optional)", "",
-                                         hint="In a classroom the lecturer sees how many "
-                                              "students are on each step; with a nickname, "
-                                              "yours too. Empty: anonymous")
+            self._add_progress_controls(gui)
         session.register_panel("lessons", folder)
+        self._wire()
+        session.add_listener(self._on_state)
+
+    def _add_lesson_view(self, gui: GuiApi) -> None:
+        """The hiding style, the lesson picker, the progress header and the step's text."""
+        self.hide_html = gui.add_html("")
+        self.pick = gui.add_dropdown("Lesson", (NO_LESSON, *self.by_label),
+                                     initial_value=NO_LESSON,
+                                     hint="Open a lesson; your progress is kept")
+        self.header = gui.add_html("")
+        self.body = gui.add_html(self._intro_html())
+
+    def _add_task_controls(self, gui: GuiApi) -> None:
+        """The task, the answer input or the choice buttons, and the live status line."""
+        self.task_html = gui.add_html("", visible=False)
+        self.answer = gui.add_text("Your answer", "", visible=False,
+                                   hint="Type a number and press Enter")
+        self.check_button = gui.add_button("Check answer", visible=False)
+        self.choice = gui.add_button_group("Your choice", ("1", "2"), visible=False)
+        self.status = gui.add_html("", visible=False)
+
+    def _add_help(self, gui: GuiApi) -> None:
+        """Hints, the worked solution, applying it, and a new instance of the task."""
+        self.hint_button = gui.add_button("Hint", visible=False, icon=None)
+        self.hints = gui.add_html("", visible=False)
+        self.solution_button = gui.add_button("Show solution", visible=False)
+        self.solution = gui.add_html("", visible=False)
+        self.apply_button = gui.add_button("Apply solution", visible=False,
+                                           hint="Put the app in the worked solution's state")
+        self.instance_button = gui.add_button("Try a new instance", visible=False,
+                                              hint="The same question on another arm")
+
+    def _add_progress_controls(self, gui: GuiApi) -> None:
+        """Downloading the student's progress, and the nickname the lecturer may see."""
+        self.json_button = gui.add_button("Download progress (JSON)",
+                                          hint="Your attempts, hints and solutions used")
+        self.csv_button = gui.add_button("Download progress (CSV)",
+                                         hint="One row per task, for a spreadsheet")
+        self.nickname = gui.add_text("Nickname (optional)", "",
+                                     hint="In a classroom the lecturer sees how many "
+                                          "students are on each step; with a nickname, "
+                                          "yours too. Empty: anonymous")
+
+    def _wire(self) -> None:
         self.pick.on_update(self._on_pick)
         self.answer.on_update(self._on_answer)
         self.check_button.on_click(self._on_answer)
@@ -326,7 +363,6 @@ class LessonsPanel:
         self.nickname.on_update(self._on_nickname)
         self.prev_button.on_click(lambda _: self.go(-1))
         self.next_button.on_click(lambda _: self.go(+1))
-        session.add_listener(self._on_state)
 
     # --- opening lessons and steps ------------------------------------------------------
     def _intro_html(self) -> str:
@@ -465,18 +501,42 @@ class LessonsPanel:
             self._status = ""
             if lesson is not None:
                 self.hints_shown = self.progress.count(self.progress.hints, lesson.name, k)
-        widgets = (self.task_html, self.answer, self.check_button, self.choice, self.status,
-                   self.hint_button, self.hints, self.solution_button, self.solution,
-                   self.apply_button, self.instance_button, self.prev_button, self.next_button)
         if lesson is None:
-            self.header.content = ""
-            self.body.content = self._intro_html()
-            for w in widgets:
-                w.visible = False
-            self.set_hidden(frozenset())
+            self._show_no_lesson()
             return
+        task = lesson.steps[k].task
+        self.body.content = self._step_html(lesson, k)
+        self.answer.value = ""  # type: ignore[misc]
+        committed = k in self.progress.committed.get(lesson.name, set())
+        self.set_hidden(frozenset(task.hide) if task is not None and not committed
+                        else frozenset())
+        if task is not None:
+            self.task_html.content = self._task_html(lesson, task)
+            if task.kind == "choice":
+                self.choice.options = tuple(str(i + 1) for i in range(len(task.options)))
+        self._show_task_controls(task)
+        self._show_help(task)
+        self.prev_button.visible = True
+        self.next_button.visible = True
+        self.prev_button.disabled = k == 0
+        self.next_button.disabled = k == len(lesson.steps) - 1
+        self.update_header()
+        self.recheck()
+
+    def _show_no_lesson(self) -> None:
+        """The list of lessons, and none of a step's controls."""
+        self.header.content = ""
+        self.body.content = self._intro_html()
+        for w in (self.task_html, self.answer, self.check_button, self.choice, self.status,
+                  self.hint_button, self.hints, self.solution_button, self.solution,
+                  self.apply_button, self.instance_button, self.prev_button, self.next_button):
+            w.visible = False
+        self.set_hidden(frozenset())
+
+    def _step_html(self, lesson: Lesson, k: int) -> str:
+        """Step ``k``'s title and text; the lesson's goals and introduction before the first,
+        a note after the last."""
         step = lesson.steps[k]
-        task = step.task
         intro = ""
         if k == 0:
             goals = "".join(f"<li>{render_inline(lesson.path, g)}</li>" for g in lesson.goals)
@@ -486,33 +546,33 @@ class LessonsPanel:
         if k == len(lesson.steps) - 1:
             last = ('<p class="note">This is the last step of the lesson. Pick the next lesson '
                     'in the list above.</p>')
-        self.body.content = (f'<div class="rpr" data-lesson-step="{k + 1}">{intro}'
-                             f'<h3>Step {k + 1}: {render_inline(lesson.path, step.title)}</h3>'
-                             f'{render(lesson.path, step.text)}{last}</div>')
-        self.answer.value = ""  # type: ignore[misc]
-        committed = k in self.progress.committed.get(lesson.name, set())
-        self.set_hidden(frozenset(task.hide) if task is not None and not committed
-                        else frozenset())
-        if task is not None:
-            prompt = render(lesson.path, task.prompt)
-            if task.kind == "choice":
-                order = option_order(task, self.seed())
-                with self.lock:
-                    self.order = order
-                opts = "".join(f'<li data-option="{i + 1}">'
-                               f"{render_inline(lesson.path, task.options[i])}</li>"
-                               for i in order)
-                prompt += f"<ol>{opts}</ol>"
-            seed_note = ""
-            if task.vary or (task.kind == "choice" and task.shuffle):
-                seed_note = (f'<div class="note" data-lesson-seed="{self.instance_seed()}">'
-                             f"Your instance: seed {self.instance_seed()}</div>")
-            predict = ('<div class="note">Predict first: the panels show the asked-for values '
-                       "once you have answered.</div>" if self.hidden else "")
-            self.task_html.content = (f'<div class="rpr box" data-lesson-task="{task.kind}">'
-                                      f"<strong>Task</strong> {prompt}{predict}{seed_note}</div>")
-            if task.kind == "choice":
-                self.choice.options = tuple(str(i + 1) for i in range(len(task.options)))
+        return (f'<div class="rpr" data-lesson-step="{k + 1}">{intro}'
+                f'<h3>Step {k + 1}: {render_inline(lesson.path, step.title)}</h3>'
+                f'{render(lesson.path, step.text)}{last}</div>')
+
+    def _task_html(self, lesson: Lesson, task: Task) -> str:
+        """The task's prompt (with a choice's options in the student's order), the
+        predict-first note while values are hidden, and the student's instance seed."""
+        prompt = render(lesson.path, task.prompt)
+        if task.kind == "choice":
+            order = option_order(task, self.seed())
+            with self.lock:
+                self.order = order
+            opts = "".join(f'<li data-option="{i + 1}">'
+                           f"{render_inline(lesson.path, task.options[i])}</li>"
+                           for i in order)
+            prompt += f"<ol>{opts}</ol>"
+        seed_note = ""
+        if task.vary or (task.kind == "choice" and task.shuffle):
+            seed_note = (f'<div class="note" data-lesson-seed="{self.instance_seed()}">'
+                         f"Your instance: seed {self.instance_seed()}</div>")
+        predict = ('<div class="note">Predict first: the panels show the asked-for values '
+                   "once you have answered.</div>" if self.hidden else "")
+        return (f'<div class="rpr box" data-lesson-task="{task.kind}">'
+                f"<strong>Task</strong> {prompt}{predict}{seed_note}</div>")
+
+    def _show_task_controls(self, task: Task | None) -> None:
+        """The answer input for a number or a formula, the buttons for a choice, the status."""
         typed = task is not None and task.kind in ("number", "formula")
         self.task_html.visible = task is not None
         self.answer.visible = self.check_button.visible = typed
@@ -525,6 +585,9 @@ class LessonsPanel:
         with self.lock:
             self.choice_closed = False
         self.status.visible = task is not None
+
+    def _show_help(self, task: Task | None) -> None:
+        """The hint button and the hints already asked for; no solution until offered."""
         self.hint_button.visible = task is not None and bool(task.hints)
         self.hint_button.disabled = False
         self.hints.content = ""
@@ -536,12 +599,6 @@ class LessonsPanel:
         self.apply_button.visible = False
         self.instance_button.visible = False
         self.offer_solution()
-        self.prev_button.visible = True
-        self.next_button.visible = True
-        self.prev_button.disabled = k == 0
-        self.next_button.disabled = k == len(lesson.steps) - 1
-        self.update_header()
-        self.recheck()
 
     def set_hidden(self, names: frozenset[str]) -> None:
         """Hide ``names`` from the panels and the 3D labels (empty: show everything again)."""
@@ -656,41 +713,36 @@ class LessonsPanel:
         assert task is not None
         done = k in self.progress.done.get(lesson.name, set())
         if task.kind == "condition":
-            assert task.check is not None
-            live = self.live()
-            try:
-                holds = bool(task.check.evaluate(live))
-            except ExpressionError:
-                holds = False
-            if holds and not done:
-                self.mark_done()
-                done = True
-            if holds:
-                status = ('<div class="rpr" data-lesson-status="pass"><span class="ok">✔ '
-                          'Check passed</span> — well done. Go on with “Next step”.</div>')
-            elif done:
-                status = ('<div class="rpr" data-lesson-status="done"><span class="ok">✔ Done'
-                          '</span> <span class="note">(the check does not hold at the current '
-                          'state any more)</span></div>')
-            else:
-                status = ('<div class="rpr" data-lesson-status="open"><span class="bad">✗ Not '
-                          'yet</span> — the check is live: keep going.</div>')
-        elif done:
-            status = ('<div class="rpr" data-lesson-status="pass"><span class="ok">✔ Correct'
-                      f'</span> {feedback}</div>')
-        elif feedback:
-            status = f'<div class="rpr" data-lesson-status="wrong">{feedback}</div>'
+            status = self._condition_status(task, done)
         else:
-            how = {"number": "Type your answer above and press Enter.",
-                   "formula": "Type your formula above and press Enter."}.get(
-                       task.kind, "Pick an option above.")
-            status = (f'<div class="rpr" data-lesson-status="open"><span class="note">{how}'
-                      '</span></div>')
+            status = _answer_status(task, done, feedback)
         with self.lock:
             if status == self._status:
                 return
             self._status = status
         self.status.content = status
+
+    def _condition_status(self, task: Task, done: bool) -> str:
+        """Whether a check: task's condition holds at the live state (the task is done the
+        first time it does)."""
+        assert task.check is not None
+        live = self.live()
+        try:
+            holds = bool(task.check.evaluate(live))
+        except ExpressionError:
+            holds = False
+        if holds and not done:
+            self.mark_done()
+            done = True
+        if holds:
+            return ('<div class="rpr" data-lesson-status="pass"><span class="ok">✔ '
+                    'Check passed</span> — well done. Go on with “Next step”.</div>')
+        if done:
+            return ('<div class="rpr" data-lesson-status="done"><span class="ok">✔ Done'
+                    '</span> <span class="note">(the check does not hold at the current '
+                    'state any more)</span></div>')
+        return ('<div class="rpr" data-lesson-status="open"><span class="bad">✗ Not '
+                'yet</span> — the check is live: keep going.</div>')
 
     def mark_done(self) -> None:
         with self.lock:
