@@ -23,6 +23,7 @@ import math
 from collections.abc import Iterable, Sequence
 
 from app.style import SIG_DIGITS
+from rpr_core import formulas
 
 __all__ = [
     "MINUS",
@@ -99,15 +100,11 @@ def scroll(inner: str) -> str:
 
 def mathml(key: str) -> str:
     """The seed's equation ``key`` as MathML (``rpr_core.formulas``)."""
-    from rpr_core import formulas
-
     return formulas.mathml(key)
 
 
 def mathml_block(key: str, *, with_tag: bool = True) -> str:
     """The seed's equation with its number, "(5)", right-aligned, in a sideways-scrolling box."""
-    from rpr_core import formulas
-
     tag = formulas.tag(key) if with_tag else ""
     tag_html = (f'<span style="flex:none;opacity:.7;padding-left:.6em">{html.escape(tag)}</span>'
                 if tag else "")

@@ -21,6 +21,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from app.export.pack import DEFAULT_DURATION, export_files, zip_bytes
 from app.style import SIG_DIGITS
 from rpr_core.lab_state import LabState
 
@@ -123,8 +124,6 @@ def _complain(message: str) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Run ``rpr-lab export``; returns the exit status (0 ok, 2 bad input, 1 failure)."""
     args = _parser().parse_args(sys.argv[1:] if argv is None else argv)
-    from app.export.pack import DEFAULT_DURATION, export_files, zip_bytes
-
     duration = DEFAULT_DURATION if args.duration is None else args.duration
     try:
         if not (duration > 0.0 and math.isfinite(duration)):

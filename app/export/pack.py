@@ -14,8 +14,14 @@ from collections.abc import Mapping
 from typing import Any
 from urllib.parse import urlsplit
 
+import numpy as np
+from PIL import Image, UnidentifiedImageError
+
+from app.export import figures
+from app.export.latex import dynamics_latex
 from app.style import SIG_DIGITS
 from rpr_core.lab_state import LabState
+from rpr_core.simulation import simulate
 
 __all__ = [
     "BACKGROUNDS",
@@ -42,20 +48,14 @@ def simulate_state(state: LabState, duration: float = DEFAULT_DURATION) -> Any:
     Returns the ``rpr_core.simulation.SimulationResult`` (``t``, ``q``, ``kinetic``,
     ``potential``, ``events``, ``to_csv()``).
     """
-    import numpy as np
-
-    from rpr_core.simulation import simulate
-
     return simulate(np.array(state.q), np.array(state.qd), float(duration), state.params)
 
 
 def simulation_plot(result: Any, state: LabState, *, title: str | None = None) -> Any:
     """The q(t) / E(t) figure of a ``SimulationResult``."""
-    from app.export.figures import simulation_figure
-
-    return simulation_figure(result.t, result.q, result.kinetic, result.potential,
-                             params=state.params, events=getattr(result, "events", ()),
-                             title=title)
+    return figures.simulation_figure(result.t, result.q, result.kinetic, result.potential,
+                                     params=state.params, events=getattr(result, "events", ()),
+                                     title=title)
 
 
 def export_files(state: LabState, *, duration: float = DEFAULT_DURATION,
@@ -71,15 +71,12 @@ def export_files(state: LabState, *, duration: float = DEFAULT_DURATION,
     (the state used, ``LabState`` format). ``extra`` files (e.g. the app's screenshot) are added
     as given.
     """
-    from app.export.figures import arm_figure, figure_bytes
-    from app.export.latex import dynamics_latex
-
     if not duration > 0.0:
         raise ValueError(f"duration must be > 0 s (got {duration!r})")
     files: dict[str, bytes] = {}
-    arm = arm_figure(state)
+    arm = figures.arm_figure(state)
     for fmt in formats:
-        files[f"arm.{fmt}"] = figure_bytes(arm, fmt, dpi=dpi)
+        files[f"arm.{fmt}"] = figures.figure_bytes(arm, fmt, dpi=dpi)
     files["dynamics.tex"] = dynamics_latex(state, digits=digits).encode("utf-8")
     if simulation:
         result = simulate_state(state, duration)
@@ -87,7 +84,7 @@ def export_files(state: LabState, *, duration: float = DEFAULT_DURATION,
                               title=f"Free motion ($\\tau = 0$) from the exported state, "
                                     f"{duration:g} s")
         for fmt in formats:
-            files[f"simulation.{fmt}"] = figure_bytes(fig, fmt, dpi=dpi)
+            files[f"simulation.{fmt}"] = figures.figure_bytes(fig, fmt, dpi=dpi)
         files["simulation.csv"] = result.to_csv().encode("utf-8")
     files["state.json"] = state.to_json().encode("utf-8")
     for name, data in (extra or {}).items():
@@ -109,11 +106,10 @@ def zip_bytes(files: Mapping[str, bytes], *, folder: str = "rpr-lab-export") -> 
 
 def history_plot(t: Any, q: Any, kinetic: Any, potential: Any, state: LabState) -> Any:
     """The live plots (q(t), energies) of the app's simulation history as a figure."""
-    from app.export.figures import simulation_figure
-
     n = min(len(t), len(q), len(kinetic), len(potential))  # appended concurrently: trim
-    return simulation_figure(list(t)[:n], list(q)[:n], list(kinetic)[:n], list(potential)[:n],
-                             params=state.params, title="Simulation (live plots)")
+    return figures.simulation_figure(list(t)[:n], list(q)[:n], list(kinetic)[:n],
+                                     list(potential)[:n], params=state.params,
+                                     title="Simulation (live plots)")
 
 
 def decode_render(png: bytes, *, width: int, height: int) -> Any:
@@ -127,9 +123,6 @@ def decode_render(png: bytes, *, width: int, height: int) -> Any:
     ValueError
         Not a PNG, or not ``width`` × ``height`` pixels.
     """
-    import numpy as np
-    from PIL import Image, UnidentifiedImageError
-
     try:
         img = Image.open(io.BytesIO(png), formats=("PNG",))  # reads the header only
     except Image.DecompressionBombError:
@@ -160,9 +153,6 @@ def screenshot_png(rgba: Any, *, background: str = "white") -> bytes:
         ``"white"`` composites the image onto white (an opaque RGB PNG, for print);
         ``"transparent"`` keeps the alpha channel.
     """
-    import numpy as np
-    from PIL import Image
-
     if background not in BACKGROUNDS:
         raise ValueError(f"background must be one of {BACKGROUNDS} (got {background!r})")
     img = np.asarray(rgba)

@@ -1,7 +1,7 @@
 """Export panel: screenshots, figures, LaTeX, live plots and states, as browser downloads.
 
-Every file is built in memory by ``app.export`` (matplotlib, Agg; imported when a button is first
-pressed, so start-up stays fast) and reaches the user through
+Every file is built in memory by ``app.export`` (matplotlib, Agg, which ``app.export.figures``
+imports when it first draws, so start-up stays fast) and reaches the user through
 ``client.send_file_download``; nothing is written on the server. Callbacks only read the
 session's state, call ``app.export`` and send bytes; one export at a time per tab.
 
@@ -25,15 +25,17 @@ import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
-from viser import Icon
+from viser import GuiApi, Icon
 
+from app.export import figures, pack
+from app.export.latex import dynamics_latex
 from app.panels._live import check_labels, fill_input_js, page_script_html, wrap
 from app.viser_compat import request_render
 from rpr_core._excerpt import excerpt
+from rpr_core.lab_state import LabState
 
 if TYPE_CHECKING:
     from app.session import Session
-    from rpr_core.lab_state import LabState
 
 __all__ = ["OPEN_LINK_LABEL", "RESOLUTIONS", "ExportPanel", "build", "link_bridge_html",
            "panel_of"]
@@ -84,37 +86,47 @@ class ExportPanel:
             gui.add_markdown("Files for lecture notes and slides, sent to this browser as "
                              "downloads. Figures use the app's colours and the seed's symbols.")
             # One flat folder: nested folders here collapsed when scrolled into view (viser 1.1.1).
-            gui.add_markdown("**Screenshot of the 3D view**")
-            self.resolution = gui.add_dropdown("Resolution", tuple(RESOLUTIONS),
-                                               initial_value=DEFAULT_RESOLUTION)
-            self.background = gui.add_dropdown("Background", ("white", "transparent"),
-                                               initial_value="white")
-            self.screenshot_button = gui.add_button("Download screenshot (PNG)",
-                                                    icon=Icon.CAMERA)
-            gui.add_markdown("**Figures and equations**")
-            self.figure_format = gui.add_dropdown("Figure format", FIGURE_FORMATS,
-                                                  initial_value="svg")
-            self.arm_button = gui.add_button("Arm figure (frames, forces)",
-                                             icon=Icon.VECTOR_TRIANGLE)
-            self.plots_button = gui.add_button("Live plots (simulation)", icon=Icon.CHART_LINE)
-            self.latex_button = gui.add_button("D, C, g, τ as LaTeX (.tex)", icon=Icon.MATH)
-            gui.add_markdown("**State file and link**")
-            self.state_button = gui.add_button("Download state file (JSON)",
-                                               icon=Icon.FILE_DOWNLOAD)
-            self.link_button = gui.add_button("Make a state link", icon=Icon.LINK)
-            self.link = gui.add_text("Link", "", hint="Copy this link: it reopens the lab in "
-                                     "the state it was made in.")
-            self.upload = gui.add_upload_button("Load a state file", icon=Icon.UPLOAD,
-                                                mime_type="application/json")
-            self.open_link = gui.add_text(OPEN_LINK_LABEL, "", hint="Paste a state link (or "
-                                          "the JSON of a state file) to load it.")
+            self._add_screenshot_controls(gui)
+            self._add_figure_controls(gui)
+            self._add_state_controls(gui)
             gui.add_markdown("**Everything at once**")
             self.pack_button = gui.add_button("Download figure pack (zip)", icon=Icon.FILE_ZIP,
                                               color="blue")
             self.status = gui.add_html("")
             gui.add_html(link_bridge_html())
         session.register_panel("export", folder)
+        self._wire()
 
+    def _add_screenshot_controls(self, gui: GuiApi) -> None:
+        gui.add_markdown("**Screenshot of the 3D view**")
+        self.resolution = gui.add_dropdown("Resolution", tuple(RESOLUTIONS),
+                                           initial_value=DEFAULT_RESOLUTION)
+        self.background = gui.add_dropdown("Background", ("white", "transparent"),
+                                           initial_value="white")
+        self.screenshot_button = gui.add_button("Download screenshot (PNG)", icon=Icon.CAMERA)
+
+    def _add_figure_controls(self, gui: GuiApi) -> None:
+        gui.add_markdown("**Figures and equations**")
+        self.figure_format = gui.add_dropdown("Figure format", FIGURE_FORMATS,
+                                              initial_value="svg")
+        self.arm_button = gui.add_button("Arm figure (frames, forces)",
+                                         icon=Icon.VECTOR_TRIANGLE)
+        self.plots_button = gui.add_button("Live plots (simulation)", icon=Icon.CHART_LINE)
+        self.latex_button = gui.add_button("D, C, g, τ as LaTeX (.tex)", icon=Icon.MATH)
+
+    def _add_state_controls(self, gui: GuiApi) -> None:
+        gui.add_markdown("**State file and link**")
+        self.state_button = gui.add_button("Download state file (JSON)",
+                                           icon=Icon.FILE_DOWNLOAD)
+        self.link_button = gui.add_button("Make a state link", icon=Icon.LINK)
+        self.link = gui.add_text("Link", "", hint="Copy this link: it reopens the lab in "
+                                 "the state it was made in.")
+        self.upload = gui.add_upload_button("Load a state file", icon=Icon.UPLOAD,
+                                            mime_type="application/json")
+        self.open_link = gui.add_text(OPEN_LINK_LABEL, "", hint="Paste a state link (or "
+                                      "the JSON of a state file) to load it.")
+
+    def _wire(self) -> None:
         self.screenshot_button.on_click(
             lambda _: self._run("screenshot", self.screenshot, heavy=True))
         self.arm_button.on_click(lambda _: self._run("arm figure", self.arm_figure, heavy=True))
@@ -173,23 +185,19 @@ class ExportPanel:
         return state if cam is None else state.replace(camera=cam)
 
     def _render(self) -> tuple[bytes, str]:
-        from app.export.pack import decode_render, screenshot_png
-
         width, height = RESOLUTIONS[self.resolution.value]
         png = request_render(self.session.client, width=width, height=height,
                              timeout=RENDER_TIMEOUT)
-        rgba = decode_render(png, width=width, height=height)
+        rgba = pack.decode_render(png, width=width, height=height)
         del png
         background = self.background.value
-        return screenshot_png(rgba, background=background), f"{width}x{height}"
+        return pack.screenshot_png(rgba, background=background), f"{width}x{height}"
 
     def _history_figure(self) -> Any:
-        from app.export.pack import history_plot
-
         h = self.session.history.arrays()
         if len(h["t"]) < 2:
             return None
-        return history_plot(h["t"], h["q"], h["T"], h["V"], self.session.state)
+        return pack.history_plot(h["t"], h["q"], h["T"], h["V"], self.session.state)
 
     # --- actions (each returns the status line) -----------------------------------------
     def screenshot(self) -> str:
@@ -199,27 +207,21 @@ class ExportPanel:
         return f"Sent <strong>{html.escape(name)}</strong> ({len(png) // 1024} KiB)."
 
     def arm_figure(self) -> str:
-        from app.export.figures import arm_figure, figure_bytes
-
         fmt = self.figure_format.value
-        data = figure_bytes(arm_figure(self.current_state()), fmt)
+        data = figures.figure_bytes(figures.arm_figure(self.current_state()), fmt)
         self._send(f"rpr-lab-arm.{fmt}", data)
         return f"Sent <strong>rpr-lab-arm.{html.escape(fmt)}</strong>."
 
     def plots(self) -> str:
-        from app.export.figures import figure_bytes
-
         fig = self._history_figure()
         if fig is None:
             raise ValueError("there are no live plots yet: run a simulation first "
                              "(Simulation panel)")
         fmt = self.figure_format.value
-        self._send(f"rpr-lab-plots.{fmt}", figure_bytes(fig, fmt))
+        self._send(f"rpr-lab-plots.{fmt}", figures.figure_bytes(fig, fmt))
         return f"Sent <strong>rpr-lab-plots.{html.escape(fmt)}</strong>."
 
     def latex(self) -> str:
-        from app.export.latex import dynamics_latex
-
         self._send("rpr-lab-dynamics.tex", dynamics_latex(self.session.state).encode("utf-8"))
         return ("Sent <strong>rpr-lab-dynamics.tex</strong> "
                 "(needs <code>\\usepackage{amsmath}</code>).")
@@ -230,16 +232,11 @@ class ExportPanel:
                 "<em>Load a state file</em>.")
 
     def make_link(self) -> str:
-        from app.export.pack import state_link
-
-        link = state_link(self.session.server.url, self.current_state())
+        link = pack.state_link(self.session.server.url, self.current_state())
         self.link.value = link  # type: ignore[misc]
         return f'<a href="{html.escape(link)}">Open this state</a> — or copy the link above.'
 
     def figure_pack(self) -> str:
-        from app.export.figures import figure_bytes
-        from app.export.pack import export_files, state_link, zip_bytes
-
         state = self.current_state()
         extra: dict[str, bytes] = {}
         png, size = self._render()
@@ -247,19 +244,17 @@ class ExportPanel:
         fig = self._history_figure()
         if fig is not None:
             for fmt in FIGURE_FORMATS:
-                extra[f"live-plots.{fmt}"] = figure_bytes(fig, fmt)
-        link = state_link(self.session.server.url, state)
+                extra[f"live-plots.{fmt}"] = figures.figure_bytes(fig, fmt)
+        link = pack.state_link(self.session.server.url, state)
         extra["state-link.txt"] = (link + "\n").encode("utf-8")
-        files = export_files(state, simulation=False, extra=extra)
-        data = zip_bytes(files)
+        files = pack.export_files(state, simulation=False, extra=extra)
+        data = pack.zip_bytes(files)
         stamp = time.strftime("%Y%m%d-%H%M%S")
         self._send(f"rpr-lab-figure-pack-{stamp}.zip", data)
         return (f"Sent the figure pack ({len(files)} files, {len(data) // 1024} KiB): "
                 + html.escape(", ".join(files)) + ".")
 
     def load_upload(self) -> str:
-        from rpr_core.lab_state import LabState
-
         f = self.upload.value
         if len(f.content) > MAX_STATE_FILE_BYTES:
             raise ValueError(f"the file is {len(f.content)} bytes; a state file is at most "
@@ -274,9 +269,7 @@ class ExportPanel:
             return
 
         def load() -> str:
-            from app.export.pack import state_from_text
-
-            state = state_from_text(text)
+            state = pack.state_from_text(text)
             self.session.apply(state)
             self.open_link.value = ""  # type: ignore[misc]
             return "Opened the state of the link."
