@@ -24,6 +24,7 @@ from collections.abc import Iterable, Sequence
 
 from app.style import SIG_DIGITS
 from rpr_core import formulas
+from rpr_core._excerpt import excerpt
 
 __all__ = [
     "MINUS",
@@ -36,6 +37,7 @@ __all__ = [
     "mathml_vector",
     "mi",
     "pad",
+    "parse_number",
     "scroll",
 ]
 
@@ -91,6 +93,27 @@ def fmt(x: float, *, digits: int = SIG_DIGITS, structural_zero: bool = False,
 def fmt_unit(x: float, unit: str, **kw: object) -> str:
     """``fmt(x)`` followed by a thin space and the unit, e.g. ``"+1.250 N·m"``."""
     return f"{fmt(x, **kw)}\u2009{unit}" if unit else fmt(x, **kw)  # type: ignore[arg-type]
+
+
+def parse_number(text: str) -> float:
+    """A number a student typed: ``"2.5"``, ``"−1.25"`` (a real minus), ``"1,38"`` (a decimal
+    comma), ``"1e-3"``; ``ValueError`` quoting an excerpt of it otherwise.
+
+    >>> parse_number(" −1,5 ")
+    -1.5
+    >>> parse_number("1" + "0" * 400)
+    Traceback (most recent call last):
+    ...
+    ValueError: '10000000000000000000000000000000000000… (403 characters) is not a finite number
+    """
+    t = text.strip().replace(MINUS, "-").replace(",", ".").replace(" ", "")
+    try:
+        v = float(t)
+    except ValueError:
+        raise ValueError(f"{excerpt(text.strip())} is not a number") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{excerpt(text.strip())} is not a finite number")
+    return v
 
 
 def scroll(inner: str) -> str:

@@ -6,10 +6,21 @@ import math
 import xml.etree.ElementTree as ET
 
 import pytest
+from hostile_text import LONG
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from app.format import MINUS, fmt, fmt_unit, math_el, mathml_block, mathml_matrix, mi, pad
+from app.format import (
+    MINUS,
+    fmt,
+    fmt_unit,
+    math_el,
+    mathml_block,
+    mathml_matrix,
+    mi,
+    pad,
+    parse_number,
+)
 
 
 @pytest.mark.parametrize(("x", "text"), [
@@ -77,3 +88,25 @@ def test_mathml_pieces_are_well_formed():
 
 def test_pad_uses_figure_spaces():
     assert pad("1.0", 5) == "\u2007\u20071.0"
+
+
+# --- typed numbers (the Lessons panel's answers, the State panel's triples) ---------------
+@pytest.mark.parametrize(("text", "value"), [("2.5", 2.5), (" −1,25 ", -1.25), ("1e-3", 1e-3),
+                                             ("-0", 0.0)])
+def test_parse_number(text: str, value: float) -> None:
+    assert parse_number(text) == value
+
+
+@pytest.mark.parametrize("text", ["two", "", "nan", "inf", "1.2.3"])
+def test_parse_number_rejects(text: str) -> None:
+    with pytest.raises(ValueError):
+        parse_number(text)
+
+
+def test_parse_number_quotes_an_excerpt() -> None:
+    with pytest.raises(ValueError, match="is not a finite number") as info:
+        parse_number("1" + "0" * 400)  # a float too large: the same error as "inf"
+    assert len(str(info.value)) < 100
+    with pytest.raises(ValueError, match="is not a number") as info:
+        parse_number(LONG)
+    assert len(str(info.value)) < 100

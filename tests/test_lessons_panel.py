@@ -6,9 +6,9 @@ from __future__ import annotations
 from typing import Any
 
 import pytest
-from hostile_text import LONG, PAYLOADS, assert_inert
+from hostile_text import PAYLOADS, assert_inert
 
-from app.panels.lessons import Progress, parse_answer, render
+from app.panels.lessons import Progress, render
 from lessons.lesson import PANELS
 from rpr_core.lab_state import VIEW_DEFAULTS
 
@@ -24,18 +24,6 @@ def test_progress_round_trip() -> None:
                                     '{"steps": {"a": "x"}}', '{"done": {"a": 3}}'])
 def test_malformed_progress_is_empty(stored: str | None) -> None:
     assert Progress.from_json(stored) == Progress()
-
-
-@pytest.mark.parametrize(("text", "value"), [("2.5", 2.5), (" −1,25 ", -1.25), ("1e-3", 1e-3),
-                                             ("-0", 0.0)])
-def test_parse_answer(text: str, value: float) -> None:
-    assert parse_answer(text) == value
-
-
-@pytest.mark.parametrize("text", ["two", "", "nan", "inf", "1.2.3"])
-def test_parse_answer_rejects(text: str) -> None:
-    with pytest.raises(ValueError):
-        parse_answer(text)
 
 
 def test_panel_names_match_the_app() -> None:
@@ -307,15 +295,6 @@ def test_typed_answers_stay_text(name: str) -> None:
         assert _status(panel) == "wrong"
         assert_inert(panel.status.content)
         assert len(panel.status.content) < 600
-
-
-def test_parse_answer_quotes_an_excerpt() -> None:
-    with pytest.raises(ValueError, match="is not a finite number") as info:
-        parse_answer("1" + "0" * 400)  # a float too large: the same error as "inf"
-    assert len(str(info.value)) < 100
-    with pytest.raises(ValueError, match="is not a number") as info:
-        parse_answer(LONG)
-    assert len(str(info.value)) < 100
 
 
 @pytest.mark.parametrize("stored", ['{"steps": {"a": 1e400}}', '{"done": {"a": [1e400]}}',

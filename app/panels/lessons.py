@@ -27,7 +27,6 @@ import csv
 import html
 import io
 import json
-import math
 import random
 import re
 import sys
@@ -38,6 +37,7 @@ from typing import TYPE_CHECKING, Any
 
 from viser import GuiApi
 
+from app.format import parse_number
 from lessons import (
     ExpressionError,
     Lesson,
@@ -58,8 +58,7 @@ from rpr_core._excerpt import EXCERPT_CHARS, excerpt
 if TYPE_CHECKING:
     from app.session import Session
 
-__all__ = ["STORAGE_KEY", "LessonsPanel", "Progress", "build", "data_keys", "hide_style",
-           "parse_answer"]
+__all__ = ["STORAGE_KEY", "LessonsPanel", "Progress", "build", "data_keys", "hide_style"]
 
 STORAGE_KEY = "rpr-lab.lessons"
 NICKNAME_CHARS = 40
@@ -101,26 +100,6 @@ def render_inline(key: str, text: str) -> str:
     if out.startswith("<p>") and out.endswith("</p>") and out.count("<p>") == 1:
         return out[3:-4]
     return out
-
-
-def parse_answer(text: str) -> float:
-    """A typed numeric answer: ``"2.5"``, ``"−1.25"``, ``"1,38"``, ``"1e-3"``.
-
-    >>> parse_answer(" −1,5 ")
-    -1.5
-    >>> parse_answer("1" + "0" * 400)
-    Traceback (most recent call last):
-    ...
-    ValueError: '10000000000000000000000000000000000000… (403 characters) is not a finite number
-    """
-    t = text.strip().replace("\u2212", "-").replace(",", ".").replace(" ", "")
-    try:
-        v = float(t)
-    except ValueError:
-        raise ValueError(f"{excerpt(text.strip())} is not a number") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{excerpt(text.strip())} is not a finite number")
-    return v
 
 
 def _shown(answer: str) -> str:
@@ -796,7 +775,7 @@ class LessonsPanel:
             return
         assert task.answer is not None
         try:
-            value = parse_answer(text)
+            value = parse_number(text)
         except ValueError as e:  # not an attempt: nothing was committed
             self._answered(False, f'<span class="bad">{html.escape(str(e))}</span>')
             return

@@ -12,8 +12,8 @@ from dataclasses import dataclass
 from functools import partial
 from typing import TYPE_CHECKING, Any
 
+from app.format import parse_number
 from app.snapshot import Snapshot
-from rpr_core._excerpt import excerpt
 
 if TYPE_CHECKING:
     from app.session import Session
@@ -66,16 +66,8 @@ def parse_triple(text: str) -> tuple[float, float, float]:
     parts = [p for p in re.split(r"[,\s;]+", text.strip().strip("()[]")) if p]
     if len(parts) != 3:
         raise ValueError(f"type 3 numbers separated by commas (got {len(parts)})")
-    out = []
-    for p in parts:
-        try:
-            v = float(p.replace("−", "-"))
-        except ValueError:
-            raise ValueError(f"{excerpt(p)} is not a number") from None
-        if not math.isfinite(v):
-            raise ValueError(f"{excerpt(p)} is not a finite number")
-        out.append(v)
-    return (out[0], out[1], out[2])
+    a, b, c = (parse_number(p) for p in parts)
+    return (a, b, c)
 
 
 def _fmt_triple(v: tuple[float, float, float]) -> str:
