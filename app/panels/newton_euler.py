@@ -4,7 +4,7 @@ their agreement with the Euler-Lagrange τ, seed eqs. (26)-(46)."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -49,6 +49,29 @@ def _sub(name: str, i: int) -> str:
     return f"<msub>{sym}<mn>{i}</mn></msub>"
 
 
+def _add_backward_recursion(gui: Any) -> dict[str, Live]:
+    """Eqs. (29)-(43) link by link from the tip, with the live value of each scalar result."""
+    scalar_live = {}
+    blocks: tuple[tuple[str, ...], ...] = (
+        ("f3", "tau3"), ("f3x", "f3y", "tau3z"), ("f2", "tau2"), ("f2x", "f2y", "tau2z"),
+        ("f1", "tau1"), ("f1x", "f1z", "tau1y"))
+    for block in blocks:
+        for key in block:
+            gui.add_html(wrap(mathml_block(key)))
+            if key in SCALARS:
+                scalar_live[key] = Live(gui)
+    return scalar_live
+
+
+def _add_actuated_efforts(gui: Any) -> dict[str, Live]:
+    """Eqs. (44)-(46), each with its live value."""
+    u_formula_live = {}
+    for key in ("u1", "u2", "u3"):
+        gui.add_html(wrap(mathml_block(key)))
+        u_formula_live[key] = Live(gui)
+    return u_formula_live
+
+
 def build(session: Session) -> None:
     gui = session.client.gui
     ch = Changes()
@@ -61,21 +84,10 @@ def build(session: Session) -> None:
         with gui.add_folder("Forward recursion, eqs. (26)-(28)", expand_by_default=False):
             gui.add_html(wrap(mathml_block("R") + mathml_block("a_c1") + mathml_block("a_c2")
                               + mathml_block("a_c3")))
-        scalar_live = {}
         with gui.add_folder("Backward recursion, eqs. (29)-(43)", expand_by_default=False):
-            blocks: tuple[tuple[str, ...], ...] = (
-                ("f3", "tau3"), ("f3x", "f3y", "tau3z"), ("f2", "tau2"), ("f2x", "f2y", "tau2z"),
-                ("f1", "tau1"), ("f1x", "f1z", "tau1y"))
-            for block in blocks:
-                for key in block:
-                    gui.add_html(wrap(mathml_block(key)))
-                    if key in SCALARS:
-                        scalar_live[key] = Live(gui)
-        u_formula_live = {}
+            scalar_live = _add_backward_recursion(gui)
         with gui.add_folder("Actuated efforts u, eqs. (44)-(46)", expand_by_default=False):
-            for key in ("u1", "u2", "u3"):
-                gui.add_html(wrap(mathml_block(key)))
-                u_formula_live[key] = Live(gui)
+            u_formula_live = _add_actuated_efforts(gui)
     session.register_panel("newton_euler", folder)
 
     def render(snap: Snapshot, pushed: frozenset[str]) -> None:
