@@ -23,6 +23,8 @@ import math
 from collections.abc import Iterable, Sequence
 
 from app.style import SIG_DIGITS
+from rpr_core import formulas
+from rpr_core._excerpt import excerpt
 
 __all__ = [
     "MINUS",
@@ -35,6 +37,7 @@ __all__ = [
     "mathml_vector",
     "mi",
     "pad",
+    "parse_number",
     "scroll",
 ]
 
@@ -92,6 +95,27 @@ def fmt_unit(x: float, unit: str, **kw: object) -> str:
     return f"{fmt(x, **kw)}\u2009{unit}" if unit else fmt(x, **kw)  # type: ignore[arg-type]
 
 
+def parse_number(text: str) -> float:
+    """A number a student typed: ``"2.5"``, ``"−1.25"`` (a real minus), ``"1,38"`` (a decimal
+    comma), ``"1e-3"``; ``ValueError`` quoting an excerpt of it otherwise.
+
+    >>> parse_number(" −1,5 ")
+    -1.5
+    >>> parse_number("1" + "0" * 400)
+    Traceback (most recent call last):
+    ...
+    ValueError: '10000000000000000000000000000000000000… (403 characters) is not a finite number
+    """
+    t = text.strip().replace(MINUS, "-").replace(",", ".").replace(" ", "")
+    try:
+        v = float(t)
+    except ValueError:
+        raise ValueError(f"{excerpt(text.strip())} is not a number") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{excerpt(text.strip())} is not a finite number")
+    return v
+
+
 def scroll(inner: str) -> str:
     """Wrap wide content so it scrolls sideways instead of overflowing the panel."""
     return f'<div style="overflow-x:auto;overflow-y:hidden;max-width:100%">{inner}</div>'
@@ -99,15 +123,11 @@ def scroll(inner: str) -> str:
 
 def mathml(key: str) -> str:
     """The seed's equation ``key`` as MathML (``rpr_core.formulas``)."""
-    from rpr_core import formulas
-
     return formulas.mathml(key)
 
 
 def mathml_block(key: str, *, with_tag: bool = True) -> str:
     """The seed's equation with its number, "(5)", right-aligned, in a sideways-scrolling box."""
-    from rpr_core import formulas
-
     tag = formulas.tag(key) if with_tag else ""
     tag_html = (f'<span style="flex:none;opacity:.7;padding-left:.6em">{html.escape(tag)}</span>'
                 if tag else "")

@@ -27,22 +27,38 @@ import csv
 import html
 import io
 import json
-import math
 import random
+import re
 import sys
 import threading
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
+from viser import GuiApi
+
+from app.format import parse_number
+from lessons import (
+    ExpressionError,
+    Lesson,
+    Task,
+    find_lesson,
+    load_all,
+    scene_at,
+    solution_scene,
+    task_scene,
+)
+from lessons.check import evaluate_scene, judge_formula, option_order
+from lessons.expr import to_latex
+from lessons.quantities import VIEW_SHOWS
+from lessons.render import MathError, to_html, to_mathml
+from rpr_core import RPRParams
 from rpr_core._excerpt import EXCERPT_CHARS, excerpt
 
 if TYPE_CHECKING:
     from app.session import Session
-    from lessons import Lesson, Task
 
-__all__ = ["STORAGE_KEY", "LessonsPanel", "Progress", "build", "data_keys", "hide_style",
-           "parse_answer"]
+__all__ = ["STORAGE_KEY", "LessonsPanel", "Progress", "build", "data_keys", "hide_style"]
 
 STORAGE_KEY = "rpr-lab.lessons"
 NICKNAME_CHARS = 40
@@ -59,16 +75,12 @@ def shipped_lessons() -> list[Lesson]:
     global _lessons_cache
     with _cache_lock:
         if _lessons_cache is None:
-            from lessons import load_all
-
             _lessons_cache = load_all(check_math=False)
         return _lessons_cache
 
 
 def render(key: str, text: str) -> str:
     """Lesson Markdown + LaTeX as HTML with MathML (cached); an error shows inline."""
-    from lessons.render import MathError, to_html
-
     k = (key, text)
     with _cache_lock:
         if k in _html_cache:
@@ -88,26 +100,6 @@ def render_inline(key: str, text: str) -> str:
     if out.startswith("<p>") and out.endswith("</p>") and out.count("<p>") == 1:
         return out[3:-4]
     return out
-
-
-def parse_answer(text: str) -> float:
-    """A typed numeric answer: ``"2.5"``, ``"−1.25"``, ``"1,38"``, ``"1e-3"``.
-
-    >>> parse_answer(" −1,5 ")
-    -1.5
-    >>> parse_answer("1" + "0" * 400)
-    Traceback (most recent call last):
-    ...
-    ValueError: '10000000000000000000000000000000000000… (403 characters) is not a finite number
-    """
-    t = text.strip().replace("\u2212", "-").replace(",", ".").replace(" ", "")
-    try:
-        v = float(t)
-    except ValueError:
-        raise ValueError(f"{excerpt(text.strip())} is not a number") from None
-    if not math.isfinite(v):
-        raise ValueError(f"{excerpt(text.strip())} is not a finite number")
-    return v
 
 
 def _shown(answer: str) -> str:
@@ -221,8 +213,6 @@ def data_keys(name: str) -> tuple[str, ...]:
     >>> data_keys("d12"), data_keys("g2"), data_keys("f3x")
     (('d12', 'd12_'), ('g2', 'gq2'), ('f3x', 'ne_f3x'))
     """
-    import re
-
     keys = [name, name + "_"] if re.fullmatch(r"(d|C)\d\d|u\d", name) else [name]
     if re.fullmatch(r"g\d", name):
         keys.append("gq" + name[1])
@@ -244,6 +234,21 @@ def hide_style(names: frozenset[str] | set[str]) -> str:
 
 def _label(lesson: Lesson) -> str:
     return f"{lesson.number:02d} · {lesson.title}"
+
+
+def _answer_status(task: Task, done: bool, feedback: str) -> str:
+    """The status line of a number, formula or choice task: right, the feedback on the last
+    try, or what to do."""
+    if done:
+        return ('<div class="rpr" data-lesson-status="pass"><span class="ok">✔ Correct'
+                f'</span> {feedback}</div>')
+    if feedback:
+        return f'<div class="rpr" data-lesson-status="wrong">{feedback}</div>'
+    how = {"number": "Type your answer above and press Enter.",
+           "formula": "Type your formula above and press Enter."}.get(
+               task.kind, "Pick an option above.")
+    return (f'<div class="rpr" data-lesson-status="open"><span class="note">{how}'
+            '</span></div>')
 
 
 class LessonsPanel:
@@ -273,37 +278,57 @@ class LessonsPanel:
         gui = session.client.gui
         with gui.add_folder("Lessons", expand_by_default=expand) as folder:
             self.folder = folder
-            self.hide_html = gui.add_html("")
-            self.pick = gui.add_dropdown("Lesson", (NO_LESSON, *self.by_label),
-                                         initial_value=NO_LESSON,
-                                         hint="Open a lesson; your progress is kept")
-            self.header = gui.add_html("")
-            self.body = gui.add_html(self._intro_html())
-            self.task_html = gui.add_html("", visible=False)
-            self.answer = gui.add_text("Your answer", "", visible=False,
-                                       hint="Type a number and press Enter")
-            self.check_button = gui.add_button("Check answer", visible=False)
-            self.choice = gui.add_button_group("Your choice", ("1", "2"), visible=False)
-            self.status = gui.add_html("", visible=False)
-            self.hint_button = gui.add_button("Hint", visible=False, icon=None)
-            self.hints = gui.add_html("", visible=False)
-            self.solution_button = gui.add_button("Show solution", visible=False)
-            self.solution = gui.add_html("", visible=False)
-            self.apply_button = gui.add_button("Apply solution", visible=False,
-                                               hint="Put the app in the worked solution's state")
-            self.instance_button = gui.add_button("Try a new instance", visible=False,
-                                                  hint="The same question on another arm")
+            self._add_lesson_view(gui)
+            self._add_task_controls(gui)
+            self._add_help(gui)
             self.prev_button = gui.add_button("◀ Previous step", visible=False)
             self.next_button = gui.add_button("Next step ▶", visible=False)
-            self.json_button = gui.add_button("Download progress (JSON)",
-                                              hint="Your attempts, hints and solutions used")
-            self.csv_button = gui.add_button("Download progress (CSV)",
-                                             hint="One row per task, for a spreadsheet")
-            self.nickname = gui.add_text("Nickname (optional)", "",
-                                         hint="In a classroom the lecturer sees how many "
-                                              "students are on each step; with a nickname, "
-                                              "yours too. Empty: anonymous")
+            self._add_progress_controls(gui)
         session.register_panel("lessons", folder)
+        self._wire()
+        session.add_listener(self._on_state)
+
+    def _add_lesson_view(self, gui: GuiApi) -> None:
+        """The hiding style, the lesson picker, the progress header and the step's text."""
+        self.hide_html = gui.add_html("")
+        self.pick = gui.add_dropdown("Lesson", (NO_LESSON, *self.by_label),
+                                     initial_value=NO_LESSON,
+                                     hint="Open a lesson; your progress is kept")
+        self.header = gui.add_html("")
+        self.body = gui.add_html(self._intro_html())
+
+    def _add_task_controls(self, gui: GuiApi) -> None:
+        """The task, the answer input or the choice buttons, and the live status line."""
+        self.task_html = gui.add_html("", visible=False)
+        self.answer = gui.add_text("Your answer", "", visible=False,
+                                   hint="Type a number and press Enter")
+        self.check_button = gui.add_button("Check answer", visible=False)
+        self.choice = gui.add_button_group("Your choice", ("1", "2"), visible=False)
+        self.status = gui.add_html("", visible=False)
+
+    def _add_help(self, gui: GuiApi) -> None:
+        """Hints, the worked solution, applying it, and a new instance of the task."""
+        self.hint_button = gui.add_button("Hint", visible=False, icon=None)
+        self.hints = gui.add_html("", visible=False)
+        self.solution_button = gui.add_button("Show solution", visible=False)
+        self.solution = gui.add_html("", visible=False)
+        self.apply_button = gui.add_button("Apply solution", visible=False,
+                                           hint="Put the app in the worked solution's state")
+        self.instance_button = gui.add_button("Try a new instance", visible=False,
+                                              hint="The same question on another arm")
+
+    def _add_progress_controls(self, gui: GuiApi) -> None:
+        """Downloading the student's progress, and the nickname the lecturer may see."""
+        self.json_button = gui.add_button("Download progress (JSON)",
+                                          hint="Your attempts, hints and solutions used")
+        self.csv_button = gui.add_button("Download progress (CSV)",
+                                         hint="One row per task, for a spreadsheet")
+        self.nickname = gui.add_text("Nickname (optional)", "",
+                                     hint="In a classroom the lecturer sees how many "
+                                          "students are on each step; with a nickname, "
+                                          "yours too. Empty: anonymous")
+
+    def _wire(self) -> None:
         self.pick.on_update(self._on_pick)
         self.answer.on_update(self._on_answer)
         self.check_button.on_click(self._on_answer)
@@ -317,7 +342,6 @@ class LessonsPanel:
         self.nickname.on_update(self._on_nickname)
         self.prev_button.on_click(lambda _: self.go(-1))
         self.next_button.on_click(lambda _: self.go(+1))
-        session.add_listener(self._on_state)
 
     # --- opening lessons and steps ------------------------------------------------------
     def _intro_html(self) -> str:
@@ -377,8 +401,6 @@ class LessonsPanel:
         On entering a step, only a step with its own set-up changes the app; ``full`` (opening
         a lesson) applies the state built up to this step even if the step itself has none.
         """
-        from lessons import scene_at
-
         with self.lock:
             lesson, index = self.lesson, self.index
         if lesson is None:
@@ -410,8 +432,6 @@ class LessonsPanel:
 
     def instance(self) -> Any:
         """The frozen state the current step's answer is judged at (``lessons.task_scene``)."""
-        from lessons import task_scene
-
         with self.lock:
             lesson, k = self.lesson, self.index
         assert lesson is not None
@@ -419,10 +439,6 @@ class LessonsPanel:
 
     def frozen_live(self) -> Mapping[str, float]:
         """The live quantities at that frozen state (computed once per step and instance)."""
-        from dataclasses import replace
-
-        from lessons.check import evaluate_scene
-
         with self.lock:
             key = (self.lesson.name if self.lesson else "", self.index, self.instance_seed())
             if self.frozen is not None and self.frozen[0] == key:
@@ -433,8 +449,6 @@ class LessonsPanel:
         return live
 
     def _apply(self, scene: Any) -> None:
-        from rpr_core import RPRParams
-
         s = self.session
         try:
             s.reset_simulation()
@@ -466,18 +480,42 @@ class LessonsPanel:
             self._status = ""
             if lesson is not None:
                 self.hints_shown = self.progress.count(self.progress.hints, lesson.name, k)
-        widgets = (self.task_html, self.answer, self.check_button, self.choice, self.status,
-                   self.hint_button, self.hints, self.solution_button, self.solution,
-                   self.apply_button, self.instance_button, self.prev_button, self.next_button)
         if lesson is None:
-            self.header.content = ""
-            self.body.content = self._intro_html()
-            for w in widgets:
-                w.visible = False
-            self.set_hidden(frozenset())
+            self._show_no_lesson()
             return
+        task = lesson.steps[k].task
+        self.body.content = self._step_html(lesson, k)
+        self.answer.value = ""  # type: ignore[misc]
+        committed = k in self.progress.committed.get(lesson.name, set())
+        self.set_hidden(frozenset(task.hide) if task is not None and not committed
+                        else frozenset())
+        if task is not None:
+            self.task_html.content = self._task_html(lesson, task)
+            if task.kind == "choice":
+                self.choice.options = tuple(str(i + 1) for i in range(len(task.options)))
+        self._show_task_controls(task)
+        self._show_help(task)
+        self.prev_button.visible = True
+        self.next_button.visible = True
+        self.prev_button.disabled = k == 0
+        self.next_button.disabled = k == len(lesson.steps) - 1
+        self.update_header()
+        self.recheck()
+
+    def _show_no_lesson(self) -> None:
+        """The list of lessons, and none of a step's controls."""
+        self.header.content = ""
+        self.body.content = self._intro_html()
+        for w in (self.task_html, self.answer, self.check_button, self.choice, self.status,
+                  self.hint_button, self.hints, self.solution_button, self.solution,
+                  self.apply_button, self.instance_button, self.prev_button, self.next_button):
+            w.visible = False
+        self.set_hidden(frozenset())
+
+    def _step_html(self, lesson: Lesson, k: int) -> str:
+        """Step ``k``'s title and text; the lesson's goals and introduction before the first,
+        a note after the last."""
         step = lesson.steps[k]
-        task = step.task
         intro = ""
         if k == 0:
             goals = "".join(f"<li>{render_inline(lesson.path, g)}</li>" for g in lesson.goals)
@@ -487,35 +525,33 @@ class LessonsPanel:
         if k == len(lesson.steps) - 1:
             last = ('<p class="note">This is the last step of the lesson. Pick the next lesson '
                     'in the list above.</p>')
-        self.body.content = (f'<div class="rpr" data-lesson-step="{k + 1}">{intro}'
-                             f'<h3>Step {k + 1}: {render_inline(lesson.path, step.title)}</h3>'
-                             f'{render(lesson.path, step.text)}{last}</div>')
-        self.answer.value = ""  # type: ignore[misc]
-        committed = k in self.progress.committed.get(lesson.name, set())
-        self.set_hidden(frozenset(task.hide) if task is not None and not committed
-                        else frozenset())
-        if task is not None:
-            prompt = render(lesson.path, task.prompt)
-            if task.kind == "choice":
-                from lessons.check import option_order
+        return (f'<div class="rpr" data-lesson-step="{k + 1}">{intro}'
+                f'<h3>Step {k + 1}: {render_inline(lesson.path, step.title)}</h3>'
+                f'{render(lesson.path, step.text)}{last}</div>')
 
-                order = option_order(task, self.seed())
-                with self.lock:
-                    self.order = order
-                opts = "".join(f'<li data-option="{i + 1}">'
-                               f"{render_inline(lesson.path, task.options[i])}</li>"
-                               for i in order)
-                prompt += f"<ol>{opts}</ol>"
-            seed_note = ""
-            if task.vary or (task.kind == "choice" and task.shuffle):
-                seed_note = (f'<div class="note" data-lesson-seed="{self.instance_seed()}">'
-                             f"Your instance: seed {self.instance_seed()}</div>")
-            predict = ('<div class="note">Predict first: the panels show the asked-for values '
-                       "once you have answered.</div>" if self.hidden else "")
-            self.task_html.content = (f'<div class="rpr box" data-lesson-task="{task.kind}">'
-                                      f"<strong>Task</strong> {prompt}{predict}{seed_note}</div>")
-            if task.kind == "choice":
-                self.choice.options = tuple(str(i + 1) for i in range(len(task.options)))
+    def _task_html(self, lesson: Lesson, task: Task) -> str:
+        """The task's prompt (with a choice's options in the student's order), the
+        predict-first note while values are hidden, and the student's instance seed."""
+        prompt = render(lesson.path, task.prompt)
+        if task.kind == "choice":
+            order = option_order(task, self.seed())
+            with self.lock:
+                self.order = order
+            opts = "".join(f'<li data-option="{i + 1}">'
+                           f"{render_inline(lesson.path, task.options[i])}</li>"
+                           for i in order)
+            prompt += f"<ol>{opts}</ol>"
+        seed_note = ""
+        if task.vary or (task.kind == "choice" and task.shuffle):
+            seed_note = (f'<div class="note" data-lesson-seed="{self.instance_seed()}">'
+                         f"Your instance: seed {self.instance_seed()}</div>")
+        predict = ('<div class="note">Predict first: the panels show the asked-for values '
+                   "once you have answered.</div>" if self.hidden else "")
+        return (f'<div class="rpr box" data-lesson-task="{task.kind}">'
+                f"<strong>Task</strong> {prompt}{predict}{seed_note}</div>")
+
+    def _show_task_controls(self, task: Task | None) -> None:
+        """The answer input for a number or a formula, the buttons for a choice, the status."""
         typed = task is not None and task.kind in ("number", "formula")
         self.task_html.visible = task is not None
         self.answer.visible = self.check_button.visible = typed
@@ -528,6 +564,9 @@ class LessonsPanel:
         with self.lock:
             self.choice_closed = False
         self.status.visible = task is not None
+
+    def _show_help(self, task: Task | None) -> None:
+        """The hint button and the hints already asked for; no solution until offered."""
         self.hint_button.visible = task is not None and bool(task.hints)
         self.hint_button.disabled = False
         self.hints.content = ""
@@ -539,17 +578,9 @@ class LessonsPanel:
         self.apply_button.visible = False
         self.instance_button.visible = False
         self.offer_solution()
-        self.prev_button.visible = True
-        self.next_button.visible = True
-        self.prev_button.disabled = k == 0
-        self.next_button.disabled = k == len(lesson.steps) - 1
-        self.update_header()
-        self.recheck()
 
     def set_hidden(self, names: frozenset[str]) -> None:
         """Hide ``names`` from the panels and the 3D labels (empty: show everything again)."""
-        from lessons.quantities import VIEW_SHOWS
-
         with self.lock:
             if names == self.hidden:
                 return
@@ -622,8 +653,6 @@ class LessonsPanel:
         """Keep the 3D layers that would label a hidden quantity off when the student turns
         them on. (Not while the tab follows the lecturer: changing the view would detach it;
         the lecturer's view is the class's.)"""
-        from lessons.quantities import VIEW_SHOWS
-
         with self.lock:
             names = self.hidden
             if not names or self.applying:
@@ -652,8 +681,6 @@ class LessonsPanel:
         An unmet check shows no values: reading them would let a student hill-climb one slider
         without any formula.
         """
-        from lessons import ExpressionError
-
         with self.lock:
             lesson, k = self.lesson, self.index
             feedback = self.feedback
@@ -665,41 +692,36 @@ class LessonsPanel:
         assert task is not None
         done = k in self.progress.done.get(lesson.name, set())
         if task.kind == "condition":
-            assert task.check is not None
-            live = self.live()
-            try:
-                holds = bool(task.check.evaluate(live))
-            except ExpressionError:
-                holds = False
-            if holds and not done:
-                self.mark_done()
-                done = True
-            if holds:
-                status = ('<div class="rpr" data-lesson-status="pass"><span class="ok">✔ '
-                          'Check passed</span> — well done. Go on with “Next step”.</div>')
-            elif done:
-                status = ('<div class="rpr" data-lesson-status="done"><span class="ok">✔ Done'
-                          '</span> <span class="note">(the check does not hold at the current '
-                          'state any more)</span></div>')
-            else:
-                status = ('<div class="rpr" data-lesson-status="open"><span class="bad">✗ Not '
-                          'yet</span> — the check is live: keep going.</div>')
-        elif done:
-            status = ('<div class="rpr" data-lesson-status="pass"><span class="ok">✔ Correct'
-                      f'</span> {feedback}</div>')
-        elif feedback:
-            status = f'<div class="rpr" data-lesson-status="wrong">{feedback}</div>'
+            status = self._condition_status(task, done)
         else:
-            how = {"number": "Type your answer above and press Enter.",
-                   "formula": "Type your formula above and press Enter."}.get(
-                       task.kind, "Pick an option above.")
-            status = (f'<div class="rpr" data-lesson-status="open"><span class="note">{how}'
-                      '</span></div>')
+            status = _answer_status(task, done, feedback)
         with self.lock:
             if status == self._status:
                 return
             self._status = status
         self.status.content = status
+
+    def _condition_status(self, task: Task, done: bool) -> str:
+        """Whether a check: task's condition holds at the live state (the task is done the
+        first time it does)."""
+        assert task.check is not None
+        live = self.live()
+        try:
+            holds = bool(task.check.evaluate(live))
+        except ExpressionError:
+            holds = False
+        if holds and not done:
+            self.mark_done()
+            done = True
+        if holds:
+            return ('<div class="rpr" data-lesson-status="pass"><span class="ok">✔ '
+                    'Check passed</span> — well done. Go on with “Next step”.</div>')
+        if done:
+            return ('<div class="rpr" data-lesson-status="done"><span class="ok">✔ Done'
+                    '</span> <span class="note">(the check does not hold at the current '
+                    'state any more)</span></div>')
+        return ('<div class="rpr" data-lesson-status="open"><span class="bad">✗ Not '
+                'yet</span> — the check is live: keep going.</div>')
 
     def mark_done(self) -> None:
         with self.lock:
@@ -742,8 +764,6 @@ class LessonsPanel:
                 f"</div>{explain}")
 
     def _on_answer(self, event: Any) -> None:
-        from lessons import ExpressionError
-
         task = self._task()
         if task is None or task.kind not in ("number", "formula") or self.answer.disabled:
             return
@@ -755,7 +775,7 @@ class LessonsPanel:
             return
         assert task.answer is not None
         try:
-            value = parse_answer(text)
+            value = parse_number(text)
         except ValueError as e:  # not an attempt: nothing was committed
             self._answered(False, f'<span class="bad">{html.escape(str(e))}</span>')
             return
@@ -784,15 +804,10 @@ class LessonsPanel:
                                   'right</span> — try again, or ask for a hint.')
 
     def _on_formula(self, task: Task, text: str) -> None:
-        from lessons.check import judge_formula
-        from lessons.render import MathError, to_mathml
-
         with self.lock:
             lesson, k = self.lesson, self.index
         if lesson is None:
             return
-        from lessons import scene_at
-
         verdict = judge_formula(task, scene_at(lesson, k), text)
         if not verdict.latex:  # malformed: say what is wrong, nothing is committed
             self._answered(False, f'<span class="bad">✗ {html.escape(verdict.message)}</span>')
@@ -926,9 +941,6 @@ class LessonsPanel:
                         "</strong></p>")
             self.answer.disabled = True
         elif task.kind == "formula":
-            from lessons.expr import to_latex
-            from lessons.render import MathError, to_mathml
-
             try:
                 ml = to_mathml(to_latex(task.solution.text), display=True)
             except (MathError, ValueError):
@@ -949,8 +961,6 @@ class LessonsPanel:
         self.apply_button.visible = task.kind == "condition"
 
     def _on_apply(self, _event: Any) -> None:
-        from lessons import solution_scene
-
         with self.lock:
             lesson, k = self.lesson, self.index
             if lesson is None or lesson.steps[k].task is None or not self.solution_shown:
@@ -1016,8 +1026,6 @@ class LessonsPanel:
         If the browser cannot be read, nothing is saved from this tab either: saving would
         overwrite progress that is still there.
         """
-        from lessons import find_lesson
-
         if stored is _UNREAD:
             try:
                 stored = self.session.client.local_storage.get_item(STORAGE_KEY, timeout=30.0)
