@@ -1,11 +1,11 @@
 """The live quantities a lesson can read: every named value of the arm at one state.
 
-From a state (q, q̇, q̈), the arm's parameters and, while a simulation runs, its bookkeeping, this
-module computes every value a lesson may check, all through ``rpr_core``. Names follow the seed,
+From the quantities at a state (``rpr_core.quantities``) and, while a simulation runs, its
+bookkeeping, this module names every value a lesson may check. Names follow the seed,
 1-based: ``d12`` is d_12 of eq. (6), ``c112`` the Christoffel symbol c_112 of eq. (11), ``C21`` the
 entry C_21 of eq. (17), ``f2y`` the force component f_{2,y} of eq. (37), ``u2`` the actuated force
-of eq. (45). Values are computed lazily by group and cached, so a check that reads ``d12`` costs one
-inertia-matrix evaluation, not a Newton-Euler recursion.
+of eq. (45). Values are read lazily by group, so a check that reads ``d12`` costs one inertia-matrix
+evaluation, not a Newton-Euler recursion.
 
 Examples
 --------
@@ -21,13 +21,15 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-import rpr_core
 from rpr_core import RPRParams
+from rpr_core.quantities import Quantities, quantities_at
 
-__all__ = ["DESCRIPTIONS", "GROUPS", "NAMES", "SIM_NAMES", "SimValues", "live_quantities"]
+__all__ = ["DESCRIPTIONS", "GROUPS", "NAMES", "SIM_NAMES", "SimValues", "live_quantities",
+           "live_view"]
 
 _IDX = ("1", "2", "3")
 _XYZ = ("x", "y", "z")
@@ -124,35 +126,28 @@ class SimValues:
 
 
 class _Live(Mapping[str, float]):
-    """Lazily computed live quantities (a read-only mapping name -> float)."""
+    """The named values of one ``Quantities`` (a read-only mapping name -> float), filled in
+    group by group as they are read."""
 
-    def __init__(self, q: Sequence[float], qd: Sequence[float], qdd: Sequence[float],
-                 params: RPRParams, sim: SimValues | None) -> None:
-        self.q = np.array(q, dtype=float)
-        self.qd = np.array(qd, dtype=float)
-        self.qdd = np.array(qdd, dtype=float)
-        for label, v in (("q", self.q), ("qd", self.qd), ("qdd", self.qdd)):
-            if v.shape != (3,) or not np.isfinite(v).all():
-                raise ValueError(f"{label} must be 3 finite numbers (got {v.tolist()!r})")
-        self.params = params
+    def __init__(self, x: Quantities, sim: SimValues | None) -> None:
+        self.x = x
         self.sim = sim
         self._cache: dict[str, float] = {}
         self.done: set[str] = set()
-        self.group_of = {n: g for g, (names, _) in GROUPS.items() for n in names}
-        if sim is None:
-            self.available = [n for n in NAMES if n not in SIM_NAMES]
-        else:
-            self.available = list(NAMES)
+        self.available = list(NAMES) if sim is not None else [
+            n for n in NAMES if n not in SIM_NAMES]
 
     def __getitem__(self, name: str) -> float:
         if name in self._cache:
             return self._cache[name]
-        group = self.group_of.get(name)
+        group = _GROUP_OF.get(name)
         if group is None or (group == "simulation" and self.sim is None):
             raise KeyError(name)
         if group not in self.done:
             self.done.add(group)
-            _COMPUTE[group](self)
+            names = GROUPS[group][0]
+            values = np.asarray(_VALUES[group](self.x, self.sim), dtype=float).ravel()
+            self._cache.update(zip(names, values.tolist(), strict=True))
         return self._cache[name]
 
     def __iter__(self) -> Iterator[str]:
@@ -162,106 +157,54 @@ class _Live(Mapping[str, float]):
         return len(self.available)
 
     def __contains__(self, name: object) -> bool:
-        return isinstance(name, str) and name in self.group_of and (
+        return isinstance(name, str) and name in _GROUP_OF and (
             self.sim is not None or name not in SIM_NAMES)
 
-    def put(self, names: Sequence[str], values: np.ndarray | Sequence[float]) -> None:
-        for n, v in zip(names, np.asarray(values, dtype=float).ravel(), strict=True):
-            self._cache[n] = float(v)
+
+_GROUP_OF: dict[str, str] = {n: g for g, (names, _) in GROUPS.items() for n in names}
 
 
-def _state(L: _Live) -> None:
-    L.put(GROUPS["state"][0], np.concatenate([L.q, L.qd, L.qdd]))
+def _newton_euler(x: Quantities) -> list[Any]:
+    r = x.ne
+    return [r.omega, r.alpha, r.a_c, r.a_e, r.g, r.f, r.tau, r.f_world, r.tau_world, [x.a1t],
+            r.u]
 
 
-def _params(L: _Live) -> None:
-    L.put(GROUPS["params"][0], [getattr(L.params, n) for n in RPRParams.field_names()])
-
-
-def _inertia(L: _Live) -> None:
-    L.put(GROUPS["D"][0], rpr_core.inertia_matrix(L.q, L.params))
-
-
-def _coriolis(L: _Live) -> None:
-    L.put(GROUPS["C"][0], rpr_core.coriolis_matrix(L.q, L.qd, L.params))
-
-
-def _christoffel(L: _Live) -> None:
-    L.put(GROUPS["christoffel"][0], rpr_core.christoffel_symbols(L.q, L.params))
-
-
-def _gravity(L: _Live) -> None:
-    L.put(GROUPS["g"][0], rpr_core.gravity_vector(L.q, L.params))
-
-
-def _tau(L: _Live) -> None:
-    D = rpr_core.inertia_matrix(L.q, L.params)
-    C = rpr_core.coriolis_matrix(L.q, L.qd, L.params)
-    tau = rpr_core.inverse_dynamics(L.q, L.qd, L.qdd, L.params)
-    L.put(GROUPS["tau"][0], np.concatenate([tau, D @ L.qdd, C @ L.qd]))
-
-
-def _energy(L: _Live) -> None:
-    T, V = rpr_core.energy(L.q, L.qd, L.params)
-    L.put(GROUPS["energy"][0], [T, V, V, T + V])
-
-
-def _ddot(L: _Live) -> None:
-    Ddot = rpr_core.inertia_matrix_dot(L.q, L.qd, L.params)
-    N = Ddot - 2.0 * rpr_core.coriolis_matrix(L.q, L.qd, L.params)
-    L.put(GROUPS["Ddot"][0], np.concatenate([Ddot.ravel(), N.ravel()]))
-
-
-def _properties(L: _Live) -> None:
-    eig = rpr_core.inertia_eigenvalues(L.q, L.params)
-    det = float(np.linalg.det(rpr_core.inertia_matrix(L.q, L.params)))
-    skew = float(rpr_core.skew_residual(L.q, L.qd, L.params))
-    el_ne = rpr_core.el_ne_residual(L.q, L.qd, L.qdd, L.params)
-    L.put(GROUPS["properties"][0], [*eig, det, skew, el_ne])
-
-
-def _jacobians(L: _Live) -> None:
-    Jv = rpr_core.linear_jacobians(L.q, L.params)
-    Jw = rpr_core.angular_jacobians(L.q, L.params)
-    L.put(GROUPS["jacobians"][0], np.concatenate([Jv.ravel(), Jw.ravel()]))
-
-
-def _kinematics(L: _Live) -> None:
-    com = rpr_core.com_positions(L.q, L.params)
-    origins = rpr_core.joint_positions(L.q, L.params)
-    v = rpr_core.linear_jacobians(L.q, L.params) @ L.qd
-    w = rpr_core.angular_jacobians(L.q, L.params) @ L.qd
-    L.put(GROUPS["kinematics"][0],
-          [*com[:, :2].ravel(), *origins[:, :2].ravel(), *origins[2, :2],
-           *v[:, :2].ravel(), *w[:, 2]])
-
-
-def _newton_euler(L: _Live) -> None:
-    r = rpr_core.newton_euler(L.q, L.qd, L.qdd, L.params)
-    a1t = L.qdd[0] * (L.params.l1 + L.q[1]) + 2.0 * L.qd[0] * L.qd[1]  # ã_1, after eq. (38)
-    L.put(GROUPS["newton_euler"][0],
-          np.concatenate([r.omega.ravel(), r.alpha.ravel(), r.a_c.ravel(), r.a_e.ravel(),
-                          r.g.ravel(), r.f.ravel(), r.tau.ravel(), r.f_world.ravel(),
-                          r.tau_world.ravel(), [a1t], r.u]))
-
-
-def _simulation(L: _Live) -> None:
-    s = L.sim
+def _simulation(x: Quantities, s: SimValues | None) -> list[float]:
     assert s is not None
-    T, V = rpr_core.energy(L.q, L.qd, L.params)
-    dE = float(T + V) - s.E0
-    L.put(GROUPS["simulation"][0],
-          [s.t, s.work, s.E0, dE, s.lost, dE - (s.work - s.lost),
-           s.events])
+    dE = x.E - s.E0
+    return [s.t, s.work, s.E0, dE, s.lost, dE - (s.work - s.lost), s.events]
 
 
-_COMPUTE: dict[str, Callable[[_Live], None]] = {
-    "state": _state, "params": _params, "D": _inertia, "C": _coriolis,
-    "christoffel": _christoffel, "g": _gravity, "tau": _tau, "energy": _energy, "Ddot": _ddot,
-    "properties": _properties, "jacobians": _jacobians, "kinematics": _kinematics,
-    "newton_euler": _newton_euler, "simulation": _simulation,
+def _flat(parts: Sequence[Any]) -> np.ndarray:
+    return np.concatenate([np.ravel(p) for p in parts])
+
+
+# Each group's values, in the order of its names in GROUPS, read off the quantities.
+_VALUES: dict[str, Callable[[Quantities, SimValues | None], Any]] = {
+    "state": lambda x, _: _flat([x.q, x.qd, x.qdd]),
+    "params": lambda x, _: [getattr(x.params, n) for n in RPRParams.field_names()],
+    "D": lambda x, _: x.D,
+    "C": lambda x, _: x.C,
+    "christoffel": lambda x, _: x.christoffel,
+    "g": lambda x, _: x.g,
+    "tau": lambda x, _: _flat([x.tau, x.Dqdd, x.Cqd]),
+    "energy": lambda x, _: [x.T, x.V, x.V, x.E],
+    "Ddot": lambda x, _: _flat([x.Ddot, x.N]),
+    "properties": lambda x, _: _flat([x.eig, [x.detD, x.skew, x.el_ne]]),
+    "jacobians": lambda x, _: _flat([x.Jv, x.Jw]),
+    "kinematics": lambda x, _: _flat([x.com[:, :2], x.origins[:, :2], x.origins[2, :2],
+                                      x.v_com[:, :2], x.w[:, 2]]),
+    "newton_euler": lambda x, _: _flat(_newton_euler(x)),
+    "simulation": _simulation,
 }
-assert set(_COMPUTE) == set(GROUPS)
+assert set(_VALUES) == set(GROUPS)
+
+
+def live_view(x: Quantities, sim: SimValues | None = None) -> Mapping[str, float]:
+    """The named live quantities of ``x`` (``rpr_core.quantities``), as a lazily filled
+    read-only mapping; with ``sim``, the names in :data:`SIM_NAMES` too."""
+    return _Live(x, sim)
 
 
 def live_quantities(q: Sequence[float], qd: Sequence[float], qdd: Sequence[float],
@@ -282,8 +225,7 @@ def live_quantities(q: Sequence[float], qd: Sequence[float], qdd: Sequence[float
     Mapping[str, float]
         Keys are the names in :data:`NAMES` (less :data:`SIM_NAMES` when ``sim`` is None).
     """
-    return _Live(q, qd, qdd, params, sim)
-
+    return live_view(quantities_at(q, qd, qdd, params), sim)
 
 
 # --- what the seed's equations and the app's panels have to do with the names ---------------

@@ -603,7 +603,8 @@ class LessonsPanel:
     # --- checking -----------------------------------------------------------------------
     def live(self) -> Mapping[str, float]:
         """The live quantities of what the tab shows now (simulation values while one runs)."""
-        from lessons import SimValues, live_quantities
+        from lessons.quantities import SimValues, live_view
+        from rpr_core.quantities import quantities_at
 
         snap = self.session.last_snapshot
         state = self.session.state  # the latest state, even before it is drawn
@@ -612,7 +613,9 @@ class LessonsPanel:
         if info is not None and info.active:
             sim = SimValues(t=info.t, work=info.work, E0=info.energy0, lost=info.energy_lost,
                             events=info.events)
-        return live_quantities(state.q, state.qd, state.qdd, state.params, sim)
+        drawn = snap is not None and snap.state is state  # the display's quantities, if current
+        x = snap if drawn else quantities_at(state.q, state.qd, state.qdd, state.params)
+        return live_view(x, sim)
 
     def _on_state(self, _session: Any) -> None:
         self.enforce_hidden()
