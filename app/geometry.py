@@ -1,4 +1,5 @@
-"""Where the 3D scene puts things: pure functions of (q, params) over ``rpr_core.kinematics``.
+"""Where the 3D scene and the figures put things: pure functions of (q, params) over
+``rpr_core.kinematics``.
 
 Frame 0 has x0 to the right, y0 up, z0 toward the viewer (seed). Link 1 is a sleeve from the base
 joint along the direction (c1, s1) to distance l1; link 2 is a rod sliding in it whose outer end
@@ -21,7 +22,7 @@ __all__ = [
     "ArmGeometry",
     "arc_points",
     "arm_geometry",
-    "arrow_scale",
+    "arm_reach",
     "LinkGeometry",
     "link_geometry",
     "link_poses",
@@ -35,6 +36,16 @@ __all__ = [
 ]
 
 ROD_FRACTION = 0.8  # length of the rod of link 2 as a fraction of l1 (it stays in the sleeve)
+
+
+def arm_reach(params: RPRParams) -> float:
+    """The arm at its longest [m]: l1, the longest stroke of joint 2 either way, and l3. Sizes
+    the 3D view's framing, its moment scale and a figure's lengths.
+
+    >>> arm_reach(RPRParams(l1=0.5, l3=0.4, q2_min=-0.1, q2_max=0.3))
+    1.2
+    """
+    return params.l1 + max(abs(params.q2_max), abs(params.q2_min)) + params.l3
 
 
 @dataclass(frozen=True)
@@ -52,17 +63,18 @@ class ArmGeometry:
     u1: np.ndarray  # slider axis direction (c1, s1, 0)
     u13: np.ndarray  # link 3 direction (c13, s13, 0)
 
-    @property
-    def reach(self) -> float:
-        return float(np.linalg.norm(self.ee[:2]))
 
+def arm_geometry(q: Any, params: RPRParams, *, frames: np.ndarray | None = None,
+                 com: np.ndarray | None = None) -> ArmGeometry:
+    """The arm's points at ``q`` (shape (3,)) for ``params``.
 
-def arm_geometry(q: Any, params: RPRParams) -> ArmGeometry:
-    """The arm's points at ``q`` (shape (3,)) for ``params``."""
+    ``frames`` (T_0^i, shape (3, 4, 4)) and ``com`` (shape (3, 3)) at ``q``, when the caller has
+    them already (``rpr_core.quantities.Quantities``), are used instead of computed again.
+    """
     q1, q2, q3 = (float(v) for v in q)
     u1 = np.array([math.cos(q1), math.sin(q1), 0.0])
     u13 = np.array([math.cos(q1 + q3), math.sin(q1 + q3), 0.0])
-    T = frame_transforms(np.array([q1, q2, q3]), params)
+    T = frame_transforms(np.array([q1, q2, q3]), params) if frames is None else frames
     base = np.zeros(3)
     joint3 = (params.l1 + q2) * u1
     rod_len = ROD_FRACTION * params.l1
@@ -73,7 +85,7 @@ def arm_geometry(q: Any, params: RPRParams) -> ArmGeometry:
         joint3=joint3,
         ee=T[2, :3, 3].copy(),
         stroke=((params.l1 + params.q2_min) * u1, (params.l1 + params.q2_max) * u1),
-        com=com_positions(np.array([q1, q2, q3]), params),
+        com=com_positions(np.array([q1, q2, q3]), params) if com is None else com,
         frames=T,
         u1=u1,
         u13=u13,
@@ -176,7 +188,10 @@ def segment_pose(a: Any, b: Any) -> tuple[np.ndarray, np.ndarray, float]:
 
 
 def nice_ceil(x: float) -> float:
-    """Smallest of 1, 2, 5 × 10^k that is >= x (x > 0).
+    """Smallest of 1, 2, 5 × 10^k that is >= x (x > 0); 1.0 when there is nothing to scale.
+
+    Every arrow scale is one: an arrow of ``v / s`` metres stands for ``v``, and
+    ``nice_ceil(largest / length)`` keeps the longest arrow at most ``length`` metres.
 
     >>> nice_ceil(147.0), nice_ceil(0.3), nice_ceil(20.0)
     (200.0, 0.5, 20.0)
@@ -189,13 +204,6 @@ def nice_ceil(x: float) -> float:
         if v >= x * (1 - 1e-12):
             return float(f"{v:.12g}")
     return float(f"{10.0 ** (k + 1):.12g}")  # pragma: no cover
-
-
-def arrow_scale(params: RPRParams, *, target: float = 0.3) -> float:
-    """Newtons per metre of arrow: the arm's weight (at 9.81 m/s² even in the horizontal plane)
-    drawn about ``target`` metres long, rounded up to 1, 2, 5 × 10^k."""
-    weight = (params.m1 + params.m2 + params.m3) * max(params.g, 9.81)
-    return nice_ceil(weight / target)
 
 
 def arc_points(center: Any, radius: float, start_angle: float, sweep: float,

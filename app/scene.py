@@ -25,35 +25,29 @@ from __future__ import annotations
 import html
 import math
 import threading
-from typing import TYPE_CHECKING, Any
+from collections.abc import Callable, Mapping
+from typing import Any, Protocol
 
 import numpy as np
 
+from app.drawing import ArmDrawing, Arrows, arm_drawing, screen_scales
 from app.geometry import (
     arc_points,
-    arm_geometry,
-    arrow_scale,
+    arm_reach,
     link_geometry,
     link_poses,
-    nice_ceil,
     quat_z_to,
     unit_cone,
     unit_cylinder,
 )
 from app.snapshot import Snapshot
 from app.style import LINK_COLOR_NAMES, LINK_COLORS, VECTOR_COLORS
-from rpr_core import RPRParams, linear_jacobians
-from rpr_core.lab_state import Camera
+from rpr_core import RPRParams
+from rpr_core.lab_state import Camera, LabState
 
-if TYPE_CHECKING:
-    from app.session import Session
+__all__ = ["ArmScene", "VIEW_REPORT_HTML", "VIEW_REPORT_LABEL", "content_box", "default_camera",
+           "free_view", "parse_view_report", "project"]
 
-__all__ = ["ACCEL_SCALE", "ArmScene", "VELOCITY_SCALE", "VIEW_REPORT_HTML", "VIEW_REPORT_LABEL",
-           "content_box", "default_camera", "free_view", "moment_scale", "parse_view_report",
-           "project"]
-
-VELOCITY_SCALE = 2.0  # [m/s] per metre of arrow
-ACCEL_SCALE = 10.0  # [m/s²] per metre of arrow
 SUBSCRIPT = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
 Z_FRONT = 0.05  # arrows and labels sit this far in front of the links [m]
 _NO_SHADOW: dict[str, Any] = {"cast_shadow": False, "receive_shadow": False}
@@ -91,26 +85,15 @@ FOV_DEG = 75.0  # viser's vertical field of view
 FILL = 0.9  # share of the free view's width or height that the framed content fills
 
 
-def moment_scale(params: RPRParams) -> float:
-    """N·m per quarter turn of a moment arc: about the arm's weight times its reach / 2.5."""
-    weight = (params.m1 + params.m2 + params.m3) * max(params.g, 9.81)
-    reach = params.l1 + max(params.q2_max, 0.0) + params.l3
-    return nice_ceil(weight * reach / 2.5)
-
-
-def _reach(params: RPRParams) -> float:
-    return params.l1 + max(abs(params.q2_max), abs(params.q2_min)) + params.l3
-
-
 def gravity_anchor(params: RPRParams) -> np.ndarray:
     """Tail of the gravity arrow, up and left of the base [m]."""
-    r = _reach(params)
+    r = arm_reach(params)
     return np.array([-0.42 * r, 0.4 * r, 0.0])
 
 
 def legend_anchor(params: RPRParams) -> np.ndarray:
     """Bottom-left corner of the arrow scales' legend, below the base [m]."""
-    r = _reach(params)
+    r = arm_reach(params)
     return np.array([-0.45 * r, -0.45 * r, 0.0])
 
 
@@ -120,7 +103,7 @@ def content_box(params: RPRParams) -> tuple[float, float, float, float]:
     The arm stretched out along x0 (q = 0, as in the book's figure) with its force arrows and
     moment arcs, the gravity arrow and the legend left of the base.
     """
-    r = _reach(params)
+    r = arm_reach(params)
     return (-0.5 * r, -0.48 * r, 1.02 * r, 0.45 * r)
 
 
@@ -346,13 +329,53 @@ STROKE0 = SHAFT0 + N_ARROWS
 ARC0 = STROKE0 + 5
 N_CYLINDERS = ARC0 + 3 * ARC_SEGMENTS
 
+class _History(Protocol):
+    """What the trace reads of a simulation history (``app.session.SimHistory``)."""
+
+    def __len__(self) -> int: ...
+
+    def end_effector(self, last: int) -> np.ndarray: ...
+
+
+_FRONT = np.array([0.0, 0.0, Z_FRONT])
+_FRAME0_ARROWS = _frame_arrows(np.eye(4)[None], FRAME0_LENGTH) + FRAMES_FRONT
+
 
 class ArmScene:
-    """The arm, frames and arrows in one tab's scene."""
+    """The arm, frames and arrows in one tab's scene.
 
-    def __init__(self, session: Session) -> None:
-        self.session = session
-        self.scene = session.client.scene
+    It knows the tab only through what it is given: the viser ``client`` (its scene, camera and
+    GUI) and plain callbacks, so that nothing of the session, the panels or the theme is
+    imported here.
+
+    Parameters
+    ----------
+    client : viser.ClientHandle
+        The tab.
+    state : callable
+        The tab's current ``LabState`` (parameters, view options, camera).
+    refresh : callable
+        Asks the tab for a display update (after a change of theme).
+    shown_history, own_history : callable
+        The simulation history the trace shows (the tab's own or, while it follows, a
+        lecturer's) and the tab's own.
+    initial_camera : viser camera handle, optional
+        The server's camera for new tabs: the browser reports its position back, and that is
+        not the student's doing.
+
+    The session calls ``update(snapshot, pushed)`` on every display update.
+    """
+
+    def __init__(self, client: Any, *, state: Callable[[], LabState],
+                 refresh: Callable[[], None], shown_history: Callable[[], _History],
+                 own_history: Callable[[], _History], initial_camera: Any = None) -> None:
+        self.client = client
+        self.scene = client.scene
+        self._state = state
+        self._refresh = refresh
+        self._shown_history = shown_history
+        self._own_history = own_history
+        self._initial_camera = initial_camera
         self._c = _Cache()
         self._theme = "light"
         self._presentation = False
@@ -369,15 +392,40 @@ class ArmScene:
         self._build()
         self._seen_camera = False
         try:
-            session.client.camera.on_update(self._on_first_camera)
+            client.camera.on_update(self._on_first_camera)
         except AttributeError:  # a client without a camera (tests)
             self._seen_camera = True
-        view = session.state.view
+        view = state().view
         self.set_theme(str(view["theme"]), bool(view["presentation"]))
-        session.on_render(self.update, scene=True)
 
     # --- construction -------------------------------------------------------------------
     def _build(self) -> None:
+        self._build_stage()
+        # The kinematic tree carries the labels fixed in a link (link 1 turns by q1 about z0,
+        # link 2 slides q2 along link 1, link 3 turns by q3 about joint 3): a frame costs no
+        # draw call, and a change of q moves three frames instead of seven labels.
+        s = self.scene
+        self.link1 = s.add_frame("/arm/link1", show_axes=False)
+        self.link2 = s.add_frame("/arm/link1/link2", show_axes=False)
+        self.link3 = s.add_frame("/arm/link1/link2/link3", show_axes=False)
+        self._build_meshes()
+        self._build_labels()
+        self.trace = s.add_line_segments(
+            "/trace",
+            points=np.zeros((1, 2, 3)),
+            colors=_darker(LINK_COLORS[2], 0.9),
+            thickness=0.004,
+            visible=False,
+        )
+        # The browser's viewport size, for the camera (a hidden input and the page script that
+        # fills it; see VIEW_REPORT_HTML).
+        gui = self.client.gui
+        self.view_report = gui.add_text(VIEW_REPORT_LABEL, "", order=-1e9)
+        gui.add_html(VIEW_REPORT_HTML, order=-1e9)
+        self.view_report.on_update(lambda _: self._on_view_report())
+
+    def _build_stage(self) -> None:
+        """Lights and the graph paper behind the plane of motion."""
         s = self.scene
         s.set_up_direction("+y")
         s.configure_default_lights(enabled=True, cast_shadow=False)  # shadows cost a lot in
@@ -387,37 +435,37 @@ class ArmScene:
         # of the links instead, at the cost of one uniform.
         s.configure_environment_map(hdri=None)
         self.ambient = s.add_light_ambient("/lights/ambient", intensity=1.2)
-        # Graph paper behind the plane of motion: one object of 50 cm hairlines in screen units
-        # (a shader grid covers every pixel, and 25 cm cells doubled the grid's cost in software
-        # rendering), only as far as a face-on view of the arm can show.
+        # Graph paper: one object of 50 cm hairlines in screen units (a shader grid covers every
+        # pixel, and 25 cm cells doubled the grid's cost in software rendering), only as far as
+        # a face-on view of the arm can show.
         _, sections = _grid_segments(half=GRID_HALF, cell=0.5, every=1, z=-0.08)
         self._grid_points = sections
         self.grid = s.add_line_segments("/grid", points=self._grid_points,
                                         colors=self._grid_colors("light"), thickness=1.0,
                                         thickness_units="screen")
-        # The kinematic tree carries the labels fixed in a link (link 1 turns by q1 about z0,
-        # link 2 slides q2 along link 1, link 3 turns by q3 about joint 3): a frame costs no
-        # draw call, and a change of q moves three frames instead of seven labels.
-        self.link1 = s.add_frame("/arm/link1", show_axes=False)
-        self.link2 = s.add_frame("/arm/link1/link2", show_axes=False)
-        self.link3 = s.add_frame("/arm/link1/link2/link3", show_axes=False)
-        frames = ("/arm/link1", "/arm/link1/link2", "/arm/link1/link2/link3")
-        # Every cylinder: the arm's parts and the thin tubes (see N_CYLINDERS).
+
+    def _build_meshes(self) -> None:
+        """Every cylinder (the arm's parts and the thin tubes, see N_CYLINDERS) and every arrow
+        head, as two batched meshes."""
         colors = ([c for _, _, c in ARM_CYLINDERS] + self._arrow_colors()
                   + [_darker(LINK_COLORS[1], 0.8)] * 5
                   + [VECTOR_COLORS["moment"]] * (3 * ARC_SEGMENTS))
         self._cyl = _Batch(N_CYLINDERS)
-        self.cylinders = s.add_batched_meshes_simple(
+        self.cylinders = self.scene.add_batched_meshes_simple(
             "/arm/cylinders", *unit_cylinder(CYLINDER_SIDES), **_MATERIAL,
             batched_wxyzs=self._cyl.wxyzs, batched_positions=self._cyl.positions,
             batched_scales=self._cyl.scales, batched_colors=np.array(colors, dtype=np.uint8),
             lod="off")
         self._cone = _Batch(N_ARROWS)
-        self.cones = s.add_batched_meshes_simple(
+        self.cones = self.scene.add_batched_meshes_simple(
             "/arm/arrow_heads", *unit_cone(HEAD_SIDES), **_MATERIAL,
             batched_wxyzs=self._cone.wxyzs, batched_positions=self._cone.positions,
             batched_scales=self._cone.scales,
             batched_colors=np.array(self._arrow_colors(), dtype=np.uint8), lod="off")
+
+    def _build_labels(self) -> None:
+        s = self.scene
+        frames = ("/arm/link1", "/arm/link1/link2", "/arm/link1/link2/link3")
         self.stroke_label = s.add_label(
             "/arm/link1/stroke_label", "stroke of q₂", font_screen_scale=0.8, anchor="top-center"
         )
@@ -451,20 +499,7 @@ class ArmScene:
                         anchor="center-center")
             for i in range(3)
         ]
-        self.trace = s.add_line_segments(
-            "/trace",
-            points=np.zeros((1, 2, 3)),
-            colors=_darker(LINK_COLORS[2], 0.9),
-            thickness=0.004,
-            visible=False,
-        )
         self.legend = s.add_label("/legend", "", anchor="bottom-left", font_screen_scale=0.85)
-        # The browser's viewport size, for the camera (a hidden input and the page script that
-        # fills it; see VIEW_REPORT_HTML).
-        gui = self.session.client.gui
-        self.view_report = gui.add_text(VIEW_REPORT_LABEL, "", order=-1e9)
-        gui.add_html(VIEW_REPORT_HTML, order=-1e9)
-        self.view_report.on_update(lambda _: self._on_view_report())
 
     def _arrow_colors(self) -> list[tuple[int, int, int]]:
         kinds = {"frame0": "", "dh": "", "gravity": "gravity", "force": "force",
@@ -480,8 +515,8 @@ class ArmScene:
 
     # --- camera and theme ---------------------------------------------------------------
     def set_camera(self, cam: Camera) -> None:
-        c = self.session.client.camera
-        with self.session.client.atomic():
+        c = self.client.camera
+        with self.client.atomic():
             c.up_direction = cam.up
             c.position = cam.position
             c.look_at = cam.look_at
@@ -503,7 +538,7 @@ class ArmScene:
 
     def _reset_camera(self) -> None:
         aspect, free = self.framing()
-        cam = default_camera(self.session.state.params, aspect, free)
+        cam = default_camera(self._state().params, aspect, free)
         self._framed = cam
         self.framed_for = (self.viewport, self._presentation)
         self._ours = [*self._ours[-7:], np.asarray(cam.position, dtype=float)]
@@ -511,25 +546,25 @@ class ArmScene:
 
     def _aspect(self) -> float:
         try:
-            return float(self.session.client.camera.aspect)
+            return float(self.client.camera.aspect)
         except (AssertionError, ZeroDivisionError, AttributeError):  # not reported yet
             return ASSUMED_VIEW[0] / ASSUMED_VIEW[1]
 
     def _camera_untouched(self) -> bool:
         """Whether the view is still the one this scene framed (or never framed)."""
-        if self.session.state.camera is not None and self._framed is None:
+        state = self._state()
+        if state.camera is not None and self._framed is None:
             return False  # the tab was opened on a given camera (a shared state)
         if self._framed is None:
             return True
         try:
-            pos = np.asarray(self.session.client.camera.position, dtype=float)
+            pos = np.asarray(self.client.camera.position, dtype=float)
         except (AssertionError, AttributeError):
             return True
-        tol = 1e-3 * _reach(self.session.state.params)
+        tol = 1e-3 * arm_reach(state.params)
         ours = list(self._ours)
-        server = getattr(self.session.server, "viser", None)
-        if server is not None:
-            ours.append(np.asarray(server.initial_camera.position, dtype=float))
+        if self._initial_camera is not None:
+            ours.append(np.asarray(self._initial_camera.position, dtype=float))
         return any(bool(np.allclose(pos, p, atol=tol)) for p in ours)
 
     def _reframe(self) -> None:
@@ -563,11 +598,29 @@ class ArmScene:
         for lab, base in sizes:
             scale = max(base * 1.45, PRESENTATION_LABEL_PX / LABEL_EM_PX) if presentation else base
             self._c.set(lab, "font_screen_scale", round(scale, 3))
-        self.session.refresh()
+        self._refresh()
         if changed and self._seen_camera:
             self._reframe()  # the panel is wider in presentation mode
 
-    # --- update -------------------------------------------------------------------------
+    # --- update: the drawing model (app.drawing) as instances and labels ----------------
+    def update(self, snap: Snapshot, pushed: frozenset[str]) -> None:
+        """Show ``snap``: the arm, its frames, forces, moments, COM vectors, trace and legend."""
+        view = snap.state.view
+        d = arm_drawing(snap, screen_scales(snap.params, presentation=self._presentation))
+        self._draw_arm(d)
+        self._draw_frames(d, bool(view["show_frames"]))
+        self._draw_gravity(snap.params, bool(view["show_gravity"]))
+        self._draw_forces(d, bool(view["show_forces"]))
+        self._draw_moments(d, bool(view["show_moments"]))
+        self._draw_stroke(d)
+        show_v, show_a = bool(view["show_velocities"]), bool(view["show_accelerations"])
+        self._arrows("velocity", _at_front(d.velocities) if show_v else None)
+        self._arrows("acceleration", _at_front(d.accelerations) if show_a else None)
+        self._cyl.commit(self._c, self.cylinders)
+        self._cone.commit(self._c, self.cones)
+        self._draw_trace(snap, bool(view["show_trace"]))
+        self._draw_legend(d, view)
+
     def _arrows(self, kind: str, points: np.ndarray | None) -> None:
         """Put the arrows of ``kind`` (shape (n, 2, 3) [m], or None: hidden) into the shaft and
         head batches."""
@@ -595,26 +648,16 @@ class ArmScene:
                 self._cyl.hide(off + i)
             self._cone.put(i, b - h * d, wxyz, (head, head, h))
 
-    def _draw_arm(self, q: Any, p: RPRParams) -> Any:
-        """The arm's cylinders and discs at ``q``, and the labels' link frames."""
-        c = self._c
-        geo = arm_geometry(q, p)
+    def _draw_arm(self, d: ArmDrawing) -> None:
+        """The arm's cylinders and discs, and the labels' link frames."""
+        c, geo, p = self._c, d.geo, d.x.params
         for frame, (position, wxyz) in zip((self.link1, self.link2, self.link3),
-                                           link_poses(q, p)):
+                                           link_poses(d.x.q, p)):
             c.set(frame, "position", position)
             c.set(frame, "wxyz", wxyz)
         if p != self._params:
             self._params = p
-            local = link_geometry(p)
-            for i in range(3):
-                c.set(self.com_labels[i], "position",
-                      local.com[i] + np.array([0.015, 0.015, 0.04]))
-                c.set(self.dh_labels[i], "position",
-                      local.dh_origin[i] + np.array([-0.01, -0.01, 0.0]) + FRAMES_FRONT)
-            side = np.array([0.0, -0.075, 0.0])
-            front = np.array([0.0, 0.0, 0.045])
-            c.set(self.stroke_label, "position",
-                  (local.stroke[0] + local.stroke[1]) / 2 + front + side - [0.0, 0.03, 0.0])
+            self._place_link_labels(p)
         z = np.array([0.0, 0.0, 1.0])
         j3 = geo.joint3 + 0.012 * z
         front = 0.012 * z  # half the thickness of a disc
@@ -632,130 +675,124 @@ class ArmScene:
         for name, radius, _ in ARM_CYLINDERS:
             a, b = parts[name]
             self._cyl.segment(_CYL_INDEX[name], a, b, radius)
-        return geo
 
-    def _stroke_segments(self, geo: Any) -> np.ndarray:
-        """The stroke of joint 2 as a dimension line beside the slider axis, (5, 2, 3) [m]."""
-        n1 = np.array([-geo.u1[1], geo.u1[0], 0.0])
-        side, tick, front = -0.075 * n1, 0.025 * n1, np.array([0.0, 0.0, 0.045])
-        a, b = geo.stroke[0] + front + side, geo.stroke[1] + front + side
-        return np.array([[a, b], [a - tick, a + tick], [b - tick, b + tick],
-                         [geo.stroke[0] + front, a], [geo.stroke[1] + front, b]])
-
-    def update(self, snap: Snapshot, pushed: frozenset[str]) -> None:
-        st = snap.state
-        p = st.params
-        view = st.view
+    def _place_link_labels(self, p: RPRParams) -> None:
+        """The labels fixed in a link (COMs, DH frames, the stroke), for new parameters."""
         c = self._c
-        geo = self._draw_arm(st.q, p)
-        # Frames: 0 at the base, the DH frames 1-3 on their links (x red, y green, z blue).
-        self._arrows("frame0", _frame_arrows(np.eye(4)[None], FRAME0_LENGTH) + FRAMES_FRONT)
-        show_frames = bool(view["show_frames"])
+        local = link_geometry(p)
+        for i in range(3):
+            c.set(self.com_labels[i], "position",
+                  local.com[i] + np.array([0.015, 0.015, 0.04]))
+            c.set(self.dh_labels[i], "position",
+                  local.dh_origin[i] + np.array([-0.01, -0.01, 0.0]) + FRAMES_FRONT)
+        side = np.array([0.0, -0.075, 0.0])
+        front = np.array([0.0, 0.0, 0.045])
+        c.set(self.stroke_label, "position",
+              (local.stroke[0] + local.stroke[1]) / 2 + front + side - [0.0, 0.03, 0.0])
+
+    def _draw_frames(self, d: ArmDrawing, show: bool) -> None:
+        """Frame 0 at the base, the DH frames 1-3 on their links (x red, y green, z blue)."""
+        self._arrows("frame0", _FRAME0_ARROWS)
         for lab in self.dh_labels:
-            c.set(lab, "visible", show_frames)
-        self._arrows("dh", _frame_arrows(np.asarray(geo.frames), DH_LENGTH) + FRAMES_FRONT
-                     if show_frames else None)
-        # Gravity arrow: −y0, to the left of the base, or a note that it is off.
+            self._c.set(lab, "visible", show)
+        self._arrows("dh", _frame_arrows(np.asarray(d.geo.frames), DH_LENGTH) + FRAMES_FRONT
+                     if show else None)
+
+    def _draw_gravity(self, p: RPRParams, show: bool) -> None:
+        """The gravity arrow (−y0, left of the base), or a note that it is off."""
+        c = self._c
         g_at = gravity_anchor(p)
-        show_g = bool(view["show_gravity"])
         self._arrows("gravity", np.array([[g_at, g_at - np.array([0.0, 0.25, 0.0])]])
-                     if show_g and not p.horizontal else None)
-        c.set(self.gravity_label, "visible", show_g)
+                     if show and not p.horizontal else None)
+        c.set(self.gravity_label, "visible", show)
         c.set(self.gravity_label, "position", g_at + np.array([0.03, -0.12, 0.0]))
-        c.set(
-            self.gravity_label,
-            "text",
-            "gravity off (horizontal plane)" if p.horizontal else f"g = {p.g:.3g} m/s²",
-        )
-        # Newton-Euler forces f_i: on link i at its joint (1: base, 2: sleeve mouth, 3: joint 3).
-        scale = arrow_scale(p) * (0.7 if self._presentation else 1.0)
-        starts = np.array([geo.base, geo.sleeve_end, geo.joint3]) + np.array([0, 0, Z_FRONT])
-        fw = np.asarray(snap.ne.f_world, dtype=float)
-        ends = starts + fw / scale
-        show_f = bool(view["show_forces"])
-        self._arrows("force", np.stack([starts, ends], axis=1) if show_f else None)
-        for i in range(3):
-            mag = float(np.linalg.norm(fw[i]))
-            c.set(self.force_labels[i], "visible", show_f)
+        c.set(self.gravity_label, "text",
+              "gravity off (horizontal plane)" if p.horizontal else f"g = {p.g:.3g} m/s²")
+
+    def _draw_forces(self, d: ArmDrawing, show: bool) -> None:
+        """The Newton-Euler forces f_i, each on link i at its joint, with its magnitude."""
+        c, f = self._c, d.forces
+        starts = f.tail + _FRONT
+        ends = starts + f.vector
+        self._arrows("force", np.stack([starts, ends], axis=1) if show else None)
+        for i, mag in enumerate(f.magnitude):
+            c.set(self.force_labels[i], "visible", show)
             c.set(self.force_labels[i], "position", ends[i] + np.array([0.035, 0.0, 0.0]))
-            c.set(self.force_labels[i], "text", f"f{i + 1}".translate(SUBSCRIPT) + f" {mag:.3g} N")
-        # Moments τ_i about z0: arcs (quarter turn = moment_scale), τ_1, τ_2 about the base.
-        mscale = moment_scale(p)
-        tz = np.asarray(snap.ne.tau_world, dtype=float)[:, 2]
-        centers = [geo.base, geo.base, geo.joint3]
-        radii = [0.1, 0.16, 0.08]
-        base_angle = math.atan2(geo.u1[1], geo.u1[0])
-        starts_ang = [  # τ1 above link 1, τ2 below it, τ3 beside link 3
-            base_angle + math.pi / 2,
-            base_angle - math.pi / 2,
-            math.atan2(geo.u13[1], geo.u13[0]) + math.pi / 2,
-        ]
-        segs, heads = [], []
-        show_m = bool(view["show_moments"])
+            c.set(self.force_labels[i], "text",
+                  f"f{i + 1}".translate(SUBSCRIPT) + f" {float(mag):.3g} N")
+
+    def _draw_moments(self, d: ArmDrawing, show: bool) -> None:
+        """The moments τ_i about z0 as arcs with a head, and their labels."""
+        c, m = self._c, d.moments
+        k = PRESENTATION_ARROWS if self._presentation else 1.0
+        heads = np.zeros((3, 2, 3))
         for i in range(3):
-            sweep = max(-1.9 * math.pi, min(1.9 * math.pi, (tz[i] / mscale) * math.pi / 2))
-            center = centers[i] + np.array([0.0, 0.0, Z_FRONT])
-            pts = arc_points(center, radii[i], starts_ang[i], sweep, n=ARC_SEGMENTS + 1)
-            segs.append(np.stack([pts[:-1], pts[1:]], axis=1))
+            sweep, ang = float(m.sweep[i]), float(m.end_angle[i])
+            pts = arc_points(m.center[i] + _FRONT, float(m.radius[i]), float(m.start[i]), sweep,
+                             n=ARC_SEGMENTS + 1)
+            for j in range(ARC_SEGMENTS):
+                if show:
+                    self._cyl.segment(ARC0 + i * ARC_SEGMENTS + j, pts[j], pts[j + 1],
+                                      ARC_RADIUS * k)
+                else:
+                    self._cyl.hide(ARC0 + i * ARC_SEGMENTS + j)
             end = pts[-1]
-            ang = starts_ang[i] + sweep
             tangent = np.sign(sweep) * np.array([-math.sin(ang), math.cos(ang), 0.0])
             if abs(sweep) < 1e-9:
                 tangent = np.zeros(3)
-            heads.append([end - 0.04 * tangent, end + 0.005 * tangent])
+            heads[i] = (end - 0.04 * tangent, end + 0.005 * tangent)
             lab = self.moment_labels[i]
-            c.set(lab, "visible", show_m)
+            c.set(lab, "visible", show)
             # Outside the arc, on the ray through its end: clear of the joint and the base; on
             # a ray near the vertical the text goes left, as the force labels go right.
             out = np.array([math.cos(ang), math.sin(ang), 0.0])
             c.set(lab, "position", end + LABEL_OUT * out)
             c.set(lab, "anchor", "center-left" if out[0] > 0.3 else "center-right")
-            c.set(lab, "text", f"τ{i + 1}".translate(SUBSCRIPT) + f" {tz[i]:+.3g} N·m")
-        self._arrows("moment", np.array(heads) if show_m else None)
+            c.set(lab, "text", f"τ{i + 1}".translate(SUBSCRIPT) + f" {m.value[i]:+.3g} N·m")
+        self._arrows("moment", heads if show else None)
+
+    def _draw_stroke(self, d: ArmDrawing) -> None:
+        """The stroke of joint 2 as a dimension line beside the slider axis."""
+        geo = d.geo
         k = PRESENTATION_ARROWS if self._presentation else 1.0
-        for j, (a, b) in enumerate(self._stroke_segments(geo)):
-            self._cyl.segment(STROKE0 + j, a, b, STROKE_RADIUS * k)
-        for j, (a, b) in enumerate(np.concatenate(segs)):
-            if show_m:
-                self._cyl.segment(ARC0 + j, a, b, ARC_RADIUS * k)
-            else:
-                self._cyl.hide(ARC0 + j)
-        # COM velocities and accelerations.
-        show_v, show_a = bool(view["show_velocities"]), bool(view["show_accelerations"])
-        com = geo.com + np.array([0.0, 0.0, Z_FRONT])
-        v_pts = a_pts = None
-        if show_v:
-            v = linear_jacobians(np.array(st.q), p) @ np.array(st.qd)
-            v_pts = np.stack([com, com + v / VELOCITY_SCALE], axis=1)
-        if show_a:
-            R0 = np.asarray(snap.ne.R_0, dtype=float)
-            acc = np.einsum("nij,nj->ni", R0, np.asarray(snap.ne.a_c, dtype=float))
-            a_pts = np.stack([com, com + acc / ACCEL_SCALE], axis=1)
-        self._arrows("velocity", v_pts)
-        self._arrows("acceleration", a_pts)
-        self._cyl.commit(c, self.cylinders)
-        self._cone.commit(c, self.cones)
-        # End-effector trace of the simulation.
-        hist = self.session.shown_history()  # a followed lecturer's, while following
-        n = len(hist)
-        show_t = (bool(view["show_trace"]) and n >= 2
-                  and (snap.sim.active or hist is not self.session.history))
-        c.set(self.trace, "visible", show_t)
+        n1 = np.array([-geo.u1[1], geo.u1[0], 0.0])
+        side, tick, front = -0.075 * n1, 0.025 * n1, np.array([0.0, 0.0, 0.045])
+        a, b = geo.stroke[0] + front + side, geo.stroke[1] + front + side
+        segments = ((a, b), (a - tick, a + tick), (b - tick, b + tick),
+                    (geo.stroke[0] + front, a), (geo.stroke[1] + front, b))
+        for j, (s0, s1) in enumerate(segments):
+            self._cyl.segment(STROKE0 + j, s0, s1, STROKE_RADIUS * k)
+
+    def _draw_trace(self, snap: Snapshot, show: bool) -> None:
+        """The end-effector trace of the simulation (a followed lecturer's, while following)."""
+        hist = self._shown_history()
+        show_t = (show and len(hist) >= 2
+                  and (snap.sim.active or hist is not self._own_history()))
+        self._c.set(self.trace, "visible", show_t)
         if show_t:
             pts = hist.end_effector(900)
-            c.set(self.trace, "points", np.stack([pts[:-1], pts[1:]], axis=1))
-        # Legend: the scales of every arrow layer.
-        # The links named by colour first: colour is never the only way to tell them apart.
+            self._c.set(self.trace, "points", np.stack([pts[:-1], pts[1:]], axis=1))
+
+    def _draw_legend(self, d: ArmDrawing, view: Mapping[str, Any]) -> None:
+        """The scales of every arrow layer shown; the links named by colour first (colour is
+        never the only way to tell them apart)."""
+        s = d.scales
         parts = ["links: " + ", ".join(f"{i + 1} {name}"
                                        for i, name in enumerate(LINK_COLOR_NAMES))]
-        if show_f:
-            parts.append(f"forces f (red): 1 m of arrow = {scale:g} N")
-        if show_m:
-            parts.append(f"moments τ (purple arcs): quarter turn = {mscale:g} N·m")
-        if show_v:
-            parts.append(f"COM velocity (cyan): 1 m = {VELOCITY_SCALE:g} m/s")
-        if show_a:
-            parts.append(f"COM acceleration (pink): 1 m = {ACCEL_SCALE:g} m/s²")
-        c.set(self.legend, "visible", bool(parts))
-        c.set(self.legend, "text", "\n".join(parts))
-        c.set(self.legend, "position", legend_anchor(p))
+        if view["show_forces"]:
+            parts.append(f"forces f (red): 1 m of arrow = {s.force:g} N")
+        if view["show_moments"]:
+            parts.append(f"moments τ (purple arcs): quarter turn = {s.moment:g} N·m")
+        if view["show_velocities"]:
+            parts.append(f"COM velocity (cyan): 1 m = {s.velocity:g} m/s")
+        if view["show_accelerations"]:
+            parts.append(f"COM acceleration (pink): 1 m = {s.acceleration:g} m/s²")
+        self._c.set(self.legend, "visible", bool(parts))
+        self._c.set(self.legend, "text", "\n".join(parts))
+        self._c.set(self.legend, "position", legend_anchor(d.x.params))
+
+
+def _at_front(arrows: Arrows) -> np.ndarray:
+    """``arrows`` as (tail, tip) pairs in front of the links, shape (n, 2, 3) [m]."""
+    tail = arrows.tail + _FRONT
+    return np.stack([tail, tail + arrows.vector], axis=1)

@@ -40,6 +40,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from app.scene import ArmScene
 from app.snapshot import SimInfo, Snapshot, compute_snapshot
 from rpr_core import RPRParams
 from rpr_core._excerpt import excerpt
@@ -166,7 +167,7 @@ class Session:
         self._scene_renderers: list[Renderer] = []  # the 3D view
         self._listeners: list[Callable[[Session], None]] = []
         self.panels: dict[str, Any] = {}  # name -> viser folder handle
-        self.scene: Any = None  # app.scene.ArmScene
+        self.scene: ArmScene | None = None
         self.last_snapshot: Snapshot | None = None
         self.render_count = 0  # display updates done (tests wait on it)
         self.errors: list[str] = []  # exceptions caught in the update thread
@@ -194,10 +195,13 @@ class Session:
     def build(self) -> None:
         """Theme, camera, 3D scene and the panels, in the order the problem is solved."""
         from app import describe, panels, theme
-        from app.scene import ArmScene
 
         theme.apply(self, self._state.view)
-        self.scene = ArmScene(self)
+        self.scene = ArmScene(
+            self.client, state=lambda: self.state, refresh=self.refresh,
+            shown_history=self.shown_history, own_history=lambda: self.history,
+            initial_camera=getattr(getattr(self.server, "viser", None), "initial_camera", None))
+        self.on_render(self.scene.update, scene=True)
         if self._state.camera is not None:
             self.scene.set_camera(self._state.camera)
         describe.build(self)  # the 3D view in words, for screen readers

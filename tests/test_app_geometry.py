@@ -9,10 +9,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from app.drawing import arrow_scale, moment_scale
 from app.geometry import (
     arc_points,
     arm_geometry,
-    arrow_scale,
+    arm_reach,
     link_geometry,
     link_poses,
     nice_ceil,
@@ -20,7 +21,7 @@ from app.geometry import (
     quat_z_to,
     segment_pose,
 )
-from app.scene import default_camera, moment_scale
+from app.scene import default_camera
 from rpr_core import RPRParams
 
 
@@ -46,7 +47,9 @@ def test_geometry_matches_the_seed_figure_at_a_hand_computed_state():
     np.testing.assert_allclose(g.com[2], [0.2, 0.6, 0.0], atol=1e-12)
     np.testing.assert_allclose(g.stroke[0], [0.0, 0.5, 0.0], atol=1e-12)
     np.testing.assert_allclose(g.stroke[1], [0.0, 0.9, 0.0], atol=1e-12)
-    assert g.reach == pytest.approx(math.hypot(0.4, 0.6))
+    # The arm at its longest: l1 + the longest stroke either way + l3.
+    assert arm_reach(p) == pytest.approx(0.5 + 0.4 + 0.4)
+    assert arm_reach(p.replace(q2_min=-0.6)) == pytest.approx(0.5 + 0.6 + 0.4)
 
 
 def test_proportions_follow_the_parameters():

@@ -613,9 +613,9 @@ class LessonsPanel:
         if info is not None and info.active:
             sim = SimValues(t=info.t, work=info.work, E0=info.energy0, lost=info.energy_lost,
                             events=info.events)
-        drawn = snap is not None and snap.state is state  # the display's quantities, if current
-        x = snap if drawn else quantities_at(state.q, state.qd, state.qdd, state.params)
-        return live_view(x, sim)
+        if snap is not None and snap.state is state:  # the display's quantities: drawn now
+            return live_view(snap, sim)
+        return live_view(quantities_at(state.q, state.qd, state.qdd, state.params), sim)
 
     def _on_state(self, _session: Any) -> None:
         self.enforce_hidden()
