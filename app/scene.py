@@ -417,6 +417,7 @@ class ArmScene:
             thickness=0.004,
             visible=False,
         )
+        self.legend = s.add_label("/legend", "", anchor="bottom-left", font_screen_scale=0.85)
         # The browser's viewport size, for the camera (a hidden input and the page script that
         # fills it; see VIEW_REPORT_HTML).
         gui = self.client.gui
@@ -499,7 +500,6 @@ class ArmScene:
                         anchor="center-center")
             for i in range(3)
         ]
-        self.legend = s.add_label("/legend", "", anchor="bottom-left", font_screen_scale=0.85)
 
     def _arrow_colors(self) -> list[tuple[int, int, int]]:
         kinds = {"frame0": "", "dh": "", "gravity": "gravity", "force": "force",

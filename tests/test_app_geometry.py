@@ -216,3 +216,15 @@ def test_frame_arrows_point_along_the_dh_axes(q1, q2, q3):
             start, tip = arrows[3 * i + k].astype(float)
             np.testing.assert_allclose(start, F[:3, 3], atol=1e-6)
             np.testing.assert_allclose((tip - start) / DH_LENGTH, F[:3, k], atol=1e-5)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(1e-6, 1e6), st.floats(0.01, 10.0))
+def test_nice_ceil_is_the_smallest_round_fit(largest: float, length: float) -> None:
+    s = nice_ceil(largest / length)
+    assert largest / s <= length * (1 + 1e-9)
+    k = math.floor(math.log10(s) + 1e-12)
+    mantissa = round(s / 10.0**k, 9)
+    assert mantissa in (1.0, 2.0, 5.0)
+    smaller = {1.0: 0.5, 2.0: 1.0, 5.0: 2.0}[mantissa] * 10.0**k
+    assert largest / smaller > length * (1 - 1e-9)

@@ -13,9 +13,8 @@ from matplotlib.colors import to_hex
 
 from app.export.figures import (
     arm_figure,
-    arm_layers,
     figure_bytes,
-    nice_scale,
+    figure_drawing,
     simulation_figure,
 )
 from app.style import LINK_COLORS, VECTOR_COLORS, hex_color
@@ -80,34 +79,34 @@ def test_static_forces_carry_the_weight(q: tuple[float, float, float],
     """At rest, f_i holds up links i..3 and τ_1, τ_3 balance gravity (statics, not rpr_core)."""
     (q1, q2, q3), (m1, m2, m3) = q, m
     p = RPRParams(m1=m1, m2=m2, m3=m3)
-    lay = arm_layers(LabState(q=(q1, q2, q3), params=p))
+    d = figure_drawing(LabState(q=(q1, q2, q3), params=p))
     w = p.g * np.array([m1 + m2 + m3, m2 + m3, m3])
-    np.testing.assert_allclose(lay.force[:, 0], 0.0, atol=1e-9)
-    np.testing.assert_allclose(lay.force[:, 1], w, rtol=1e-12)
+    np.testing.assert_allclose(d.forces.value[:, 0], 0.0, atol=1e-9)
+    np.testing.assert_allclose(d.forces.value[:, 1], w, rtol=1e-12)
     # Moments about the base and about joint 3 of the weights beyond them (seed eq. 24).
     c1, c13 = math.cos(q1), math.cos(q1 + q3)
     tau1 = p.g * (m1 * p.lc1 * c1 + m2 * (p.l1 + q2) * c1 + m3 * ((p.l1 + q2) * c1 + p.lc3 * c13))
-    np.testing.assert_allclose(lay.moment[0], tau1, rtol=1e-9, atol=1e-9)
-    np.testing.assert_allclose(lay.moment[2], m3 * p.g * p.lc3 * c13, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(d.moments.value[0], tau1, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(d.moments.value[2], m3 * p.g * p.lc3 * c13, rtol=1e-9, atol=1e-9)
     # Where things are: joint 3 at (l1 + q2)(c1, s1), the end effector l3 further along q1 + q3.
-    np.testing.assert_allclose(lay.joint3, (p.l1 + q2) * np.array([c1, math.sin(q1)]),
+    np.testing.assert_allclose(d.geo.joint3[:2], (p.l1 + q2) * np.array([c1, math.sin(q1)]),
                                atol=1e-12)
-    np.testing.assert_allclose(np.linalg.norm(lay.ee - lay.joint3), p.l3, rtol=1e-12)
-    np.testing.assert_allclose(lay.force_at[1], p.l1 * np.array([c1, math.sin(q1)]), atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(d.geo.ee - d.geo.joint3), p.l3, rtol=1e-12)
+    np.testing.assert_allclose(d.forces.tail[1, :2], p.l1 * np.array([c1, math.sin(q1)]),
+                               atol=1e-12)
 
 
 def test_scales_are_round_and_fit_the_drawing() -> None:
-    lay = arm_layers(STATE)
-    for scale, values, length in ((lay.force_scale, lay.force, 0.4),
-                                  (lay.velocity_scale, lay.velocity, 0.3),
-                                  (lay.acceleration_scale, lay.acceleration, 0.3)):
+    d = figure_drawing(STATE)
+    for arrows, length in ((d.forces, 0.4), (d.velocities, 0.3), (d.accelerations, 0.3)):
+        scale, values = arrows.scale, arrows.value[:, :2]
         mantissa = scale / 10.0 ** math.floor(math.log10(scale))
         assert round(mantissa, 9) in (1.0, 2.0, 5.0)
         longest = float(np.max(np.linalg.norm(values, axis=1))) / scale
         # consecutive 1-2-5 values differ by at most 2.5x
-        assert length * lay.reach / 2.5 * (1 - 1e-12) <= longest <= length * lay.reach * (1 + 1e-12)
-    quarters = np.abs(lay.moment_sweep) / (math.pi / 2)
-    np.testing.assert_allclose(quarters, np.abs(lay.moment) / lay.moment_scale)
+        assert length * d.reach / 2.5 * (1 - 1e-12) <= longest <= length * d.reach * (1 + 1e-12)
+    quarters = np.abs(d.moments.sweep) / (math.pi / 2)
+    np.testing.assert_allclose(quarters, np.abs(d.moments.value) / d.moments.scale)
     assert quarters.max() <= 3.0 + 1e-12
 
 
@@ -142,15 +141,3 @@ def test_simulation_figure() -> None:
     ET.fromstring(figure_bytes(fig, "svg"))
     with pytest.raises(ValueError, match="same length"):
         simulation_figure(t, q[:-1], t, t)
-
-
-@settings(max_examples=200, deadline=None)
-@given(st.floats(1e-6, 1e6), st.floats(0.01, 10.0))
-def test_nice_scale_is_the_smallest_round_fit(largest: float, length: float) -> None:
-    s = nice_scale(largest, length)
-    assert largest / s <= length * (1 + 1e-9)
-    k = math.floor(math.log10(s) + 1e-12)
-    mantissa = round(s / 10.0**k, 9)
-    assert mantissa in (1.0, 2.0, 5.0)
-    smaller = {1.0: 0.5, 2.0: 1.0, 5.0: 2.0}[mantissa] * 10.0**k
-    assert largest / smaller > length * (1 - 1e-9)

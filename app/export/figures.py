@@ -5,9 +5,12 @@ of the page), in metres with equal axes: links in the app's link colours, joints
 the base frame and the DH frames 1-3, the Newton-Euler forces f_i and moments τ_i (seed eqs.
 29-43) with the seed's symbols, the gravity arrow, and a legend with the scale of every arrow
 layer. Colours are ``app.style``'s so that a figure in the notes matches what students saw.
+What is drawn comes from the drawing model of ``app.drawing``, which the 3D view draws too;
+this module is its matplotlib back end.
 
 Everything uses matplotlib's object API with the Agg canvas (no pyplot, no global figure
-state); rendering is serialised by a lock because the app calls this from a thread pool.
+state), imported only when a figure is drawn, so that importing this module costs the app's
+start-up nothing; rendering is serialised by a lock because the app calls this from a thread pool.
 ``figure_bytes`` pins everything that would make two renders of the same figure differ (the SVG
 hash salt, creation dates), so the same state gives byte-identical files.
 
@@ -26,42 +29,25 @@ import math
 import threading
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg", force=False)  # headless; never a GUI backend
+from app.drawing import PRINT_ARCS, ArmDrawing, arm_drawing, print_scales
+from app.geometry import nice_ceil
+from app.style import LINK_COLOR_NAMES, LINK_COLORS, SIG_DIGITS, VECTOR_COLORS, hex_color
+from rpr_core.lab_state import LabState
+from rpr_core.quantities import quantities_at
 
-import numpy as np  # noqa: E402
-from matplotlib import patches  # noqa: E402
-from matplotlib.axes import Axes  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-
-from app.geometry import ROD_FRACTION  # noqa: E402  (link 2's rod, as the 3D view draws it)
-from app.style import (  # noqa: E402
-    LINK_COLOR_NAMES,
-    LINK_COLORS,
-    SIG_DIGITS,
-    VECTOR_COLORS,
-    hex_color,
-)
-from rpr_core import (  # noqa: E402
-    com_positions,
-    frame_transforms,
-    linear_jacobians,
-    newton_euler,
-)
-from rpr_core.lab_state import LabState  # noqa: E402
+if TYPE_CHECKING:  # matplotlib is imported where a figure is drawn: it is slow to import
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 __all__ = [
     "FORMATS",
-    "ArmLayers",
     "arm_figure",
-    "arm_layers",
     "figure_bytes",
-    "nice_scale",
+    "figure_drawing",
     "simulation_figure",
 ]
 
@@ -97,31 +83,14 @@ _FRAME = "#404040"
 
 @contextmanager
 def _rendering() -> Iterator[None]:
-    """Serialise figure work and apply the export's matplotlib settings."""
-    with _LOCK, matplotlib.rc_context(_RC):
-        yield
+    """Serialise figure work and apply the export's matplotlib settings (headless: the Agg
+    canvas, never a GUI backend)."""
+    import matplotlib
 
-
-def nice_scale(largest: float, length: float) -> float:
-    """The smallest 1-2-5 × 10ⁿ value ``s`` with ``largest / s <= length``.
-
-    Used for the arrow legends: an arrow of ``x / s`` metres stands for ``x``, and the longest
-    arrow is at most ``length`` metres. Returns 1.0 when there is nothing to draw.
-
-    >>> nice_scale(37.0, 0.5)
-    100.0
-    >>> nice_scale(0.0, 0.5)
-    1.0
-    """
-    if not (largest > 0.0 and math.isfinite(largest)):
-        return 1.0
-    raw = largest / length
-    exponent = math.floor(math.log10(raw))
-    for step in (1.0, 2.0, 5.0, 10.0):
-        s = step * 10.0**exponent
-        if s >= raw * (1 - 1e-12):
-            return float(f"{s:.12g}")
-    return 10.0 ** (exponent + 1)  # pragma: no cover - the loop always returns
+    with _LOCK:
+        matplotlib.use("Agg", force=False)
+        with matplotlib.rc_context(_RC):
+            yield
 
 
 def _num(x: float, unit: str = "") -> str:
@@ -137,6 +106,8 @@ def _num(x: float, unit: str = "") -> str:
 
 def _arrow(ax: Axes, tail: np.ndarray, vec: np.ndarray, color: str, *, lw: float = 2.0,
            z: float = 5.0, head: float = 12.0, gid: str | None = None) -> None:
+    from matplotlib import patches
+
     if float(np.hypot(vec[0], vec[1])) < 1e-9:
         return
     ax.add_patch(patches.FancyArrowPatch(
@@ -211,6 +182,8 @@ def _frame(ax: Axes, T: np.ndarray, index: int, length: float, *, color: str, lw
 def _arc(ax: Axes, center: np.ndarray, *, radius: float, sweep: float, start: float,
          color: str, lw: float, gid: str | None = None) -> np.ndarray:
     """A moment arc about z0: counter-clockwise for ``sweep > 0`` [rad]; returns its mid point."""
+    from matplotlib import patches
+
     n = max(8, int(abs(sweep) / 0.05))
     a = start + np.linspace(0.0, sweep, n)
     xs, ys = center[0] + radius * np.cos(a), center[1] + radius * np.sin(a)
@@ -224,6 +197,8 @@ def _arc(ax: Axes, center: np.ndarray, *, radius: float, sweep: float, start: fl
 
 def _com_symbol(ax: Axes, at: np.ndarray, r: float) -> None:
     """The engineering centre-of-mass symbol: a circle with two black quarters."""
+    from matplotlib import patches
+
     x, y = float(at[0]), float(at[1])
     ax.add_patch(patches.Circle((x, y), r, fc="white", ec="black", lw=0.9, zorder=8))
     for theta1 in (0.0, 180.0):
@@ -231,128 +206,18 @@ def _com_symbol(ax: Axes, at: np.ndarray, r: float) -> None:
                                    lw=0.0, zorder=8))
 
 
-# Arrow scales. The app's 3D view keeps one scale per arm; a printed figure is read on its own,
-# so each figure picks round 1-2-5 scales that make its longest arrow about this long (relative
-# to the reach of the arm), and says so in its legend.
-FORCE_LENGTH = 0.4  # longest force arrow / reach
-KINEMATIC_LENGTH = 0.3  # longest velocity or acceleration arrow / reach
-MOMENT_QUARTERS = 3.0  # the largest moment's arc sweeps at most this many quarter turns
-MOMENT_RADII = (0.10, 0.16, 0.09)  # arc radii of τ_1, τ_2 (both about the base), τ_3 / reach
-
-
-def _largest(vectors: np.ndarray) -> float:
-    v = np.asarray(vectors, dtype=float).reshape(len(vectors), -1)
-    return float(np.max(np.linalg.norm(v, axis=1))) if len(v) else 0.0
-
-
-@dataclass(frozen=True)
-class ArmLayers:
-    """What the arm figure draws, in frame 0 (x0, y0) [m]; arrays of 2-D points.
-
-    Attributes
-    ----------
-    base, sleeve_end, rod_start, joint3, ee : ndarray, shape (2,)
-        Joint 1, the mouth of link 1's sleeve (joint 2), the inner end of link 2's rod, joint 3
-        (at (l1 + q2)(c1, s1)), the end effector (origin of frame 3).
-    stroke : ndarray, shape (2, 2)
-        Where joint 3 is at q2_min and at q2_max.
-    coms : ndarray, shape (3, 2)
-        Centres of mass of links 1-3.
-    frames : ndarray, shape (3, 4, 4)
-        T_0^1, T_0^2, T_0^3.
-    force_at, force : ndarray, shape (3, 2)
-        Where f_i is drawn (joint 1, joint 2, joint 3) and f_i in frame 0 [N].
-    force_scale : float
-        [N] per metre of arrow.
-    moment_at : ndarray, shape (3, 2)
-        Arc centres: τ_1 and τ_2 about the base, τ_3 about joint 3 (seed convention).
-    moment : ndarray, shape (3,)
-        τ_i along z0 [N·m] (positive: counter-clockwise).
-    moment_scale : float
-        [N·m] per quarter turn of arc.
-    moment_radius : ndarray, shape (3,)
-        Arc radii [m].
-    moment_start, moment_sweep : ndarray, shape (3,)
-        Start angle and signed sweep of each arc [rad].
-    velocity, acceleration : ndarray, shape (3, 2)
-        COM velocities v_ci = J_vi q̇ (eq. 2) [m/s] and accelerations a_ci [m/s²], frame 0.
-    velocity_scale, acceleration_scale : float
-        [m/s] and [m/s²] per metre of arrow.
-    """
-
-    base: np.ndarray
-    sleeve_end: np.ndarray
-    rod_start: np.ndarray
-    joint3: np.ndarray
-    ee: np.ndarray
-    stroke: np.ndarray
-    coms: np.ndarray
-    frames: np.ndarray
-    force_at: np.ndarray
-    force: np.ndarray
-    force_scale: float
-    moment_at: np.ndarray
-    moment: np.ndarray
-    moment_scale: float
-    moment_radius: np.ndarray
-    moment_start: np.ndarray
-    moment_sweep: np.ndarray
-    velocity: np.ndarray
-    velocity_scale: float
-    acceleration: np.ndarray
-    acceleration_scale: float
-    reach: float  # l1 + q2_max + l3, the fully extended arm [m]; sets the figure's sizes
-
-
-
-
-def arm_layers(state: LabState) -> ArmLayers:
-    """The numbers behind the arm figure, from ``rpr_core`` at ``state`` (no drawing).
-
-    Uses ``frame_transforms`` (DH table, eq. 26), ``com_positions``, ``linear_jacobians``
-    (eq. 2) and ``newton_euler`` (f_i, τ_i of eqs. 29-43, in frame 0).
-    """
-    p = state.params
-    q = np.array(state.q)
-    qd = np.array(state.qd)
-    q1, q2, q3 = (float(v) for v in q)
-    u1 = np.array([math.cos(q1), math.sin(q1)])
-    T = frame_transforms(q, p)
-    joint3 = T[1, :2, 3].copy()
-    base = np.zeros(2)
-    sleeve_end = p.l1 * u1
-    reach = p.l1 + max(p.q2_max, 0.0) + p.l3
-    ne = newton_euler(q, qd, state.qdd, p)
-    force = np.array(ne.f_world[:, :2], dtype=float)
-    tz = np.array(ne.tau_world[:, 2], dtype=float)
-    ms = nice_scale(float(np.max(np.abs(tz))), MOMENT_QUARTERS)
-    sweep = tz / ms * (math.pi / 2)
-    # Each arc starts beside its link (a quarter turn ahead of it), as in the app.
-    start = np.array([q1 + math.pi / 2, q1 + math.pi / 2, q1 + q3 + math.pi / 2])
-    velocity = (linear_jacobians(q, p) @ qd)[:, :2]
-    acceleration = np.einsum("iab,ib->ia", ne.R_0, ne.a_c)[:, :2]
-    return ArmLayers(
-        base=base, sleeve_end=sleeve_end, rod_start=joint3 - ROD_FRACTION * p.l1 * u1,
-        joint3=joint3, ee=T[2, :2, 3].copy(),
-        stroke=np.array([(p.l1 + p.q2_min) * u1, (p.l1 + p.q2_max) * u1]),
-        coms=com_positions(q, p)[:, :2], frames=T,
-        force_at=np.array([base, sleeve_end, joint3]),
-        force=force, force_scale=nice_scale(_largest(force), FORCE_LENGTH * reach),
-        moment_at=np.array([base, base, joint3]), moment=tz, moment_scale=ms,
-        moment_radius=np.array(MOMENT_RADII) * reach, moment_start=start, moment_sweep=sweep,
-        velocity=velocity,
-        velocity_scale=nice_scale(_largest(velocity), KINEMATIC_LENGTH * reach),
-        acceleration=acceleration,
-        acceleration_scale=nice_scale(_largest(acceleration), KINEMATIC_LENGTH * reach),
-        reach=reach,
-    )
+def figure_drawing(state: LabState) -> ArmDrawing:
+    """The drawing model of the arm figure at ``state`` (``app.drawing``): the quantities at it,
+    round scales for its longest arrows (``print_scales``) and arcs sized by the reach."""
+    x = quantities_at(state.q, state.qd, state.qdd, state.params)
+    return arm_drawing(x, print_scales(x), PRINT_ARCS)
 
 
 def arm_figure(state: LabState, *, size: tuple[float, float] = (7.0, 6.0),
                title: str | None = None) -> Figure:
     """The arm at ``state`` as a matplotlib figure (call ``figure_bytes`` to save it).
 
-    Draws ``arm_layers(state)``: links, joints, COMs, the base frame, the DH frames 1-3, the
+    Draws ``figure_drawing(state)``: links, joints, COMs, the base frame, the DH frames 1-3, the
     Newton-Euler forces f_i and moments τ_i (τ_1 and τ_2 about the base, τ_3 about joint 3, as
     in the seed), the gravity arrow, and optionally the COM velocities and accelerations, with
     a legend giving every arrow layer's scale. ``state.view`` chooses the layers. Every arrow
@@ -371,146 +236,193 @@ def arm_figure(state: LabState, *, size: tuple[float, float] = (7.0, 6.0),
     -------
     matplotlib.figure.Figure
     """
+    from matplotlib.figure import Figure
+
     with _rendering():
-        return _arm_figure(state, arm_layers(state), size, title)
+        d = figure_drawing(state)
+        fig = Figure(figsize=size, layout="constrained")
+        sheet = _Sheet(fig.add_subplot(), d)
+        _draw_arm(sheet)
+        _draw_frames(sheet, bool(state.view["show_frames"]))
+        if state.view["show_forces"]:
+            _draw_forces(sheet)
+        if state.view["show_moments"]:
+            _draw_moments(sheet)
+        _draw_com_vectors(sheet, state.view)
+        box = _draw_margins(sheet, state)
+        _finish(fig, sheet, state, box=box, width=size[0], title=title)
+        return fig
 
 
-def _arm_figure(state: LabState, lay: ArmLayers, size: tuple[float, float],
-                title: str | None) -> Figure:
-    p, view = state.params, state.view
-    q1, q2, q3 = state.q
-    u1 = np.array([math.cos(q1), math.sin(q1)])
-    u13 = np.array([math.cos(q1 + q3), math.sin(q1 + q3)])
-    T = lay.frames
-    base, joint2, joint3, tip, coms = lay.base, lay.sleeve_end, lay.joint3, lay.ee, lay.coms
-    reach = lay.reach
-    L = 0.16 * reach  # length of a frame axis [m]
+class _Sheet:
+    """The axes of an arm figure and what its parts share: the drawing, the points the view
+    must show, the labels placed so far and the legend's entries."""
 
-    fig = Figure(figsize=size, layout="constrained")
-    ax = fig.add_subplot()
-    ax.set_aspect("equal")
-    ax.set_axis_off()
-    pts: list[np.ndarray] = [base, joint2, joint3, tip, *coms]
-    placer = _Placer(0.075 * reach)
-    placer.taken.extend([base, joint3, tip, *coms])
+    def __init__(self, ax: Axes, d: ArmDrawing) -> None:
+        from matplotlib.lines import Line2D
 
-    # Links: the sleeve of link 1, the rod of link 2 sliding in it, link 3 on joint 3.
+        ax.set_aspect("equal")
+        ax.set_axis_off()
+        self.ax, self.d, self.reach = ax, d, d.reach
+        g = d.geo
+        self.base, self.joint2, self.joint3, self.tip = (
+            g.base[:2], g.sleeve_end[:2], g.joint3[:2], g.ee[:2])
+        self.coms = g.com[:, :2]
+        self.u1, self.u13 = g.u1[:2], g.u13[:2]
+        self.normal = np.array([-self.u1[1], self.u1[0]])
+        self.pts: list[np.ndarray] = [self.base, self.joint2, self.joint3, self.tip, *self.coms]
+        self.placer = _Placer(0.075 * self.reach)
+        self.placer.taken.extend([self.base, self.joint3, self.tip, *self.coms])
+        self.legend: list[Any] = [Line2D([], [], color=c, lw=6,
+                                         label=f"link {i + 1} ({LINK_COLOR_NAMES[i]})")
+                                  for i, c in enumerate(_LINKS)]
+        self.legend.append(Line2D([], [], ls="", marker="o", mfc="white", mec="black", ms=8,
+                                  label="centre of mass"))
+
+    def legend_line(self, color: str, lw: float, label: str) -> None:
+        from matplotlib.lines import Line2D
+
+        self.legend.append(Line2D([], [], color=color, lw=lw, label=label))
+
+
+def _draw_arm(sh: _Sheet) -> None:
+    """The links (the sleeve of link 1, the rod of link 2 sliding in it, link 3 on joint 3),
+    the stroke of joint 2, the ground, the joints, the end effector and the COMs."""
+    ax, reach, g = sh.ax, sh.reach, sh.d.geo
     lw_link = 11.0
-    ax.plot(*np.array([base, joint2]).T, color=_LINKS[0], lw=lw_link, solid_capstyle="butt",
-            zorder=2, alpha=0.9, gid="link-1")
-    ax.plot(*np.array([lay.rod_start, joint3]).T, color=_LINKS[1], lw=lw_link * 0.5,
+    ax.plot(*np.array([sh.base, sh.joint2]).T, color=_LINKS[0], lw=lw_link,
+            solid_capstyle="butt", zorder=2, alpha=0.9, gid="link-1")
+    ax.plot(*np.array([g.rod_start[:2], sh.joint3]).T, color=_LINKS[1], lw=lw_link * 0.5,
             solid_capstyle="butt", zorder=3, gid="link-2")
-    ax.plot(*np.array([joint3, tip]).T, color=_LINKS[2], lw=lw_link * 0.7,
+    ax.plot(*np.array([sh.joint3, sh.tip]).T, color=_LINKS[2], lw=lw_link * 0.7,
             solid_capstyle="round", zorder=3, gid="link-3")
     # The stroke of joint 2: where joint 3 sits at q2_min and at q2_max.
-    normal = np.array([-u1[1], u1[0]])
-    for c in lay.stroke:
-        ax.plot(*np.array([c - 0.035 * reach * normal, c + 0.035 * reach * normal]).T,
+    stroke = np.array([g.stroke[0][:2], g.stroke[1][:2]])
+    for c in stroke:
+        ax.plot(*np.array([c - 0.035 * reach * sh.normal, c + 0.035 * reach * sh.normal]).T,
                 color=_LINKS[1], lw=1.2, zorder=2)
-    ax.plot(*(lay.stroke + 0.035 * reach * normal).T, color=_LINKS[1], lw=0.8, ls=":",
+    ax.plot(*(stroke + 0.035 * reach * sh.normal).T, color=_LINKS[1], lw=0.8, ls=":",
             zorder=2, gid="stroke")
+    _draw_ground(sh)
+    _draw_joints(sh)
 
-    # Ground under joint 1, the joints, the end effector, the COMs.
-    g_w = 0.09 * reach
+
+def _draw_ground(sh: _Sheet) -> None:
+    """Hatched ground under joint 1."""
+    from matplotlib import patches
+
+    ax, g_w = sh.ax, 0.09 * sh.reach
     ax.add_patch(patches.Polygon([[0.0, 0.0], [-g_w * 0.6, -g_w], [g_w * 0.6, -g_w]],
                                  closed=True, fc="#d0d0d0", ec="black", lw=0.9, zorder=1))
     ax.plot([-g_w, g_w], [-g_w, -g_w], color="black", lw=1.2, zorder=1)
     for k in range(6):
         x0 = -g_w + k * g_w * 0.4
         ax.plot([x0, x0 - 0.15 * g_w], [-g_w, -1.25 * g_w], color="black", lw=0.8, zorder=1)
-    pts.append(np.array([0.0, -1.3 * g_w]))
-    for j in (base, joint3):
+    sh.pts.append(np.array([0.0, -1.3 * g_w]))
+
+
+def _draw_joints(sh: _Sheet) -> None:
+    """Revolute joints as circles, the prismatic joint as a square, the tool, the COMs."""
+    from matplotlib import patches
+
+    ax, reach = sh.ax, sh.reach
+    for j in (sh.base, sh.joint3):
         ax.add_patch(patches.Circle((float(j[0]), float(j[1])), 0.022 * reach, fc="white",
                                     ec="black", lw=1.3, zorder=9))
-    ax.add_patch(patches.Rectangle((float(joint2[0]) - 0.012 * reach,
-                                    float(joint2[1]) - 0.012 * reach),
+    ax.add_patch(patches.Rectangle((float(sh.joint2[0]) - 0.012 * reach,
+                                    float(sh.joint2[1]) - 0.012 * reach),
                                    0.024 * reach, 0.024 * reach, angle=0.0,
                                    rotation_point="center", fc="white", ec="black", lw=1.1,
                                    zorder=9))
-    ax.plot([tip[0]], [tip[1]], marker="o", ms=4, color="black", zorder=9)
-    for c in coms:
+    ax.plot([sh.tip[0]], [sh.tip[1]], marker="o", ms=4, color="black", zorder=9)
+    for c in sh.coms:
         _com_symbol(ax, c, 0.018 * reach)
 
-    # Base frame 0 (always) and DH frames 1-3; the page normals (z0, y1, z2, z3) as ⊙ markers
-    # beside each origin, on the side away from the links.
-    back = -u1  # behind link 1
-    side3 = -np.array([u13[1], -u13[0]])  # beside link 3, toward its left
-    _frame(ax, np.eye(4), 0, L, color="black", lw=1.6, label_size=12, points=pts,
-           normal_at=0.45 * L * np.array([-1.0, 0.55]), placer=placer)
-    if view["show_frames"]:
-        offsets = (0.45 * L * (back + normal) / math.sqrt(2) * 1.6, 0.4 * L * -normal,
-                   0.4 * L * side3)
-        for i in range(3):
-            _frame(ax, T[i], i + 1, 0.7 * L, color=_FRAME, lw=1.0, label_size=10, points=pts,
-                   normal_at=offsets[i], placer=placer)
 
-    legend: list[Any] = [Line2D([], [], color=c, lw=6,
-                                label=f"link {i + 1} ({LINK_COLOR_NAMES[i]})")
-                         for i, c in enumerate(_LINKS)]
-    legend.append(Line2D([], [], ls="", marker="o", mfc="white", mec="black", ms=8,
-                         label="centre of mass"))
+def _draw_frames(sh: _Sheet, show_dh: bool) -> None:
+    """Base frame 0 (always) and the DH frames 1-3; the page normals (z0, y1, z2, z3) as ⊙
+    markers beside each origin, on the side away from the links."""
+    L = 0.16 * sh.reach  # length of a frame axis [m]
+    _frame(sh.ax, np.eye(4), 0, L, color="black", lw=1.6, label_size=12, points=sh.pts,
+           normal_at=0.45 * L * np.array([-1.0, 0.55]), placer=sh.placer)
+    if not show_dh:
+        return
+    back = -sh.u1  # behind link 1
+    side3 = -np.array([sh.u13[1], -sh.u13[0]])  # beside link 3, toward its left
+    offsets = (0.45 * L * (back + sh.normal) / math.sqrt(2) * 1.6, 0.4 * L * -sh.normal,
+               0.4 * L * side3)
+    for i in range(3):
+        _frame(sh.ax, sh.d.geo.frames[i], i + 1, 0.7 * L, color=_FRAME, lw=1.0, label_size=10,
+               points=sh.pts, normal_at=offsets[i], placer=sh.placer)
 
-    # Newton-Euler forces f_i (on link i by link i-1), at joints 1, 2, 3.
-    if view["show_forces"]:
-        mags = np.hypot(lay.force[:, 0], lay.force[:, 1])
-        for i in range(3):
-            at, vec = lay.force_at[i], lay.force[i] / lay.force_scale
-            if mags[i] <= 1e-9 * max(1.0, float(mags.max())):
-                continue
-            _arrow(ax, at, vec, _FORCE, lw=2.2, gid=f"force-f{i + 1}")
-            unit = vec / np.hypot(*vec)
-            side = np.array([-unit[1], unit[0]])
-            near = [at + vec + 0.07 * reach * (a * unit + b * side)
-                    for a, b in ((0, 1), (0, -1), (1, 1), (1, -1), (2, 0), (-1, 1), (-1, -1))]
-            lab = _label(ax, at + vec + 0.07 * reach * unit, f"$f_{{{i + 1}}}$", _LINKS[i],
-                         size=14, placer=placer, movable=True, candidates=near)
-            pts.extend([at + vec, lab])
-        legend.append(Line2D([], [], color=_FORCE, lw=2.2,
-                             label=f"forces $f_i$: 1 m of arrow = {_fmt_scale(lay.force_scale)} N"))
 
-    # Newton-Euler moments τ_i along z0 (all three are normal to the page), as arcs.
-    if view["show_moments"]:
-        for i in range(3):
-            sweep, start = float(lay.moment_sweep[i]), float(lay.moment_start[i])
-            center, radius = lay.moment_at[i], float(lay.moment_radius[i])
-            if abs(sweep) < 1e-6:
-                continue
-            _arc(ax, center, radius=radius, sweep=sweep, start=start, color=_MOMENT, lw=1.6,
-                 gid=f"moment-tau{i + 1}")
-            # The label just past the arrow head, or further along / beside the arc if taken.
-            step = math.copysign(0.07 * reach / radius, sweep)
-            around = [center + rr * np.array([math.cos(a), math.sin(a)])
-                      for k in range(1, 8) for rr in (radius, radius + 0.05 * reach)
-                      for a in (start + sweep + k * step, start - k * step)]
-            lab = _label(ax, around[0], f"$\\tau_{{{i + 1}}}$", _LINKS[i], size=13,
-                         placer=placer, movable=True, candidates=around[1:])
-            pts.extend([center + radius * np.ones(2), center - radius * np.ones(2), lab])
-        legend.append(Line2D([], [], color=_MOMENT, lw=1.6,
-                             label=f"moments $\\tau_i$ (arcs, counter-clockwise = +$z_0$): "
-                                   f"quarter turn = {_fmt_scale(lay.moment_scale)} N m"))
+def _draw_forces(sh: _Sheet) -> None:
+    """The Newton-Euler forces f_i (on link i by link i-1), at joints 1, 2, 3."""
+    f, reach = sh.d.forces, sh.reach
+    tails, vectors = f.tail[:, :2], f.vector[:, :2]
+    mags = np.hypot(f.value[:, 0], f.value[:, 1])
+    for i in range(3):
+        at, vec = tails[i], vectors[i]
+        if mags[i] <= 1e-9 * max(1.0, float(mags.max())):
+            continue
+        _arrow(sh.ax, at, vec, _FORCE, lw=2.2, gid=f"force-f{i + 1}")
+        unit = vec / np.hypot(*vec)
+        side = np.array([-unit[1], unit[0]])
+        near = [at + vec + 0.07 * reach * (a * unit + b * side)
+                for a, b in ((0, 1), (0, -1), (1, 1), (1, -1), (2, 0), (-1, 1), (-1, -1))]
+        lab = _label(sh.ax, at + vec + 0.07 * reach * unit, f"$f_{{{i + 1}}}$", _LINKS[i],
+                     size=14, placer=sh.placer, movable=True, candidates=near)
+        sh.pts.extend([at + vec, lab])
+    sh.legend_line(_FORCE, 2.2, f"forces $f_i$: 1 m of arrow = {_fmt_scale(f.scale)} N")
 
-    # COM velocities v_ci = J_vi q̇ (eq. 2) and accelerations a_ci (Newton-Euler, frame 0).
-    for key, values, scale, color, unit, sym, name in (
-            ("show_velocities", lay.velocity, lay.velocity_scale, _VELOCITY, "m/s", "v",
-             "velocity"),
-            ("show_accelerations", lay.acceleration, lay.acceleration_scale, _ACCEL, "m/s$^2$",
-             "a", "acceleration")):
+
+def _draw_moments(sh: _Sheet) -> None:
+    """The Newton-Euler moments τ_i along z0 (all three are normal to the page), as arcs."""
+    m, reach = sh.d.moments, sh.reach
+    for i in range(3):
+        sweep, start = float(m.sweep[i]), float(m.start[i])
+        center, radius = m.center[i, :2], float(m.radius[i])
+        if abs(sweep) < 1e-6:
+            continue
+        _arc(sh.ax, center, radius=radius, sweep=sweep, start=start, color=_MOMENT, lw=1.6,
+             gid=f"moment-tau{i + 1}")
+        # The label just past the arrow head, or further along / beside the arc if taken.
+        step = math.copysign(0.07 * reach / radius, sweep)
+        around = [center + rr * np.array([math.cos(a), math.sin(a)])
+                  for k in range(1, 8) for rr in (radius, radius + 0.05 * reach)
+                  for a in (start + sweep + k * step, start - k * step)]
+        lab = _label(sh.ax, around[0], f"$\\tau_{{{i + 1}}}$", _LINKS[i], size=13,
+                     placer=sh.placer, movable=True, candidates=around[1:])
+        sh.pts.extend([center + radius * np.ones(2), center - radius * np.ones(2), lab])
+    sh.legend_line(_MOMENT, 1.6, f"moments $\\tau_i$ (arcs, counter-clockwise = +$z_0$): "
+                                 f"quarter turn = {_fmt_scale(m.scale)} N m")
+
+
+def _draw_com_vectors(sh: _Sheet, view: dict[str, Any]) -> None:
+    """COM velocities v_ci = J_vi q̇ (eq. 2) and accelerations a_ci (Newton-Euler, frame 0)."""
+    for key, name, sym, unit, color in (
+            ("show_velocities", "velocity", "v", "m/s", _VELOCITY),
+            ("show_accelerations", "acceleration", "a", "m/s$^2$", _ACCEL)):
         if not view[key]:
             continue
+        arrows = sh.d.velocities if name == "velocity" else sh.d.accelerations
+        vectors = arrows.vector[:, :2]
         for i in range(3):
-            _arrow(ax, coms[i], values[i] / scale, color, lw=1.6, gid=f"{name}-{sym}{i + 1}")
-            pts.append(coms[i] + values[i] / scale)
-        legend.append(Line2D([], [], color=color, lw=1.6,
-                             label=f"COM {name} ${sym}_{{c,i}}$: 1 m = {_fmt_scale(scale)} "
-                                   f"{unit}"))
+            _arrow(sh.ax, sh.coms[i], vectors[i], color, lw=1.6, gid=f"{name}-{sym}{i + 1}")
+            sh.pts.append(sh.coms[i] + vectors[i])
+        sh.legend_line(color, 1.6, f"COM {name} ${sym}_{{c,i}}$: 1 m = "
+                                   f"{_fmt_scale(arrows.scale)} {unit}")
 
-    pts_arr = np.array(pts)
+
+def _draw_margins(sh: _Sheet, state: LabState) -> tuple[np.ndarray, np.ndarray]:
+    """Gravity (top right, or a note that it is off) and the scale bar, round what is drawn;
+    returns the drawing's lower-left and upper-right corners [m]."""
+    ax, p, reach = sh.ax, state.params, sh.reach
+    pts_arr = np.array(sh.pts)
     lo, hi = pts_arr.min(axis=0), pts_arr.max(axis=0)
     pad = 0.08 * reach
     lo, hi = lo - pad, hi + pad
-
-    # Gravity, top right, or a note that it is off.
-    if view["show_gravity"] and not p.horizontal:
+    if state.view["show_gravity"] and not p.horizontal:
         g_at = np.array([hi[0], hi[1]])
         _arrow(ax, g_at, np.array([0.0, -0.16 * reach]), _GRAVITY, lw=2.0)
         ax.text(float(g_at[0]) + 0.04 * reach, float(g_at[1]) - 0.08 * reach,
@@ -520,33 +432,36 @@ def _arm_figure(state: LabState, lay: ArmLayers, size: tuple[float, float],
     elif p.horizontal:
         ax.text(float(hi[0]), float(hi[1]), "horizontal plane: gravity off", color=_GRAVITY,
                 fontsize=10, ha="right", va="top")
-
     # Scale bar: the drawing is in metres.
-    bar = nice_scale(0.2 * reach, 1.0) if reach > 0 else 0.1
+    bar = nice_ceil(0.2 * reach) if reach > 0 else 0.1
     y_bar = lo[1] - 0.02 * reach
     ax.plot([lo[0], lo[0] + bar], [y_bar, y_bar], color="black", lw=2.0, solid_capstyle="butt")
     ax.text(float(lo[0] + bar / 2), float(y_bar - 0.035 * reach), f"{_fmt_scale(bar)} m",
             fontsize=9, ha="center", va="top")
-    lo = lo - np.array([0.0, 0.09 * reach])
+    return lo - np.array([0.0, 0.09 * reach]), hi
 
-    ax.set_xlim(float(lo[0]), float(hi[0]))
-    ax.set_ylim(float(lo[1]), float(hi[1]))
-    fig.legend(handles=legend, loc="outside lower center", ncols=2, fontsize=8.5,
+
+def _finish(fig: Figure, sh: _Sheet, state: LabState, *,
+            box: tuple[np.ndarray, np.ndarray], width: float, title: str | None) -> None:
+    """Limits, legend, the figure's size (the drawing fills the width; the height follows its
+    aspect ratio) and the caption with the state."""
+    lo, hi = box
+    sh.ax.set_xlim(float(lo[0]), float(hi[0]))
+    sh.ax.set_ylim(float(lo[1]), float(hi[1]))
+    fig.legend(handles=sh.legend, loc="outside lower center", ncols=2, fontsize=8.5,
                frameon=False)
-    # The drawing fills the width; the height follows the drawing's aspect ratio.
-    width = size[0]
     height = min(max(width * float(hi[1] - lo[1]) / float(hi[0] - lo[0]), 0.45 * width),
                  1.4 * width)
-    fig.set_size_inches(width, height + 0.25 * len(legend) / 2 + 0.9)
+    fig.set_size_inches(width, height + 0.25 * len(sh.legend) / 2 + 0.9)
+    (q1, q2, q3), qd, qdd = state.q, state.qd, state.qdd
     caption = (f"$q = ({_num(q1, 'rad')},\\ {_num(q2, 'm')},\\ {_num(q3, 'rad')})$\n"
-               f"$\\dot q = ({_num(state.qd[0], 'rad/s')},\\ {_num(state.qd[1], 'm/s')},\\ "
-               f"{_num(state.qd[2], 'rad/s')})$\n"
-               f"$\\ddot q = ({_num(state.qdd[0], 'rad/s^2')},\\ {_num(state.qdd[1], 'm/s^2')},"
-               f"\\ {_num(state.qdd[2], 'rad/s^2')})$")
+               f"$\\dot q = ({_num(qd[0], 'rad/s')},\\ {_num(qd[1], 'm/s')},\\ "
+               f"{_num(qd[2], 'rad/s')})$\n"
+               f"$\\ddot q = ({_num(qdd[0], 'rad/s^2')},\\ {_num(qdd[1], 'm/s^2')},"
+               f"\\ {_num(qdd[2], 'rad/s^2')})$")
     if title:
         caption = title + "\n" + caption
     fig.suptitle(caption, fontsize=9, linespacing=1.6)
-    return fig
 
 
 def _fmt_scale(x: float) -> str:
@@ -579,6 +494,8 @@ def simulation_figure(t: Any, q: Any, kinetic: Any, potential: Any, *, params: A
     if not (len(t) == len(q) == len(T) == len(V)):
         raise ValueError(f"t, q, kinetic and potential must have the same length "
                          f"(got {len(t)}, {len(q)}, {len(T)}, {len(V)})")
+    from matplotlib.figure import Figure
+
     with _rendering():
         fig = Figure(figsize=size, layout="constrained")
         ax_a, ax_d, ax_e = fig.subplots(3, 1, sharex=True)
