@@ -35,6 +35,7 @@ from rpr_core.quantities import Quantities
 
 __all__ = [
     "ACCEL_SCALE",
+    "MAX_SWEEP",
     "PRINT_ARCS",
     "SCREEN_ARCS",
     "VELOCITY_SCALE",

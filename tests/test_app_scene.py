@@ -173,3 +173,73 @@ def test_arrows_are_a_shaft_and_a_head_from_tail_to_tip(presentation):
     np.testing.assert_allclose(sc._cone.scales[i + 2][2], 0.01, atol=1e-6)
     sc._arrows("force", None)  # the layer switched off
     assert (sc._cone.positions[ARROW_SLOTS["force"]] == HIDDEN_AT).all()
+
+
+class _Handle:
+    """A scene node or GUI element of the fake client: keeps what is assigned to it."""
+
+    def __init__(self, **props: object) -> None:
+        self.__dict__.update(props)
+
+    def on_update(self, callback: object) -> None:
+        pass
+
+
+class _Nodes:
+    """``client.scene`` / ``client.gui``: every ``add_*`` gives a handle, keyed by its name."""
+
+    def __init__(self) -> None:
+        self.added: dict[str, _Handle] = {}
+
+    def __getattr__(self, name: str):
+        def add(path: str = name, *args: object, **props: object) -> _Handle:
+            self.added[path] = _Handle(**props)
+            return self.added[path]
+
+        return add
+
+
+class _Client:
+    def __init__(self) -> None:
+        import contextlib
+
+        self.scene, self.gui = _Nodes(), _Nodes()
+        self.camera = _Handle(aspect=1.6, position=(0.0, 0.0, 3.0))
+        self.atomic = contextlib.nullcontext
+
+
+def test_the_scene_draws_the_drawing_models_forces_and_legend():
+    """ArmScene, built from a client and callbacks only (no session), shows the Newton-Euler
+    forces of app.drawing: each force arrow runs from its joint to the drawing's tip."""
+    from app.drawing import arm_drawing, screen_scales
+    from app.scene import Z_FRONT, ArmScene
+    from app.snapshot import SimInfo, compute_snapshot
+    from rpr_core.lab_state import LabState
+
+    class _History:
+        def __len__(self) -> int:
+            return 0
+
+        def end_effector(self, last: int) -> np.ndarray:
+            return np.zeros((0, 3))
+
+    state = LabState(q=(0.5, 0.2, -0.4), qd=(0.3, 0.1, -0.2), qdd=(0.2, 0.0, 0.1))
+    refreshed: list[bool] = []
+    client = _Client()
+    history = _History()
+    sc = ArmScene(client, state=lambda: state, refresh=lambda: refreshed.append(True),
+                  shown_history=lambda: history, own_history=lambda: history)
+    assert refreshed  # the theme asked for a display update
+    snap = compute_snapshot(state, SimInfo())
+    sc.update(snap, frozenset())
+    d = arm_drawing(snap, screen_scales(state.params))
+    front = np.array([0.0, 0.0, Z_FRONT])
+    for j, i in enumerate(range(ARROW_SLOTS["force"].start, ARROW_SLOTS["force"].stop)):
+        np.testing.assert_allclose(sc.cylinders.batched_positions[SHAFT0 + i],
+                                   d.forces.tail[j] + front, atol=1e-6)
+        tip = (sc.cones.batched_positions[i]
+               + _z_axis(sc.cones.batched_wxyzs[i]) * sc.cones.batched_scales[i][2])
+        np.testing.assert_allclose(tip, d.forces.tip[j] + front, atol=1e-5)
+        mag = float(np.linalg.norm(snap.ne.f_world[j]))
+        assert sc.force_labels[j].text.endswith(f" {mag:.3g} N")
+    assert f"1 m of arrow = {d.scales.force:g} N" in sc.legend.text
