@@ -4,10 +4,13 @@ What is drawn, in the seed's frame 0 (x0 right, y0 up, z0 toward the viewer): li
 sleeve from the base joint, link 2 as the rod sliding out of it (its stroke marked beside the
 axis), link 3 on joint 3, the joint axes, each link's centre of mass, base frame 0 and the DH
 frames 1-3, gravity, the Newton-Euler forces f_i and moments τ_i with their scales, optional COM
-velocities and accelerations, and the end-effector trace of a simulation.
+velocities and accelerations, and the end-effector trace of a simulation. What the arrows and
+arcs show comes from the drawing model of ``app.drawing`` (which the print figures draw too);
+this module is its viser back end. It knows the tab only through the viser client and the
+callbacks it is given.
 
-Cheap to draw without a GPU (issue 12; bench/bench_latency.py --frames): few objects, few
-small triangles, few pixels. Every cylinder is an instance of one batched mesh: the arm's parts
+Cheap to draw without a GPU (bench/bench_latency.py --frames): few objects, few small
+triangles, few pixels. Every cylinder is an instance of one batched mesh: the arm's parts
 (joint axes, the three links, the discs of the COMs and of the tool) and the thin tubes (arrow
 shafts, the segments of the moment arcs and of the stroke's dimension line); the arrow heads are
 instances of a batched cone; the grid is one object of 50 cm hairlines. Three objects and the
@@ -71,7 +74,7 @@ HIDDEN_AT = (0.0, 0.0, -1e5)  # ... put far behind the plane, where viser culls 
 PRESENTATION_ARROWS = 1.6  # arrows and lines in presentation mode, × normal
 # 3D label sizes: viser draws a label's em at 12 CSS px × font_screen_scale, whatever the zoom.
 LABEL_EM_PX = 12.0
-PRESENTATION_LABEL_PX = 18.6  # no 3D text under 18 px on a projector (issue 12)
+PRESENTATION_LABEL_PX = 18.6  # no 3D text under 18 px on a projector
 
 # --- where viser 1.1.1 puts its control panel (client/src/App.tsx, ControlPanel/*.tsx) ------
 MOBILE_MAX_WIDTH = 576  # [CSS px] ``max-width: 36em``: the panel becomes a bottom sheet
