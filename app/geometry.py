@@ -42,7 +42,7 @@ def arm_reach(params: RPRParams) -> float:
     """The arm at its longest [m]: l1, the longest stroke of joint 2 either way, and l3. Sizes
     the 3D view's framing, its moment scale and a figure's lengths.
 
-    >>> arm_reach(RPRParams(l1=0.5, l3=0.4, q2_min=-0.1, q2_max=0.3))
+    >>> round(arm_reach(RPRParams(l1=0.5, l3=0.4, q2_min=-0.1, q2_max=0.3)), 12)
     1.2
     """
     return params.l1 + max(abs(params.q2_max), abs(params.q2_min)) + params.l3

@@ -106,3 +106,13 @@ def test_screen_scales_are_the_arms_and_print_scales_fit_the_figure() -> None:
     longest = float(np.max(np.linalg.norm(x.ne.f_world[:, :2], axis=1))) / p.force
     assert 0.4 * arm_reach(P) / 2.5 <= longest <= 0.4 * arm_reach(P) * (1 + 1e-12)
     assert float(np.abs(x.ne.tau_world[:, 2]).max()) / p.moment <= 3.0 + 1e-12
+
+
+def test_doctests() -> None:
+    import doctest
+
+    import app.drawing
+    import app.geometry
+
+    assert doctest.testmod(app.drawing).failed == 0
+    assert doctest.testmod(app.geometry).failed == 0

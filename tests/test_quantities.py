@@ -97,3 +97,11 @@ def test_properties_over_random_arms(p: RPRParams,
     assert (x.eig > 0).all()
     np.testing.assert_allclose(x.N, -x.N.T, atol=1e-9 * max(1.0, float(np.abs(x.N).max())))
     assert x.el_ne <= 1e-9 * max(1.0, float(np.abs(x.tau).max()))
+
+
+def test_doctests() -> None:
+    import doctest
+
+    import rpr_core.quantities
+
+    assert doctest.testmod(rpr_core.quantities).failed == 0
