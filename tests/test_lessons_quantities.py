@@ -177,3 +177,17 @@ def test_every_quantity_is_documented_for_authors() -> None:
     for group, (names, _) in GROUPS.items():
         assert f"`{names[0]}`" in readme, f"README does not document the {group} quantities"
     assert set(DESCRIPTIONS) == set(NAMES)
+
+
+def test_the_names_are_a_view_of_one_quantities_object() -> None:
+    """The Lessons panel reads the display's quantities: a name reads the group it belongs to
+    off the same object, computed once for both."""
+    from lessons.quantities import live_view
+    from rpr_core.quantities import quantities_at
+
+    x = quantities_at(Q, QD, QDD, P)
+    L = live_view(x)
+    assert L["d12"] == x.D[0, 1] and L["C23"] == x.C[1, 2] and L["f2y"] == x.ne.f[1, 1]
+    assert L["vxc3"] == x.v_com[2, 0] and L["tau1"] == x.tau[0] and L["E"] == x.E
+    assert vars(x)["D"] is x.D  # the view's D is the object's, not a second evaluation
+    assert set(L) == set(live_quantities(Q, QD, QDD, P))
