@@ -34,7 +34,7 @@ class SimInfo:
     solver: str = ""  # the ODE solver in use (LSODA once it took over a stiff motion)
 
 
-@dataclass(frozen=True, eq=False)
+@dataclass(frozen=True, eq=False, kw_only=True)
 class Snapshot(Quantities):
     """The quantities at ``state`` (``rpr_core.quantities.Quantities``: D, C, g, Dqdd, Cqd, tau,
     christoffel, ne, el_ne, eig, skew, T, V, E, ...) and what the simulation reports.
@@ -46,7 +46,7 @@ class Snapshot(Quantities):
     sim : SimInfo
     """
 
-    state: LabState = field(default_factory=LabState)
+    state: LabState
     sim: SimInfo = field(default_factory=SimInfo)
 
 
