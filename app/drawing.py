@@ -25,12 +25,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import cached_property
 
 import numpy as np
 
 from app.geometry import ArmGeometry, arm_geometry, arm_reach, nice_ceil
 from rpr_core import RPRParams
+from rpr_core._lazy import lazy
 from rpr_core.quantities import Quantities
 
 __all__ = [
@@ -134,7 +134,7 @@ class Arcs:
     value: np.ndarray
     scale: float
 
-    @cached_property
+    @lazy
     def sweep(self) -> np.ndarray:
         """Signed sweep of each arc [rad], at most ``MAX_SWEEP`` either way."""
         return np.clip(self.value / self.scale * (math.pi / 2), -MAX_SWEEP, MAX_SWEEP)
@@ -167,7 +167,7 @@ class ArmDrawing:
     scales: Scales
     arcs: ArcLayout
 
-    @cached_property
+    @lazy
     def forces(self) -> Arrows:
         """f_i on link i by link i−1 in frame 0 (seed eqs. 29-42), at joint i: the base, the
         sleeve's mouth (joint 2), joint 3 [N]."""
@@ -175,7 +175,7 @@ class ArmDrawing:
         return Arrows(np.array([g.base, g.sleeve_end, g.joint3]),
                       np.asarray(self.x.ne.f_world, dtype=float), self.scales.force)
 
-    @cached_property
+    @lazy
     def moments(self) -> Arcs:
         """τ_i along z0 (seed eqs. 30-43): τ_1 and τ_2 about the base, τ_3 about joint 3."""
         g, lay = self.geo, self.arcs
@@ -187,12 +187,12 @@ class ArmDrawing:
                     value=np.asarray(self.x.ne.tau_world, dtype=float)[:, 2],
                     scale=self.scales.moment)
 
-    @cached_property
+    @lazy
     def velocities(self) -> Arrows:
         """COM velocities v_ci = J_vi q̇ (eq. 2) at the COMs [m/s]."""
         return Arrows(self.geo.com, np.asarray(self.x.v_com), self.scales.velocity)
 
-    @cached_property
+    @lazy
     def accelerations(self) -> Arrows:
         """COM accelerations a_ci (Newton-Euler, eqs. 27-28, in frame 0) at the COMs [m/s²]."""
         return Arrows(self.geo.com, np.asarray(self.x.a_com), self.scales.acceleration)

@@ -1,4 +1,4 @@
-"""Numbers and math as the panels show them (shared/design.md, "Numbers people can read").
+"""Numbers and math as the panels show them (docs/design.md, "Numbers people can read").
 
 Every number is shown with ``SIG_DIGITS`` significant digits in SI units, with a sign column so
 that columns of values line up; a value that is zero by the arm's structure is shown as an exact

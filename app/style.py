@@ -1,4 +1,4 @@
-"""One visual language for the app, the lessons and the exported figures (shared/design.md).
+"""One visual language for the app, the lessons and the exported figures (docs/design.md).
 
 Colours are RGB tuples of ints 0-255; ``hex_color`` gives the CSS / matplotlib form.
 """

@@ -80,6 +80,8 @@ def parse_block(lines: Sequence[str], first_line: int) -> list[Entry]:
 
 
 def _value_of(parts: list[str], line: int) -> Any:
+    if not parts:  # "key:" with nothing after it, on its line or below
+        return ""
     head, rest = parts[0], [p for p in parts[1:]]
     if not head and rest and all(p.startswith("- ") or p == "-" or not p for p in rest):
         return [p[1:].strip() for p in rest if p]

@@ -287,7 +287,7 @@ def test_an_oversized_state_file_is_refused(panel: ExportPanel) -> None:
     assert "at most" in panel.status.content
 
 
-# --- untrusted text (issue 11): links, pasted JSON, files and their names stay text ----------
+# --- untrusted text: links, pasted JSON, files and their names stay text ----------
 def _hostile_inputs(payload: str) -> list[str]:
     """What a student could paste into "Open state link" that quotes ``payload`` back."""
     bad_theme = LabState().to_dict()

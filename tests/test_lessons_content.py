@@ -1,4 +1,4 @@
-"""The lessons' statements about numbers and physics are true (lessons/NN-*.md, issue 13).
+"""The lessons' statements about numbers and physics are true (lessons/NN-*.md).
 
 Each test takes a step's own set-up (``lessons.scene_at``) and checks what the step's text or
 explanation says with ``rpr_core``: a value it quotes, a sign, "the energy stays flat", "the
@@ -317,7 +317,7 @@ def _simulate_scene(sc: Scene, duration: float) -> rpr_core.SimulationResult:
 
 def test_11_energy_stays_flat_for_the_whole_task() -> None:
     """'The energy plot stays flat': from the step's set-up, free, for the 3.2 s of its solution,
-    no stroke event and E − E0 at round-off (issue 13: the old set-up hit q2_max twice)."""
+    no stroke event and E − E0 at round-off (an earlier set-up hit q2_max twice)."""
     les = find_lesson("11")
     sc = step_scene("11", "Energy is conserved")
     run = les.steps[0].task.solution.run
@@ -460,7 +460,7 @@ def test_14_d13_minus_d33_is_the_joint_3_velocity_overlap() -> None:
     assert np.allclose(np.cross(Jv3[:, 2], slide), 0, atol=1e-12)  # along the slide at q3 = π/2
 
 
-# -- the statements issue 13 found wrong stay gone -----------------------------------------------
+# -- the statements once found wrong stay gone --------------------------------------------------
 
 WRONG = {
     "pushes link 3's centre of mass sideways": "03: sliding moves COM 3 along the slide",

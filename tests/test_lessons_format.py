@@ -278,3 +278,10 @@ def test_find_lesson() -> None:
         find_lesson("quantum", pool)
     with pytest.raises(ValueError, match="matches several lessons"):
         find_lesson("newton-euler", pool)
+
+
+def test_a_key_with_no_value_is_an_empty_value_not_a_crash():
+    """``hint:`` alone on its line (nothing below it either) parses to an empty value, which the
+    lesson parser then reports like any other bad value."""
+    entries = parse_block(["hint:", "kind: number"], 7)
+    assert [(e.key, e.value, e.line) for e in entries] == [("hint", "", 7), ("kind", "number", 8)]

@@ -1,4 +1,4 @@
-"""The task kinds and checks of issue 13: predict-then-see (hide), formula answers, varied
+"""The task kinds and their checks: predict-then-see (hide), formula answers, varied
 instances, shuffled choices with feedback, the checker's honesty findings and coverage
 (lessons/lesson.py, lessons/check.py, lessons/expr.py)."""
 
@@ -27,7 +27,7 @@ from lessons.render import to_mathml
 
 FRONT = """\
 ---
-title: Tasks of issue 13
+title: Tasks of every kind
 goals:
   - predict first
 equations: [6]

@@ -106,7 +106,7 @@ def test_kernel_caches_follow_the_fields():
     assert "kernel" not in repr(p)
 
 
-# --- D(q) positive definite over the stroke (issue 11: no ZeroDivisionError) ----------------
+# --- D(q) positive definite over the stroke (no ZeroDivisionError) -------------------------
 
 
 def test_singular_inertia_is_refused_naming_the_fields():

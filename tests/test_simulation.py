@@ -624,7 +624,7 @@ def test_live_simulator_frame_cost() -> None:
 
 
 # ------------------------------------------------------------------------------------------
-# A wall-clock budget per advance (issue 11: no freeze from a gain)
+# A wall-clock budget per advance (no freeze from a gain)
 # ------------------------------------------------------------------------------------------
 
 # Far stiffer than the app allows (rpr_core.torque_spec caps Kp at 1e4 and Kd at 200): DOP853 needs

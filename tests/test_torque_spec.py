@@ -108,7 +108,7 @@ def test_a_quintic_chosen_mid_run_starts_then():
     np.testing.assert_allclose(ct.reference.evaluate(7.0)[0], [1.0, 0.2, 0.0])  # ... and ends
 
 
-# --- server-side bounds (issue 11: no freeze from a gain) --------------------------------------
+# --- server-side bounds (no freeze from a gain) -----------------------------------------------
 
 
 def _quintic(**ref: Any) -> dict[str, Any]:
@@ -226,7 +226,7 @@ def test_the_simulation_panel_shows_the_same_maxima():
     "<b>" + "x" * 100_000,
 ])
 def test_huge_numbers_and_long_text_give_short_value_errors(spec):
-    """Issue 11: an int too large for a float is refused like inf, and a message quotes an
+    """An int too large for a float is refused like inf, and a message quotes an
     excerpt of what it refuses (rpr_core._excerpt), never all of it."""
     with pytest.raises(ValueError) as info:
         validate_spec(spec)

@@ -45,7 +45,7 @@ _ZIP_DATE = (1980, 1, 1, 0, 0, 0)  # the earliest date a zip can hold: no build 
 def simulate_state(state: LabState, duration: float = DEFAULT_DURATION) -> Any:
     """Free motion (τ = 0) from ``state``'s q and q̇ for ``duration`` seconds, eq. (25).
 
-    Returns the ``rpr_core.simulation.SimulationResult`` (``t``, ``q``, ``kinetic``,
+    Returns the ``rpr_core.trajectory.SimulationResult`` (``t``, ``q``, ``kinetic``,
     ``potential``, ``events``, ``to_csv()``).
     """
     return simulate(np.array(state.q), np.array(state.qd), float(duration), state.params)

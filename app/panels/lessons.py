@@ -50,10 +50,11 @@ from lessons import (
 )
 from lessons.check import evaluate_scene, judge_formula, option_order
 from lessons.expr import to_latex
-from lessons.quantities import VIEW_SHOWS
+from lessons.quantities import VIEW_SHOWS, SimValues, live_view
 from lessons.render import MathError, to_html, to_mathml
 from rpr_core import RPRParams
 from rpr_core._excerpt import EXCERPT_CHARS, excerpt
+from rpr_core.quantities import quantities_at
 
 if TYPE_CHECKING:
     from app.session import Session
@@ -634,9 +635,6 @@ class LessonsPanel:
     # --- checking -----------------------------------------------------------------------
     def live(self) -> Mapping[str, float]:
         """The live quantities of what the tab shows now (simulation values while one runs)."""
-        from lessons.quantities import SimValues, live_view
-        from rpr_core.quantities import quantities_at
-
         snap = self.session.last_snapshot
         state = self.session.state  # the latest state, even before it is drawn
         sim = None

@@ -1,4 +1,4 @@
-"""WCAG 2.1 AA in the browser (issue 12, item 3): axe-core, the keyboard, the arm in words.
+"""WCAG 2.1 AA in the browser: axe-core, the keyboard, the arm in words.
 
 - axe-core's WCAG 2.0/2.1 A and AA rules find no serious or critical violation with every panel
   expanded, in the light and the dark theme, with a lesson open, and in presentation mode. Each

@@ -1,4 +1,4 @@
-"""Every student's device (issue 12): phones and a tablet (Playwright's device emulation: viewport,
+"""Every student's device: phones and a tablet (Playwright's device emulation: viewport,
 device pixel ratio, touch), a laptop, and a projector in presentation mode.
 
 For each: the arm, projected to the screen through the camera the browser uses, lies in the part

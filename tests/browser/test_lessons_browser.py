@@ -229,8 +229,8 @@ solution: SOLUTION
 
 
 def test_hidden_numbers_are_hidden_in_the_browser_until_the_answer(lab_page: Any) -> None:
-    """Issue 13: the style the panel sends through innerHTML really hides the panels' numbers
-    (every element with that data-k), and the answer reveals them."""
+    """Predict-then-see: the style the panel sends through innerHTML really hides the panels'
+    numbers (every element with that data-k), and the answer reveals them."""
     from lessons import live_quantities, parse_lesson
     from rpr_core import RPRParams
 

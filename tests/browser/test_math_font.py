@@ -1,4 +1,4 @@
-"""The math looks the same on every machine: the lab serves its own math font (issue 12, item 2).
+"""The math looks the same on every machine: the lab serves its own math font.
 
 Chromium here takes its fonts from a fontconfig whose only directory holds the Liberation text
 fonts: no OpenType MATH table and no bracket pieces, like a student's machine without a math

@@ -1,4 +1,4 @@
-"""Issue 11, item 1 in headless Chromium: text from a link, a field or a file stays text.
+"""In headless Chromium: text from a link, a field or a file stays text.
 
 Each test takes one text path (a state link opened by URL, one pasted into "Open state link",
 state JSON pasted there, a state file uploaded, typed q / q̇ / q̈, a parameter field, a lesson's

@@ -1,4 +1,4 @@
-"""Issue 11, "no freeze from a gain", over viser's websocket protocol (no browser): one tab runs
+"""No freeze from a gain, over viser's websocket protocol (no browser): one tab runs
 the worst simulation the Simulation panel allows (every gain at its maximum) while a second tab
 moves a slider. The second tab's numbers keep coming, the stiff tab keeps drawing frames (slower
 than real time, and says so), and a gain over its maximum is refused inline.
