@@ -32,8 +32,8 @@ from app.format import MINUS, fmt
 from app.style import LINK_COLOR_NAMES
 
 if TYPE_CHECKING:
-    from app.session import Session
     from app.snapshot import Snapshot
+    from app.tab import Tab
 
 __all__ = ["MAX_RATE", "ArmDescription", "compass", "describe_arm", "link_directions"]
 
@@ -114,7 +114,7 @@ class ArmDescription:
     once that time has passed, so the region always ends on the state shown.
     """
 
-    def __init__(self, session: Session) -> None:
+    def __init__(self, session: Tab) -> None:
         self.session = session
         self.text = ""
         self._sent_at = -math.inf
@@ -155,6 +155,6 @@ class ArmDescription:
         self.session.refresh()
 
 
-def build(session: Session) -> ArmDescription:
+def build(session: Tab) -> ArmDescription:
     """Add the arm's live description to ``session``'s control panel."""
     return ArmDescription(session)

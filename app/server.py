@@ -11,69 +11,23 @@ import argparse
 import sys
 import threading
 import time
+import traceback
 from collections.abc import Callable
-from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-if TYPE_CHECKING:
-    import viser
+import viser
 
-    from app.session import Session
+from app.classroom.hub import close_hub, hub_for
+from app.classroom.startup import startup_lines
+from app.config import DEFAULT_MAX_SESSIONS, ServerConfig
+from app.scene import default_camera
+from app.session import Session
+from app.theme import ASSET_FILES
+from app.viser_compat import guard_gui_updates, install_input_coalescing, start_viser
+from lessons import find_lesson
+from rpr_core import RPRParams
 
-__all__ = ["DEFAULT_MAX_SESSIONS", "LabServer", "ServerConfig", "build_parser", "main",
-           "parse_args"]
-
-# Tabs served at once (each has its own update thread, scene and panels); a tab beyond it is
-# told the lab is full and costs one message. A lecture hall of 40 with spare tabs fits easily.
-DEFAULT_MAX_SESSIONS = 200
-
-
-@dataclass(frozen=True)
-class ServerConfig:
-    """What ``rpr-lab`` was started with.
-
-    Attributes
-    ----------
-    host : str
-        Interface to bind; ``0.0.0.0`` for a classroom.
-    port : int
-        Port to try first (viser takes the next free one if it is taken); 0 picks any free port.
-    lesson : str or None
-        Lesson opened for every new tab.
-    lesson_seed : int or None
-        The class's seed for the lessons' varied instances (``--lesson-seed``); None: one seed
-        per browser.
-    instructor_token : str or None
-        Secret of the lecturer (classroom features).
-    presentation : bool
-        Larger text and arrows, for a projector.
-    theme : str
-        ``"light"`` or ``"dark"``.
-    max_sessions : int
-        Most tabs served at once; one more is shown "the lab is full" instead of the lab.
-    """
-
-    host: str = "127.0.0.1"
-    port: int = 8080
-    lesson: str | None = None
-    lesson_seed: int | None = None  # the class's seed for the lessons' varied instances
-    instructor_token: str | None = None
-    presentation: bool = False
-    theme: str = "light"
-    max_sessions: int = DEFAULT_MAX_SESSIONS
-
-    def __post_init__(self) -> None:
-        if self.theme not in ("light", "dark"):
-            raise ValueError(f"theme must be 'light' or 'dark' (got {self.theme!r})")
-        if not 0 <= self.port <= 65535:
-            raise ValueError(f"port must be in 0..65535 (got {self.port})")
-        if not 1 <= self.max_sessions <= 10_000:
-            raise ValueError(f"max-sessions must be in 1..10000 (got {self.max_sessions})")
-        if self.instructor_token is not None:
-            from app.classroom import check_token_strength
-
-            check_token_strength(self.instructor_token)
-
+__all__ = ["LabServer", "build_parser", "main", "parse_args"]
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
@@ -107,8 +61,6 @@ def parse_args(argv: list[str]) -> ServerConfig:
     parser = build_parser()
     ns = parser.parse_args(argv)
     if ns.lesson is not None:  # fail at start-up, not in every tab
-        from lessons import find_lesson
-
         try:
             find_lesson(ns.lesson, None)
         except ValueError as e:
@@ -151,22 +103,14 @@ class LabServer:
 
     # --- lifecycle ------------------------------------------------------------------------
     def start(self) -> LabServer:
-        from app.theme import ASSET_FILES
-        from app.viser_compat import start_viser
-
         # viser's server, also serving the math font (app/assets) from the page's origin.
         self.viser = start_viser(files=ASSET_FILES, host=self.config.host,
                                  port=self.config.port, label="RPR Dynamics Lab", verbose=False)
-        from app.classroom import install_input_coalescing
-
         install_input_coalescing(self.viser)  # bounded work per tab under input storms
         self.viser.gui.configure_theme(control_width="large", show_share_button=False,
                                        dark_mode=self.config.theme == "dark")
         self.viser.scene.set_up_direction("+y")
         # The book's face-on view for new tabs and for viser's own "reset view".
-        from app.scene import default_camera
-        from rpr_core import RPRParams
-
         cam = default_camera(RPRParams())
         ic = self.viser.initial_camera
         ic.up = cam.up
@@ -182,8 +126,6 @@ class LabServer:
             self._sessions.clear()
         for s in sessions:
             s.close()
-        from app.classroom import close_hub
-
         close_hub(self)
         if self.viser is not None:
             self.viser.stop()
@@ -249,8 +191,6 @@ class LabServer:
         panels are built is closed once they are (the hooks that registered it, e.g. with the
         classroom hub, have run by then), so nothing of it stays behind.
         """
-        from app.session import Session
-
         cid = client.client_id
         with self._lock:
             if cid in self._departed:  # it left before we got here
@@ -267,16 +207,12 @@ class LabServer:
             self._refuse(client)
             return
         try:
-            from app.viser_compat import guard_gui_updates
-
             guard_gui_updates(client)  # only what viser's browser sends reaches the inputs
             session.build()
             for hook in self._session_hooks:
                 hook(session)
         except Exception as e:  # one tab's failure must not take the server down
             print(f"[rpr-lab] session {cid} failed to build: {e!r}", file=sys.stderr)
-            import traceback
-
             traceback.print_exc()
         with self._lock:
             self._building.discard(cid)
@@ -327,8 +263,6 @@ def main(argv: list[str] | None = None) -> None:
     """Run the lab until Ctrl-C."""
     config = parse_args(sys.argv[1:] if argv is None else list(argv))
     lab = LabServer(config).start()
-    from app.classroom import startup_lines  # URLs, QR code, where the lecturer link is
-
     try:
         print("\n".join(startup_lines(lab)), flush=True)
         while True:
@@ -336,8 +270,6 @@ def main(argv: list[str] | None = None) -> None:
     except KeyboardInterrupt:
         pass
     finally:
-        from app.classroom import hub_for
-
         link = hub_for(lab).link_file
         lab.stop()
         if link is not None:  # the lecturer's link is only good while this server runs

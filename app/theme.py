@@ -18,14 +18,14 @@ from __future__ import annotations
 
 import html
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
+import viser
+
+from app.scene import PANEL_WIDTH, PRESENTATION_PANEL_WIDTH
 from app.style import LINK_COLORS, VECTOR_COLORS, hex_color
 
-if TYPE_CHECKING:
-    from app.session import Session
-
-__all__ = ["A11Y_SCRIPT", "ASSET_FILES", "BRAND", "KEY_GUARD", "MATH_FONT_URL", "apply",
+__all__ = ["A11Y_SCRIPT", "ASSET_FILES", "BRAND", "KEY_GUARD", "MATH_FONT_URL", "TabTheme",
            "contrast", "css", "readable"]
 
 BRAND = (31, 119, 180)
@@ -278,26 +278,31 @@ def _viser_contrast(theme: str) -> str:
             "label,.mantine-InputWrapper-label{color:#c9cbd0}")
 
 
-def apply(session: Session, view: dict[str, Any]) -> None:
-    """Configure viser's theme and the panels' stylesheet for ``view`` (theme, presentation)."""
-    theme = view.get("theme", "light")
-    presentation = bool(view.get("presentation", False))
-    gui = session.client.gui
-    gui.configure_theme(control_width="large", show_share_button=False,
-                        dark_mode=theme == "dark", brand_color=BRAND, show_logo=False)
-    if presentation != getattr(session, "_presentation_panel", False):
-        # Only on a change: a width command overrides the student's own resizing of the panel.
-        from app.scene import PANEL_WIDTH, PRESENTATION_PANEL_WIDTH
+class TabTheme:
+    """One tab's theme: viser's, and the panels' stylesheet (one ``<style>`` element, added once
+    with the page scripts ``KEY_GUARD`` and ``A11Y_SCRIPT``)."""
 
-        gui.main_panel.set_width(PRESENTATION_PANEL_WIDTH if presentation else PANEL_WIDTH)
-        session._presentation_panel = presentation  # type: ignore[attr-defined]
-    content = css(theme, presentation)
-    handle = getattr(session, "_style_handle", None)
-    if handle is None:
-        session._style_handle = gui.add_html(content, order=-1e9)  # type: ignore[attr-defined]
-        session._key_guard = gui.add_html(KEY_GUARD + A11Y_SCRIPT,  # type: ignore[attr-defined]
-                                          order=-1e9)
-    elif handle.content != content:
-        handle.content = content
-    if session.scene is not None:
-        session.scene.set_theme(theme, presentation)
+    def __init__(self, gui: viser.GuiApi) -> None:
+        self._gui = gui
+        self._presentation = False  # the panel width last set
+        self._style: viser.GuiHtmlHandle | None = None
+        self._key_guard: viser.GuiHtmlHandle | None = None
+
+    def apply(self, view: dict[str, Any]) -> None:
+        """Configure viser's theme and the panels' stylesheet for ``view`` (theme,
+        presentation)."""
+        theme = view.get("theme", "light")
+        presentation = bool(view.get("presentation", False))
+        gui = self._gui
+        gui.configure_theme(control_width="large", show_share_button=False,
+                            dark_mode=theme == "dark", brand_color=BRAND, show_logo=False)
+        if presentation != self._presentation:
+            # Only on a change: a width command overrides the student's own resizing of the panel.
+            gui.main_panel.set_width(PRESENTATION_PANEL_WIDTH if presentation else PANEL_WIDTH)
+            self._presentation = presentation
+        content = css(theme, presentation)
+        if self._style is None:
+            self._style = gui.add_html(content, order=-1e9)
+            self._key_guard = gui.add_html(KEY_GUARD + A11Y_SCRIPT, order=-1e9)
+        elif self._style.content != content:
+            self._style.content = content

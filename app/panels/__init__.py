@@ -14,7 +14,7 @@ import traceback
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
-    from app.session import Session
+    from app.tab import Tab as Session
 
 __all__ = ["ORDER", "build_all"]
 

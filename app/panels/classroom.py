@@ -27,11 +27,13 @@ import sys
 import threading
 from typing import TYPE_CHECKING, Any
 
-from app.classroom import ClassroomHub, hub_for, join_url, qr_svg
+from app.classroom.hub import ClassroomHub, hub_for
+from app.classroom.lan import join_url, qr_svg
 from app.panels._live import check_labels, fill_input_js, page_script_html
+from app.tab import CLASSROOM
 
 if TYPE_CHECKING:
-    from app.session import Session
+    from app.tab import Tab as Session
 
 __all__ = ["RESUME_KEY", "SIGN_IN_LABEL", "TOKEN_LABEL", "ClassroomPanel", "build",
            "token_bridge_html"]
@@ -177,6 +179,15 @@ class ClassroomPanel:
         self.signin_msg.content = (f'<div class="rpr"><div class="msg">{html.escape(text)}'
                                    "</div></div>" if text else "")
 
+    # --- what the Lessons panel asks (app.tab.ClassroomLink) ------------------------------
+    def following(self) -> bool:
+        """True while the lecturer drives this tab's view."""
+        return self.hub.following(self.session)
+
+    def lessons_changed(self) -> None:
+        """A lesson step was opened or solved in this tab: redraw the lecturers' counts."""
+        self.hub.lessons_changed()
+
     # --- the lecturer's controls ----------------------------------------------------------
     def _build_lecturer(self) -> None:
         with self._lock:
@@ -295,5 +306,5 @@ def build(session: Session) -> None:
     """Add the Classroom folder, register the tab with the server's hub, and sign in again in
     the background if the browser keeps a right resume credential."""
     panel = ClassroomPanel(session, hub_for(session.server))
-    session.classroom_panel = panel  # type: ignore[attr-defined]
+    session.registry.add(CLASSROOM, panel)
     threading.Thread(target=panel.resume, name="classroom-resume", daemon=True).start()

@@ -13,7 +13,7 @@ from app.snapshot import Snapshot
 from rpr_core import _generated
 
 if TYPE_CHECKING:
-    from app.session import Session
+    from app.tab import Tab as Session
 
 __all__ = ["C_ZERO", "D_CONST", "D_UNITS", "build"]
 

@@ -28,11 +28,12 @@ from typing import TYPE_CHECKING, Any
 from viser import Icon
 
 from app.panels._live import check_labels, fill_input_js, page_script_html, wrap
+from app.tab import PanelKey
 from app.viser_compat import request_render
 from rpr_core._excerpt import excerpt
 
 if TYPE_CHECKING:
-    from app.session import Session
+    from app.tab import Tab as Session
     from rpr_core.lab_state import LabState
 
 __all__ = ["OPEN_LINK_LABEL", "RESOLUTIONS", "ExportPanel", "build", "link_bridge_html",
@@ -289,13 +290,16 @@ def _cap(text: str, limit: int = 400) -> str:
     return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
+EXPORT: PanelKey[ExportPanel] = PanelKey("export")
+
+
 def build(session: Session) -> None:
     """Add the Export folder to the tab of ``session``."""
     # Kept on the session (a cycle the GC frees with the tab): a WeakKeyDictionary whose value
     # holds its session never lets a closed tab go.
-    session.export_panel = ExportPanel(session)  # type: ignore[attr-defined]
+    session.registry.add(EXPORT, ExportPanel(session))
 
 
 def panel_of(session: Session) -> ExportPanel | None:
     """The Export panel of ``session`` (tests drive it directly)."""
-    return getattr(session, "export_panel", None)
+    return session.registry.get(EXPORT)

@@ -35,10 +35,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
+from app.tab import CLASSROOM, LESSONS
 from rpr_core._excerpt import EXCERPT_CHARS, excerpt
 
 if TYPE_CHECKING:
-    from app.session import Session
+    from app.tab import Tab as Session
     from lessons import Lesson, Task
 
 __all__ = ["STORAGE_KEY", "LessonsPanel", "Progress", "build", "data_keys", "hide_style",
@@ -628,11 +629,8 @@ class LessonsPanel:
             names = self.hidden
             if not names or self.applying:
                 return
-        hub = getattr(getattr(self.session, "classroom_panel", None), "hub", None)
-        try:
-            if hub is not None and hub.following(self.session):
-                return
-        except KeyError:  # the tab left
+        classroom = self.session.registry.get(CLASSROOM)
+        if classroom is not None and classroom.following():
             return
         view = dict(getattr(self.session.state, "view", {}) or {})
         on = [layer for layer, shown in VIEW_SHOWS.items() if shown & names and view.get(layer)]
@@ -971,10 +969,22 @@ class LessonsPanel:
 
     def tell_classroom(self) -> None:
         """Let the lecturer's live counts know (classroom mode only)."""
-        panel = getattr(self.session, "classroom_panel", None)
-        hub = getattr(panel, "hub", None)
-        if hub is not None:
-            hub.lessons_changed()
+        classroom = self.session.registry.get(CLASSROOM)
+        if classroom is not None:
+            classroom.lessons_changed()
+
+    def position(self) -> tuple[Lesson | None, int]:
+        """(open lesson or None, step index), read together (the classroom hub)."""
+        with self.lock:
+            return self.lesson, int(self.index)
+
+    def standing(self) -> tuple[Lesson | None, int, dict[str, set[int]], str]:
+        """(open lesson, step index, solved steps per lesson, nickname or ""): what the
+        lecturer's live counts show of this student."""
+        with self.lock:
+            return (self.lesson, int(self.index),
+                    {k: set(v) for k, v in self.progress.done.items()},
+                    self.progress.nickname)
 
     def download(self, fmt: str) -> None:
         """Send this student's progress to their browser as a file (JSON or CSV)."""
@@ -1062,6 +1072,6 @@ def build(session: Session) -> None:
     stored: Any = _UNREAD if wanted else _read_stored(session, timeout=3.0)
     resuming = stored is not _UNREAD and Progress.from_json(stored).current is not None
     panel = LessonsPanel(session, shipped_lessons(), expand=bool(wanted) or resuming)
-    session.lessons_panel = panel  # type: ignore[attr-defined]
+    session.registry.add(LESSONS, panel)
     threading.Thread(target=panel.restore, args=(wanted, stored), name="lessons-restore",
                      daemon=True).start()

@@ -14,7 +14,7 @@ from app.snapshot import Snapshot
 from app.style import LINK_COLOR_NAMES, LINK_COLORS, hex_color
 
 if TYPE_CHECKING:
-    from app.session import Session
+    from app.tab import Tab as Session
 
 __all__ = ["SCALARS", "STRUCTURAL_ZERO", "build"]
 

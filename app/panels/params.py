@@ -14,7 +14,7 @@ from rpr_core import RPRParams
 from rpr_core.params import MAXIMA, STANDARD_GRAVITY
 
 if TYPE_CHECKING:
-    from app.session import Session
+    from app.tab import Tab as Session
 
 __all__ = ["FIELDS", "PLANES", "build"]
 

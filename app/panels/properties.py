@@ -9,7 +9,7 @@ from app.panels._live import Live, num, wrap
 from app.snapshot import Snapshot
 
 if TYPE_CHECKING:
-    from app.session import Session
+    from app.tab import Tab as Session
 
 __all__ = ["build"]
 

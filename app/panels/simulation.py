@@ -15,7 +15,7 @@ from app.style import LINK_COLORS, hex_color
 from rpr_core.torque_spec import LIMITS, validate_spec
 
 if TYPE_CHECKING:
-    from app.session import Session
+    from app.tab import Tab as Session
 
 __all__ = ["SOURCE_LABELS", "build", "spec_from_inputs"]
 
@@ -127,7 +127,6 @@ def build(session: Session) -> None:
              {"label": "E [J]", "stroke": "#111111", "width": 2.5}),
             title="Energy(t)", scales={"x": {"time": False}}, height=190)
     session.register_panel("simulation", folder)
-    session.sim_plots = (q_plot, e_plot)  # type: ignore[attr-defined]
 
     per_source = {
         "constant": (tau_c,),

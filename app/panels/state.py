@@ -14,7 +14,7 @@ from app.snapshot import Snapshot
 from rpr_core._excerpt import excerpt
 
 if TYPE_CHECKING:
-    from app.session import Session
+    from app.tab import Tab as Session
 
 __all__ = ["JOINT_LABELS", "build", "parse_triple"]
 
