@@ -94,13 +94,14 @@ class Session:
         self.history_provider: Callable[[], SimHistory | None] | None = None  # the classroom
         # hub's: the history to show instead of ours (a followed lecturer's simulation), or None
         self._listeners: list[Callable[[Session], None]] = []
-        self._theme = TabTheme(client.gui)
+        self._theme: TabTheme | None = None  # made in build(): the GUI is needed
         self._ready = False
         self._closed = False
 
     # --- construction -------------------------------------------------------------------
     def build(self) -> None:
         """Theme, camera, 3D scene and the panels, in the order the problem is solved."""
+        self._theme = TabTheme(self.client.gui)
         self._apply_theme(self.state.view)
         self.scene = ArmScene(self)
         if self.state.camera is not None:
@@ -283,7 +284,8 @@ class Session:
         self.tab_state.kick()
 
     def _apply_theme(self, view: dict[str, Any]) -> None:
-        self._theme.apply(view)
+        if self._theme is not None:
+            self._theme.apply(view)
         if self.scene is not None:
             self.scene.set_theme(view.get("theme", "light"), bool(view.get("presentation")))
 

@@ -118,9 +118,13 @@ class Tab(Protocol):
     server: LabHost
     registry: PanelRegistry
     scene: Any  # app.scene.ArmScene once built
-    history: SimHistory
     history_provider: Callable[[], SimHistory | None] | None
-    last_snapshot: Snapshot | None
+
+    @property
+    def history(self) -> SimHistory: ...
+
+    @property
+    def last_snapshot(self) -> Snapshot | None: ...
 
     @property
     def client_id(self) -> int: ...

@@ -10,9 +10,10 @@
   ``GetRenderResponseMessage`` and ``ViserServer._connected_clients``, as viser's
   ``get_render`` does.
 - ``WireGuard``: limits on what one connection may send, applied to the raw websocket messages
-  before viser handles them (in ``fair_message_consumer``, below). viser 1.1.1 accepts any message up to 50 MiB and
-  buffers an upload's parts in memory until the last one arrives, with no limit on the declared
-  size or on the number of parts; a client could fill the server's memory. Uses the wire names
+  before viser handles them (in ``fair_message_consumer``, below). viser 1.1.1 accepts any
+  message up to 50 MiB and buffers an upload's parts in memory until the last one arrives,
+  with no limit on the declared size or on the number of parts; a client could fill the
+  server's memory. Uses the wire names
   of ``FileTransferStartUpload``, ``FileTransferPart`` and ``GetRenderResponseMessage``.
 - ``guard_gui_updates``: only what viser's own browser client sends reaches a tab's inputs.
   viser 1.1.1's ``GuiApi._handle_gui_updates`` sets any property a ``GuiUpdateMessage`` names

@@ -69,8 +69,9 @@ def old_screenshot(client: Any, width: int, height: int) -> bytes:
 def main() -> None:
     from playwright.sync_api import sync_playwright
 
+    from app.config import ServerConfig
     from app.panels.export import MAX_HEAVY_EXPORTS, RESOLUTIONS, panel_of
-    from app.server import LabServer, ServerConfig
+    from app.server import LabServer
 
     width, height = RESOLUTIONS[RESOLUTION]
     lab = LabServer(ServerConfig(port=0)).start()

@@ -12,7 +12,7 @@ number, and until the 3D view has been redrawn with the moved arm (or box):
 Presses alternate between the two pages (both open the whole time, each in its own Chromium
 process so that neither waits on the other's WebGL); medians are compared. Goal: ratio <= 1.2
 for the numbers. The lab sends its numbers one display frame before its scene
-(``app.session.SCENE_LAG``), so the second figure, the arm, is printed too.
+(``app.render_loop.SCENE_LAG``), so the second figure, the arm, is printed too.
 
 The lab stops arrow keys on a focused slider from also orbiting viser's camera (``app.theme``);
 a bare viser app does not, so each of its presses also moves its camera. ``--bare-key-guard``
@@ -178,7 +178,8 @@ def frames_main(n: int = 10, rounds: int = 10, parts: bool = False, dpr: float =
     """Print the median WebGL frame time of the lab against the bare app (``--frames``)."""
     from playwright.sync_api import sync_playwright
 
-    from app.server import LabServer, ServerConfig
+    from app.config import ServerConfig
+    from app.server import LabServer
 
     lab = LabServer(ServerConfig(port=0)).start()
     bare = bare_server()
@@ -244,7 +245,8 @@ def frames_main(n: int = 10, rounds: int = 10, parts: bool = False, dpr: float =
 def main(presses: int = 15, key_guard: bool = False) -> None:
     from playwright.sync_api import sync_playwright
 
-    from app.server import LabServer, ServerConfig
+    from app.config import ServerConfig
+    from app.server import LabServer
 
     lab = LabServer(ServerConfig(port=0)).start()
     bare = bare_server(key_guard)

@@ -3,7 +3,7 @@
 1. Per-frame solver time of ``LiveSimulator.advance(1/30)`` with every gain at its maximum
    (rpr_core.torque_spec.LIMITS), PD and computed torque, without a budget (as the lab did
    before) and with
-   the app's per-frame budget (``app.session.SOLVER_BUDGET``), against the lessons' gains in
+   the app's per-frame budget (``app.render_loop.SOLVER_BUDGET``), against the lessons' gains in
    the same run; and the real-time factor the budget leaves.
 2. A LabServer with protocol tabs: the display rate of a tab playing the worst allowed
    simulation, and a second tab's slider-to-number latency while it plays, as a ratio against
@@ -27,7 +27,7 @@ REPO = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(REPO))
 sys.path.insert(0, str(REPO / "tests" / "protocol"))
 
-from app.session import SOLVER_BUDGET  # noqa: E402
+from app.render_loop import SOLVER_BUDGET  # noqa: E402
 from rpr_core import RPRParams  # noqa: E402
 from rpr_core.simulation import LiveSimulator, SimulationError  # noqa: E402
 from rpr_core.torque_spec import LIMITS, torque_from_spec  # noqa: E402
@@ -118,10 +118,11 @@ def latency(tab: Any, value: float) -> float:
 def server_figures(seconds: float, budget: float | None) -> None:
     from test_stiff_protocol import Tab, play_worst_allowed
 
-    import app.session
-    from app.server import LabServer, ServerConfig
+    import app.render_loop
+    from app.config import ServerConfig
+    from app.server import LabServer
 
-    app.session.SOLVER_BUDGET = budget  # type: ignore[assignment]
+    app.render_loop.SOLVER_BUDGET = budget  # type: ignore[assignment]
     lab = LabServer(ServerConfig(port=0)).start()
     try:
         watcher, stiff = Tab(lab), Tab(lab)

@@ -8,7 +8,8 @@ import urllib.request
 
 import pytest
 
-from app.server import DEFAULT_MAX_SESSIONS, LabServer, ServerConfig, parse_args
+from app.config import DEFAULT_MAX_SESSIONS, ServerConfig
+from app.server import LabServer, parse_args
 
 
 def test_defaults():

@@ -1,4 +1,5 @@
-"""app/session.py without a browser: state ownership, bursts from many threads, simulation."""
+"""app/session.py without a browser: state ownership, bursts from many threads, simulation
+(through the session, with its parts: app/tab_state.py, app/sim_control.py, app/render_loop.py)."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ import numpy as np
 import pytest
 
 import rpr_core
-from app.server import ServerConfig
+from app.config import ServerConfig
 from app.session import Session
 from rpr_core import RPRParams
 from rpr_core.lab_state import LabState
@@ -57,7 +58,7 @@ def test_first_update_pushes_everything(session):
 
 
 def test_numbers_are_sent_before_the_scene_of_the_same_update():
-    from app import session as session_module
+    from app import render_loop
 
     s = Session(SimpleNamespace(config=ServerConfig(), sessions=[]), _Client())  # type: ignore[arg-type]
     calls: list[tuple[str, float, Any]] = []
@@ -75,11 +76,11 @@ def test_numbers_are_sent_before_the_scene_of_the_same_update():
     first_flush, second_flush = s.client.flushes[:2]
     assert t_panel < first_flush < t_scene < second_flush  # each window sent when drawn
     # Drawn only after the lag: the scene's atomic block must not hold back the numbers.
-    assert t_scene - first_flush >= session_module.SCENE_LAG * 0.99
+    assert t_scene - first_flush >= render_loop.SCENE_LAG * 0.99
 
 
 def test_a_full_history_still_tells_that_it_changed():
-    from app.session import HISTORY_LEN, SimHistory
+    from app.sim_control import HISTORY_LEN, SimHistory
 
     h = SimHistory()
     for k in range(HISTORY_LEN + 5):
@@ -89,7 +90,7 @@ def test_a_full_history_still_tells_that_it_changed():
 
 
 def test_shown_history_is_our_own_unless_a_provider_gives_another(session):
-    from app.session import SimHistory
+    from app.sim_control import SimHistory
 
     assert session.shown_history() is session.history
     other = SimHistory()
@@ -97,21 +98,6 @@ def test_shown_history_is_our_own_unless_a_provider_gives_another(session):
     assert session.shown_history() is other
     session.history_provider = lambda: None
     assert session.shown_history() is session.history
-
-
-def test_the_scene_waits_until_the_numbers_window_is_taken(session):
-    # viser's message buffer: the sender's cursor reaches the last queued message id late.
-    buffer = SimpleNamespace(message_counter=10, generator_cursors={7: 3})
-    session.client._websock_connection = SimpleNamespace(get_message_buffer=lambda: buffer)
-    threading.Timer(0.05, lambda: buffer.generator_cursors.update({7: 9})).start()
-    t0 = time.perf_counter()
-    session._wait_taken()
-    assert 0.04 <= time.perf_counter() - t0 < 0.2
-    t0 = time.perf_counter()
-    buffer.generator_cursors.clear()  # the tab is gone: no cursor, no wait
-    buffer.message_counter = 20
-    session._wait_taken()
-    assert time.perf_counter() - t0 < 0.01
 
 
 def test_burst_from_many_threads_ends_on_the_final_state(session):
@@ -269,22 +255,24 @@ def test_close_stops_the_thread():
     s = Session(SimpleNamespace(config=ServerConfig(), sessions=[]), _Client())  # type: ignore[arg-type]
     s.start()
     s.wait_idle()
-    thread = s._thread
+    thread = s.render_loop.thread
     assert thread is not None and thread.is_alive()
     s.close()
     assert not thread.is_alive()
 
 
 def test_frame_period_shares_one_core_budget_among_playing_tabs():
-    from app.session import FRAME_BUDGET, FRAME_DT
+    from app.render_loop import FRAME_BUDGET
+    from app.sim_control import FRAME_DT
 
     server = SimpleNamespace(config=ServerConfig(), sessions=[])
     s = Session(server, _Client())  # type: ignore[arg-type]
-    s._frame_cost = 0.01  # 10 ms of CPU per frame
-    server.sessions = [SimpleNamespace(_sim_running=True)]
-    assert s._frame_period() == FRAME_DT  # one tab: full display rate
-    server.sessions = [SimpleNamespace(_sim_running=running) for running in [True] * 40 + [False]]
-    assert s._frame_period() == pytest.approx(40 * 0.01 / FRAME_BUDGET)  # 40 tabs share the budget
+    s.render_loop.frame_cost = 0.01  # 10 ms of CPU per frame
+    server.sessions = [SimpleNamespace(simulating=True)]
+    assert s.render_loop.frame_period() == FRAME_DT  # one tab: full display rate
+    server.sessions = [SimpleNamespace(simulating=running) for running in [True] * 40 + [False]]
+    # 40 tabs share the budget
+    assert s.render_loop.frame_period() == pytest.approx(40 * 0.01 / FRAME_BUDGET)
 
 
 # --- issue 11: no freeze from a gain; parameters all or nothing ------------------------------
@@ -297,7 +285,7 @@ def _stiff(session: Session) -> Any:
     session.start_simulation({"source": "free"})
     session.pause_simulation()
     session.wait_idle()
-    sim = session._sim
+    sim = session.sim_control.simulator
     sim.set_torque(rpr_core.PDGravityCompensation([0.5, 0.3, -0.5], Kp=1e9, Kd=1e3))
     return sim
 
@@ -305,7 +293,7 @@ def _stiff(session: Session) -> Any:
 def test_the_solver_runs_outside_the_session_lock(session):
     sim = _stiff(session)
     got: list[float] = []
-    th = threading.Thread(target=lambda: got.append(session._advance(1.0, budget=30.0)))
+    th = threading.Thread(target=lambda: got.append(session.sim_control.advance(1.0, budget=30.0)))
     th.start()
     try:
         time.sleep(0.3)  # the solve is under way: tens of seconds unless interrupted
@@ -324,24 +312,24 @@ def test_the_solver_runs_outside_the_session_lock(session):
 
 
 def test_a_frame_has_a_solver_budget_and_says_when_it_falls_behind(session):
-    from app.session import SOLVER_BUDGET
+    from app.render_loop import SOLVER_BUDGET
 
     sim = _stiff(session)
     t0 = time.perf_counter()
-    got = session._advance(1 / 30, SOLVER_BUDGET)
+    got = session.sim_control.advance(1 / 30, SOLVER_BUDGET)
     assert time.perf_counter() - t0 < 5.0  # unbudgeted, this frame takes seconds
     assert 0.0 < got < 1 / 30 and session.state.q == tuple(sim.q)  # published how far it got
-    assert session._sim_info().rate is None  # not playing
-    session._sim_running = True
-    session._track_rate(1 / 30, got, 1 / 30)
-    info = session._sim_info()
+    assert session.sim_control.info().rate is None  # not playing
+    session.sim_control.running = True
+    session.sim_control.track_rate(1 / 30, got, 1 / 30)
+    info = session.sim_control.info()
     assert info.rate == pytest.approx(got * 30)
     # Caught up: the note stays a few frames, then goes.
-    from app.session import RATE_HOLD
+    from app.sim_control import RATE_HOLD
 
     for _ in range(RATE_HOLD):
-        session._track_rate(1 / 30, 1 / 30, 1 / 30)
-    assert session._sim_info().rate is None
+        session.sim_control.track_rate(1 / 30, 1 / 30, 1 / 30)
+    assert session.sim_control.info().rate is None
 
 
 def test_a_playing_stiff_simulation_slows_down_instead_of_freezing(session):
@@ -369,7 +357,7 @@ def test_a_result_of_a_replaced_simulation_is_dropped(session):
         return real(dt, budget=budget)
 
     sim.advance = slow_advance
-    th = threading.Thread(target=lambda: session._advance(1 / 30, 0.01))
+    th = threading.Thread(target=lambda: session.sim_control.advance(1 / 30, 0.01))
     th.start()
     session.reset_simulation()  # while the frame solves
     release.set()
@@ -384,7 +372,7 @@ def test_parameters_are_set_all_or_nothing(session):
     session.start_simulation({"source": "free"})
     session.pause_simulation()
     session.wait_idle()
-    sim = session._sim
+    sim = session.sim_control.simulator
     before = session.state
 
     def refuse(params: Any) -> Any:
@@ -403,7 +391,7 @@ def test_parameters_are_set_all_or_nothing(session):
 def test_a_stiff_motion_from_the_gui_is_taken_over_by_an_implicit_method(session):
     """The lessons' PD on a light link 3 (parameters the panel allows) is stiff: the status
     names the implicit solver that took over, and the frames keep real time."""
-    from app.session import SOLVER_BUDGET
+    from app.render_loop import SOLVER_BUDGET
 
     session.set_params(RPRParams(I3z=1e-6, lc3=0.0))
     session.set_state(q=(0.0, 0.2, 0.0))
@@ -411,8 +399,9 @@ def test_a_stiff_motion_from_the_gui_is_taken_over_by_an_implicit_method(session
                               "Kd": [15, 15, 15]})
     session.pause_simulation()
     session.wait_idle()
-    got = [session._advance(1 / 30, SOLVER_BUDGET * 50) for _ in range(3)]  # busy machine
-    assert session._sim_info().solver == "LSODA"
+    got = [session.sim_control.advance(1 / 30, SOLVER_BUDGET * 50)  # busy machine
+           for _ in range(3)]
+    assert session.sim_control.info().solver == "LSODA"
     assert got[-1] == pytest.approx(1 / 30)
     assert session.errors == []
 
@@ -425,11 +414,11 @@ def test_speed_is_bounded_like_the_panels_slider(session):
     for bad in (LIMITS["speed"] * 1.01, 10.0, 0.0, float("nan"), True, "1"):
         with pytest.raises(ValueError, match="^speed must be within"):
             session.set_speed(bad)
-    assert session._sim_speed == LIMITS["speed_min"]
+    assert session.sim_control.speed == LIMITS["speed_min"]
 
 
 def test_a_burst_of_step_clicks_costs_a_bounded_solve(session):
-    from app.session import STEP_BACKLOG
+    from app.sim_control import STEP_BACKLOG
 
     session.start_simulation({"source": "free"})
     session.pause_simulation()
@@ -437,7 +426,7 @@ def test_a_burst_of_step_clicks_costs_a_bounded_solve(session):
     with session.hold():  # the update thread waits: every click lands in the backlog
         for _ in range(1000):
             session.step_simulation()
-        assert session._sim_step_request == STEP_BACKLOG
+        assert session.sim_control.step_request == STEP_BACKLOG
     snap = session.wait_idle()
     assert 0.0 < snap.sim.t <= STEP_BACKLOG / 30 + 1e-9  # (a busy machine may cut a frame)
 

@@ -1,4 +1,4 @@
-"""app/classroom.py: tokens, join URL and QR code, and the hub (roles, follow, detach, coalescing)
+"""app/classroom/: tokens, join URL and QR code, and the hub (roles, follow, detach, coalescing)
 with stand-in sessions (no viser). Protocol-level tests against a real server are in
 tests/protocol/, the browser test in tests/browser/test_classroom_browser.py."""
 
@@ -14,19 +14,14 @@ from urllib.parse import parse_qs, urlsplit
 
 import pytest
 
-from app import classroom
-from app.classroom import (
-    LECTURER,
-    MAX_SIGN_IN_ATTEMPTS,
-    STUDENT,
-    ClassroomHub,
-    choose_lan_address,
-    join_url,
-    lecturer_url,
-    make_token,
-    qr_svg,
-    token_matches,
-)
+from app import viser_compat
+from app.classroom import hub as classroom
+from app.classroom import lan, startup, tokens
+from app.classroom.hub import LECTURER, MAX_SIGN_IN_ATTEMPTS, STUDENT, ClassroomHub
+from app.classroom.lan import choose_lan_address, join_url, lecturer_url, qr_svg
+from app.classroom.tokens import make_token, token_matches
+from app.sim_control import SimHistory
+from app.tab import LESSONS, PanelRegistry
 from rpr_core import RPRParams
 from rpr_core.lab_state import LabState
 
@@ -49,6 +44,7 @@ class FakeSession:
         self.simulating = False
         self.resets = 0
         self.cam: Any = None
+        self.registry = PanelRegistry()
 
     @property
     def state(self) -> LabState:
@@ -127,13 +123,13 @@ def test_made_tokens_are_random_and_url_safe() -> None:
 
 def test_token_comparison_uses_compare_digest(monkeypatch: pytest.MonkeyPatch) -> None:
     calls: list[tuple[bytes, bytes]] = []
-    real = classroom.hmac.compare_digest
+    real = tokens.hmac.compare_digest
 
     def spy(a: bytes, b: bytes) -> bool:
         calls.append((a, b))
         return real(a, b)
 
-    monkeypatch.setattr(classroom.hmac, "compare_digest", spy)
+    monkeypatch.setattr(tokens.hmac, "compare_digest", spy)
     assert token_matches(TOKEN, TOKEN)
     assert not token_matches(TOKEN, TOKEN[:-1] + "x")
     wrong = (TOKEN[:-1] + "x").encode()
@@ -173,20 +169,20 @@ def test_choose_lan_address_prefers_a_private_physical_interface() -> None:
 
 
 def test_join_url_for_all_interfaces_uses_the_lan_address(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(classroom, "interface_addresses",
+    monkeypatch.setattr(lan, "interface_addresses",
                         lambda: [("lo", "127.0.0.1"), ("enp3s0", "192.168.1.23")])
     assert join_url("0.0.0.0", 8080) == "http://192.168.1.23:8080/"
     assert join_url("127.0.0.1", 8081) == "http://127.0.0.1:8081/"
     assert join_url("10.2.3.4", 9000) == "http://10.2.3.4:9000/"
-    monkeypatch.setattr(classroom, "interface_addresses", lambda: [("lo", "127.0.0.1")])
-    monkeypatch.setattr(classroom, "_hostname_addresses", lambda: [("hostname", "127.0.1.1")])
+    monkeypatch.setattr(lan, "interface_addresses", lambda: [("lo", "127.0.0.1")])
+    monkeypatch.setattr(lan, "_hostname_addresses", lambda: [("hostname", "127.0.1.1")])
     assert join_url("0.0.0.0", 8080) == "http://127.0.0.1:8080/"  # nothing better: loopback
 
 
 def test_interface_addresses_are_real_ipv4_addresses() -> None:
     import ipaddress
 
-    addrs = classroom.interface_addresses()
+    addrs = lan.interface_addresses()
     for name, addr in addrs:
         assert name and ipaddress.ip_address(addr).version == 4
     if addrs:  # Linux: loopback is always there
@@ -226,7 +222,7 @@ def test_startup_lines() -> None:
             pass
 
     srv = Srv()
-    text = "\n".join(classroom.startup_lines(srv))
+    text = "\n".join(startup.startup_lines(srv))
     assert "http://127.0.0.1:8123/?token=tok-1234567890" in text
     assert "Students:  http://127.0.0.1:8123/" in text and "--host 0.0.0.0" in text
     assert classroom.hub_for(srv) is classroom.hub_for(srv)
@@ -310,8 +306,6 @@ def test_followers_see_the_lecturer_move_live_and_detached_ones_do_not(
 
 
 def test_followers_plot_the_lecturers_simulation_history(hub: ClassroomHub) -> None:
-    from app.session import SimHistory
-
     lec = lecturer_of(hub)
     lec.history = SimHistory()  # type: ignore[attr-defined]
     a, b = FakeSession(), FakeSession()
@@ -399,6 +393,9 @@ def test_lesson_step_follows(hub: ClassroomHub) -> None:
             self.index = 0
             self.lessons = lessons
 
+        def position(self) -> tuple[Lesson | None, int]:
+            return self.lesson, self.index
+
         def open(self, lesson: Lesson, index: int, *, apply: bool = True) -> None:
             assert apply is False  # the state comes from the lecturer, not the lesson
             self.lesson, self.index = lesson, index
@@ -408,16 +405,17 @@ def test_lesson_step_follows(hub: ClassroomHub) -> None:
 
     lessons = [Lesson("01-intro"), Lesson("02-inertia")]
     lec, stu = lecturer_of(hub), FakeSession()
-    lec.lessons_panel = LP(lessons)  # type: ignore[attr-defined]
-    stu.lessons_panel = LP([Lesson("01-intro"), Lesson("02-inertia")])  # type: ignore
+    lec_lp, stu_lp = LP(lessons), LP([Lesson("01-intro"), Lesson("02-inertia")])
+    lec.registry.add(LESSONS, lec_lp)  # type: ignore[arg-type]
+    stu.registry.add(LESSONS, stu_lp)  # type: ignore[arg-type]
     hub.register(stu)
-    lec.lessons_panel.lesson, lec.lessons_panel.index = lessons[1], 3  # type: ignore
+    lec_lp.lesson, lec_lp.index = lessons[1], 3
     hub.start_broadcast(lec)
-    assert stu.lessons_panel.lesson.name == "02-inertia"  # type: ignore
-    assert stu.lessons_panel.index == 3  # type: ignore
-    lec.lessons_panel.lesson = None  # type: ignore
+    assert stu_lp.lesson is not None and stu_lp.lesson.name == "02-inertia"
+    assert stu_lp.index == 3
+    lec_lp.lesson = None
     lec.render()
-    assert wait_until(lambda: stu.lessons_panel.lesson is None)  # type: ignore
+    assert wait_until(lambda: stu_lp.lesson is None)
 
 
 # --- leaving ------------------------------------------------------------------------------
@@ -461,8 +459,8 @@ def test_watchers_hear_about_changes(hub: ClassroomHub) -> None:
 def test_docstring_examples() -> None:
     import doctest
 
-    result = doctest.testmod(classroom)
-    assert result.attempted >= 6 and result.failed == 0
+    results = [doctest.testmod(m) for m in (tokens, lan)]
+    assert sum(r.attempted for r in results) >= 6 and not any(r.failed for r in results)
 
 
 def test_coalescing_executor_runs_the_latest_value_without_overlap() -> None:
@@ -486,7 +484,7 @@ def test_coalescing_executor_runs_the_latest_value_without_overlap() -> None:
 
     other: list[int] = []
     with ThreadPoolExecutor(max_workers=8) as pool:
-        ex = classroom.CoalescingExecutor(pool)
+        ex = viser_compat.CoalescingExecutor(pool)
         for k in range(1, 301):
             h.value = k
             ex.submit(callback, viser.GuiEvent(None, 1, h))
@@ -652,8 +650,8 @@ def test_a_resume_credential_signs_in_and_a_wrong_one_counts(hub: ClassroomHub) 
 @pytest.mark.parametrize("weak", ["", "short", "12345678901", "   abcdefghijk   "])
 def test_weak_tokens_are_refused(weak: str) -> None:
     with pytest.raises(ValueError, match="at least 12"):
-        classroom.check_token_strength(weak)
-    assert classroom.check_token_strength("abcdefghijkl") == "abcdefghijkl"
+        tokens.check_token_strength(weak)
+    assert tokens.check_token_strength("abcdefghijkl") == "abcdefghijkl"
 
 
 def test_on_all_interfaces_the_lecturer_link_goes_to_a_private_file(
@@ -661,7 +659,7 @@ def test_on_all_interfaces_the_lecturer_link_goes_to_a_private_file(
     import os
     import stat
 
-    monkeypatch.setattr(classroom, "interface_addresses",
+    monkeypatch.setattr(lan, "interface_addresses",
                         lambda: [("lo", "127.0.0.1"), ("wlan0", "192.168.1.23")])
     token = "lecturer-only-token-42"
 
@@ -681,7 +679,7 @@ def test_on_all_interfaces_the_lecturer_link_goes_to_a_private_file(
     runtime.mkdir(mode=0o700)
     monkeypatch.setenv("XDG_RUNTIME_DIR", str(runtime))
     srv = Srv()
-    text = "\n".join(classroom.startup_lines(srv))
+    text = "\n".join(startup.startup_lines(srv))
     assert token not in text and "token=" not in text  # nothing a projector could show
     assert "Students:  http://192.168.1.23:8124/" in text
     path = runtime / "rpr-lab-lecturer-8124.url"
@@ -692,7 +690,7 @@ def test_on_all_interfaces_the_lecturer_link_goes_to_a_private_file(
                      "http://192.168.1.23:8124/?token=" + token]
     # A runtime directory others can read is not used: a fresh private one is.
     runtime.chmod(0o755)
-    other = classroom.write_lecturer_link(srv)
+    other = startup.write_lecturer_link(srv)
     assert other.parent != runtime
     assert stat.S_IMODE(os.stat(other.parent).st_mode) == 0o700
     assert stat.S_IMODE(os.stat(other).st_mode) == 0o600
@@ -718,7 +716,7 @@ def test_coalescing_executor_puts_back_a_clients_value_the_server_overwrote() ->
         gate = threading.Event()
         seen: list[float] = []
         with ThreadPoolExecutor(max_workers=1) as pool:
-            ex = classroom.CoalescingExecutor(pool)
+            ex = viser_compat.CoalescingExecutor(pool)
             pool.submit(gate.wait, 10)  # the pool is busy for a moment
             h.value = 0.5  # the client's message: viser sets the value, then submits
             ex.submit(lambda ev: seen.append(ev.target.value), viser.GuiEvent(None, 1, h))

@@ -9,6 +9,7 @@ import pytest
 from hostile_text import LONG, PAYLOADS, assert_inert
 
 from app.panels.lessons import Progress, parse_answer, render
+from app.tab import CLASSROOM, LESSONS, PanelRegistry
 from lessons.lesson import PANELS
 from rpr_core.lab_state import VIEW_DEFAULTS
 
@@ -138,6 +139,7 @@ class _Session:
         self.server = type("Server", (), {"config": type("Config", (), {"lesson": None})()})()
         self.state = LabState()
         self.last_snapshot = None
+        self.registry = PanelRegistry()
         self.listeners: list[object] = []
         self.shown: object = None
         self.notes: list[str] = []
@@ -288,7 +290,7 @@ def test_build_reads_progress_and_opens_the_saved_lesson() -> None:
     storage.set_item(STORAGE_KEY, Progress(current="06-gravity", steps={"06-gravity": 2}).to_json())
     session = _Session(storage)
     build(session)  # type: ignore[arg-type]
-    panel: Any = session.lessons_panel  # type: ignore[attr-defined]
+    panel: Any = session.registry.get(LESSONS)
     deadline = time.monotonic() + 10
     while panel.lesson is None and time.monotonic() < deadline:
         time.sleep(0.01)
@@ -540,8 +542,21 @@ def test_the_lecturer_can_fix_the_class_seed() -> None:
     assert panel.seed() == 42 and panel.progress.seed is None
 
 
+class _ClassroomLink:
+    """The Classroom panel as the Lessons panel sees it (app.tab.ClassroomLink)."""
+
+    def __init__(self, hub: Any, session: Any) -> None:
+        self.hub, self.session = hub, session
+
+    def following(self) -> bool:
+        return bool(self.hub.following(self.session))
+
+    def lessons_changed(self) -> None:
+        self.hub.lessons_changed()
+
+
 def test_the_lecturer_sees_live_counts_per_step_and_only_chosen_nicknames() -> None:
-    from app.classroom import LECTURER, ClassroomHub
+    from app.classroom.hub import LECTURER, ClassroomHub
     from app.panels.classroom import lesson_counts_html
     from lessons import find_lesson
 
@@ -550,9 +565,9 @@ def test_the_lecturer_sees_live_counts_per_step_and_only_chosen_nicknames() -> N
     for i in range(3):
         panel, session = _panel()
         session.client_id = i  # type: ignore[attr-defined]
-        session.lessons_panel = panel  # type: ignore[attr-defined]
+        session.registry.add(LESSONS, panel)
         session.add_listener = lambda cb: (lambda: None)  # type: ignore[assignment]
-        session.classroom_panel = type("P", (), {"hub": hub})()  # type: ignore[attr-defined]
+        session.registry.add(CLASSROOM, _ClassroomLink(hub, session))
         hub.register(session)
         panels.append((panel, session))
     lecturer_calls: list[int] = []

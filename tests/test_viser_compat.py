@@ -1,6 +1,11 @@
-"""app/viser_compat.py: the wire guard's limits, message by message (no server needed)."""
+"""app/viser_compat.py: the wire guard's limits, message by message, and the wait for viser's
+sender (no server needed; tests/test_viser_version.py checks the internals on a real one)."""
 
 from __future__ import annotations
+
+import threading
+import time
+from types import SimpleNamespace
 
 import msgspec
 import pytest
@@ -10,6 +15,7 @@ from app.viser_compat import (
     MAX_RENDER_BYTES,
     MAX_UPLOAD_BYTES,
     WireGuard,
+    wait_taken,
 )
 
 PART = 512 * 1024
@@ -119,3 +125,33 @@ def test_fits_value_takes_what_the_browser_could_send(current: object, new: obje
     from app.viser_compat import fits_value
 
     assert fits_value(current, new) is fits
+
+
+def _client_with_buffer(buffer: object) -> object:
+    """A stand-in for a ``viser.ClientHandle`` whose connection has ``buffer``."""
+    return SimpleNamespace(client_id=7, _websock_connection=SimpleNamespace(
+        get_message_buffer=lambda: buffer))
+
+
+def test_wait_taken_returns_once_the_sender_took_the_queued_messages() -> None:
+    # viser's message buffer: the sender's cursor reaches the last queued message id late.
+    buffer = SimpleNamespace(message_counter=10, generator_cursors={7: 3})
+    taken = threading.Event()
+
+    def take() -> None:
+        taken.set()
+        buffer.generator_cursors.update({7: 9})
+
+    threading.Timer(0.05, take).start()
+    t0 = time.monotonic()
+    wait_taken(_client_with_buffer(buffer), timeout=120.0)
+    assert taken.is_set()  # it waited for the sender ...
+    assert time.monotonic() - t0 < 60.0  # ... and not for its (long) time limit
+
+
+def test_wait_taken_does_not_wait_for_a_tab_that_is_gone() -> None:
+    buffer = SimpleNamespace(message_counter=20, generator_cursors={})  # no cursor: gone
+    t0 = time.monotonic()
+    wait_taken(_client_with_buffer(buffer), timeout=120.0)
+    wait_taken(SimpleNamespace(client_id=7), timeout=120.0)  # no message buffer at all
+    assert time.monotonic() - t0 < 60.0

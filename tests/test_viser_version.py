@@ -3,11 +3,14 @@
 The app goes past viser's public API in a few places (``git grep -n "_infra\\|_thread_executor\\|
 _websock_connection\\|generator_cursors\\|_connected_clients" app``):
 
-- ``app/session.py`` ``Session._wait_taken``: the per-connection message-buffer cursor
+- ``app/viser_compat.py`` ``wait_taken``: the per-connection message-buffer cursor
   (``client._websock_connection.get_message_buffer()``, ``AsyncMessageBuffer.message_counter``
   and ``.generator_cursors[client_id]``). It swallows ``AttributeError``, so a renamed
   attribute would silently bring back the slow numbers the wait exists to prevent.
-- ``app/classroom.py`` ``install_input_coalescing``: ``viser.infra._infra._message_consumer``
+- ``app/viser_compat.py`` ``client_address``: ``ClientHandle._viser_server._websock_server
+  ._live_connections[client_id].remote_address`` (checked on a real connection by
+  tests/protocol/test_classroom_protocol.py).
+- ``app/viser_compat.py`` ``install_input_coalescing``: ``viser.infra._infra._message_consumer``
   (replaced by ``fair_message_consumer``, same signature, looked up by name when a client
   connects), ``Message.deserialize``, and ``ViserServer._thread_executor`` (wrapped by
   ``CoalescingExecutor``, read by each ``ClientHandle`` when it is created);
@@ -45,10 +48,9 @@ viser = pytest.importorskip("viser")
 
 TESTED_VISER = "1.1.1"
 REPO = Path(__file__).resolve().parents[1]
-RECHECK = ("re-check the viser internals listed in tests/test_viser_version.py (app/session.py "
-           "_wait_taken, app/classroom.py install_input_coalescing / CoalescingExecutor, the "
-           "screenshot request, app/viser_compat.py start_viser) against this viser before "
-           "moving the pin")
+RECHECK = ("re-check the viser internals listed in tests/test_viser_version.py (app/viser_compat.py "
+           "wait_taken, install_input_coalescing / CoalescingExecutor, client_address, the "
+           "screenshot request, start_viser) against this viser before moving the pin")
 
 
 def _pinned() -> str:
@@ -79,16 +81,16 @@ def _fields(cls: type) -> set[str]:
     return {f.name for f in dataclasses.fields(cls)}
 
 
-# --- app/classroom.py: the message consumer and the thread executor ---------------------------
+# --- app/viser_compat.py: the message consumer and the thread executor ------------------------
 def test_message_consumer_is_there_with_its_signature() -> None:
     import ast
 
     from viser.infra import _infra
 
-    from app.classroom import fair_message_consumer
+    from app.viser_compat import fair_message_consumer
 
     assert getattr(_infra, "_message_consumer", None) is not None, (
-        f"viser.infra._infra._message_consumer is gone (app/classroom.py "
+        f"viser.infra._infra._message_consumer is gone (app/viser_compat.py "
         f"install_input_coalescing replaces it): {RECHECK}")
     # Read viser's own definition from its source: a LabServer started earlier in this process
     # may have replaced the module attribute already.
@@ -111,7 +113,7 @@ def test_message_consumer_is_looked_up_by_name_for_each_connection() -> None:
     src = inspect.getsource(_infra.WebsockServer)
     assert re.search(r"\b_message_consumer\(\s*connection\s*,", src), (
         "viser's WebsockServer no longer calls _message_consumer(connection, ...) by name: "
-        f"app/classroom.py install_input_coalescing would have no effect. {RECHECK}")
+        f"app/viser_compat.py install_input_coalescing would have no effect. {RECHECK}")
 
 
 def test_message_deserialize_is_a_classmethod_taking_bytes() -> None:
@@ -136,7 +138,7 @@ def test_thread_executor_is_taken_by_each_client_when_it_is_created() -> None:
     sys.path.insert(0, str(REPO / "tests" / "protocol"))
     from viser_client import ProtocolClient
 
-    from app.classroom import CoalescingExecutor, install_input_coalescing
+    from app.viser_compat import CoalescingExecutor, install_input_coalescing
 
     server = viser.ViserServer(port=0, verbose=False)
     try:
@@ -167,22 +169,22 @@ def test_thread_executor_is_taken_by_each_client_when_it_is_created() -> None:
         server.stop()
 
 
-# --- app/session.py: the message-buffer cursor ------------------------------------------------
+# --- app/viser_compat.py wait_taken: the message-buffer cursor --------------------------------
 def _check_message_buffer(client: viser.ClientHandle) -> None:
     conn = getattr(client, "_websock_connection", None)
     assert conn is not None, f"ClientHandle._websock_connection is gone: {RECHECK}"
     get = getattr(conn, "get_message_buffer", None)
     assert callable(get), (
-        f"WebsockClientConnection.get_message_buffer is gone (Session._wait_taken): {RECHECK}")
+        f"WebsockClientConnection.get_message_buffer is gone (wait_taken): {RECHECK}")
     buffer = get()
     assert {"message_counter", "generator_cursors"} <= _fields(type(buffer)), (
         f"{type(buffer).__qualname__} lost message_counter or generator_cursors "
-        f"(Session._wait_taken): {RECHECK}")
+        f"(wait_taken): {RECHECK}")
     assert isinstance(buffer.message_counter, int)
     cursors = buffer.generator_cursors
     assert isinstance(cursors, dict)
     # The cursor is keyed by client id and catches up with the counter once the sender has
-    # taken the queued messages (what _wait_taken waits for).
+    # taken the queued messages (what wait_taken waits for).
     client.gui.add_markdown("probe")
     client.flush()
     last = buffer.message_counter - 1
@@ -191,7 +193,7 @@ def _check_message_buffer(client: viser.ClientHandle) -> None:
         time.sleep(0.005)
     assert cursors.get(client.client_id, -1) >= last, (
         f"generator_cursors[client_id] no longer follows message_counter "
-        f"({dict(cursors)} vs {last}; Session._wait_taken): {RECHECK}")
+        f"({dict(cursors)} vs {last}; wait_taken): {RECHECK}")
 
 
 # --- the screenshot request -------------------------------------------------------------------

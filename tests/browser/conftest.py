@@ -155,7 +155,8 @@ def browser_context(browser_pool: BrowserPool) -> Any:
 
 @pytest.fixture(scope="module")
 def lab_server() -> Iterator[Any]:
-    from app.server import LabServer, ServerConfig
+    from app.config import ServerConfig
+    from app.server import LabServer
 
     lab = LabServer(ServerConfig(port=0)).start()
     try:

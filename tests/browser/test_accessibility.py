@@ -18,6 +18,8 @@ from typing import Any
 import numpy as np
 import pytest
 
+from app.tab import LESSONS
+
 pytestmark = pytest.mark.browser
 
 AXE_OPTIONS = {"runOnly": {"type": "tag", "values": ["wcag2a", "wcag2aa", "wcag21a", "wcag21aa"]}}
@@ -195,7 +197,7 @@ def test_no_serious_axe_violation_with_a_lesson_open(shared_lab_page, artifacts_
     from lessons import find_lesson
 
     lp = shared_lab_page
-    panel = lp.session.lessons_panel
+    panel = lp.session.registry.get(LESSONS)
     panel.open(find_lesson("03-inertia-matrix", panel.lessons), 1)
     try:
         lp.session.wait_idle()

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import rpr_core
-from app.classroom import hub_for
+from app.classroom.hub import hub_for
 from app.panels.classroom import (
     ATTACH_LABEL,
     DETACH_LABEL,

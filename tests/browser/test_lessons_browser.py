@@ -13,13 +13,16 @@ from typing import Any
 
 import pytest
 
+from app.tab import LESSONS
+
 LESSON = "03-inertia-matrix"
 
 
 @pytest.fixture(scope="module")
 def lab_server() -> Iterator[Any]:
     """A lab started as ``rpr-lab --lesson 03-inertia-matrix``."""
-    from app.server import LabServer, ServerConfig, parse_args
+    from app.config import ServerConfig
+    from app.server import LabServer, parse_args
 
     config = parse_args(["--port", "0", "--lesson", LESSON])
     assert isinstance(config, ServerConfig) and config.lesson == LESSON
@@ -97,7 +100,7 @@ def test_walk_lesson_end_to_end_and_reload(lab_page: Any, lab_server: Any,
 
     # Step 1 (number): a wrong answer is refused, a hint appears on request, the right one passes.
     wait_status(lp, "open")
-    if not lp.session.lessons_panel.lesson.steps[0].task.hide:  # hidden: judged once
+    if not lp.session.registry.get(LESSONS).lesson.steps[0].task.hide:  # hidden: judged once
         type_into(lp, "Your answer", "3")
         wait_status(lp, "wrong")
     click(lp, "Hint")
@@ -136,7 +139,7 @@ def test_walk_lesson_end_to_end_and_reload(lab_page: Any, lab_server: Any,
     wait_status(lp, "pass")
     click(lp, "Next step ▶")
     step_shown(lp, 6)
-    panel = lp.session.lessons_panel
+    panel = lp.session.registry.get(LESSONS)
     task = panel.lesson.steps[5].task
     click(lp, str(panel.order.index(task.solution - 1) + 1))
     wait_status(lp, "pass")
@@ -170,13 +173,14 @@ def test_walk_lesson_end_to_end_and_reload(lab_page: Any, lab_server: Any,
                                                                      timeout=60_000)
     lp.wait_for(lambda: session.state.q == (0.3, 0.1, 0.4), 60, "lesson 1's set-up")
     wait_status(lp, "open")
-    for _ in session.lessons_panel.lesson.steps[0].task.hints:  # solutions come after the hints
+    lessons = session.registry.get(LESSONS)
+    for _ in lessons.lesson.steps[0].task.hints:  # solutions come after the hints
         click(lp, "Hint")
     click(lp, "Show solution")
     click(lp, "Apply solution")
     wait_status(lp, "pass")
     assert session.state.q[0] == pytest.approx(1.5707963267948966)
-    n1 = sum(s.task is not None for s in session.lessons_panel.lesson.steps)
+    n1 = sum(s.task is not None for s in session.registry.get(LESSONS).lesson.steps)
     lp.wait_for(lambda: progress(page) == f"1/{n1}", 60, f"lesson 1 progress 1/{n1}")
     assert lp.errors == []
     # the browser context is shared: the next test starts without this progress
@@ -188,7 +192,7 @@ def test_a_simulation_task_is_checked_live(lab_page: Any) -> None:
     from lessons import find_lesson
 
     lp = lab_page
-    panel = lp.session.lessons_panel
+    panel = lp.session.registry.get(LESSONS)
     lp.wait_for(lambda: panel.lesson is not None, 60, "--lesson (and saved progress) restored")
     panel.open(find_lesson("11-free-simulation", panel.lessons), 1)
     step_shown(lp, 2)
@@ -235,7 +239,7 @@ def test_hidden_numbers_are_hidden_in_the_browser_until_the_answer(lab_page: Any
     from rpr_core import RPRParams
 
     lp = lab_page
-    panel = lp.session.lessons_panel
+    panel = lp.session.registry.get(LESSONS)
     lp.wait_for(lambda: panel.lesson is not None, 60, "--lesson restored")
     value = live_quantities((0.3, 0.1, 1.0), (0, 0, 0), (0, 0, 0), RPRParams())["d13"]
     panel.open(parse_lesson(HIDDEN.replace("SOLUTION", repr(value)), "<lesson>"))

@@ -20,9 +20,10 @@ from typing import Any
 import pytest
 from hostile_text import LONG, PAYLOADS
 
-from app.classroom import hub_for
+from app.classroom.hub import hub_for
 from app.panels.classroom import SIGN_IN_LABEL, TOKEN_LABEL
 from app.panels.export import MAX_STATE_FILE_BYTES, OPEN_LINK_LABEL, panel_of
+from app.tab import CLASSROOM, LESSONS
 from rpr_core._excerpt import excerpt
 from rpr_core.lab_state import LabState
 
@@ -264,7 +265,7 @@ def test_lesson_numeric_answer(shared_lab_page: Any) -> None:
     from lessons import find_lesson
 
     lp = shared_lab_page
-    lessons = lp.session.lessons_panel
+    lessons = lp.session.registry.get(LESSONS)
     lessons.open(find_lesson("03-inertia-matrix", lessons.lessons), 0)
     lp.session.wait_idle()
     lp.open_folder("Lessons", probe='label:has-text("Your answer")')
@@ -289,7 +290,7 @@ def test_lesson_numeric_answer(shared_lab_page: Any) -> None:
 def test_token_field(shared_lab_page: Any, lab_server: Any) -> None:
     lp = shared_lab_page
     lp.open_folder("Lecturer sign-in", probe=f'label:has-text("{TOKEN_LABEL}")')
-    panel = lp.session.classroom_panel
+    panel = lp.session.registry.get(CLASSROOM)
     guard = Guard(lp)
     for name, payload in ALL.items():
         panel.signin_msg.content = ""

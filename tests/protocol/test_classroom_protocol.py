@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from viser_client import ProtocolClient
 
-from app.classroom import LECTURER, STUDENT, CoalescingExecutor, hub_for
+from app.classroom.hub import LECTURER, STUDENT, hub_for
 from app.panels.classroom import (
     ATTACH_LABEL,
     DETACH_LABEL,
@@ -23,6 +23,8 @@ from app.panels.classroom import (
     STOP_LABEL,
     TOKEN_LABEL,
 )
+from app.tab import CLASSROOM
+from app.viser_compat import CoalescingExecutor
 from rpr_core import inverse_dynamics
 
 TOKEN = "protocol-test-token-0123"
@@ -32,7 +34,8 @@ Q3 = "q₃ [rad]"
 
 @pytest.fixture(scope="module")
 def lab() -> Iterator[Any]:
-    from app.server import LabServer, ServerConfig
+    from app.config import ServerConfig
+    from app.server import LabServer
 
     server = LabServer(ServerConfig(port=0, instructor_token=TOKEN)).start()
     try:
@@ -51,7 +54,7 @@ class Tab:
         self.session: Any = None
         while self.session is None and time.monotonic() < deadline:
             new = [s for s in lab.sessions if s.client_id not in before and s.ready
-                   and hasattr(s, "classroom_panel")]
+                   and s.registry.get(CLASSROOM) is not None]
             self.session = new[0] if new else None
             time.sleep(0.02)
         assert self.session is not None, "no session for the protocol client"
@@ -342,8 +345,8 @@ def test_disconnect_mid_simulation_leaves_nothing_behind(lab: Any, tabs: Any) ->
 
 # --- no tab can stall another (issue 11) --------------------------------------------------
 def test_the_hub_sees_each_tabs_address(lab: Any, tabs: Any) -> None:
-    """app.classroom.client_address reads viser 1.1.1 internals: a real connection's peer."""
-    from app.classroom import client_address
+    """app.viser_compat.client_address reads viser 1.1.1 internals: a real connection's peer."""
+    from app.viser_compat import client_address
 
     t = tabs()
     assert client_address(t.session.client) == "127.0.0.1"
@@ -359,7 +362,7 @@ def test_a_follower_whose_lock_is_held_stalls_neither_the_hub_nor_sign_in(lab: A
     held, release = threading.Event(), threading.Event()
 
     def hog() -> None:  # another thread keeps the stuck student's session busy
-        with stuck.session._lock:
+        with stuck.session.tab_state.lock:
             held.set()
             release.wait(60)
 
@@ -375,7 +378,7 @@ def test_a_follower_whose_lock_is_held_stalls_neither_the_hub_nor_sign_in(lab: A
         late.sign_in(TOKEN)
         late.client.find(START_LABEL, timeout=20)
         assert hub.role(late.session) == LECTURER
-        assert stuck.session._state.q[0] == 0.0  # (._state: .state would wait for the lock)
+        assert stuck.session.tab_state._state.q[0] == 0.0  # (.state would wait for the lock)
     finally:
         release.set()
         th.join(10)
@@ -462,8 +465,8 @@ def test_a_tab_that_leaves_while_its_panels_are_built_leaves_nothing(lab: Any,
         lab._session_hooks.remove(slow_hook)
     wait_until(lambda: hub.session_count == base_members, 15, "the hub to forget the tab")
     assert hub.counts() == base_counts
-    wait_until(lambda: session._thread is None or not session._thread.is_alive(), 10,
-               "no update thread")
+    loop = session.render_loop
+    wait_until(lambda: loop.thread is None or not loop.thread.is_alive(), 10, "no update thread")
     assert all(s is not session for s in lab.sessions)
     n = hub.push_count
     lec.slider(Q1, 0.3)  # the next pushes go to nobody gone
@@ -472,7 +475,8 @@ def test_a_tab_that_leaves_while_its_panels_are_built_leaves_nothing(lab: Any,
 
 
 def test_sessions_have_a_cap_and_the_refused_tab_is_told_why() -> None:
-    from app.server import LabServer, ServerConfig
+    from app.config import ServerConfig
+    from app.server import LabServer
 
     lab = LabServer(ServerConfig(port=0, max_sessions=2)).start()
     try:
@@ -501,8 +505,9 @@ def test_sessions_have_a_cap_and_the_refused_tab_is_told_why() -> None:
 
 # --- the lecturer's token -----------------------------------------------------------------
 def test_the_attempt_cap_holds_across_reconnects() -> None:
-    from app.classroom import MAX_SIGN_IN_ATTEMPTS
-    from app.server import LabServer, ServerConfig
+    from app.classroom.hub import MAX_SIGN_IN_ATTEMPTS
+    from app.config import ServerConfig
+    from app.server import LabServer
 
     lab = LabServer(ServerConfig(port=0, instructor_token=TOKEN)).start()
     try:

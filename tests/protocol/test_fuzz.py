@@ -244,7 +244,8 @@ def _child(url: str, seed: int) -> None:
 # --- fixtures -----------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def lab() -> Iterator[Any]:
-    from app.server import LabServer, ServerConfig
+    from app.config import ServerConfig
+    from app.server import LabServer
 
     server = LabServer(ServerConfig(port=0)).start()
     try:

@@ -26,7 +26,8 @@ Q1 = "q₁ [rad]"
 
 @pytest.fixture(scope="module")
 def lab() -> Iterator[Any]:
-    from app.server import LabServer, ServerConfig
+    from app.config import ServerConfig
+    from app.server import LabServer
 
     server = LabServer(ServerConfig(port=0)).start()
     try:

@@ -22,7 +22,8 @@ PART = 512 * 1024
 
 @pytest.fixture(scope="module")
 def lab() -> Iterator[Any]:
-    from app.server import LabServer, ServerConfig
+    from app.config import ServerConfig
+    from app.server import LabServer
 
     server = LabServer(ServerConfig(port=0)).start()
     try:
