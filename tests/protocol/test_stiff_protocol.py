@@ -177,9 +177,9 @@ def test_a_simulation_the_solver_cannot_keep_up_with_says_so(lab: Any, tabs: Any
     advance less than real time and the status says "running at ...× real time"."""
     import re
 
-    import app.session
+    import app.render_loop
 
-    monkeypatch.setattr(app.session, "SOLVER_BUDGET", 1e-5)
+    monkeypatch.setattr(app.render_loop, "SOLVER_BUDGET", 1e-5)
     tab = tabs()
     play_worst_allowed(tab)
     found = tab.client.wait_for(lambda: tab.client.html_containing('data-k="sim_rate"'), 30,
