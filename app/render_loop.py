@@ -6,8 +6,8 @@ Each display update goes out as two message windows: the panels' numbers first, 
 window that touches the scene until its next WebGL frame; with software rendering (no GPU) that
 frame takes tens of milliseconds, and the numbers would wait for it.
 
-Needs of the client only ``atomic()`` and ``flush()`` (and ``app.viser_compat.wait_taken``, which
-returns at once without viser's message buffer): tests drive it with a stand-in.
+Needs of the client only ``atomic()`` and ``flush()``, and is given the wait for viser's sender
+(``app.viser_compat.wait_taken``): it imports no viser, and tests drive it with stand-ins.
 """
 
 from __future__ import annotations
@@ -23,7 +23,6 @@ from app.sim_control import FRAME_DT, SimControl
 from app.snapshot import Snapshot, compute_snapshot
 from app.tab import Renderer
 from app.tab_state import TabState
-from app.viser_compat import wait_taken
 
 __all__ = ["FRAME_BUDGET", "MAX_FRAME_ADVANCE", "SCENE_LAG", "SOLVER_BUDGET", "RenderLoop"]
 
@@ -51,6 +50,8 @@ class RenderLoop:
         The tab's state and simulation.
     client
         Has ``atomic()`` and ``flush()`` (a ``viser.ClientHandle``).
+    wait_sent
+        Returns once the client's sender has taken every message queued so far.
     playing
         How many tabs of the server play a simulation now (they share ``FRAME_BUDGET``).
     after_render
@@ -60,9 +61,10 @@ class RenderLoop:
     """
 
     def __init__(self, tab: TabState, sim: SimControl, client: Any, *,
-                 playing: Callable[[], int], after_render: Callable[[], None],
-                 name: str) -> None:
+                 wait_sent: Callable[[], None], playing: Callable[[], int],
+                 after_render: Callable[[], None], name: str) -> None:
         self.tab, self.sim, self.client = tab, sim, client
+        self._wait_sent = wait_sent
         self._playing = playing
         self._after_render = after_render
         self.name = name
@@ -150,7 +152,7 @@ class RenderLoop:
         if self.scene_renderers:
             # The scene's atomic block must not start before viser's sender has taken the
             # numbers' window: it would hold that back too (a busy server is slow to take it).
-            wait_taken(self.client)
+            self._wait_sent()
             time.sleep(SCENE_LAG)
             self._send(self.scene_renderers, snap, pushed)
         self.last_snapshot = snap

@@ -44,6 +44,7 @@ from app.snapshot import Snapshot
 from app.tab import LabHost, PanelRegistry, Renderer
 from app.tab_state import TabState
 from app.theme import TabTheme
+from app.viser_compat import wait_taken
 from rpr_core import RPRParams
 from rpr_core._excerpt import excerpt
 from rpr_core.lab_state import VIEW_DEFAULTS, Camera, LabState
@@ -87,6 +88,7 @@ class Session:
         self.sim_control = SimControl(self.tab_state, self.notify)
         self.render_loop = RenderLoop(
             self.tab_state, self.sim_control, client, name=f"session-{self.client_id}",
+            wait_sent=lambda: wait_taken(client),
             playing=lambda: sum(1 for s in self.server.sessions if s.simulating),
             after_render=self._tell_listeners)
         self.registry = PanelRegistry()

@@ -14,9 +14,9 @@ from contextlib import AbstractContextManager
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Generic, Protocol, TypeVar
 
-import viser
-
 if TYPE_CHECKING:
+    import viser
+
     from app.config import ServerConfig
     from app.sim_control import SimHistory
     from app.snapshot import Snapshot

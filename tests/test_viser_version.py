@@ -48,9 +48,10 @@ viser = pytest.importorskip("viser")
 
 TESTED_VISER = "1.1.1"
 REPO = Path(__file__).resolve().parents[1]
-RECHECK = ("re-check the viser internals listed in tests/test_viser_version.py (app/viser_compat.py "
-           "wait_taken, install_input_coalescing / CoalescingExecutor, client_address, the "
-           "screenshot request, start_viser) against this viser before moving the pin")
+RECHECK = ("re-check the viser internals listed in tests/test_viser_version.py "
+           "(app/viser_compat.py wait_taken, install_input_coalescing / CoalescingExecutor, "
+           "client_address, the screenshot request, start_viser) against this viser before "
+           "moving the pin")
 
 
 def _pinned() -> str:
