@@ -21,6 +21,7 @@ Public API (used by the lessons, exports and classroom code)::
     session.step_simulation()       .reset_simulation()  .simulating
     session.add_listener(callback)  session.notify(title, body, color=...)
     session.history, session.shown_history()
+    session.registry (the tab's panels, app.tab.PanelRegistry)
     session.close()
 
 Invalid input raises ``ValueError`` (the caller shows it inline); the previous state is kept.

@@ -156,7 +156,7 @@ _A11Y_JS = (
 A11Y_SCRIPT = f'<img alt="" src="data:," style="display:none" onerror="{html.escape(_A11Y_JS)}">'
 
 
-# Phones, tablets and projectors (issue 12), against viser 1.1.1's layout (see app.scene's
+# Phones, tablets and projectors, against viser 1.1.1's layout (see app.scene's
 # ``free_view``, which frames the camera for it; tests/browser/test_devices.py checks both):
 # - on a narrow screen (``max-width: 36em``) viser's control panel is a bottom sheet 20 em wide
 #   at the right; it spans the whole width instead, so the view above it is free and the panel's

@@ -148,7 +148,7 @@ def test_invalid_input_raises_and_keeps_the_previous_state(session):
 
 
 def test_huge_and_long_values_are_value_errors_quoting_an_excerpt(session):
-    """Issue 11: an int too large for a float is refused like inf; the message stays short."""
+    """An int too large for a float is refused like inf; the message stays short."""
     before = session.state
     for bad in ((10 ** 400, 0, 0), (0, 0, float("inf")), ["<b>" + "x" * 100_000, 0, 0],
                 "<svg>" * 10_000):
@@ -275,7 +275,7 @@ def test_frame_period_shares_one_core_budget_among_playing_tabs():
     assert s.render_loop.frame_period() == pytest.approx(40 * 0.01 / FRAME_BUDGET)
 
 
-# --- issue 11: no freeze from a gain; parameters all or nothing ------------------------------
+# --- no freeze from a gain; parameters all or nothing ----------------------------------------
 
 
 def _stiff(session: Session) -> Any:

@@ -29,7 +29,8 @@ Every lecturer action checks the caller's role on the server (``PermissionError`
 student's panel never even creates the lecturer's controls. Nothing a client sends becomes a path
 or code here: the token is only compared, the state is applied through ``Session``'s validated API.
 
-How students join is ``app.classroom.lan``; the token is ``app.classroom.tokens``.
+How students join is ``app.classroom.lan``, the token ``app.classroom.tokens``, the lesson steps
+``app.classroom.lesson_sync``.
 """
 
 from __future__ import annotations
@@ -43,13 +44,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from app.classroom.lesson_sync import lesson_counts, lessons_of, sync_lesson
 from app.classroom.tokens import make_token, token_matches
-from app.tab import LESSONS
 from app.viser_compat import client_address
 
 if TYPE_CHECKING:
-    from app.tab import LessonsLink
-    from lessons import Lesson
+    from app.sim_control import SimHistory
+    from app.tab import Tab
     from rpr_core.lab_state import LabState
 
 __all__ = ["LECTURER", "MAX_SIGN_IN_ATTEMPTS", "PUSH_RATE", "SIGN_IN_LOCKOUT", "STUDENT",
@@ -74,7 +75,7 @@ def _key(state: LabState) -> tuple[Any, ...]:
 class Member:
     """One tab as the hub sees it (fields guarded by the hub's lock)."""
 
-    session: Any
+    session: Tab
     address: str  # where sign-in attempts are counted: the client's IP, else the tab
     role: str = STUDENT
     attached: bool = True
@@ -87,7 +88,7 @@ class Member:
     remove_listener: Callable[[], None] | None = None
 
 
-def _address_of(session: Any) -> str:
+def _address_of(session: Tab) -> str:
     addr = client_address(getattr(session, "client", None))
     return addr if addr is not None else f"tab {session.client_id}"
 
@@ -132,7 +133,7 @@ class ClassroomHub:
             server.on_session_closed(self.unregister)
 
     # --- membership -----------------------------------------------------------------------
-    def register(self, session: Any, *, address: str | None = None) -> Member:
+    def register(self, session: Tab, *, address: str | None = None) -> Member:
         """Add a tab (as a student) and follow its updates; idempotent.
 
         ``address`` is where its sign-in attempts count (default: the client's IP address,
@@ -149,7 +150,7 @@ class ClassroomHub:
         self._notify_all()
         return m
 
-    def unregister(self, session: Any) -> None:
+    def unregister(self, session: Tab) -> None:
         """Forget a tab (it disconnected); a leaving broadcaster ends the broadcast."""
         with self._lock:
             m = self._members.get(session.client_id)
@@ -172,7 +173,7 @@ class ClassroomHub:
                                  "on your own.", color="yellow")
         self._notify_all()
 
-    def _followed_history(self, m: Member) -> Any:
+    def _followed_history(self, m: Member) -> SimHistory | None:
         """The broadcaster's simulation history while ``m`` follows a broadcaster who has one
         (the student's plots and trace show it), else None."""
         with self._lock:
@@ -183,7 +184,7 @@ class ClassroomHub:
         history = getattr(src.session, "history", None)
         return history if history is not None and len(history) > 0 else None
 
-    def watch(self, session: Any, callback: Callable[[], None]) -> None:
+    def watch(self, session: Tab, callback: Callable[[], None]) -> None:
         """Call ``callback()`` whenever roles, attachment, counts or the broadcast change."""
         with self._lock:
             m = self._members.get(session.client_id)
@@ -191,22 +192,22 @@ class ClassroomHub:
                 raise KeyError(f"session {session.client_id} is not registered")
             m.watchers.append(callback)
 
-    def _member(self, session: Any) -> Member:
+    def _member(self, session: Tab) -> Member:
         m = self._members.get(session.client_id)
         if m is None or m.session is not session:
             raise KeyError(f"session {session.client_id} is not registered")
         return m
 
-    def role(self, session: Any) -> str:
+    def role(self, session: Tab) -> str:
         with self._lock:
             return self._member(session).role
 
-    def is_lecturer(self, session: Any) -> bool:
+    def is_lecturer(self, session: Tab) -> bool:
         with self._lock:
             m = self._members.get(session.client_id)
             return m is not None and m.session is session and m.role == LECTURER
 
-    def attached(self, session: Any) -> bool:
+    def attached(self, session: Tab) -> bool:
         with self._lock:
             return self._member(session).attached
 
@@ -226,22 +227,7 @@ class ClassroomHub:
         nicknames of those on it). Counts only: a student without a nickname is not named."""
         with self._lock:
             sessions = [m.session for m in self._members.values() if m.role == STUDENT]
-        out: dict[str, dict[int, list[Any]]] = {}
-        for session in sessions:
-            lp = _lessons_of(session)
-            if lp is None:
-                continue
-            lesson, index, done, nick = lp.standing()
-            for name, steps in done.items():
-                for k in steps:
-                    out.setdefault(name, {}).setdefault(k, [0, 0, []])[1] += 1
-            if lesson is not None:
-                row = out.setdefault(lesson.name, {}).setdefault(index, [0, 0, []])
-                row[0] += 1
-                if nick:
-                    row[2].append(nick)
-        return {name: {k: (v[0], v[1], tuple(sorted(v[2]))) for k, v in sorted(steps.items())}
-                for name, steps in sorted(out.items())}
+        return lesson_counts(p for p in map(lessons_of, sessions) if p is not None)
 
     def lessons_changed(self) -> None:
         """A student moved to another step or solved one: redraw the lecturers' counts."""
@@ -259,12 +245,12 @@ class ClassroomHub:
         with self._lock:
             return self._broadcaster is not None
 
-    def broadcaster(self) -> Any:
+    def broadcaster(self) -> Tab | None:
         """The session whose state students follow, or None."""
         with self._lock:
             return None if self._broadcaster is None else self._broadcaster.session
 
-    def following(self, session: Any) -> bool:
+    def following(self, session: Tab) -> bool:
         """True if ``session`` is a student whose view the lecturer drives now."""
         with self._lock:
             m = self._members.get(session.client_id)
@@ -272,7 +258,7 @@ class ClassroomHub:
                     and self._broadcaster is not None)
 
     # --- roles ----------------------------------------------------------------------------
-    def sign_in(self, session: Any, token: object, *, resume: bool = False) -> bool:
+    def sign_in(self, session: Tab, token: object, *, resume: bool = False) -> bool:
         """Make ``session`` the lecturer if ``token`` is right; False if it is wrong.
 
         ``resume=True`` checks the browser's stored ``resume_secret`` instead of the token.
@@ -306,13 +292,13 @@ class ClassroomHub:
         self._notify_all()
         return True
 
-    def _require_lecturer(self, session: Any, action: str) -> Member:
+    def _require_lecturer(self, session: Tab, action: str) -> Member:
         m = self._members.get(session.client_id)
         if m is None or m.session is not session or m.role != LECTURER:
             raise PermissionError(f"only the lecturer can {action}")
         return m
 
-    def start_broadcast(self, session: Any) -> None:
+    def start_broadcast(self, session: Tab) -> None:
         """"Follow me": attached students follow ``session`` from now on (lecturer only)."""
         with self._lock:
             m = self._require_lecturer(session, "broadcast")
@@ -321,7 +307,7 @@ class ClassroomHub:
         self.push(full=True)
         self._notify_all()
 
-    def stop_broadcast(self, session: Any) -> None:
+    def stop_broadcast(self, session: Tab) -> None:
         """End "follow me" (lecturer only); students keep what they see."""
         with self._lock:
             self._require_lecturer(session, "stop broadcasting")
@@ -331,7 +317,7 @@ class ClassroomHub:
                 m.expected = None
         self._notify_all()
 
-    def push_now(self, session: Any) -> None:
+    def push_now(self, session: Tab) -> None:
         """Send the lecturer's whole view (with the camera) to the followers now."""
         with self._lock:
             m = self._require_lecturer(session, "push the view")
@@ -340,7 +326,7 @@ class ClassroomHub:
         self.push(full=True)
 
     # --- students -------------------------------------------------------------------------
-    def detach(self, session: Any) -> None:
+    def detach(self, session: Tab) -> None:
         """The student explores alone: the broadcast no longer moves their view."""
         with self._lock:
             m = self._member(session)
@@ -350,7 +336,7 @@ class ClassroomHub:
             m.expected = None
         self._notify_all()
 
-    def attach(self, session: Any) -> None:
+    def attach(self, session: Tab) -> None:
         """The student follows the lecturer again, getting the lecturer's state at once (the
         one push that overrides what the student has: they asked for it)."""
         with self._lock:
@@ -371,7 +357,7 @@ class ClassroomHub:
                 return []
             return [m for m in self._members.values() if m.role == STUDENT and m.attached]
 
-    def _on_update(self, session: Any) -> None:
+    def _on_update(self, session: Tab) -> None:
         """Session listener (its update thread, after each display update): a following
         student who changed something themselves takes over.
 
@@ -405,7 +391,7 @@ class ClassroomHub:
         self._notify_all()
 
     @staticmethod
-    def _took_over(session: Any) -> None:
+    def _took_over(session: Tab) -> None:
         session.notify("Exploring on your own",
                        "You changed the arm, so you no longer follow the lecturer. "
                        "Press “Re-attach to the lecturer” to follow again.", color="blue")
@@ -434,7 +420,7 @@ class ClassroomHub:
             except Exception as e:  # never let one push kill the stream
                 print(f"[rpr-lab] classroom push failed: {e!r}", file=sys.stderr)
 
-    def push(self, *, full: bool = False, only: Any = None, force: bool = False) -> int:
+    def push(self, *, full: bool = False, only: Tab | None = None, force: bool = False) -> int:
         """Put the broadcaster's latest state into the followers (or into ``only``).
 
         ``full`` also sends the camera and re-syncs every follower, even an unchanged one.
@@ -557,11 +543,11 @@ class _Source:
     """What one push sends: the broadcaster's state (read once; with its camera for a full
     push) and its lesson step."""
 
-    def __init__(self, session: Any) -> None:
+    def __init__(self, session: Tab) -> None:
         self.session = session
         self.base: LabState = session.state
         self._full: LabState | None = None
-        panel = _lessons_of(session)
+        panel = lessons_of(session)
         self.lesson = panel.position() if panel is not None else None
 
     def state(self, full: bool) -> LabState:
@@ -572,13 +558,13 @@ class _Source:
             self._full = self.base.replace(camera=cam) if cam is not None else self.base
         return self._full
 
-    def sync_lesson(self, follower: Any) -> None:
-        panel = _lessons_of(follower)
+    def sync_lesson(self, follower: Tab) -> None:
+        panel = lessons_of(follower)
         if self.lesson is not None and panel is not None:
-            _sync_lesson(panel, *self.lesson)
+            sync_lesson(panel, *self.lesson)
 
 
-def _compare_and_set(f: Any, state: LabState, expected: tuple[Any, ...] | None,
+def _compare_and_set(f: Tab, state: LabState, expected: tuple[Any, ...] | None,
                      full: bool) -> tuple[str, tuple[Any, ...] | None]:
     """Put ``state`` (with the follower's own display options) into the follower ``f`` under
     its lock, taken without waiting, if it still shows ``expected`` (any state for None).
@@ -603,29 +589,6 @@ def _compare_and_set(f: Any, state: LabState, expected: tuple[Any, ...] | None,
         else:
             f.set_state(q=target.q, qd=target.qd, qdd=target.qdd)
         return "pushed", key
-
-
-def _lessons_of(session: Any) -> LessonsLink | None:
-    """The tab's Lessons panel, if it has one."""
-    panel: LessonsLink | None = session.registry.get(LESSONS)
-    return panel
-
-
-def _sync_lesson(panel: LessonsLink, want: Lesson | None, index: int) -> None:
-    """Open the lecturer's lesson step ``want``/``index`` in a follower's Lessons panel (or
-    close it), unless it shows that already."""
-    cur, at = panel.position()
-    if (cur is None and want is None) or (
-            cur is not None and want is not None and cur.name == want.name and at == index):
-        return
-    try:
-        if want is None:
-            panel.close_lesson()
-        else:
-            mine = next((x for x in panel.lessons if x.name == want.name), want)
-            panel.open(mine, index, apply=False)
-    except Exception as e:  # a lesson this tab cannot show must not stop the stream
-        print(f"[rpr-lab] classroom: lesson sync failed: {e!r}", file=sys.stderr)
 
 
 _HUBS: weakref.WeakKeyDictionary[Any, ClassroomHub] = weakref.WeakKeyDictionary()

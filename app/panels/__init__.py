@@ -1,8 +1,10 @@
-"""The control panel's folders, built in the order the problem is solved (shared/design.md).
+"""The control panel's folders, built in the order the problem is solved.
 
 Each module has ``build(session) -> None``: it adds one folder to ``session.client.gui``,
 registers it with ``session.register_panel(name, folder)`` and draws through
-``session.on_render`` (never from its input callbacks).
+``session.on_render`` (never from its input callbacks). A panel that other parts of the app talk
+to is added to ``session.registry`` under its typed key (``app.tab.LESSONS``, ``CLASSROOM``,
+``app.panels.export.EXPORT``). ``session`` is an ``app.tab.Tab``.
 """
 
 from __future__ import annotations

@@ -343,7 +343,7 @@ def test_disconnect_mid_simulation_leaves_nothing_behind(lab: Any, tabs: Any) ->
     assert not alive, [type(r).__name__ for a in alive for r in gc.get_referrers(a)]
 
 
-# --- no tab can stall another (issue 11) --------------------------------------------------
+# --- no tab can stall another -------------------------------------------------------------
 def test_the_hub_sees_each_tabs_address(lab: Any, tabs: Any) -> None:
     """app.viser_compat.client_address reads viser 1.1.1 internals: a real connection's peer."""
     from app.viser_compat import client_address
