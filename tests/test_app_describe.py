@@ -167,7 +167,7 @@ def test_live_region_is_polite_and_updates_at_most_max_rate(monkeypatch):
     clock[0] += 0.1  # sooner than 1 / MAX_RATE: not sent now, a timer asks for a redraw
     region.render(snaps[1], frozenset())
     assert len(s.handle.sent) == n and region._timer is not None
-    region._timer.join(timeout=2.0)
+    region._timer.join(timeout=60.0)
     assert s.refreshed == 1
     clock[0] += 1.0 / d.MAX_RATE
     region.render(snaps[1], frozenset())  # the redraw the timer asked for

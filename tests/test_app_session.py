@@ -230,8 +230,9 @@ def test_simulation_runs_pauses_resets(session):
     session.set_state(q=(0.0, 0.1, 0.0))
     session.start_simulation({"source": "free"})
     assert session.simulating
-    deadline = threading.Event()
-    deadline.wait(0.4)
+    deadline = time.monotonic() + 60
+    while session.simulation_time < 0.1 and time.monotonic() < deadline:  # a few frames
+        time.sleep(0.01)
     session.pause_simulation()
     snap = session.wait_idle()
     assert not session.simulating and snap.sim.active and snap.sim.t > 0

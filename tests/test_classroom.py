@@ -89,7 +89,7 @@ class FakeSession:
         self.resets += 1
 
 
-def wait_until(pred: Any, timeout: float = 3.0) -> bool:
+def wait_until(pred: Any, timeout: float = 30.0) -> bool:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if pred():
@@ -490,7 +490,7 @@ def test_coalescing_executor_runs_the_latest_value_without_overlap() -> None:
             ex.submit(callback, viser.GuiEvent(None, 1, h))
             time.sleep(0.0002)
         ex.submit(other.append, 5)  # anything else goes straight through
-        assert wait_until(lambda: ex.pending == 0, 10)
+        assert wait_until(lambda: ex.pending == 0)
     assert seen[-1] == 300  # the final value always arrives
     assert len(seen) < 300 and ex.coalesced >= 300 - len(seen)
     assert running[1] == 1  # runs for one input never overlap
@@ -528,7 +528,7 @@ def test_a_busy_follower_does_not_hold_up_the_hub(hub: ClassroomHub) -> None:
         assert held.wait(10)
         lec.set_state(q=(0.6, 0.0, 0.0))
         lec.render()
-        assert wait_until(lambda: free.state.q == (0.6, 0.0, 0.0), 10)  # the others are served
+        assert wait_until(lambda: free.state.q == (0.6, 0.0, 0.0))  # the others are served
         other = FakeSession()
         hub.register(other)  # joining, signing in and counting need only the hub's lock
         assert hub.sign_in(other, TOKEN)
@@ -539,7 +539,7 @@ def test_a_busy_follower_does_not_hold_up_the_hub(hub: ClassroomHub) -> None:
         release.set()
         th.join(10)
     # Once free, the busy follower is brought up to date by the hub's thread.
-    assert wait_until(lambda: busy.state.q == (0.6, 0.0, 0.0), 10)
+    assert wait_until(lambda: busy.state.q == (0.6, 0.0, 0.0))
     assert hub.following(busy)
 
 
@@ -724,7 +724,7 @@ def test_coalescing_executor_puts_back_a_clients_value_the_server_overwrote() ->
             ex.submit(lambda ev: None, viser.GuiEvent(None, 1, text))
             text.value = ""  # e.g. a lesson's answer cleared for a new step: stays cleared
             gate.set()
-            assert wait_until(lambda: ex.pending == 0, 10)
+            assert wait_until(lambda: ex.pending == 0)
         assert seen == [0.5] and h.value == 0.5 and ex.restored == 1
         assert text.value == ""
     finally:

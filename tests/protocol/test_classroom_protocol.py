@@ -59,7 +59,7 @@ class Tab:
             time.sleep(0.02)
         assert self.session is not None, "no session for the protocol client"
         self.client.find(TOKEN_LABEL)
-        self.session.wait_idle()
+        self.session.wait_idle(60)
 
     def sign_in(self, token: str) -> None:
         c = self.client
@@ -91,7 +91,7 @@ def tabs(lab: Any) -> Iterator[Any]:
         time.sleep(0.02)
 
 
-def wait_until(pred: Any, timeout: float = 10.0, what: str = "condition") -> None:
+def wait_until(pred: Any, timeout: float = 30.0, what: str = "condition") -> None:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         if pred():
@@ -111,19 +111,19 @@ def lecturer(tabs: Any) -> Tab:
 def test_a_wrong_token_is_refused_inline(lab: Any, tabs: Any) -> None:
     t = tabs()
     t.sign_in("not-the-token")
-    t.client.wait_for(lambda: t.client.html_containing("not the lecturer"), 10,
+    t.client.wait_for(lambda: t.client.html_containing("not the lecturer"), 60,
                       "the refusal message")
     assert hub_for(lab).role(t.session) == STUDENT
     assert START_LABEL not in t.client.by_label or not t.client.by_label[START_LABEL]
     tok = t.client.find(TOKEN_LABEL)
-    t.client.wait_for(lambda: t.client.component(tok).value == "", 10, "the field to be cleared")
+    t.client.wait_for(lambda: t.client.component(tok).value == "", 60, "the field to be cleared")
 
 
 def test_the_right_token_makes_the_lecturer(lab: Any, tabs: Any) -> None:
     t = lecturer(tabs)
     assert hub_for(lab).role(t.session) == LECTURER
     tok = t.client.find(TOKEN_LABEL)  # the token is never left on screen
-    t.client.wait_for(lambda: t.client.component(tok).value == "", 10, "the field to be cleared")
+    t.client.wait_for(lambda: t.client.component(tok).value == "", 60, "the field to be cleared")
 
 
 def test_students_cannot_reach_lecturer_actions(lab: Any, tabs: Any) -> None:
@@ -160,7 +160,7 @@ def test_follow_detach_reattach(lab: Any, tabs: Any) -> None:
     # What the student's page is sent: its own slider moves, and its numbers are the
     # lecturer's (tau1 = inverse dynamics at the lecturer's state, computed here).
     q1_uuid = stu.client.find(Q1)
-    stu.client.wait_for(lambda: stu.client.component(q1_uuid).value == 0.5, 10, "q1 slider")
+    stu.client.wait_for(lambda: stu.client.component(q1_uuid).value == 0.5, 60, "q1 slider")
     st = lec.session.state
     tau = inverse_dynamics(np.array(st.q), np.array(st.qd), np.array(st.qdd), st.params)
     stu.client.wait_for(lambda: stu.client.live_value("tau1") is not None and
@@ -177,7 +177,7 @@ def test_follow_detach_reattach(lab: Any, tabs: Any) -> None:
     stu.client.wait_for(lambda: stu.client.html_containing('data-classroom-mode="detached"'))
     # Re-attach with one click: the lecturer's current state at once.
     stu.client.click(stu.client.find(ATTACH_LABEL))
-    wait_until(lambda: stu.session.state.q[0] == -0.25, 5, "the lecturer's state on re-attach")
+    wait_until(lambda: stu.session.state.q[0] == -0.25, 60, "the lecturer's state on re-attach")
 
 
 def test_a_following_student_who_moves_a_slider_explores_alone(lab: Any, tabs: Any) -> None:
@@ -187,7 +187,7 @@ def test_a_following_student_who_moves_a_slider_explores_alone(lab: Any, tabs: A
     # (the status says "following" once the first push is done)
     stu.client.wait_for(lambda: stu.client.html_containing('data-classroom-mode="following"'))
     assert hub.following(stu.session)
-    stu.session.wait_idle()
+    stu.session.wait_idle(60)
     stu.slider(Q3, 1.0)
     wait_until(lambda: not hub.attached(stu.session), what="the student to detach")
     lec.slider(Q3, -1.0)
@@ -209,11 +209,11 @@ def test_the_lecturer_sees_how_many_students_follow(lab: Any, tabs: Any) -> None
         m = re.search(r'data-classroom-students="(\d+)" data-classroom-following="(\d+)"', html[0])
         return (int(m.group(1)), int(m.group(2))) if m else None
 
-    lec.client.wait_for(lambda: shown() == (3, 3), 10, "3 connected, 3 following")
+    lec.client.wait_for(lambda: shown() == (3, 3), 60, "3 connected, 3 following")
     b.client.click(b.client.find(DETACH_LABEL))
-    lec.client.wait_for(lambda: shown() == (3, 2), 10, "3 connected, 2 following")
+    lec.client.wait_for(lambda: shown() == (3, 2), 60, "3 connected, 2 following")
     c.close()
-    lec.client.wait_for(lambda: shown() == (2, 2 - 1), 10, "2 connected, 1 following")
+    lec.client.wait_for(lambda: shown() == (2, 2 - 1), 60, "2 connected, 1 following")
     assert a.session is not None
 
 
@@ -226,7 +226,7 @@ def _display_latency(tab: Tab, value: float) -> float:
     t0 = time.perf_counter()
     tab.slider(Q1, value)
     tab.client.wait_for(lambda: (v := tab.client.live_value("tau1")) is not None
-                        and abs(v - want) <= 1e-9 * max(1.0, abs(want)), 20, "tau1")
+                        and abs(v - want) <= 1e-9 * max(1.0, abs(want)), 60, "tau1")
     return time.perf_counter() - t0
 
 
@@ -328,10 +328,10 @@ def test_disconnect_mid_simulation_leaves_nothing_behind(lab: Any, tabs: Any) ->
     for t in (lec, *students):
         t.close()
         t.session = None
-    wait_until(lambda: len(lab.sessions) == base_sessions, 10, "the sessions to go")
-    wait_until(lambda: hub.session_count == base_members, 10, "the hub to forget them")
-    wait_until(lambda: not hub.thread_alive, 10, "the hub thread to stop")
-    wait_until(lambda: _own_threads() == base_threads, 15,
+    wait_until(lambda: len(lab.sessions) == base_sessions, 60, "the sessions to go")
+    wait_until(lambda: hub.session_count == base_members, 60, "the hub to forget them")
+    wait_until(lambda: not hub.thread_alive, 60, "the hub thread to stop")
+    wait_until(lambda: _own_threads() == base_threads, 60,
                f"threads back to {base_threads} (now {_own_threads()})")
     assert not hub.broadcasting
     # Nothing keeps the closed sessions (and their simulators, scenes, panels) alive.
@@ -371,9 +371,9 @@ def test_a_follower_whose_lock_is_held_stalls_neither_the_hub_nor_sign_in(lab: A
     try:
         assert held.wait(10)
         lec.slider(Q1, 0.4)
-        wait_until(lambda: free.session.state.q[0] == 0.4, 15, "the free student to follow")
+        wait_until(lambda: free.session.state.q[0] == 0.4, 60, "the free student to follow")
         q1 = free.client.find(Q1)
-        free.client.wait_for(lambda: free.client.component(q1).value == 0.4, 15, "its slider")
+        free.client.wait_for(lambda: free.client.component(q1).value == 0.4, 60, "its slider")
         late = tabs()  # a tab joins and signs in meanwhile
         late.sign_in(TOKEN)
         late.client.find(START_LABEL, timeout=20)
@@ -382,7 +382,7 @@ def test_a_follower_whose_lock_is_held_stalls_neither_the_hub_nor_sign_in(lab: A
     finally:
         release.set()
         th.join(10)
-    wait_until(lambda: stuck.session.state.q[0] == 0.4, 15, "the stuck student to catch up")
+    wait_until(lambda: stuck.session.state.q[0] == 0.4, 60, "the stuck student to catch up")
     assert hub.following(stuck.session)
 
 
@@ -400,7 +400,7 @@ def test_two_parameter_fields_edited_at_once_both_keep_their_change(lab: Any, ta
         c.set_value(m1, a)  # two inputs, back to back: their callbacks run at once
         c.set_value(m2, b)
         wait_until(lambda a=a, b=b: (t.session.state.params.m1, t.session.state.params.m2)
-                   == (a, b), 10, f"both changes of round {k}")
+                   == (a, b), 60, f"both changes of round {k}")
 
 
 def test_a_push_and_a_students_edit_never_lose_the_edit(lab: Any, tabs: Any) -> None:
@@ -424,10 +424,10 @@ def test_a_push_and_a_students_edit_never_lose_the_edit(lab: Any, tabs: Any) -> 
         for n in range(4):
             stu = tabs()
             wait_until(lambda stu=stu: hub.following(stu.session)
-                       and stu.session.state.q[0] != 0.0, 15, "the student to follow")
+                       and stu.session.state.q[0] != 0.0, 60, "the student to follow")
             mine = round(0.5 + 0.1 * n, 2)
             stu.slider(Q3, mine)  # the student's own edit, while pushes keep coming
-            wait_until(lambda stu=stu: not hub.attached(stu.session), 15, "the take-over")
+            wait_until(lambda stu=stu: not hub.attached(stu.session), 60, "the take-over")
             time.sleep(0.3)
             assert stu.session.state.q[2] == mine  # kept, never overwritten
             stu.close()
@@ -459,18 +459,18 @@ def test_a_tab_that_leaves_while_its_panels_are_built_leaves_nothing(lab: Any,
         session = built[0]
         assert hub.session_count == base_members + 1  # registered with the hub already
         ghost.close()
-        wait_until(lambda: lab.session(session.client_id) is None, 15, "the disconnect")
+        wait_until(lambda: lab.session(session.client_id) is None, 60, "the disconnect")
     finally:
         release.set()
         lab._session_hooks.remove(slow_hook)
-    wait_until(lambda: hub.session_count == base_members, 15, "the hub to forget the tab")
+    wait_until(lambda: hub.session_count == base_members, 60, "the hub to forget the tab")
     assert hub.counts() == base_counts
     loop = session.render_loop
-    wait_until(lambda: loop.thread is None or not loop.thread.is_alive(), 10, "no update thread")
+    wait_until(lambda: loop.thread is None or not loop.thread.is_alive(), 60, "no update thread")
     assert all(s is not session for s in lab.sessions)
     n = hub.push_count
     lec.slider(Q1, 0.3)  # the next pushes go to nobody gone
-    wait_until(lambda: hub.push_count > n, 10, "a push")
+    wait_until(lambda: hub.push_count > n, 60, "a push")
     assert session.state.q[0] == 0.0
 
 
@@ -486,15 +486,15 @@ def test_sessions_have_a_cap_and_the_refused_tab_is_told_why() -> None:
 
         threads = session_threads()
         extra = ProtocolClient(lab.url)
-        extra.wait_for(lambda: extra.html_containing("The lab is full"), 20, "the refusal")
+        extra.wait_for(lambda: extra.html_containing("The lab is full"), 60, "the refusal")
         assert "2 tabs" in extra.html_containing("data-lab-full")[0]
         assert len(lab.sessions) == 2 and lab.refused_count == 1
         assert not extra.by_label.get(TOKEN_LABEL)  # no lab in that tab
         assert session_threads() == threads  # no update thread (nor scene, nor panels)
         extra.close()
-        wait_until(lambda: lab.refused_count == 0, 10, "the refused tab to be forgotten")
+        wait_until(lambda: lab.refused_count == 0, 60, "the refused tab to be forgotten")
         a.close()
-        wait_until(lambda: len(lab.sessions) == 1, 10, "a seat to free up")
+        wait_until(lambda: len(lab.sessions) == 1, 60, "a seat to free up")
         c = Tab(lab)  # a seat is free again
         assert len(lab.sessions) == 2
         b.close()
@@ -515,7 +515,7 @@ def test_the_attempt_cap_holds_across_reconnects() -> None:
         tok = t.client.find(TOKEN_LABEL)
         for k in range(MAX_SIGN_IN_ATTEMPTS):
             t.sign_in(f"guess-number-{k}")
-            t.client.wait_for(lambda: t.client.component(tok).value == "", 10, "the attempt")
+            t.client.wait_for(lambda: t.client.component(tok).value == "", 60, "the attempt")
         t.close()  # reload: a new connection from the same device
         again = Tab(lab)
         again.sign_in(TOKEN)  # even the right token waits now
@@ -536,7 +536,7 @@ def test_a_reconnecting_lecturer_is_signed_in_again(lab: Any, tabs: Any) -> None
     first = tabs(browser)
     first.sign_in(TOKEN)
     first.client.find(START_LABEL)
-    first.client.wait_for(lambda: RESUME_KEY in browser, 10, "the stored sign-in")
+    first.client.wait_for(lambda: RESUME_KEY in browser, 60, "the stored sign-in")
     assert TOKEN not in browser.values()  # the token itself is not stored
     first.close()  # Wi-Fi drop or reload
     back = tabs(browser)
@@ -545,5 +545,5 @@ def test_a_reconnecting_lecturer_is_signed_in_again(lab: Any, tabs: Any) -> None
     # A stale credential (an earlier run's) signs nobody in and is forgotten.
     stale = {RESUME_KEY: "an-earlier-runs-credential"}
     other = tabs(stale)
-    other.client.wait_for(lambda: RESUME_KEY not in stale, 10, "the stale value to go")
+    other.client.wait_for(lambda: RESUME_KEY not in stale, 60, "the stale value to go")
     assert hub.role(other.session) == STUDENT

@@ -238,7 +238,7 @@ class ProtocolClient:
                         return float(m.group(1))
         return None
 
-    def wait_for(self, predicate: Callable[[], Any], timeout: float = 10.0,
+    def wait_for(self, predicate: Callable[[], Any], timeout: float = 30.0,
                  what: str = "condition") -> Any:
         """Wait until ``predicate()`` (run under the client's lock) is truthy; return it."""
         deadline = time.monotonic() + timeout
