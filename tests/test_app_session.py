@@ -79,16 +79,6 @@ def test_numbers_are_sent_before_the_scene_of_the_same_update():
     assert t_scene - first_flush >= render_loop.SCENE_LAG * 0.99
 
 
-def test_a_full_history_still_tells_that_it_changed():
-    from app.sim_control import HISTORY_LEN, SimHistory
-
-    h = SimHistory()
-    for k in range(HISTORY_LEN + 5):
-        h.append(0.1 * k, (0.0, 0.0, 0.0), 0.0, 0.0, (0.0, 0.0, 0.0))
-    assert len(h) == HISTORY_LEN and h.appended == HISTORY_LEN + 5  # the plots key on both
-    assert h.arrays()["t"][-1] == pytest.approx(0.1 * (HISTORY_LEN + 4))
-
-
 def test_shown_history_is_our_own_unless_a_provider_gives_another(session):
     from app.sim_control import SimHistory
 

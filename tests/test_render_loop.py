@@ -1,5 +1,6 @@
 """app/render_loop.py: the update thread with a stand-in client (no viser): the first update, the
-two windows, errors that do not stop it, the listeners and the shared frame budget."""
+two windows, errors that do not stop it, the listeners. (The shared frame budget is tested
+through the session, tests/test_app_session.py.)"""
 
 from __future__ import annotations
 
@@ -10,8 +11,8 @@ from typing import Any
 
 import pytest
 
-from app.render_loop import FRAME_BUDGET, RenderLoop
-from app.sim_control import FRAME_DT, SimControl
+from app.render_loop import RenderLoop
+from app.sim_control import SimControl
 from app.tab_state import PUSH_ALL, TabState
 from rpr_core.lab_state import LabState
 
@@ -78,15 +79,3 @@ def test_close_stops_the_thread(loop: RenderLoop) -> None:
     assert thread is not None and thread.is_alive()
     loop.close()
     assert not thread.is_alive()
-
-
-def test_the_frame_period_shares_one_core_among_the_playing_tabs() -> None:
-    tab = TabState(LabState())
-    playing = [1]
-    lp = RenderLoop(tab, SimControl(tab, lambda *a, **k: None), Client(),
-                    wait_sent=lambda: None, playing=lambda: playing[0],
-                    after_render=lambda: None, name="budget")
-    lp.frame_cost = 0.01  # 10 ms of CPU per frame
-    assert lp.frame_period() == FRAME_DT
-    playing[0] = 40
-    assert lp.frame_period() == pytest.approx(40 * 0.01 / FRAME_BUDGET)

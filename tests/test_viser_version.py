@@ -8,8 +8,7 @@ _websock_connection\\|generator_cursors\\|_connected_clients" app``):
   and ``.generator_cursors[client_id]``). It swallows ``AttributeError``, so a renamed
   attribute would silently bring back the slow numbers the wait exists to prevent.
 - ``app/viser_compat.py`` ``client_address``: ``ClientHandle._viser_server._websock_server
-  ._live_connections[client_id].remote_address`` (checked on a real connection by
-  tests/protocol/test_classroom_protocol.py).
+  ._live_connections[client_id].remote_address``.
 - ``app/viser_compat.py`` ``install_input_coalescing``: ``viser.infra._infra._message_consumer``
   (replaced by ``fair_message_consumer``, same signature, looked up by name when a client
   connects), ``Message.deserialize``, and ``ViserServer._thread_executor`` (wrapped by
@@ -164,6 +163,7 @@ def test_thread_executor_is_taken_by_each_client_when_it_is_created() -> None:
                 f"a client's GUI does not run its callbacks in server._thread_executor "
                 f"(got {gui_ex!r}): {RECHECK}")
             _check_message_buffer(client)
+            _check_client_address(client)
             _check_render_internals(client, server)
             _check_gui_update_internals(client)
     finally:
@@ -195,6 +195,15 @@ def _check_message_buffer(client: viser.ClientHandle) -> None:
     assert cursors.get(client.client_id, -1) >= last, (
         f"generator_cursors[client_id] no longer follows message_counter "
         f"({dict(cursors)} vs {last}; wait_taken): {RECHECK}")
+
+
+# --- app/viser_compat.py client_address: the peer of a client's websocket -------------------
+def _check_client_address(client: viser.ClientHandle) -> None:
+    from app.viser_compat import client_address
+
+    assert client_address(client) == "127.0.0.1", (
+        f"WebsockServer._live_connections[client_id].remote_address no longer gives the "
+        f"peer's address (client_address): {RECHECK}")
 
 
 # --- the screenshot request -------------------------------------------------------------------
