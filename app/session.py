@@ -40,7 +40,8 @@ import viser
 from app import describe, panels
 from app.render_loop import RenderLoop
 from app.scene import ArmScene
-from app.sim_control import SimControl, SimHistory
+from app.sim_control import SimControl
+from app.sim_history import SimHistory
 from app.snapshot import Snapshot
 from app.tab import LabHost, PanelRegistry, Renderer
 from app.tab_state import TabState

@@ -10,13 +10,12 @@ solver step). Toasts go through the ``notify`` callable it is given.
 from __future__ import annotations
 
 import math
-import threading
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from app.sim_history import SimHistory
 from app.snapshot import SimInfo
 from app.tab_state import TabState
 from rpr_core import RPRParams, end_effector_position
@@ -25,63 +24,13 @@ from rpr_core.lab_state import LabState
 from rpr_core.simulation import LiveSimulator, SimulationError
 from rpr_core.torque_spec import LIMITS, torque_from_spec, validate_spec
 
-__all__ = ["FRAME_DT", "HISTORY_LEN", "RATE_HOLD", "STEP_BACKLOG", "SimControl", "SimHistory"]
+__all__ = ["FRAME_DT", "RATE_HOLD", "STEP_BACKLOG", "SimControl"]
 
 FRAME_DT = 1.0 / 30.0  # display period while a simulation plays [s]
-HISTORY_LEN = 1800  # samples kept for the live plots
 STEP_BACKLOG = 10  # Step requests that may wait; each frame's solve is within its budget
 RATE_HOLD = 15  # frames the "running at ...× real time" note stays after the solver caught up
 
 Notify = Callable[..., None]  # notify(title, body, *, color=..., auto_close_seconds=...)
-Vec3 = tuple[float, float, float]
-
-
-@dataclass
-class SimHistory:
-    """Samples of the running simulation for the live plots (one row per display frame).
-
-    Written by its session's update thread; read by it and, for students who follow a
-    lecturer's simulation, by theirs: each method takes the lock.
-    """
-
-    t: list[float] = field(default_factory=list)
-    q: list[Vec3] = field(default_factory=list)
-    T: list[float] = field(default_factory=list)
-    V: list[float] = field(default_factory=list)
-    ee: list[Vec3] = field(default_factory=list)
-    appended: int = 0  # samples ever appended: changes even when the lists are full
-    _lock: threading.Lock = field(default_factory=threading.Lock, repr=False, compare=False)
-
-    def __len__(self) -> int:
-        return len(self.t)
-
-    def clear(self) -> None:
-        with self._lock:
-            for lst in (self.t, self.q, self.T, self.V, self.ee):
-                lst.clear()
-
-    def append(self, t: float, q: Vec3, T: float, V: float, ee: Vec3) -> None:
-        with self._lock:
-            self.appended += 1
-            self.t.append(t)
-            self.q.append(q)
-            self.T.append(T)
-            self.V.append(V)
-            self.ee.append(ee)
-            if len(self.t) > HISTORY_LEN:
-                for lst in (self.t, self.q, self.T, self.V, self.ee):
-                    del lst[: len(lst) - HISTORY_LEN]
-
-    def end_effector(self, last: int) -> np.ndarray:
-        """The last ``last`` end-effector positions, shape (n, 3) [m]."""
-        with self._lock:
-            return np.array(self.ee[-last:], dtype=np.float32).reshape(-1, 3)
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        with self._lock:
-            return {"t": np.array(self.t), "q": np.array(self.q).reshape(-1, 3),
-                    "T": np.array(self.T), "V": np.array(self.V),
-                    "ee": np.array(self.ee).reshape(-1, 3)}
 
 
 class SimControl:

@@ -18,7 +18,7 @@ if TYPE_CHECKING:
     import viser
 
     from app.config import ServerConfig
-    from app.sim_control import SimHistory
+    from app.sim_history import SimHistory
     from app.snapshot import Snapshot
     from lessons import Lesson
     from rpr_core import RPRParams

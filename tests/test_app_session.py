@@ -80,7 +80,7 @@ def test_numbers_are_sent_before_the_scene_of_the_same_update():
 
 
 def test_shown_history_is_our_own_unless_a_provider_gives_another(session):
-    from app.sim_control import SimHistory
+    from app.sim_history import SimHistory
 
     assert session.shown_history() is session.history
     other = SimHistory()

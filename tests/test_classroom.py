@@ -20,7 +20,7 @@ from app.classroom import lan, startup, tokens
 from app.classroom.hub import LECTURER, MAX_SIGN_IN_ATTEMPTS, STUDENT, ClassroomHub
 from app.classroom.lan import choose_lan_address, join_url, lecturer_url, qr_svg
 from app.classroom.tokens import make_token, token_matches
-from app.sim_control import SimHistory
+from app.sim_history import SimHistory
 from app.tab import LESSONS, PanelRegistry
 from rpr_core import RPRParams
 from rpr_core.lab_state import LabState

@@ -17,7 +17,7 @@ from PIL import Image
 
 from app.export.pack import decode_render, screenshot_png, state_from_text, state_link
 from app.panels.export import ExportPanel, link_bridge_html
-from app.sim_control import SimHistory
+from app.sim_history import SimHistory
 from rpr_core import RPRParams
 from rpr_core.lab_state import LabState
 

@@ -7,7 +7,7 @@ from typing import Any
 
 import pytest
 
-from app.sim_control import FRAME_DT, HISTORY_LEN, STEP_BACKLOG, SimControl, SimHistory
+from app.sim_control import FRAME_DT, STEP_BACKLOG, SimControl
 from app.tab_state import TabState
 from rpr_core import RPRParams
 from rpr_core.lab_state import LabState
@@ -120,11 +120,3 @@ def test_end_stop_impacts_are_counted_and_announced(sim: SimControl) -> None:
     sim.announce(events)
     assert sim.info().events == 1 and sim.info().energy_lost > 0
     assert sim.stale and sim._notify.titles == ["End stop"]  # type: ignore[attr-defined]
-
-
-def test_a_full_history_still_tells_that_it_changed() -> None:
-    h = SimHistory()
-    for k in range(HISTORY_LEN + 5):
-        h.append(0.1 * k, (0.0, 0.0, 0.0), 0.0, 0.0, (0.0, 0.0, 0.0))
-    assert len(h) == HISTORY_LEN and h.appended == HISTORY_LEN + 5  # the plots key on both
-    assert h.arrays()["t"][-1] == pytest.approx(0.1 * (HISTORY_LEN + 4))

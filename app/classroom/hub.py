@@ -49,7 +49,7 @@ from app.classroom.tokens import make_token, token_matches
 from app.viser_compat import client_address
 
 if TYPE_CHECKING:
-    from app.sim_control import SimHistory
+    from app.sim_history import SimHistory
     from app.tab import Tab
     from rpr_core.lab_state import LabState
 
