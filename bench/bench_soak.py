@@ -89,7 +89,7 @@ def server_errors(log: Path) -> list[str]:
             if "Traceback" in ln or "Error" in ln or "failed" in ln]
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None) -> int:  # noqa: PLR0915 - one soak run, read top to bottom
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, default=30.0)
     ap.add_argument("--steady", type=int, default=6, help="clients that stay (default 6)")

@@ -17,7 +17,7 @@ from rpr_core.symbolic import symbols
 
 
 @functools.lru_cache(maxsize=1)
-def seed() -> dict[str, Any]:
+def seed() -> dict[str, Any]:  # noqa: PLR0915 - one statement per equation
     """Every printed formula as sympy: scalars, and matrices (``sp.Matrix``) where printed so."""
     s = symbols()
     q1, q2, q3 = s.q

@@ -16,7 +16,7 @@ from app.style import LINK_COLORS, hex_color
 from rpr_core.torque_spec import LIMITS, validate_spec
 
 if TYPE_CHECKING:
-    from app.session import Session
+    from app.tab import Tab as Session
 
 __all__ = ["SOURCE_LABELS", "build", "spec_from_inputs"]
 
@@ -324,7 +324,6 @@ def build(session: Session) -> None:
         status = Live(gui)
         q_plot, e_plot = _add_plots(gui)
     session.register_panel("simulation", folder)
-    session.sim_plots = (q_plot, e_plot)  # type: ignore[attr-defined]
     panel = _SimulationPanel(session, torque, msg, status, (q_plot, e_plot))
     controls.on_click(lambda _: panel.run(str(controls.value)))
     speed.on_update(lambda _: panel.set_speed(speed.value))

@@ -16,7 +16,7 @@ from app.format import parse_number
 from app.snapshot import Snapshot
 
 if TYPE_CHECKING:
-    from app.session import Session
+    from app.tab import Tab as Session
 
 __all__ = ["JOINT_LABELS", "build", "parse_triple"]
 

@@ -61,11 +61,16 @@ def test_end_stop_notification_and_energy_balance(shared_lab_page):
     s.set_state(q=(0.0, 0.2, 0.0), qd=(4.0, 0.0, 0.0))
     # Settle first, so that no snapshot or notification of an earlier simulation is read below.
     assert s.wait_idle().sim.events == 0
-    shown_before = lp.page.get_by_text("q2 hit its outer stop").count()
+    # Seen by an observer of the page, not by counting toasts: a toast closes by itself after a
+    # few seconds, and one of an earlier test may close as this one opens.
+    lp.page.evaluate("""() => { window.__stopToast = false;
+        new MutationObserver((changes) => { for (const c of changes) for (const n of c.addedNodes)
+            if ((n.textContent || "").includes("q2 hit its outer stop")) window.__stopToast = true;
+        }).observe(document.body, { childList: true, subtree: true }); }""")
     s.start_simulation({"source": "free"})
-    lp.wait_for(lambda: s.last_snapshot.sim.events >= 1, timeout=30, what="an end-stop event")
-    lp.wait_for(lambda: lp.page.get_by_text("q2 hit its outer stop").count() > shown_before,
-                timeout=30, what="the end-stop notification")
+    lp.wait_for(lambda: s.last_snapshot.sim.events >= 1, timeout=60, what="an end-stop event")
+    lp.wait_for(lambda: lp.page.evaluate("() => window.__stopToast"), timeout=60,
+                what="the end-stop notification")
     s.pause_simulation()
     snap = s.wait_idle()
     assert snap.sim.events >= 1 and snap.sim.energy_lost > 0

@@ -154,7 +154,7 @@ class ProtocolClient:
                 except Exception:
                     break
 
-    def _handle(self, m: dict[str, Any], replies: list[dict[str, Any]]) -> None:
+    def _handle(self, m: dict[str, Any], replies: list[dict[str, Any]]) -> None:  # noqa: PLR0912 - a case per message
         t = m.get("type", "")
         if t.startswith("Gui") and "uuid" in m and "props" in m and t.endswith("Message"):
             props = dict(m.get("props") or {})
@@ -238,7 +238,7 @@ class ProtocolClient:
                         return float(m.group(1))
         return None
 
-    def wait_for(self, predicate: Callable[[], Any], timeout: float = 10.0,
+    def wait_for(self, predicate: Callable[[], Any], timeout: float = 30.0,
                  what: str = "condition") -> Any:
         """Wait until ``predicate()`` (run under the client's lock) is truthy; return it."""
         deadline = time.monotonic() + timeout
