@@ -10,10 +10,21 @@ to is added to ``session.registry`` under its typed key (``app.tab.LESSONS``, ``
 from __future__ import annotations
 
 import html
-import importlib
 import sys
 import traceback
 from typing import TYPE_CHECKING
+
+from app.panels import (
+    classroom,
+    euler_lagrange,
+    export,
+    lessons,
+    newton_euler,
+    params,
+    properties,
+    simulation,
+    state,
+)
 
 if TYPE_CHECKING:
     from app.tab import Tab as Session
@@ -22,15 +33,15 @@ __all__ = ["ORDER", "build_all"]
 
 # (module, panel name) in display order.
 ORDER = (
-    ("state", "state"),
-    ("params", "params"),
-    ("euler_lagrange", "euler_lagrange"),
-    ("newton_euler", "newton_euler"),
-    ("properties", "properties"),
-    ("simulation", "simulation"),
-    ("lessons", "lessons"),
-    ("export", "export"),
-    ("classroom", "classroom"),  # follow the lecturer / lecturer's controls; after
+    (state, "state"),
+    (params, "params"),
+    (euler_lagrange, "euler_lagrange"),
+    (newton_euler, "newton_euler"),
+    (properties, "properties"),
+    (simulation, "simulation"),
+    (lessons, "lessons"),
+    (export, "export"),
+    (classroom, "classroom"),  # follow the lecturer / lecturer's controls; after
     # the design's order so that students see the arm's State panel first
 )
 
@@ -39,7 +50,7 @@ def build_all(session: Session) -> None:
     """Build every panel; one that fails is reported in its place, the others still work."""
     for module, name in ORDER:
         try:
-            importlib.import_module(f"app.panels.{module}").build(session)
+            module.build(session)
         except Exception as e:
             print(f"[rpr-lab] panel {name} failed to build: {e!r}", file=sys.stderr)
             traceback.print_exc()
