@@ -42,6 +42,7 @@ from lessons.quantities import INPUT_NAMES, NAMES
 from lessons.render import MathError, math_fragments, to_mathml
 from lessons.values import Entry, ValueSyntaxError, as_number, parse_block
 from rpr_core import RPRParams
+from rpr_core._validate import vec3
 from rpr_core.lab_state import VIEW_DEFAULTS
 from rpr_core.torque_spec import validate_spec
 
@@ -421,12 +422,11 @@ class _Parser:
         if not isinstance(v, list) or len(v) != 3:
             self.problem(e.line, f"{what} must be a list of 3 numbers, like [0, 0.1, 0]")
             return None
-        try:
-            a, b, c = (as_number(x) for x in v)
+        try:  # each entry may be a constant expression (pi/2); the three, one 3-vector check
+            return vec3(what, [as_number(x) for x in v])
         except ValueError as err:
             self.problem(e.line, f"{what}: {err}")
             return None
-        return (a, b, c)
 
     def setup(self, lines: list[str], first: int, fence_line: int, keys: set[str]) -> Setup:
         return self.setup_from(self.block(lines, first), fence_line, keys, "```setup")

@@ -142,6 +142,7 @@ def setup_problem(body: str) -> list[str]:
 @pytest.mark.parametrize(("body", "message"), [
     ("q: [0, 0.1]", "q must be a list of 3 numbers"),
     ("qd: [0, zero, 0]", "qd: expected a number, got 'zero'"),
+    ("q: [0, 1e999, 0]", "q: q must be finite"),
     ("qdd: 5", "qdd must be a list of 3 numbers"),
     ("params: {m9: 1}", "unknown parameter 'm9'; known: m1, m2"),
     ("params: {m1: heavy}", "params.m1: expected a number"),
