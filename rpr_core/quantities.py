@@ -22,7 +22,9 @@ from typing import Any
 
 import numpy as np
 
+from rpr_core._excerpt import excerpt
 from rpr_core._lazy import lazy
+from rpr_core._validate import vec3
 from rpr_core.dynamics import (
     christoffel_symbols,
     coriolis_matrix,
@@ -52,11 +54,12 @@ def _ro(a: Any) -> np.ndarray:
 
 def joint_state(label: str, v: Any) -> np.ndarray:
     """``v`` as a read-only float array of shape (3,); ``ValueError`` naming ``label`` unless it
-    is 3 finite numbers."""
-    out = _ro(v)
-    if out.shape != (3,) or not np.isfinite(out).all():
-        raise ValueError(f"{label} must be 3 finite numbers (got {out.tolist()!r})")
-    return out
+    is 3 finite numbers (checked by the one 3-vector check, ``rpr_core._validate.vec3``, in the
+    words a lesson's author has always read)."""
+    try:
+        return _ro(vec3(label, v))
+    except ValueError:
+        raise ValueError(f"{label} must be 3 finite numbers (got {excerpt(v)})") from None
 
 
 @dataclass(frozen=True, eq=False)
