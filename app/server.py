@@ -13,19 +13,18 @@ import threading
 import time
 import traceback
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import viser
 
 from app.classroom.hub import close_hub, hub_for
 from app.classroom.startup import startup_lines
 from app.config import DEFAULT_MAX_SESSIONS, ServerConfig
-from app.scene import default_camera
-from app.session import Session
-from app.theme import ASSET_FILES
+from app.style import ASSET_FILES
 from app.viser_compat import guard_gui_updates, install_input_coalescing, start_viser
-from lessons import find_lesson
-from rpr_core import RPRParams
+
+if TYPE_CHECKING:
+    from app.session import Session
 
 __all__ = ["LabServer", "build_parser", "main", "parse_args"]
 
@@ -61,6 +60,8 @@ def parse_args(argv: list[str]) -> ServerConfig:
     parser = build_parser()
     ns = parser.parse_args(argv)
     if ns.lesson is not None:  # fail at start-up, not in every tab
+        from lessons import find_lesson  # start-up time: the lessons load only for --lesson
+
         try:
             find_lesson(ns.lesson, None)
         except ValueError as e:
@@ -90,6 +91,8 @@ class LabServer:
         lab.stop()
     """
 
+    _new_session: Callable[[LabServer, viser.ClientHandle], Session]  # set by start()
+
     def __init__(self, config: ServerConfig | None = None) -> None:
         self.config = config or ServerConfig()
         self.viser: viser.ViserServer | None = None
@@ -107,6 +110,13 @@ class LabServer:
         self.viser = start_viser(files=ASSET_FILES, host=self.config.host,
                                  port=self.config.port, label="RPR Dynamics Lab", verbose=False)
         install_input_coalescing(self.viser)  # bounded work per tab under input storms
+        # Start-up time is the time to the first page: the tabs' code (the model, the panels,
+        # the lessons) is imported now, while viser already serves the page, not before.
+        from app.scene import default_camera
+        from app.session import Session
+        from rpr_core import RPRParams
+
+        self._new_session = Session
         self.viser.gui.configure_theme(control_width="large", show_share_button=False,
                                        dark_mode=self.config.theme == "dark")
         self.viser.scene.set_up_direction("+y")
@@ -200,7 +210,7 @@ class LabServer:
             if full:
                 self._refused.add(cid)
             else:
-                session = Session(self, client)
+                session = self._new_session(self, client)
                 self._sessions[cid] = session
                 self._building.add(cid)
         if full:

@@ -5,7 +5,17 @@ Colours are RGB tuples of ints 0-255; ``hex_color`` gives the CSS / matplotlib f
 
 from __future__ import annotations
 
-__all__ = ["LINK_COLORS", "LINK_COLOR_NAMES", "VECTOR_COLORS", "SIG_DIGITS", "hex_color"]
+from pathlib import Path
+
+__all__ = ["ASSET_FILES", "LINK_COLORS", "LINK_COLOR_NAMES", "MATH_FONT_URL", "VECTOR_COLORS",
+           "SIG_DIGITS", "hex_color"]
+
+# The math font every machine shows (Latin Modern Math, app/assets, with its licence), served by
+# the lab's own HTTP server from the page's origin (app.viser_compat.start_viser): path -> file.
+ASSETS = Path(__file__).resolve().parent / "assets"
+# Relative, so that it resolves against the page (also behind a proxy that adds a path prefix).
+MATH_FONT_URL = "rpr-assets/latinmodern-math.otf"
+ASSET_FILES = {"/" + MATH_FONT_URL: ASSETS / "latinmodern-math.otf"}
 
 # One colour per link, used for the link in 3D, its labels in the panels and in figures.
 LINK_COLORS: tuple[tuple[int, int, int], ...] = (

@@ -17,23 +17,18 @@ label colour reach 4.5:1 contrast.
 from __future__ import annotations
 
 import html
-from pathlib import Path
 from typing import Any
 
 import viser
 
 from app.scene import PANEL_WIDTH, PRESENTATION_PANEL_WIDTH
-from app.style import LINK_COLORS, VECTOR_COLORS, hex_color
+from app.style import LINK_COLORS, MATH_FONT_URL, VECTOR_COLORS, hex_color
 
-__all__ = ["A11Y_SCRIPT", "ASSET_FILES", "BRAND", "KEY_GUARD", "MATH_FONT_URL", "TabTheme",
+__all__ = ["A11Y_SCRIPT", "BRAND", "KEY_GUARD", "TabTheme",
            "contrast", "css", "readable"]
 
 BRAND = (31, 119, 180)
 
-ASSETS = Path(__file__).resolve().parent / "assets"
-# Relative, so that it resolves against the page (also behind a proxy that adds a path prefix).
-MATH_FONT_URL = "rpr-assets/latinmodern-math.otf"
-ASSET_FILES = {"/" + MATH_FONT_URL: ASSETS / "latinmodern-math.otf"}  # for start_viser
 MATH_FONT_FACE = (
     '@font-face{font-family:"RPR Latin Modern Math";'
     f'src:url("{MATH_FONT_URL}") format("opentype");font-display:block}}'

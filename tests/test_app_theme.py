@@ -7,14 +7,12 @@ import re
 
 import pytest
 
-from app.style import LINK_COLORS, VECTOR_COLORS, hex_color
+from app.style import ASSET_FILES, LINK_COLORS, MATH_FONT_URL, VECTOR_COLORS, hex_color
 from app.theme import (
     _BACKGROUND,
     _PALETTE,
     A11Y_SCRIPT,
-    ASSET_FILES,
     KEY_GUARD,
-    MATH_FONT_URL,
     contrast,
     css,
     readable,

@@ -22,6 +22,16 @@ from structure import (
 
 # Third-party packages heavy enough to import only where needed (start-up time).
 HEAVY = {"sympy", "scipy", "matplotlib"}
+# The project's own imports that wait, and why: start-up time is the time to the first page
+# (bench/bench_startup.py), so the server imports the tabs' code once viser serves the page, and
+# each command of ``rpr-lab`` loads only its own code. They still count for cycles above.
+DEFERRED = {
+    ("app.server", "app.session"): "a tab's code, once the page is served",
+    ("app.server", "app.scene"): "the initial camera, once the page is served",
+    ("app.server", "rpr_core"): "the initial camera's arm, once the page is served",
+    ("app.server", "lessons"): "only when --lesson names one to check",
+    ("app.cli", "app.export.cli"): "only `rpr-lab export` needs it",
+}
 MAX_FUNCTION_LINES = 60
 
 
@@ -65,11 +75,14 @@ def test_no_import_cycles(imports):
     assert cycles(import_graph(imports)) == []
 
 
-def test_imports_inside_functions_are_only_of_heavy_libraries(imports):
+def test_imports_inside_functions_are_only_of_heavy_libraries_or_for_start_up(imports):
     modules = module_files()
     inner = [f"{i.importer}:{i.line} imports {i.target}" for i in imports
-             if i.in_function and (i.target in modules or i.target.split(".")[0] not in HEAVY)]
+             if i.in_function and (i.importer, i.target) not in DEFERRED
+             and (i.target in modules or i.target.split(".")[0] not in HEAVY)]
     assert not inner, "\n".join(inner)
+    used = {(i.importer, i.target) for i in imports if i.in_function}
+    assert set(DEFERRED) <= used, f"no longer deferred: {set(DEFERRED) - used}"
 
 
 def test_no_long_functions():

@@ -20,7 +20,7 @@ from typing import Any
 
 import pytest
 
-from app.theme import ASSET_FILES, MATH_FONT_URL
+from app.style import ASSET_FILES, MATH_FONT_URL
 
 pytestmark = pytest.mark.browser
 
