@@ -155,14 +155,16 @@ _FRAMES = """async (n) => {
   return out;
 }"""
 
-# Hide (or show again) the scene nodes whose names start with one of ``prefixes``.
+# Take out of the scene (or put back) the scene nodes whose names start with one of
+# ``prefixes``: viser sets every node's ``visible`` from its scene tree again, so hiding a node
+# that way would not last to the timed frames.
 _HIDE = """([prefixes, hide]) => {
   const m = window.__viserMutable; let k = 0;
   for (const [name, o] of Object.entries(m.nodeRefFromName)) {
     if (o && prefixes.some((p) => name === p || name.startsWith(p + '/'))) {
-      if (hide) { o.userData.__wasVisible = o.visible; o.visible = false; }
-      else if (o.userData.__wasVisible !== undefined) { o.visible = o.userData.__wasVisible; }
-      k++; } }
+      if (hide && o.parent) { o.userData.__parent = o.parent; o.parent.remove(o); k++; }
+      else if (!hide && o.userData.__parent) {
+        o.userData.__parent.add(o); delete o.userData.__parent; k++; } } }
   m.requestRender(); return k;
 }"""
 
