@@ -13,6 +13,7 @@ from typing import Any
 from urllib.parse import parse_qs, urlsplit
 
 import pytest
+from lock_holder import held_elsewhere
 
 from app import viser_compat
 from app.classroom import hub as classroom
@@ -515,17 +516,7 @@ def test_a_busy_follower_does_not_hold_up_the_hub(hub: ClassroomHub) -> None:
     hub.register(busy)
     hub.register(free)
     hub.start_broadcast(lec)
-    held, release = threading.Event(), threading.Event()
-
-    def hog() -> None:  # e.g. a long solve under the follower's lock
-        with busy._lock:
-            held.set()
-            release.wait(30)
-
-    th = threading.Thread(target=hog)
-    th.start()
-    try:
-        assert held.wait(10)
+    with held_elsewhere(lambda: busy._lock):  # e.g. a long solve under the follower's lock
         lec.set_state(q=(0.6, 0.0, 0.0))
         lec.render()
         assert wait_until(lambda: free.state.q == (0.6, 0.0, 0.0))  # the others are served
@@ -535,9 +526,6 @@ def test_a_busy_follower_does_not_hold_up_the_hub(hub: ClassroomHub) -> None:
         assert hub.counts() == (2, 2)
         hub.push_now(lec)  # a lecturer's push returns too
         assert busy._state.q == (0.0, 0.0, 0.0)  # (not .state: that waits for the lock)
-    finally:
-        release.set()
-        th.join(10)
     # Once free, the busy follower is brought up to date by the hub's thread.
     assert wait_until(lambda: busy.state.q == (0.6, 0.0, 0.0))
     assert hub.following(busy)

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import subprocess
 import sys
-import threading
 
 import pytest
+from lock_holder import held_elsewhere
 
 from app.tab_state import PUSH_ALL, TabState
 from rpr_core.lab_state import LabState
@@ -46,23 +46,8 @@ def test_settled_once_the_display_caught_up_with_every_change() -> None:
 
 def test_hold_without_waiting_yields_false_while_another_thread_holds_the_lock() -> None:
     tab = TabState(LabState())
-    held, release = threading.Event(), threading.Event()
-
-    def hog() -> None:
-        with tab.hold() as got:
-            assert got
-            held.set()
-            release.wait(60)
-
-    th = threading.Thread(target=hog)
-    th.start()
-    try:
-        assert held.wait(60)
-        with tab.hold(wait=False) as got:
-            assert not got
-    finally:
-        release.set()
-        th.join(60)
+    with held_elsewhere(lambda: tab.lock), tab.hold(wait=False) as got:
+        assert not got
     with tab.hold(wait=False) as got:
         assert got
 

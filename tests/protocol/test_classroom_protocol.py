@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from lock_holder import held_elsewhere
 from viser_client import ProtocolClient
 
 from app.classroom.hub import LECTURER, STUDENT, hub_for
@@ -359,17 +360,8 @@ def test_a_follower_whose_lock_is_held_stalls_neither_the_hub_nor_sign_in(lab: A
     lec, stuck, free = lecturer(tabs), tabs(), tabs()
     lec.client.click(lec.client.find(START_LABEL))
     wait_until(lambda: hub.broadcasting and hub.following(free.session), what="the broadcast")
-    held, release = threading.Event(), threading.Event()
-
-    def hog() -> None:  # another thread keeps the stuck student's session busy
-        with stuck.session.tab_state.lock:
-            held.set()
-            release.wait(60)
-
-    th = threading.Thread(target=hog)
-    th.start()
-    try:
-        assert held.wait(10)
+    # another thread keeps the stuck student's session busy
+    with held_elsewhere(lambda: stuck.session.tab_state.lock):
         lec.slider(Q1, 0.4)
         wait_until(lambda: free.session.state.q[0] == 0.4, 60, "the free student to follow")
         q1 = free.client.find(Q1)
@@ -379,9 +371,6 @@ def test_a_follower_whose_lock_is_held_stalls_neither_the_hub_nor_sign_in(lab: A
         late.client.find(START_LABEL, timeout=20)
         assert hub.role(late.session) == LECTURER
         assert stuck.session.tab_state._state.q[0] == 0.0  # (.state would wait for the lock)
-    finally:
-        release.set()
-        th.join(10)
     wait_until(lambda: stuck.session.state.q[0] == 0.4, 60, "the stuck student to catch up")
     assert hub.following(stuck.session)
 
