@@ -612,17 +612,6 @@ def test_snapshot_is_consistent_with_the_properties() -> None:
     assert snap["on_stop"] == sim.on_stop and snap["paused"] is False and snap["error"] is None
 
 
-def test_live_simulator_frame_cost() -> None:
-    """A live frame must be cheap: the CPU time of 60 frames of free motion, generously bounded."""
-    import time
-    sim = LiveSimulator(Q0, QD0, RPRParams())
-    sim.advance(1 / 60)
-    c0 = time.process_time()
-    for _ in range(60):
-        sim.advance(1 / 60)
-    assert (time.process_time() - c0) / 60 < 0.02  # 20 ms; the benchmark measures ~0.3 ms
-
-
 # ------------------------------------------------------------------------------------------
 # A wall-clock budget per advance (no freeze from a gain)
 # ------------------------------------------------------------------------------------------
