@@ -31,6 +31,7 @@ import shutil
 import tempfile
 import time
 from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -294,6 +295,26 @@ def _open(browser_context: Any, lab_server: Any, query: str = "") -> LabPage:
     page.locator('[data-k="tau1"]').first.wait_for(state="attached", timeout=90_000)
     session.wait_idle()
     return LabPage(page, session, errors)
+
+
+@dataclass(frozen=True)
+class Chromium:
+    """How this suite launches Chromium and opens the lab, for a test that needs a browser of
+    its own (an emulated device, another fontconfig). A fixture, not a module-level lookup: every
+    conftest.py is a module named ``conftest``, so ``sys.modules`` cannot tell them apart."""
+
+    executable: str = CHROMIUM
+    args: tuple[str, ...] = tuple(CHROMIUM_ARGS)
+    viewport: Any = field(default_factory=lambda: dict(VIEWPORT))
+
+    def open_lab(self, context: Any, lab_server: Any, query: str = "") -> LabPage:
+        """A new page of ``context`` on the lab, once its session is ready."""
+        return _open(context, lab_server, query)
+
+
+@pytest.fixture(scope="session")
+def chromium() -> Chromium:
+    return Chromium()
 
 
 @pytest.fixture

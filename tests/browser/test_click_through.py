@@ -20,7 +20,6 @@ from __future__ import annotations
 import json
 import logging
 import os
-import sys
 import time
 from collections import Counter
 from collections.abc import Callable
@@ -344,15 +343,14 @@ class ClickThrough:
         raise AssertionError("new controls kept appearing after 6 passes")
 
 
-def _phone_page(browser_pool: Any, lab_server: Any, new_lab_page: Callable[..., Any]) -> Any:
+def _phone_page(browser_pool: Any, lab_server: Any, chromium: Any) -> Any:
     """A tab in an emulated iPhone 13 (its own Chromium process and context)."""
     pw = browser_pool.playwright  # a second sync_playwright cannot start
-    conftest = sys.modules[new_lab_page.__module__]
-    browser = pw.chromium.launch(executable_path=conftest.CHROMIUM, headless=True,
-                                 args=conftest.CHROMIUM_ARGS)
+    browser = pw.chromium.launch(executable_path=chromium.executable, headless=True,
+                                 args=list(chromium.args))
     dev = {k: v for k, v in pw.devices["iPhone 13"].items() if k != "default_browser_type"}
     context = browser.new_context(**dev, accept_downloads=True)
-    lp = conftest._open(context, lab_server)
+    lp = chromium.open_lab(context, lab_server)
     lp.close_browser = browser.close
     return lp
 
@@ -360,13 +358,13 @@ def _phone_page(browser_pool: Any, lab_server: Any, new_lab_page: Callable[..., 
 @pytest.mark.parametrize("device", ["laptop", "iPhone 13"])
 def test_a_curious_student_clicks_everything(device: str, *, new_lab_page: Callable[..., Any],
                                              browser_pool: Any, lab_server: Any,
-                                             tmp_path: Path, capfd: Any,
+                                             chromium: Any, tmp_path: Path, capfd: Any,
                                              caplog: Any) -> None:
     t0 = T0[0] = time.monotonic()
     if device == "laptop":
         lp = new_lab_page()
     else:
-        lp = _phone_page(browser_pool, lab_server, new_lab_page)
+        lp = _phone_page(browser_pool, lab_server, chromium)
     try:
         # The figure pack is the slowest button (10-20 s here) and its server work is the same
         # whatever the device: the phone run leaves it to the laptop run.

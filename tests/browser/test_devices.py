@@ -83,14 +83,13 @@ _MATH_OVERFLOW = """([right]) => { const bad = [];
 
 
 @pytest.fixture(scope="module")
-def browser(browser_pool: Any) -> Iterator[Any]:
+def browser(browser_pool: Any, chromium: Any) -> Iterator[Any]:
     """A plain Chromium (no persistent profile) from the session's Playwright: device
     emulation needs ``new_context(**device)``, and a second ``sync_playwright`` cannot start
     while the session's runs."""
-    from tests.browser.conftest import CHROMIUM, CHROMIUM_ARGS
-
     pw = browser_pool.playwright
-    b = pw.chromium.launch(executable_path=CHROMIUM, headless=True, args=CHROMIUM_ARGS)
+    b = pw.chromium.launch(executable_path=chromium.executable, headless=True,
+                           args=list(chromium.args))
     b.devices = pw.devices  # type: ignore[attr-defined]
     try:
         yield b

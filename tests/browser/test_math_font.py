@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import sys
 import tempfile
 import time
 import urllib.request
@@ -52,12 +51,11 @@ def no_math_fonts() -> Any:
 
 
 @pytest.fixture(scope="module")
-def plain_chromium(browser_pool: Any, no_math_fonts: Path) -> Any:
-    conftest = sys.modules[type(browser_pool).__module__]  # tests/browser/conftest.py
+def plain_chromium(browser_pool: Any, no_math_fonts: Path, chromium: Any) -> Any:
     profile = tempfile.mkdtemp(prefix="rpr-lab-chromium-")
     ctx = browser_pool.playwright.chromium.launch_persistent_context(
-        profile, executable_path=conftest.CHROMIUM, headless=True, args=conftest.CHROMIUM_ARGS,
-        viewport=conftest.VIEWPORT, env={**os.environ, "FONTCONFIG_FILE": str(no_math_fonts)})
+        profile, executable_path=chromium.executable, headless=True, args=list(chromium.args),
+        viewport=chromium.viewport, env={**os.environ, "FONTCONFIG_FILE": str(no_math_fonts)})
     yield ctx
     ctx.close()
     shutil.rmtree(profile, ignore_errors=True)

@@ -29,7 +29,6 @@ import threading
 import time
 import uuid as uuidlib
 from collections import Counter
-from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -241,19 +240,7 @@ def _child(url: str, seed: int) -> None:
     fuzzer.client.close()
 
 
-# --- fixtures -----------------------------------------------------------------------------
-@pytest.fixture(scope="module")
-def lab() -> Iterator[Any]:
-    from app.config import ServerConfig
-    from app.server import LabServer
-
-    server = LabServer(ServerConfig(port=0)).start()
-    try:
-        yield server
-    finally:
-        server.stop()
-
-
+# --- helpers ------------------------------------------------------------------------------
 def _connect(lab: Any) -> tuple[ProtocolClient, Any]:
     """A protocol client and its server-side session, once its panels are built."""
     before = {s.client_id for s in lab.sessions}

@@ -24,18 +24,6 @@ from rpr_core.torque_spec import LIMITS
 Q1 = "q₁ [rad]"
 
 
-@pytest.fixture(scope="module")
-def lab() -> Iterator[Any]:
-    from app.config import ServerConfig
-    from app.server import LabServer
-
-    server = LabServer(ServerConfig(port=0)).start()
-    try:
-        yield server
-    finally:
-        server.stop()
-
-
 class Tab:
     def __init__(self, lab: Any) -> None:
         before = {s.client_id for s in lab.sessions}

@@ -20,18 +20,6 @@ Q1 = "q₁ [rad]"
 PART = 512 * 1024
 
 
-@pytest.fixture(scope="module")
-def lab() -> Iterator[Any]:
-    from app.config import ServerConfig
-    from app.server import LabServer
-
-    server = LabServer(ServerConfig(port=0)).start()
-    try:
-        yield server
-    finally:
-        server.stop()
-
-
 @pytest.fixture
 def tab(lab: Any) -> Iterator[tuple[ProtocolClient, Any]]:
     before = {s.client_id for s in lab.sessions}
