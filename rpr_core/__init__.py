@@ -1,9 +1,11 @@
 """rpr_core: the dynamics of the planar RPR arm of Spong, Hutchinson & Vidyasagar, Problem 7.9.
 
-Numeric functions take a state of shape (3,) or a batch (..., 3) and an ``RPRParams``. The
+Numeric functions take a state of shape (3,) or a batch (..., 3) and an ``RPRParams``; ``Arm``
+(``rpr_core.arm``) gives the same quantities for any serial arm of 1-4 joints from its DH table. The
 symbolic derivation lives in ``rpr_core.symbolic`` (sympy), which this package does not import.
 """
 
+from rpr_core.arm import Arm
 from rpr_core.controllers import (
     ComputedTorque,
     Controller,
@@ -40,6 +42,7 @@ from rpr_core.simulation import LiveSimulator, SimulationError, simulate
 from rpr_core.trajectory import SimulationResult, StrokeEvent
 
 __all__ = [
+    "Arm",
     "ComputedTorque",
     "Controller",
     "GravityCompensation",

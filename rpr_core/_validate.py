@@ -15,8 +15,8 @@ import numpy as np
 from rpr_core._excerpt import excerpt
 from rpr_core.params import RPRParams
 
-__all__ = ["all_finite", "as_batch", "as_state", "check_params", "finite_float", "single_state",
-           "vec3"]
+__all__ = ["all_finite", "as_batch", "as_state", "as_vector", "as_vectors", "check_params",
+           "finite_float", "single_state", "vec3"]
 
 Vec3 = tuple[float, float, float]
 
@@ -163,3 +163,32 @@ def all_finite(values: list[float]) -> bool:
     if s - s == 0.0:
         return True
     return all(math.isfinite(v) for v in values)
+
+
+def as_vector(name: str, x: Any, n: int) -> np.ndarray:
+    """``x`` as a float array of shape (..., n): the state check of an arm with n joints.
+
+    Raises ``ValueError`` naming ``name`` when ``x`` is not numeric, has the wrong shape, or holds
+    a non-finite value (``as_state`` is its n = 3 twin for the seed's arm).
+    """
+    try:
+        a = np.asarray(x, dtype=float)
+    except (TypeError, ValueError, OverflowError) as e:  # OverflowError: an int beyond a float
+        raise ValueError(f"{name} must be an array of numbers of shape (..., {n}) "
+                         f"({excerpt(str(e), 80)})") from None
+    if a.ndim == 0 or a.shape[-1] != n:
+        raise ValueError(f"{name} must have shape ({n},) or (..., {n}), got shape {a.shape}")
+    if not math.isfinite(a.sum()) and not np.isfinite(a).all():
+        raise ValueError(f"{name} must be finite, got {excerpt(x)}")
+    return a
+
+
+def as_vectors(n: int, **arrays: Any) -> tuple[tuple[int, ...], list[np.ndarray]]:
+    """Validate several (..., n) arrays (``as_vector``) and broadcast them to one batch shape."""
+    checked = [as_vector(name, x, n) for name, x in arrays.items()]
+    try:
+        shape = np.broadcast_shapes(*(a.shape for a in checked))
+    except ValueError:
+        shapes = ", ".join(f"{k} {a.shape}" for k, a in zip(arrays, checked))
+        raise ValueError(f"state arrays have incompatible batch shapes: {shapes}") from None
+    return shape[:-1], [np.broadcast_to(a, shape) for a in checked]
