@@ -8,6 +8,11 @@ Prints per-call times (min over repeats of ``timeit``) and the ratios of its goa
 single-state ``inverse_dynamics`` / ``pin.rnea`` and ``forward_dynamics`` / ``pin.aba`` (goal
 <= 1.5), and batched ``inverse_dynamics`` over 100 000 states against a Python loop of
 ``pin.rnea`` (goal >= 20x faster per state). Same arm, numpy float64 (3,) inputs.
+
+Then, per preset arm (``rpr_core.Arm.presets()``, against its Pinocchio model built from the DH
+table by tests/pinocchio_dh.py): ``Arm.inverse_dynamics`` for one state / ``pin.rnea`` (goal
+<= 3), and batched over 100 000 states against a Python loop of ``pin.rnea`` over 10 000 states,
+per state (goal >= 10x faster). For "rpr" the arm delegates to the seed's kernels.
 """
 
 from __future__ import annotations
@@ -26,8 +31,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 import pinocchio as pin  # noqa: E402
 from pinocchio_arm import pinocchio_arm  # noqa: E402
+from pinocchio_dh import pinocchio_dh  # noqa: E402
 
-from rpr_core import RPRParams, forward_dynamics, inverse_dynamics  # noqa: E402
+from rpr_core import Arm, RPRParams, forward_dynamics, inverse_dynamics  # noqa: E402
 
 # CPU time of this process, not wall time: on a machine shared with other jobs it counts only
 # the time the measured code ran, for rpr_core and Pinocchio alike (both run in this thread).
@@ -103,6 +109,45 @@ def main() -> None:
     for name, t, ref, t_ref, ratio, goal in rows:
         shown = f"{ratio:8.3f}" if "faster" not in goal else f"{1 / ratio:7.1f}x"
         print(f"{name:34s} {t:9.3f}   {ref:18s} {t_ref:9.3f}   {shown}  {goal}")
+    presets(args.quick, number, repeat)
+
+
+def preset_figures(arm: Arm, quick: bool, number: int, repeat: int) -> tuple[float, ...]:
+    """(single-state us, pin.rnea us, batch us/state, loop us/state) for one preset arm."""
+    model = pinocchio_dh(arm)
+    data = model.createData()
+    rng = np.random.default_rng(1)
+    q, qd, qdd = (rng.uniform(-1.0, 1.0, arm.n) for _ in range(3))
+    assert np.allclose(arm.inverse_dynamics(q, qd, qdd), pin.rnea(model, data, q, qd, qdd),
+                       rtol=1e-12, atol=1e-12)
+    t_id, t_rnea = per_call_interleaved(
+        [lambda: arm.inverse_dynamics(q, qd, qdd), lambda: pin.rnea(model, data, q, qd, qdd)],
+        number, repeat)
+    n_batch, n_loop = (10_000, 2_000) if quick else (100_000, 10_000)
+    Q, QD, QDD = (rng.uniform(-1.0, 1.0, (n_batch, arm.n)) for _ in range(3))
+    rows_in = list(zip(Q[:n_loop], QD[:n_loop], QDD[:n_loop]))
+
+    def rnea_loop() -> None:
+        for a, b, c in rows_in:
+            pin.rnea(model, data, a, b, c)
+
+    t_batch, t_loop = per_call_interleaved(
+        [lambda: arm.inverse_dynamics(Q, QD, QDD), rnea_loop], 1, 3 if quick else 7)
+    return t_id, t_rnea, t_batch / n_batch, t_loop / n_loop
+
+
+def presets(quick: bool, number: int, repeat: int) -> None:
+    """The per-preset figures: single state / pin.rnea, and batch against a loop of pin.rnea."""
+    repeat = min(repeat, 3 if quick else 25)
+    print()
+    print(f"{'preset':16s} {'n':>2s} {'one state us':>13s} {'pin.rnea us':>12s} {'ratio':>6s}"
+          f"  (<= 3)   {'batch us/state':>14s} {'loop us/state':>14s} {'faster':>7s}  (>= 10x)")
+    for name in Arm.presets():
+        arm = Arm.preset(name)
+        t_id, t_rnea, t_b, t_l = preset_figures(arm, quick, number, repeat)
+        us = 1e6
+        print(f"{name:16s} {arm.n:2d} {t_id * us:13.3f} {t_rnea * us:12.3f} {t_id / t_rnea:6.2f}"
+              f"           {t_b * us:14.4f} {t_l * us:14.3f} {t_l / t_b:6.1f}x")
 
 
 if __name__ == "__main__":

@@ -201,13 +201,14 @@ def _arg_names(n: int, kind: str) -> list[str]:
 
 
 def _state_prologue(n: int, kind: str) -> list[str]:
-    """Checks of a plain single state: float arrays of length n, every entry finite."""
+    """Checks of a plain single state: float arrays of length n, every entry finite (one sum:
+    inf or nan if any entry is); anything else returns None and takes the general path."""
     groups = ("q",) + KINDS[kind]
     names = [[f"{g}{i}" for i in range(1, n + 1)] for g in groups]
-    lengths = " or ".join(f"len({g}) != {n}" for g in groups)
+    # unpacking refuses a wrong length (ValueError); the sum, anything but numbers (TypeError)
     unpack = [f"    {', '.join(ns)}, = {g}.tolist()" for g, ns in zip(groups, names)]
     total = " + ".join(x for ns in names for x in ns)
-    return (["try:", f"    if {lengths}:", "        return None"] + unpack
+    return (["try:"] + unpack
             + [f"    s = {total}", "except (AttributeError, TypeError, ValueError):",
                "    return None", "if type(s) is not float or s - s != 0.0:", "    return None"])
 

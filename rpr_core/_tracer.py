@@ -72,12 +72,13 @@ class Lin:
         return (-self) + other
 
     def scale(self, k: float) -> Any:
-        """``k · self``; an exact 0 when ``k`` is 0."""
+        """``k · self``; an exact 0 when ``k`` is 0 (terms whose coefficient underflows go)."""
         if k == 0.0:
             return 0.0
         if k == 1.0:
             return self
-        return self.tape.lin({n: k * c for n, c in self.terms.items()}, k * self.const)
+        terms = {n: k * c for n, c in self.terms.items() if k * c != 0.0}
+        return self.tape.lin(terms, k * self.const)
 
     def __mul__(self, other: Any) -> Any:
         if not isinstance(other, Lin):
@@ -88,6 +89,8 @@ class Lin:
             return other.scale(self.const)
         ka, na = self.tape.factor(self)
         kb, nb = self.tape.factor(other)
+        if ka * kb == 0.0:  # underflow: the product is below the smallest float
+            return 0.0
         return self.tape.lin({self.tape.product(na, nb): ka * kb})
 
     __rmul__ = __mul__
@@ -99,6 +102,8 @@ class Tape:
     def __init__(self) -> None:
         self.nodes: list[Node] = []
         self._shared: dict[Any, Node] = {}
+        self._sums: list[tuple[Node, dict[Node, float], float]] = []  # written-out sums
+        self._containing: dict[Node, list[int]] = {}  # node -> the sums it is a term of
 
     def leaf(self, name: str) -> Lin:
         """An input of the kernel, called ``name`` in its source."""
@@ -128,7 +133,8 @@ class Tape:
 
     def factor(self, v: Lin) -> tuple[float, Node]:
         """``v`` as ``k · node``: one term is its node; a sum is written out once, divided by its
-        most frequent coefficient ``k`` (so ``2m·x + 2m·y`` costs one add and no multiply)."""
+        most frequent coefficient ``k`` (so ``2m·x + 2m·y`` costs one add and no multiply), and
+        over any sum already written out that it contains (``_reuse``)."""
         if len(v.terms) == 1 and v.const == 0.0:
             (n, c), = v.terms.items()
             return c, n
@@ -136,13 +142,62 @@ class Tape:
         ratios = [c / k for c in v.terms.values()] + [v.const / k]
         if not all(r == 0.0 or 1e-100 < abs(r) < 1e100 for r in ratios):
             k = 1.0  # a coefficient far from the others (a subnormal length...): divide by none
-        items = tuple(sorted((n.index, c / k) for n, c in v.terms.items()))
-        const = v.const / k
-        deps = tuple(sorted(v.terms, key=lambda n: n.index))
-        return k, self._node(("+", items, const), _sum_expr(items, const), deps)
+        normal = {n: c / k for n, c in v.terms.items() if c / k != 0.0}  # (underflow: below
+        terms, const = self._reuse(normal, v.const / k)  # the smallest float, it is 0)
+        if len(terms) == 1 and const == 0.0:
+            (n, c), = terms.items()
+            return k * c, n
+        items = tuple(sorted((n.index, c) for n, c in terms.items()))
+        deps = tuple(sorted(terms, key=lambda n: n.index))
+        key = ("+", items, const)
+        node = self._shared.get(key)
+        if node is None:
+            node = self._node(key, _sum_expr(items, const), deps)
+            self._sums.append((node, dict(terms), const))
+            for n in terms:
+                self._containing.setdefault(n, []).append(len(self._sums) - 1)
+        return k, node
+
+    def _reuse(self, terms: dict[Node, float],
+               const: float) -> tuple[dict[Node, float], float]:
+        """Rewrite ``Σ c n + const`` over written-out sums it holds most of, while that saves
+        terms: r·(a + b + c) + d costs less than r·a + r·b + r·c + d once (a + b + c) exists.
+        The Newton-Euler recursion adds each link's terms to the next link's, so u_i of a
+        revolute joint holds most of u_{i+1}."""
+        while len(terms) > 2:
+            best: tuple[int, Node, dict[Node, float], float, float] | None = None
+            seen: set[int] = set()
+            for n in terms:
+                for s in self._containing.get(n, ()):
+                    if s in seen:
+                        continue
+                    seen.add(s)
+                    node, sterms, sconst = self._sums[s]
+                    if node in terms or len(sterms) < 2:
+                        continue
+                    r, saved = _best_multiple(terms, sterms, const, sconst)
+                    if saved > 0 and (best is None or saved > best[0]):
+                        best = (saved, node, sterms, r, sconst)
+            if best is None:
+                break
+            _saved, node, sterms, r, sconst = best
+            terms = _subtract(terms, sterms, r)
+            terms[node] = r
+            const = 0.0 if _close(const, r * sconst) else const - r * sconst
+        return terms, const
 
     def source(self, outputs: list[Any]) -> tuple[list[str], list[str]]:
-        """(lines that compute the nodes the outputs need, one expression per output)."""
+        """(lines that compute the nodes the outputs need, one expression per output).
+
+        Outputs of several terms are written out smallest first, so that each can reuse the
+        ones before it (u_i of a revolute joint holds most of u_{i+1}).
+        """
+        order = sorted((i for i, v in enumerate(outputs) if isinstance(v, Lin)),
+                       key=lambda i: len(outputs[i].terms))
+        outputs = list(outputs)
+        for i in order:
+            k, node = self.factor(outputs[i])
+            outputs[i] = Lin(self, {node: k})
         needed = _reachable([n for v in outputs if isinstance(v, Lin) for n in v.terms])
         lines = []
         counter = 0
@@ -158,6 +213,60 @@ class Tape:
         return lines, exprs
 
 
+def _close(a: float, b: float) -> bool:
+    return abs(a - b) <= 1e-14 * max(abs(a), abs(b))
+
+
+def _best_multiple(terms: dict[Node, float], sub: dict[Node, float], const: float = 0.0,
+                   sub_const: float = 0.0) -> tuple[float, int]:
+    """(r, terms saved) for the r that makes r·sub match the most of ``terms``.
+
+    Writing ``terms`` as r·sub + rest replaces the matched terms by one and changes the
+    coefficient t of the other nodes they share to t − r·c. Only when that cannot cancel digits
+    at run time: every node of ``sub`` is in ``terms``, and r·c is at most 2.5|t| and t − r·c at
+    least |t|/2 (an arm with a length of 1e-38 next to 0.5 would lose its other terms in a
+    difference of two huge ones).
+    """
+    best_r, best_saved = 0.0, 0
+    if any(n not in terms for n in sub):
+        return best_r, best_saved
+    for r in {terms[n] / c for n, c in sub.items() if c != 0.0}:
+        if not 1e-8 < abs(r) < 1e8:
+            continue
+        matched = 0
+        for n, c in sub.items():
+            t = terms[n]
+            if _close(t, r * c):
+                matched += 1
+            elif _cancels(t, r * c):
+                break
+        else:
+            if sub_const != 0.0 and not _close(const, r * sub_const) \
+                    and _cancels(const, r * sub_const):
+                continue  # the constant is a term like the others
+            saved = matched - 1
+            if saved > best_saved:
+                best_r, best_saved = r, saved
+    return best_r, best_saved
+
+
+def _cancels(t: float, rc: float) -> bool:
+    """Whether t − rc, added at run time to rc, would cancel digits of t."""
+    return abs(t - rc) < 0.5 * abs(t) or abs(rc) > 2.5 * abs(t)
+
+
+def _subtract(terms: dict[Node, float], sub: dict[Node, float], r: float) -> dict[Node, float]:
+    """terms − r·sub, dropping what cancels (to 1e-14: the matched terms)."""
+    out = dict(terms)
+    for n, c in sub.items():
+        t = out.get(n, 0.0)
+        if _close(t, r * c):
+            out.pop(n, None)
+        else:
+            out[n] = t - r * c
+    return out
+
+
 def _reachable(roots: list[Node]) -> set[int]:
     seen: set[int] = set()
     stack = list(roots)
@@ -170,22 +279,30 @@ def _reachable(roots: list[Node]) -> set[int]:
     return seen
 
 
-def _term(first: bool, coef: float, name: str) -> str:
-    sign = "-" if coef < 0.0 else "+"
-    mag = abs(coef)
-    body = name if mag == 1.0 else f"{mag!r}*{name}"
-    if first:
-        return body if sign == "+" else f"-{body}"
-    return f" {sign} {body}"
+def _terms_expr(pairs: list[tuple[float, str]], const: float) -> str:
+    """``Σ coef · name + const`` as one expression, terms of equal |coef| grouped under one
+    multiply: ``2.5*(a - b)`` costs one multiply less than ``2.5*a - 2.5*b``."""
+    groups: dict[float, list[tuple[bool, str]]] = {}
+    for c, name in pairs:
+        groups.setdefault(abs(c), []).append((c < 0.0, name))
+    parts: list[tuple[bool, str]] = []
+    for m, members in groups.items():
+        if m == 1.0 or len(members) == 1:
+            parts += [(neg, name if m == 1.0 else f"{m!r}*{name}") for neg, name in members]
+            continue
+        first = members[0][0]
+        inner = members[0][1] + "".join((" - " if neg != first else " + ") + name
+                                        for neg, name in members[1:])
+        parts.append((first, f"{m!r}*({inner})"))
+    if const != 0.0:
+        parts.append((const < 0.0, repr(abs(const))))
+    head = ("-" if parts[0][0] else "") + parts[0][1]
+    return head + "".join((" - " if neg else " + ") + body for neg, body in parts[1:])
 
 
 def _sum_expr(items: tuple[tuple[int, float], ...], const: float) -> str:
     """The format string of a written-out sum: ``{i}`` stands for the i-th dependency by index."""
-    parts = [_term(i == 0, c, "{%d}" % i) for i, (_, c) in enumerate(items)]
-    if const != 0.0:
-        parts.append(_term(False, const, "1.0") if abs(const) == 1.0 else
-                     f" {'-' if const < 0 else '+'} {abs(const)!r}")
-    return "".join(parts)
+    return _terms_expr([(c, "{%d}" % i) for i, (_, c) in enumerate(items)], const)
 
 
 def _lin_expr(v: Any) -> str:
@@ -193,7 +310,4 @@ def _lin_expr(v: Any) -> str:
     if not isinstance(v, Lin):
         return repr(float(v))
     terms = sorted(v.terms.items(), key=lambda t: t[0].index)
-    parts = [_term(i == 0, c, n.name) for i, (n, c) in enumerate(terms)]
-    if v.const != 0.0:
-        parts.append(f" {'-' if v.const < 0 else '+'} {abs(v.const)!r}")
-    return "(" + "".join(parts) + ")"
+    return "(" + _terms_expr([(c, n.name) for n, c in terms], v.const) + ")"
