@@ -205,10 +205,12 @@ def _state_prologue(n: int, kind: str) -> list[str]:
     inf or nan if any entry is); anything else returns None and takes the general path."""
     groups = ("q",) + KINDS[kind]
     names = [[f"{g}{i}" for i in range(1, n + 1)] for g in groups]
-    # unpacking refuses a wrong length (ValueError); the sum, anything but numbers (TypeError)
+    # the lengths first: a batch is not unpacked (tolist of 100 000 rows); the sum refuses
+    # anything but numbers (TypeError)
+    lengths = " or ".join(f"len({g}) != {n}" for g in groups)
     unpack = [f"    {', '.join(ns)}, = {g}.tolist()" for g, ns in zip(groups, names)]
     total = " + ".join(x for ns in names for x in ns)
-    return (["try:"] + unpack
+    return (["try:", f"    if {lengths}:", "        return None"] + unpack
             + [f"    s = {total}", "except (AttributeError, TypeError, ValueError):",
                "    return None", "if type(s) is not float or s - s != 0.0:", "    return None"])
 

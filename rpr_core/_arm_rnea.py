@@ -34,7 +34,7 @@ def snapped_cos_sin(angle: float) -> tuple[float, float]:
     """
     quarter = angle / (0.5 * math.pi)
     k = round(quarter)
-    if abs(quarter - k) <= 1e-12:
+    if abs(quarter - k) <= 1e-15 * max(1, abs(k)):  # the rounding of k·π/2 in floats, no more
         return ((1.0, 0.0), (0.0, 1.0), (-1.0, 0.0), (0.0, -1.0))[k % 4]
     return math.cos(angle), math.sin(angle)
 

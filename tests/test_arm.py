@@ -8,6 +8,7 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
+import math
 from importlib import resources
 
 import numpy as np
@@ -28,6 +29,7 @@ from rpr_core import (
     joint_positions,
     newton_euler,
 )
+from rpr_core._arm_rnea import snapped_cos_sin
 from rpr_core.arm import Arm, Joint, Link
 
 ROD = [[0.0, 0.0, 0.0], [0.0, 0.02, 0.0], [0.0, 0.0, 0.02]]
@@ -307,3 +309,27 @@ def test_shapes_of_a_batch_and_of_one_state():
     assert D.shape == (n, n) and b.shape == (n,)
     ne = arm.newton_euler(np.zeros(n), np.zeros(n), np.zeros(n))
     assert ne.f.shape == (n, 3) and ne.u.shape == (n,)
+
+
+def test_the_single_state_kernel_leaves_batches_and_lists_to_the_general_path():
+    """It returns None (so the caller validates and batches) for anything but one float state:
+    a batch is never unpacked row by row, and a list, a wrong length or inf are refused."""
+    arm = Arm.preset("planar-rrr")
+    f = arm.kernels.get("tau", "state")
+    n = arm.n
+    one = np.zeros(n)
+    assert f(one, one, one) is not None
+    for bad in (np.zeros((1000, n)), np.zeros((n, n)), [0.0] * n, np.zeros(n + 1),
+                np.array([0.0, np.inf, 0.0]), np.array(["a", "b", "c"])):
+        assert f(bad, one, one) is None
+        assert f(one, one, bad) is None
+
+
+def test_right_angles_snap_exactly_and_nothing_else_does():
+    """cos and sin of DH offsets at multiples of π/2 are exact (the planar kernels fold), while
+    a small angle keeps its value (snapping 1e-12 rad would move the arm by 1e-12)."""
+    assert snapped_cos_sin(math.pi / 2) == (0.0, 1.0)
+    assert snapped_cos_sin(math.radians(270)) == (0.0, -1.0)
+    assert snapped_cos_sin(-math.pi) == (-1.0, 0.0)
+    assert snapped_cos_sin(1e-12) == (math.cos(1e-12), math.sin(1e-12))
+    assert snapped_cos_sin(math.pi / 2 + 1e-9)[0] != 0.0

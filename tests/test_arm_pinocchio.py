@@ -23,6 +23,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run as a script: the repository
 pin = pytest.importorskip("pinocchio")
 from pinocchio_dh import link_wrenches_world, pinocchio_dh  # noqa: E402
 
