@@ -58,6 +58,7 @@ _RPR_SOURCE = ("Spong, Hutchinson & Vidyasagar, Robot Modeling and Control, Prob
                "planar RPR arm (the seed's worked solution, docs/seed)")
 # The presets in the order a course meets them; any other file in rpr_core/arms follows, sorted.
 _ORDER = ("rpr", "planar-rr", "planar-rrr", "cartesian-ppp", "cylindrical-rpp", "scara")
+_k: Any = _generated  # the seed's generated kernels, untyped (floats and arrays alike)
 # States per kernel call on the batched path (as rpr_core.dynamics: the temporaries stay in cache)
 _CHUNK = 8192
 
@@ -169,6 +170,7 @@ class Arm:
     _kernels: Kernels | None = field(init=False, repr=False, compare=False, default=None)
     _tau_state: Any = field(init=False, repr=False, compare=False, default=None)
     _mb_state: Any = field(init=False, repr=False, compare=False, default=None)
+    _fd_state: Any = field(init=False, repr=False, compare=False, default=None)
 
     def __post_init__(self) -> None:
         name = parse_text("name", self.name, empty=False)
@@ -535,6 +537,13 @@ class Arm:
         """
         if self.rpr is not None:
             return dynamics.forward_dynamics(q, qd, tau, self.rpr)
+        f = self._fd_state
+        if f is None:
+            f = self.kernels.get("forward", "state")
+            object.__setattr__(self, "_fd_state", f)
+        qdd = f(q, qd, tau)  # None for anything but one float state, or where D is singular
+        if qdd is not None:
+            return qdd
         return self._eval("forward", q=q, qd=qd, tau=tau)
 
     def mass_and_bias(self, q: Any, qd: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -545,7 +554,11 @@ class Arm:
         D : ndarray, shape (n, n)
         b : ndarray, shape (n,)
         """
-        if self.rpr is None:
+        if self.rpr is not None:
+            out = _seed_mass_bias_state(q, qd, self.rpr)
+            if out is not None:
+                return out
+        else:
             f = self._mb_state
             if f is None:
                 f = self.kernels.get("mass_bias", "state")
@@ -605,9 +618,26 @@ def _from_seed(r: NewtonEulerResult) -> ArmNewtonEuler:
     return _assemble(r.R_0, (r.omega, r.alpha, r.a_c, r.f, r.tau), r.u)
 
 
+def _seed_mass_bias_state(q: Any, qd: Any,
+                          p: RPRParams) -> tuple[np.ndarray, np.ndarray] | None:
+    """The simulator's kernel for the seed's arm at one plain float state (else None)."""
+    flat = dynamics._fast(q, qd)
+    if flat is None:
+        return None
+    d11, d12, d13, d22, d23, d33, h1, h2, h3 = _k.mass_bias(*flat, p.kernel_constants)
+    D = np.empty((3, 3))
+    D[0, 0], D[1, 1], D[2, 2] = d11, d22, d33
+    D[0, 1] = D[1, 0] = d12
+    D[0, 2] = D[2, 0] = d13
+    D[1, 2] = D[2, 1] = d23
+    b = np.empty(3)
+    b[0], b[1], b[2] = h1, h2, h3
+    return D, b
+
+
 def _generated_mass_bias(q: np.ndarray, qd: np.ndarray, p: RPRParams) -> tuple[float, ...]:
     """The simulator's kernel for the seed's arm: d11, d12, d13, d22, d23, d33, h1, h2, h3."""
-    return _generated.mass_bias(*q.tolist(), *qd.tolist(), p.kernel_constants)  # type: ignore
+    return _k.mass_bias(*q.tolist(), *qd.tolist(), p.kernel_constants)
 
 
 def _symmetric(upper: np.ndarray, n: int) -> np.ndarray:
