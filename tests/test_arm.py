@@ -333,3 +333,17 @@ def test_right_angles_snap_exactly_and_nothing_else_does():
     assert snapped_cos_sin(-math.pi) == (-1.0, 0.0)
     assert snapped_cos_sin(1e-12) == (math.cos(1e-12), math.sin(1e-12))
     assert snapped_cos_sin(math.pi / 2 + 1e-9)[0] != 0.0
+
+
+def test_forward_dynamics_refuses_a_state_where_d_is_singular():
+    """The seed's arm with nothing at the base: D(q) is singular where joint 3 sits on the base
+    axis (q2 = −l1), though not at q = 0; q̈ is not determined there, one state or a batch."""
+    p = RPRParams(lc1=0.0, I1z=0.0, I2z=0.0)
+    arm = Arm.from_dict(Arm.from_rpr(p).to_dict())
+    good = np.array([0.3, 0.1, 0.2])
+    assert np.isfinite(arm.forward_dynamics(good, good, good)).all()
+    bad = np.array([0.3, -p.l1, 0.2])
+    with pytest.raises(ValueError, match="singular"):
+        arm.forward_dynamics(bad, good, good)
+    with pytest.raises(ValueError, match="singular"):
+        arm.forward_dynamics(np.stack([good, bad]), good, good)
