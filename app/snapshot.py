@@ -52,6 +52,7 @@ class Snapshot(Quantities):
 
 def compute_snapshot(state: LabState, sim: SimInfo | None = None) -> Snapshot:
     """The quantities at ``state`` (each computed when a panel first reads it)."""
-    return Snapshot(joint_state("q", state.q), joint_state("qd", state.qd),
-                    joint_state("qdd", state.qdd), state.params, state=state,
+    n = state.arm.n
+    return Snapshot(joint_state("q", state.q, n), joint_state("qd", state.qd, n),
+                    joint_state("qdd", state.qdd, n), state.arm, state=state,
                     sim=sim or SimInfo())

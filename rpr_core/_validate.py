@@ -16,7 +16,7 @@ from rpr_core._excerpt import excerpt
 from rpr_core.params import RPRParams
 
 __all__ = ["all_finite", "as_batch", "as_state", "as_vector", "as_vectors", "check_params",
-           "finite_float", "single_state", "vec3"]
+           "finite_float", "single_state", "strict_floats", "vec3"]
 
 Vec3 = tuple[float, float, float]
 
@@ -75,11 +75,28 @@ def vec3(name: str, value: Any, *, strict: bool = False, scalar: bool = False,
 
 
 def _strict3(name: str, value: Any) -> list[float]:
-    if not isinstance(value, (list, tuple)) or len(value) != 3:
-        raise ValueError(f"{name} must be a list of 3 numbers (got {excerpt(value)})")
+    return strict_floats(name, value, 3)
+
+
+def strict_floats(name: str, value: Any, n: int) -> list[float]:
+    """``value`` as n finite floats, if it is a JSON list of exactly n numbers, none a bool (what
+    a state file or a link holds for an arm of n joints); a ``ValueError`` naming ``name``
+    otherwise.
+
+    Examples
+    --------
+    >>> strict_floats("q", [0, 1], 2)
+    [0.0, 1.0]
+    >>> strict_floats("q", [0, 1], 3)
+    Traceback (most recent call last):
+    ...
+    ValueError: q must be a list of 3 numbers (got [0, 1])
+    """
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        raise ValueError(f"{name} must be a list of {n} numbers (got {excerpt(value)})")
     floats = [finite_float(v) for v in value]
     if None in floats:
-        raise ValueError(f"{name} must hold 3 finite numbers (got {excerpt(value)})")
+        raise ValueError(f"{name} must hold {n} finite numbers (got {excerpt(value)})")
     return floats  # type: ignore[return-value]
 
 

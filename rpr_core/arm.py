@@ -51,7 +51,7 @@ from rpr_core.newton_euler import NewtonEulerResult
 from rpr_core.newton_euler import newton_euler as _seed_newton_euler
 from rpr_core.params import RPRParams
 
-__all__ = ["MAX_JOINTS", "MAXIMA", "Arm", "ArmNewtonEuler", "Joint", "Link"]
+__all__ = ["MAX_JOINTS", "MAXIMA", "Arm", "ArmNewtonEuler", "Joint", "Link", "seed_arm"]
 
 _FIELDS = ("name", "joints", "links", "gravity", "limits", "source")
 _RPR_SOURCE = ("Spong, Hutchinson & Vidyasagar, Robot Modeling and Control, Problem 7.9: the "
@@ -400,6 +400,48 @@ class Arm:
         K = self._eval("kinematics", q=q)
         return K[..., 12 * self.n:].reshape(K.shape[:-1] + (self.n, 3))
 
+    def linear_jacobians(self, q: Any) -> np.ndarray:
+        """Linear velocity Jacobians of the COMs, v_ci = J_vi q̇ (Spong Ch. 5; seed eq. (2)).
+
+        Column j of J_vi is z_{j} × (p_ci − o_{j}) for a revolute joint and z_{j} for a prismatic
+        one (frame j carries joint j+1's axis, 0-based), and zero for joints beyond link i.
+
+        Returns
+        -------
+        ndarray, shape (..., n, 3, n)
+            ``out[..., i, :, :]`` is J_v(i+1).
+        """
+        if self.rpr is not None:
+            return kinematics.linear_jacobians(q, self.rpr)
+        T = self.frame_transforms(q)
+        p_c = self.com_positions(q)
+        z, o = T[..., :-1, :3, 2], T[..., :-1, :3, 3]  # axis and origin of joint j+1's frame j
+        J = np.zeros(p_c.shape[:-2] + (self.n, 3, self.n))
+        for i in range(self.n):
+            for j, joint in enumerate(self.joints[: i + 1]):
+                J[..., i, :, j] = (z[..., j, :] if joint.type == "P"
+                                   else np.cross(z[..., j, :], p_c[..., i, :] - o[..., j, :]))
+        return J
+
+    def angular_jacobians(self, q: Any) -> np.ndarray:
+        """Angular velocity Jacobians, ω_i = J_ωi q̇ (Spong Ch. 5; seed eq. (1)).
+
+        Column j of J_ωi is z_{j} for a revolute joint j+1 ≤ i+1, zero otherwise.
+
+        Returns
+        -------
+        ndarray, shape (..., n, 3, n)
+        """
+        if self.rpr is not None:
+            return kinematics.angular_jacobians(q, self.rpr)
+        z = self.frame_transforms(q)[..., :-1, :3, 2]
+        J = np.zeros(z.shape[:-2] + (self.n, 3, self.n))
+        for i in range(self.n):
+            for j, joint in enumerate(self.joints[: i + 1]):
+                if joint.type == "R":
+                    J[..., i, :, j] = z[..., j, :]
+        return J
+
     # ---- Euler-Lagrange ----------------------------------------------------------------------
 
     def inertia_matrix(self, q: Any) -> np.ndarray:
@@ -667,3 +709,10 @@ def _preset(name: str) -> Arm:
         return Arm.from_rpr()
     text = resources.files("rpr_core").joinpath("arms", f"{name}.json").read_text("utf-8")
     return Arm.from_json(text)
+
+
+@lru_cache(maxsize=256)
+def seed_arm(params: RPRParams) -> Arm:
+    """``Arm.from_rpr(params)``, built once per parameter set: the lab makes a state, and so
+    its arm, at every slider move."""
+    return Arm.from_rpr(params)

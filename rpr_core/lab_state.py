@@ -1,7 +1,8 @@
 """The lab's state as data: what a state file, a state link and a lecturer's broadcast carry.
 
-A ``LabState`` is the joint state (q, q̇, q̈), the arm's parameters, the view options and,
-optionally, the camera. It round-trips exactly through JSON and through a URL query. Anything
+A ``LabState`` is the arm (the seed's RPR with its parameters, or any ``Arm``), the joint state
+(q, q̇, q̈) of its n joints, the view options and, optionally, the camera. A state without an arm
+(every file written before arms other than the seed's existed) is the seed's RPR. It round-trips exactly through JSON and through a URL query. Anything
 malformed raises ``ValueError`` with a message that names the field; nothing here touches disk.
 """
 
@@ -15,7 +16,8 @@ from urllib.parse import parse_qsl, urlencode
 
 from rpr_core import RPRParams
 from rpr_core._excerpt import excerpt, excerpt_names
-from rpr_core._validate import vec3
+from rpr_core._validate import strict_floats, vec3
+from rpr_core.arm import Arm, seed_arm
 
 __all__ = ["JOINT_LIMIT", "VIEW_DEFAULTS", "Camera", "LabState"]
 
@@ -67,6 +69,11 @@ class Camera:
 class LabState:
     """Everything needed to put the lab back exactly where it was.
 
+    ``arm`` is the arm shown: without one, the seed's RPR with ``params``; an arm made by
+    ``Arm.from_rpr`` sets ``params`` to its own. Either way, after construction ``arm`` is an
+    ``Arm`` and, for the seed's arm, ``arm.rpr == params``. q, q̇ and q̈ have one entry per joint
+    (zeros when left out).
+
     Examples
     --------
     >>> s = LabState(q=(0.5, 0.1, -0.3))
@@ -74,29 +81,42 @@ class LabState:
     True
     >>> LabState.from_query(s.to_query()) == s
     True
+    >>> LabState(arm=Arm.preset("planar-rr")).q
+    (0.0, 0.0)
     """
 
-    q: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    qd: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    qdd: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    q: tuple[float, ...] = ()
+    qd: tuple[float, ...] = ()
+    qdd: tuple[float, ...] = ()
     params: RPRParams = field(default_factory=RPRParams)
     view: dict[str, Any] = field(default_factory=lambda: dict(VIEW_DEFAULTS))
     camera: Camera | None = None
+    arm: Arm = None  # type: ignore[assignment]  # None: the seed's RPR with ``params``
 
     def __post_init__(self) -> None:
+        if not isinstance(self.params, RPRParams):
+            raise ValueError("params must be an RPRParams")
+        if self.arm is None:
+            object.__setattr__(self, "arm", seed_arm(self.params))
+        elif not isinstance(self.arm, Arm):
+            raise ValueError(f"arm must be an Arm (got {excerpt(self.arm)})")
+        elif self.arm.rpr is not None:
+            object.__setattr__(self, "params", self.arm.rpr)
+        n = self.arm.n
         for name in ("q", "qd", "qdd"):
-            vec = vec3(name, list(getattr(self, name)), strict=True)
+            value = getattr(self, name)
+            if isinstance(value, tuple) and value == ():
+                value = _home(self.arm) if name == "q" else [0.0] * n
+            vec = tuple(strict_floats(name, value, n))
             for i, v in enumerate(vec):
                 if abs(v) > JOINT_LIMIT:
                     raise ValueError(f"{name}[{i}] must lie within ±{JOINT_LIMIT:g} "
                                      f"(got {v!r})")
             object.__setattr__(self, name, vec)
-        if not isinstance(self.params, RPRParams):
-            raise ValueError("params must be an RPRParams")
-        q2 = self.q[1]
-        if not self.params.q2_min <= q2 <= self.params.q2_max:
-            raise ValueError(f"q[1] = {q2} is outside the stroke "
-                             f"[{self.params.q2_min}, {self.params.q2_max}]")
+        for i, lim in enumerate(self.arm.limits or ()):
+            if lim is not None and not lim[0] <= self.q[i] <= lim[1]:
+                raise ValueError(f"q[{i}] = {self.q[i]} is outside the stroke "
+                                 f"[{lim[0]}, {lim[1]}]")
         view = dict(VIEW_DEFAULTS)
         for key, value in dict(self.view).items():
             if key not in VIEW_DEFAULTS:
@@ -112,6 +132,17 @@ class LabState:
         object.__setattr__(self, "view", view)
 
     def replace(self, **changes: Any) -> LabState:
+        """A validated copy with some fields changed. New ``params`` keep the seed's arm (with
+        them); another ``arm`` starts at rest at its home pose (q = 0, each stroke's value
+        nearest 0) unless q, q̇, q̈ are given too."""
+        if "params" in changes and "arm" not in changes and self.arm.rpr is not None:
+            changes["arm"] = None
+        new_arm = changes.get("arm")
+        same_kind = isinstance(new_arm, Arm) and new_arm.rpr is not None \
+            and self.arm.rpr is not None  # the seed's arm with other parameters
+        if isinstance(new_arm, Arm) and not same_kind and new_arm != self.arm:
+            for name in ("q", "qd", "qdd"):
+                changes.setdefault(name, ())
         return dataclasses.replace(self, **changes)
 
     # --- JSON ---------------------------------------------------------------------------------
@@ -121,6 +152,10 @@ class LabState:
             "q": list(self.q), "qd": list(self.qd), "qdd": list(self.qdd),
             "params": self.params.to_dict(), "view": dict(self.view),
         }
+        if self.arm.rpr is None:
+            del out["params"]
+            preset = self.arm.name in Arm.presets() and Arm.preset(self.arm.name) == self.arm
+            out["arm"] = self.arm.name if preset else self.arm.to_dict()
         if self.camera is not None:
             out["camera"] = {"position": list(self.camera.position),
                              "look_at": list(self.camera.look_at), "up": list(self.camera.up)}
@@ -130,7 +165,7 @@ class LabState:
     def from_dict(cls, data: Any) -> LabState:
         if not isinstance(data, dict):
             raise ValueError("a state must be a JSON object")
-        known = {"format", "version", "q", "qd", "qdd", "params", "view", "camera"}
+        known = {"format", "version", "q", "qd", "qdd", "params", "view", "camera", "arm"}
         unknown = set(data) - known
         if unknown:
             raise ValueError(f"unknown state field(s): {excerpt_names(unknown)}")
@@ -141,7 +176,9 @@ class LabState:
         kwargs: dict[str, Any] = {}
         for name in ("q", "qd", "qdd"):
             if name in data:
-                kwargs[name] = vec3(name, data[name], strict=True)
+                kwargs[name] = data[name]
+        if data.get("arm") is not None:
+            kwargs["arm"] = _arm_from(data["arm"])
         if "params" in data:
             try:
                 kwargs["params"] = RPRParams.from_dict(data["params"])
@@ -183,3 +220,19 @@ class LabState:
         if "state" not in pairs:
             raise ValueError("the link has no state= parameter")
         return cls.from_json(pairs["state"])
+
+
+def _arm_from(data: Any) -> Arm:
+    """The ``arm`` of a state file or link: a preset's name or a whole description."""
+    try:
+        if isinstance(data, str):
+            return Arm.preset(data)
+        return Arm.from_dict(data)
+    except ValueError as e:
+        raise ValueError(f"arm: {e}") from None
+
+
+def _home(arm: Arm) -> list[float]:
+    """q = 0, each limited joint's value moved into its stroke: where a new arm starts."""
+    return [0.0 if lim is None else min(max(0.0, lim[0]), lim[1])
+            for lim in (arm.limits or (None,) * arm.n)]

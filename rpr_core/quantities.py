@@ -1,6 +1,7 @@
 """Every quantity of the arm at one state, each computed once, when first read.
 
-``quantities_at(q, qd, qdd, params)`` gives a frozen ``Quantities``: the display (one per display
+``quantities_at(q, qd, qdd, arm)`` gives a frozen ``Quantities`` (``arm``: an ``Arm``, or the
+seed's ``RPRParams``): the display (one per display
 update), the lessons' named values and the figures all read the same object, so each quantity has
 one definition here. Groups are ``rpr_core._lazy.lazy`` attributes: a reader of D pays for one
 inertia-matrix evaluation, not for a Newton-Euler recursion. Every array is a read-only copy.
@@ -24,22 +25,8 @@ import numpy as np
 
 from rpr_core._excerpt import excerpt
 from rpr_core._lazy import lazy
-from rpr_core._validate import vec3
-from rpr_core.dynamics import (
-    christoffel_symbols,
-    coriolis_matrix,
-    energy,
-    gravity_vector,
-    inertia_matrix,
-    inertia_matrix_dot,
-)
-from rpr_core.kinematics import (
-    angular_jacobians,
-    com_positions,
-    frame_transforms,
-    joint_positions,
-    linear_jacobians,
-)
+from rpr_core._validate import strict_floats, vec3
+from rpr_core.arm import Arm, ArmNewtonEuler, seed_arm
 from rpr_core.newton_euler import NewtonEulerResult, newton_euler
 from rpr_core.params import RPRParams
 
@@ -52,14 +39,16 @@ def _ro(a: Any) -> np.ndarray:
     return out
 
 
-def joint_state(label: str, v: Any) -> np.ndarray:
-    """``v`` as a read-only float array of shape (3,); ``ValueError`` naming ``label`` unless it
-    is 3 finite numbers (checked by the one 3-vector check, ``rpr_core._validate.vec3``, in the
-    words a lesson's author has always read)."""
+def joint_state(label: str, v: Any, n: int = 3) -> np.ndarray:
+    """``v`` as a read-only float array of shape (n,); ``ValueError`` naming ``label`` unless it
+    is n finite numbers (for the seed's 3 joints, the one 3-vector check,
+    ``rpr_core._validate.vec3``, in the words a lesson's author has always read)."""
     try:
-        return _ro(vec3(label, v))
-    except ValueError:
-        raise ValueError(f"{label} must be 3 finite numbers (got {excerpt(v)})") from None
+        if n == 3:
+            return _ro(vec3(label, v))
+        return _ro(strict_floats(label, v.tolist() if isinstance(v, np.ndarray) else v, n))
+    except (ValueError, TypeError):
+        raise ValueError(f"{label} must be {n} finite numbers (got {excerpt(v)})") from None
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,39 +56,49 @@ class Quantities:
     """The quantities at the state (q, q̇, q̈) of an arm (seed notation, 0-based indices).
 
     Build with :func:`quantities_at`. Each attribute is computed on first access and kept.
+    Shapes are those of the seed's arm, n = 3; for an arm of n joints, each 3 that counts joints
+    or links is n.
 
     Attributes
     ----------
-    q, qd, qdd : ndarray, shape (3,)
-        Joint positions [rad, m, rad], velocities and accelerations.
-    params : RPRParams
+    q, qd, qdd : ndarray, shape (n,)
+        Joint positions [rad or m], velocities and accelerations.
+    arm : Arm
     """
 
     q: np.ndarray
     qd: np.ndarray
     qdd: np.ndarray
-    params: RPRParams
+    arm: Arm
+
+    @property
+    def params(self) -> RPRParams:
+        """The seed's parameters (``ValueError`` for any other arm)."""
+        if self.arm.rpr is None:
+            raise ValueError(f"the arm {excerpt(self.arm.name)} is not the seed's RPR: it has "
+                             f"no RPRParams")
+        return self.arm.rpr
 
     # --- Euler-Lagrange ---------------------------------------------------------------------
     @lazy
     def D(self) -> np.ndarray:
         """Inertia matrix D(q), shape (3, 3), eqs. (3)-(10)."""
-        return _ro(inertia_matrix(self.q, self.params))
+        return _ro(self.arm.inertia_matrix(self.q))
 
     @lazy
     def christoffel(self) -> np.ndarray:
         """Christoffel symbols c_ijk, shape (3, 3, 3), eq. (11)."""
-        return _ro(christoffel_symbols(self.q, self.params))
+        return _ro(self.arm.christoffel_symbols(self.q))
 
     @lazy
     def C(self) -> np.ndarray:
         """Coriolis matrix C(q, q̇), shape (3, 3), eqs. (12)-(22)."""
-        return _ro(coriolis_matrix(self.q, self.qd, self.params))
+        return _ro(self.arm.coriolis_matrix(self.q, self.qd))
 
     @lazy
     def g(self) -> np.ndarray:
         """Gravity vector g(q) = ∂P/∂q, shape (3,), eq. (24) [N·m, N, N·m]."""
-        return _ro(gravity_vector(self.q, self.params))
+        return _ro(self.arm.gravity_vector(self.q))
 
     @lazy
     def Dqdd(self) -> np.ndarray:
@@ -118,7 +117,7 @@ class Quantities:
 
     @lazy
     def _energy(self) -> tuple[float, float]:
-        T, V = energy(self.q, self.qd, self.params)
+        T, V = self.arm.energy(self.q, self.qd)
         return float(T), float(V)
 
     @property
@@ -150,7 +149,7 @@ class Quantities:
     @lazy
     def Ddot(self) -> np.ndarray:
         """Ḋ = dD/dt (analytic), shape (3, 3)."""
-        return _ro(inertia_matrix_dot(self.q, self.qd, self.params))
+        return _ro(self.arm.inertia_matrix_dot(self.q, self.qd))
 
     @lazy
     def N(self) -> np.ndarray:
@@ -170,28 +169,28 @@ class Quantities:
     # --- kinematics ---------------------------------------------------------------------------
     @lazy
     def frames(self) -> np.ndarray:
-        """T_0^1, T_0^2, T_0^3, shape (3, 4, 4), from the DH table."""
-        return _ro(frame_transforms(self.q, self.params))
+        """T_0^1, ..., T_0^n, shape (n, 4, 4), from the DH table."""
+        return _ro(self.arm.frame_transforms(self.q)[1:])
 
     @lazy
     def com(self) -> np.ndarray:
         """Centres of mass of links 1-3 in frame 0, shape (3, 3) [m]."""
-        return _ro(com_positions(self.q, self.params))
+        return _ro(self.arm.com_positions(self.q))
 
     @lazy
     def origins(self) -> np.ndarray:
-        """Origins of the DH frames 1-3 in frame 0, shape (3, 3) [m] (o3: the end effector)."""
-        return _ro(joint_positions(self.q, self.params))
+        """Origins of the DH frames 1..n in frame 0, shape (n, 3) [m] (o_n: the end effector)."""
+        return _ro(self.arm.joint_positions(self.q)[1:])
 
     @lazy
     def Jv(self) -> np.ndarray:
         """Linear velocity Jacobians J_v1..3, shape (3, 3, 3), eq. (2)."""
-        return _ro(linear_jacobians(self.q, self.params))
+        return _ro(self.arm.linear_jacobians(self.q))
 
     @lazy
     def Jw(self) -> np.ndarray:
         """Angular velocity Jacobians J_ω1..3, shape (3, 3, 3), eq. (1)."""
-        return _ro(angular_jacobians(self.q, self.params))
+        return _ro(self.arm.angular_jacobians(self.q))
 
     @lazy
     def v_com(self) -> np.ndarray:
@@ -205,30 +204,44 @@ class Quantities:
 
     # --- Newton-Euler -------------------------------------------------------------------------
     @lazy
-    def ne(self) -> NewtonEulerResult:
-        """The Newton-Euler recursion, eqs. (26)-(46)."""
-        return newton_euler(self.q, self.qd, self.qdd, self.params)
+    def ne(self) -> NewtonEulerResult | ArmNewtonEuler:
+        """The Newton-Euler recursion, eqs. (26)-(46): the seed's own form (with its
+        intermediates) for the seed's arm, ``ArmNewtonEuler`` for any other."""
+        if self.arm.rpr is not None:
+            return newton_euler(self.q, self.qd, self.qdd, self.arm.rpr)
+        return self.arm.newton_euler(self.q, self.qd, self.qdd)
 
     @lazy
     def a_com(self) -> np.ndarray:
         """COM accelerations a_ci in frame 0, shape (3, 3) [m/s²] (eqs. 27-28 turned by R_0^i)."""
-        return _ro(np.einsum("nij,nj->ni", self.ne.R_0, self.ne.a_c))
+        ne = self.ne
+        if isinstance(ne, ArmNewtonEuler):
+            return _ro(ne.a_c_world)
+        return _ro(np.einsum("nij,nj->ni", ne.R_0, ne.a_c))
 
     @lazy
     def a1t(self) -> float:
         """ã_1 = q̈_1 (l1 + q2) + 2 q̇_1 q̇_2, after eq. (38)."""
-        return float(self.qdd[0] * (self.params.l1 + self.q[1]) + 2.0 * self.qd[0] * self.qd[1])
+        p = self.params
+        return float(self.qdd[0] * (p.l1 + self.q[1]) + 2.0 * self.qd[0] * self.qd[1])
 
 
-def quantities_at(q: Any, qd: Any, qdd: Any, params: RPRParams) -> Quantities:
-    """The quantities at (q, q̇, q̈) for ``params``; ``ValueError`` unless each of q, qd, qdd is
-    3 finite numbers.
+def quantities_at(q: Any, qd: Any, qdd: Any, arm: Arm | RPRParams) -> Quantities:
+    """The quantities at (q, q̇, q̈) of ``arm``; ``ValueError`` unless each of q, qd, qdd is
+    n finite numbers.
 
     Parameters
     ----------
-    q, qd, qdd : array_like, shape (3,)
-        Joint positions [rad, m, rad], velocities and accelerations.
-    params : RPRParams
+    q, qd, qdd : array_like, shape (n,)
+        Joint positions [rad or m], velocities and accelerations.
+    arm : Arm or RPRParams
+        The arm, or the seed's parameters (its ``Arm.from_rpr``).
     """
-    return Quantities(joint_state("q", q), joint_state("qd", qd), joint_state("qdd", qdd),
-                      params)
+    if isinstance(arm, RPRParams):
+        arm = seed_arm(arm)
+    elif not isinstance(arm, Arm):
+        raise ValueError(f"arm must be an Arm or RPRParams (got {excerpt(arm)})")
+    n = arm.n
+    return Quantities(joint_state("q", q, n), joint_state("qd", qd, n),
+                      joint_state("qdd", qdd, n), arm)
+

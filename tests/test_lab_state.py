@@ -93,3 +93,77 @@ def test_bad_links() -> None:
         LabState.from_query("state=%7B")
     with pytest.raises(ValueError, match="q must hold 3 finite numbers"):
         LabState.from_query("state=" + json.dumps({"q": [int(HUGE), 0, 0]}))
+
+
+# --- the arm a state carries -----------------------------------------------------------------
+
+def test_a_state_without_an_arm_is_the_seeds_rpr() -> None:
+    from rpr_core import Arm, RPRParams
+
+    old = '{"format": "rpr-lab-state", "version": 1, "q": [0.1, 0.2, 0.3], "params": {"m1": 3}}'
+    s = LabState.from_json(old)
+    assert s.arm.rpr == RPRParams(m1=3.0) == s.params
+    assert s.arm == Arm.from_rpr(RPRParams(m1=3.0))
+    assert "arm" not in s.to_dict()  # the seed's arm is written as its params, as before
+
+
+@pytest.mark.parametrize("name", ["planar-rr", "planar-rrr", "cartesian-ppp", "cylindrical-rpp",
+                                  "scara"])
+def test_a_preset_arm_round_trips_by_name(name: str) -> None:
+    from rpr_core import Arm
+
+    arm = Arm.preset(name)
+    s = LabState(arm=arm)
+    assert len(s.q) == len(s.qd) == len(s.qdd) == arm.n
+    for q, lim in zip(s.q, arm.limits or ()):  # the home pose lies in every stroke
+        assert lim is None or lim[0] <= q <= lim[1]
+    assert s.to_dict()["arm"] == name and "params" not in s.to_dict()
+    assert LabState.from_json(s.to_json()) == s
+    assert LabState.from_query(s.to_query()) == s
+
+
+def test_an_edited_arm_is_written_whole() -> None:
+    from rpr_core import Arm
+
+    arm = Arm.preset("planar-rr").replace(name="my-elbow")
+    s = LabState(arm=arm, q=(0.3, -0.2), qd=(1.0, 0.5))
+    assert s.to_dict()["arm"] == arm.to_dict()
+    back = LabState.from_json(s.to_json())
+    assert back == s and back.arm == arm and back.q == (0.3, -0.2)
+
+
+def test_changing_the_arm_starts_at_home_and_params_keep_the_seeds_arm() -> None:
+    from rpr_core import Arm, RPRParams
+
+    s = LabState(q=(0.5, 0.1, -0.3))
+    rr = s.replace(arm=Arm.preset("planar-rr"))
+    assert rr.q == (0.0, 0.0) and rr.arm.name == "planar-rr"
+    back = rr.replace(arm=Arm.from_rpr(RPRParams(m2=2.0)))
+    assert back.params == RPRParams(m2=2.0) and back.arm.rpr == back.params
+    heavier = s.replace(params=RPRParams(m1=5.0))
+    assert heavier.arm.rpr == RPRParams(m1=5.0) and heavier.q == s.q
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ('{"arm": "no-such-arm"}', "arm: unknown preset 'no-such-arm'"),
+    ('{"arm": {"joints": [{"type": "X"}], "links": [{"mass": 1}]}}', "arm: joints[0].type"),
+    ('{"arm": {"joints": [{"type": "R", "a": 1}], "links": [{"mass": -1}]}}', "arm: links[0].mass"),
+    ('{"arm": "planar-rr", "q": [0, 0, 0]}', "q must be a list of 2 numbers"),
+    ('{"arm": "planar-rr", "qd": [0, true]}', "qd must hold 2 finite numbers"),
+    ('{"arm": 5}', "arm: an arm description must be a mapping"),
+    ('{"arm": "<b>x</b>"}', "arm: unknown preset '<b>x</b>'"),
+])
+def test_a_bad_arm_is_refused_naming_the_field(text: str, message: str) -> None:
+    assert message in _message(text)
+
+
+def test_a_prismatic_joint_outside_its_stroke_is_refused() -> None:
+    from rpr_core import Arm
+
+    arm = Arm.preset("cartesian-ppp")
+    lo, hi = next(lim for lim in arm.limits if lim is not None)
+    i = next(i for i, lim in enumerate(arm.limits) if lim is not None)
+    q = [0.0] * arm.n
+    q[i] = hi + 1.0
+    with pytest.raises(ValueError, match=rf"q\[{i}\] = .* is outside the stroke"):
+        LabState(arm=arm, q=tuple(q))

@@ -105,3 +105,32 @@ def test_doctests() -> None:
     import rpr_core.quantities
 
     assert doctest.testmod(rpr_core.quantities).failed == 0
+
+
+@pytest.mark.parametrize("name", ["planar-rr", "planar-rrr", "cartesian-ppp",
+                                  "cylindrical-rpp", "scara"])
+def test_quantities_of_any_arm_are_its_methods(name: str) -> None:
+    arm = rpr_core.Arm.preset(name)
+    rng = np.random.default_rng(3)
+    q = [0.0 if lim is None else 0.5 * (lim[0] + lim[1]) for lim in arm.limits or ()]
+    q = np.array(q) + 0.1 * rng.normal(size=arm.n)
+    qd, qdd = rng.normal(size=arm.n), rng.normal(size=arm.n)
+    x = quantities_at(q, qd, qdd, arm)
+    np.testing.assert_array_equal(x.D, arm.inertia_matrix(q))
+    np.testing.assert_array_equal(x.C, arm.coriolis_matrix(q, qd))
+    np.testing.assert_array_equal(x.g, arm.gravity_vector(q))
+    np.testing.assert_array_equal(x.frames, arm.frame_transforms(q)[1:])
+    assert x.D.shape == (arm.n, arm.n) and x.christoffel.shape == (arm.n,) * 3
+    assert x.com.shape == x.origins.shape == x.a_com.shape == (arm.n, 3)
+    np.testing.assert_allclose(x.tau, arm.inverse_dynamics(q, qd, qdd), rtol=1e-12, atol=1e-12)
+    assert x.el_ne < 1e-10 * max(1.0, float(np.abs(x.tau).max()))
+    assert x.skew < 1e-12 and x.eig.min() > 0
+    np.testing.assert_allclose(x.v_com, np.einsum("iaj,j->ia", x.Jv, qd))
+    with pytest.raises(ValueError, match="not the seed's RPR"):
+        x.params  # noqa: B018
+
+
+def test_a_state_of_the_wrong_length_for_the_arm_is_refused() -> None:
+    arm = rpr_core.Arm.preset("planar-rr")
+    with pytest.raises(ValueError, match="qd must be 2 finite numbers"):
+        quantities_at((0, 0), (0, 0, 0), (0, 0), arm)
