@@ -2,8 +2,9 @@
 
 A ``LabState`` is the arm (the seed's RPR with its parameters, or any ``Arm``), the joint state
 (q, q̇, q̈) of its n joints, the view options and, optionally, the camera. A state without an arm
-(every file written before arms other than the seed's existed) is the seed's RPR. It round-trips exactly through JSON and through a URL query. Anything
-malformed raises ``ValueError`` with a message that names the field; nothing here touches disk.
+(every file written before arms other than the seed's existed) is the seed's RPR. It
+round-trips exactly through JSON and through a URL query. Anything malformed raises ``ValueError`` with a message that names
+the field; nothing here touches disk.
 """
 
 from __future__ import annotations
@@ -94,6 +95,11 @@ class LabState:
     arm: Arm = None  # type: ignore[assignment]  # None: the seed's RPR with ``params``
 
     def __post_init__(self) -> None:
+        self._settle_arm()
+        self._check_joints()
+        self._check_view()
+
+    def _settle_arm(self) -> None:
         if not isinstance(self.params, RPRParams):
             raise ValueError("params must be an RPRParams")
         if self.arm is None:
@@ -102,6 +108,8 @@ class LabState:
             raise ValueError(f"arm must be an Arm (got {excerpt(self.arm)})")
         elif self.arm.rpr is not None:
             object.__setattr__(self, "params", self.arm.rpr)
+
+    def _check_joints(self) -> None:
         n = self.arm.n
         for name in ("q", "qd", "qdd"):
             value = getattr(self, name)
@@ -117,6 +125,8 @@ class LabState:
             if lim is not None and not lim[0] <= self.q[i] <= lim[1]:
                 raise ValueError(f"q[{i}] = {self.q[i]} is outside the stroke "
                                  f"[{lim[0]}, {lim[1]}]")
+
+    def _check_view(self) -> None:
         view = dict(VIEW_DEFAULTS)
         for key, value in dict(self.view).items():
             if key not in VIEW_DEFAULTS:
@@ -180,12 +190,7 @@ class LabState:
         if data.get("arm") is not None:
             kwargs["arm"] = _arm_from(data["arm"])
         if "params" in data:
-            try:
-                kwargs["params"] = RPRParams.from_dict(data["params"])
-            except TypeError as e:
-                raise ValueError(f"params: {e}") from None
-            except ValueError as e:
-                raise ValueError(f"params: {e}") from None
+            kwargs["params"] = _params_from(data["params"])
         if "view" in data:
             if not isinstance(data["view"], dict):
                 raise ValueError("view must be an object of view options")
@@ -236,3 +241,11 @@ def _home(arm: Arm) -> list[float]:
     """q = 0, each limited joint's value moved into its stroke: where a new arm starts."""
     return [0.0 if lim is None else min(max(0.0, lim[0]), lim[1])
             for lim in (arm.limits or (None,) * arm.n)]
+
+
+def _params_from(data: Any) -> RPRParams:
+    """The ``params`` of a state file or link: the seed's arm's parameters."""
+    try:
+        return RPRParams.from_dict(data)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"params: {e}") from None
