@@ -3,8 +3,8 @@
 A ``LabState`` is the arm (the seed's RPR with its parameters, or any ``Arm``), the joint state
 (q, q̇, q̈) of its n joints, the view options and, optionally, the camera. A state without an arm
 (every file written before arms other than the seed's existed) is the seed's RPR. It
-round-trips exactly through JSON and through a URL query. Anything malformed raises ``ValueError`` with a message that names
-the field; nothing here touches disk.
+round-trips exactly through JSON and through a URL query. Anything malformed raises
+``ValueError`` with a message that names the field; nothing here touches disk.
 """
 
 from __future__ import annotations
