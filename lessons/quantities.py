@@ -10,6 +10,7 @@ evaluation, not a Newton-Euler recursion.
 Examples
 --------
 >>> from rpr_core import RPRParams
+from rpr_core.newton_euler import NewtonEulerResult
 >>> live = live_quantities((0.0, 0.1, 0.0), (0, 0, 0), (0, 0, 0), RPRParams())
 >>> live["d22"] == RPRParams().m2 + RPRParams().m3
 True
@@ -26,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from rpr_core import RPRParams
+from rpr_core.newton_euler import NewtonEulerResult
 from rpr_core.quantities import Quantities, quantities_at
 
 __all__ = ["DESCRIPTIONS", "GROUPS", "NAMES", "SIM_NAMES", "SimValues", "live_quantities",
@@ -165,7 +167,10 @@ _GROUP_OF: dict[str, str] = {n: g for g, (names, _) in GROUPS.items() for n in n
 
 
 def _newton_euler(x: Quantities) -> list[Any]:
+    """The seed's Newton-Euler names (a_e, the link-frame gravity g and ã_1 are the seed's)."""
     r = x.ne
+    if not isinstance(r, NewtonEulerResult):
+        raise ValueError("the Newton-Euler names of a lesson are the seed's arm's")
     return [r.omega, r.alpha, r.a_c, r.a_e, r.g, r.f, r.tau, r.f_world, r.tau_world, [x.a1t],
             r.u]
 
