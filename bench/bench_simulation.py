@@ -5,6 +5,9 @@
    doing the same job: the same augmented state (q, q̇, W) and, at the same 100 Hz samples, q̈ and
    T, V. Also the bare integration (no samples) on both sides. Goal: ratio <= 1.0.
 2. ``LiveSimulator.advance(1/60)``: CPU time per frame. Goal <= 1 ms.
+3. Arms of n joints (``rpr_core.Arm`` presets, the general path on ``Arm.mass_and_bias``): 10 s
+   of free motion with ``simulate`` (the real-time factor) and ``LiveSimulator.advance(1/60)``
+   with PD + gravity compensation and the end stops on (CPU per frame, goal <= 1 ms).
 
 Run: ``python3 bench/bench_simulation.py`` (from the repository root).
 """
@@ -22,6 +25,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 
 from rpr_core import (  # noqa: E402
+    Arm,
     ComputedTorque,
     LiveSimulator,
     PDGravityCompensation,
@@ -124,9 +128,44 @@ def bench_live() -> None:
               f"max {cpu_ms.max():.3f} ms (goal <= 1 ms); {events} stroke events")
 
 
+def _frames(sim: LiveSimulator, frames: int) -> tuple[np.ndarray, int]:
+    """CPU time [ms] of each of ``frames`` advances by 1/60 s, and the end-stop events."""
+    cpu, events = [], 0
+    for _ in range(frames):
+        c0 = time.thread_time()
+        events += len(sim.advance(1 / 60))
+        cpu.append(time.thread_time() - c0)
+    return np.array(cpu) * 1e3, events
+
+
+def bench_arms() -> None:
+    print(f"Arms of n joints (general path), {DURATION:g} s free motion without stops, and "
+          f"LiveSimulator with PD + gravity compensation and stops (600 frames):")
+    rng = np.random.default_rng(3)
+    for name in Arm.presets():
+        arm = Arm.preset(name)
+        if arm.rpr is not None:
+            arm = Arm.from_dict(arm.to_dict())  # the RPR's description on the general path
+        q0 = np.array([0.3 if lim is None else 0.5 * (lim[0] + lim[1]) for lim in arm.limits])
+        qd0 = rng.uniform(-1.0, 1.0, arm.n)
+        free = arm.replace(limits=[None] * arm.n)
+        wall = []
+        for _ in range(3):
+            w0 = time.perf_counter()
+            r = simulate(q0, qd0, DURATION, free, rtol=TOL, atol=TOL, sample_rate=RATE)
+            wall.append(time.perf_counter() - w0)
+        ctrl = PDGravityCompensation(q0 + 0.1, Kp=40.0, Kd=8.0)
+        cpu_ms, events = _frames(LiveSimulator(q0, qd0, arm, torque=ctrl), 600)
+        print(f"  {name:15s} ({arm.types:4s}): simulate {min(wall) * 1e3:6.1f} ms "
+              f"(real-time factor {DURATION / min(wall):5.0f}x, {r.info['nsteps']} steps); "
+              f"frame CPU mean {cpu_ms.mean():.3f} ms, 99th pct "
+              f"{np.percentile(cpu_ms, 99):.3f} ms, max {cpu_ms.max():.3f} ms; {events} events")
+
+
 if __name__ == "__main__":
     # Wide stroke: free motion, no end stops. Under gravity the slider falls; in the horizontal
     # plane it is flung outward while link 3 spins.
     bench_batch(RPRParams(q2_min=-1e4, q2_max=1e4), "vertical plane (g = 9.81)")
     bench_batch(RPRParams(g=0.0, q2_min=-1e4, q2_max=1e4), "horizontal plane (g = 0)")
     bench_live()
+    bench_arms()

@@ -16,6 +16,11 @@ A spec is plain data (JSON-ready), so lessons can carry it::
 ``pd`` and ``computed_torque`` is the controller's model of the arm as scale factors of the true
 parameters (``MODEL_FIELDS``, each in [0.5, 2]); without it the controller's model is exact.
 
+For an arm of n joints (``arm=`` of ``validate_spec``, ``params=`` of ``torque_from_spec``: an
+``rpr_core.Arm`` or an ``RPRParams``) every vector (``tau``, ``q_ref``, ``Kp``, ``Kd``,
+``q_goal``, ``q_start``, ``center``, ``amplitude``) holds n numbers; without an arm, 3 (the RPR).
+A ``model`` needs the seed's RPR (an ``RPRParams``, or the Arm of ``Arm.from_rpr``).
+
 ``validate_spec`` checks a spec; ``torque_from_spec`` builds the controller of
 ``rpr_core.controllers``.
 """
@@ -28,7 +33,8 @@ import numpy as np
 
 from rpr_core import controllers
 from rpr_core._excerpt import excerpt, excerpt_names
-from rpr_core._validate import finite_float, vec3
+from rpr_core._validate import finite_float
+from rpr_core.controllers import _joints, _vector
 from rpr_core.params import RPRParams
 
 __all__ = ["LIMITS", "MODEL_FIELDS", "SOURCES", "torque_from_spec", "validate_spec"]
@@ -85,12 +91,17 @@ def _number(where: str, value: Any, *, positive: bool = False, minimum: float | 
     return float(value)
 
 
-def _gain(name: str, value: Any) -> list[float]:
-    return list(vec3(name, value, strict=True, non_negative=True, maximum=LIMITS[name]))
+def _gain(name: str, value: Any, n: int) -> list[float]:
+    return list(_vector(name, value, n, strict=True, non_negative=True, maximum=LIMITS[name]))
 
 
-def _ref(where: str, value: Any) -> list[float]:
-    return list(vec3(where, value, strict=True, maximum=LIMITS["reference"]))
+def _ref(where: str, value: Any, n: int) -> list[float]:
+    return list(_vector(where, value, n, strict=True, maximum=LIMITS["reference"]))
+
+
+def _rpr_of(arm: Any) -> RPRParams | None:
+    """The RPRParams of the seed's RPR (given as such or as its Arm), else None."""
+    return arm if isinstance(arm, RPRParams) else getattr(arm, "rpr", None)
 
 
 def _model(value: Any) -> dict[str, float]:
@@ -115,7 +126,7 @@ def _exact_keys(where: str, data: dict[str, Any], required: set[str], extra: set
         raise ValueError(f"{where} has unknown field(s): {excerpt_names(unknown)}")
 
 
-def _reference(ref: Any) -> dict[str, Any]:
+def _reference(ref: Any, n: int) -> dict[str, Any]:
     """The reference of a computed-torque spec: a quintic move or a sinusoid, normalized."""
     if not isinstance(ref, dict) or ref.get("kind") not in _REF_KEYS:
         raise ValueError("reference must be an object with kind 'quintic' or 'sinusoid' "
@@ -124,24 +135,27 @@ def _reference(ref: Any) -> dict[str, Any]:
     _exact_keys(f"reference {kind!r}", ref, _REF_KEYS[kind] | {"kind"}, {"q_start"})
     r: dict[str, Any] = {"kind": kind}
     if kind == "quintic":
-        r["q_goal"] = _ref("reference.q_goal", ref["q_goal"])
+        r["q_goal"] = _ref("reference.q_goal", ref["q_goal"], n)
         r["duration"] = _number("reference.duration", ref["duration"], positive=True,
                                 minimum=LIMITS["duration_min"],
                                 maximum=LIMITS["duration"])
         if "q_start" in ref:
-            r["q_start"] = _ref("reference.q_start", ref["q_start"])
+            r["q_start"] = _ref("reference.q_start", ref["q_start"], n)
     else:
         if "q_start" in ref:
             raise ValueError("reference 'sinusoid' has unknown field(s): q_start")
-        r["center"] = _ref("reference.center", ref["center"])
-        r["amplitude"] = _ref("reference.amplitude", ref["amplitude"])
+        r["center"] = _ref("reference.center", ref["center"], n)
+        r["amplitude"] = _ref("reference.amplitude", ref["amplitude"], n)
         r["frequency"] = _number("reference.frequency", ref["frequency"], positive=True,
                                  maximum=LIMITS["frequency"])
     return r
 
 
-def validate_spec(spec: Any) -> dict[str, Any]:
+def validate_spec(spec: Any, *, arm: Any = None) -> dict[str, Any]:
     """Check a torque-source spec; return a normalized copy (floats, lists).
+
+    ``arm`` (an Arm or RPRParams, default the RPR): the arm the spec is for, whose number of
+    joints is the length of every vector (a ``model`` needs the seed's RPR).
 
     Raises
     ------
@@ -171,6 +185,7 @@ def validate_spec(spec: Any) -> dict[str, Any]:
     """
     if not isinstance(spec, dict):
         raise ValueError(f"a torque source must be an object with a 'source' (got {excerpt(spec)})")
+    n = 3 if arm is None else _joints(arm)
     source = spec.get("source")
     if source not in SOURCES:
         raise ValueError(f"source must be one of {', '.join(SOURCES)} (got {excerpt(source)})")
@@ -178,35 +193,40 @@ def validate_spec(spec: Any) -> dict[str, Any]:
                 _OPTIONAL_KEYS.get(source, set()))
     out: dict[str, Any] = {"source": source}
     if source == "constant":
-        out["tau"] = list(vec3("tau", spec["tau"], strict=True, maximum=LIMITS["tau"]))
+        out["tau"] = list(_vector("tau", spec["tau"], n, strict=True, maximum=LIMITS["tau"]))
     elif source in ("pd_plain", "pd"):
-        out["q_ref"] = _ref("q_ref", spec["q_ref"])
-        out["Kp"] = _gain("Kp", spec["Kp"])
-        out["Kd"] = _gain("Kd", spec["Kd"])
+        out["q_ref"] = _ref("q_ref", spec["q_ref"], n)
+        out["Kp"] = _gain("Kp", spec["Kp"], n)
+        out["Kd"] = _gain("Kd", spec["Kd"], n)
     elif source == "computed_torque":
-        out["reference"] = _reference(spec["reference"])
-        out["Kp"] = _gain("Kp", spec["Kp"])
-        out["Kd"] = _gain("Kd", spec["Kd"])
+        out["reference"] = _reference(spec["reference"], n)
+        out["Kp"] = _gain("Kp", spec["Kp"], n)
+        out["Kd"] = _gain("Kd", spec["Kd"], n)
     if "model" in spec:
+        if arm is not None and _rpr_of(arm) is None:
+            raise ValueError("model (scale factors of the RPR's parameters) needs the seed's RPR "
+                             f"arm, not {excerpt(getattr(arm, 'name', type(arm).__name__))}")
         out["model"] = _model(spec["model"])
     return out
 
 
 def torque_from_spec(spec: Any, *, q_start: Any = None, t_start: float = 0.0,
                      params: Any = None) -> Any:
-    """The rpr_core torque for ``spec``: None (free), a constant 3-vector, or a controller.
+    """The rpr_core torque for ``spec``: None (free), a constant n-vector, or a controller.
 
     Parameters
     ----------
     spec : dict
         A torque-source spec (module docstring).
-    q_start : array_like, shape (3,), optional
-        Start of a quintic reference when the spec does not give one (the current q) [rad, m, rad].
+    q_start : array_like, shape (n,), optional
+        Start of a quintic reference when the spec does not give one (the current q) [rad, m, rad
+        for the RPR].
     t_start : float
         Simulation time at which a quintic reference starts (the current time when a source is
         chosen mid-run) [s].
-    params : RPRParams, optional
-        The true arm (default ``RPRParams()``) that a spec's ``model`` scales: the controller
+    params : Arm or RPRParams, optional
+        The arm of n joints the spec is for (its vectors hold n numbers), and the true arm
+        (default ``RPRParams()``) that a spec's ``model`` scales (the RPR only): the controller
         keeps that model, as a real controller keeps its identified one, while the simulated
         arm may change. Without ``model`` (or with every factor 1) the controller uses the
         simulated arm's own parameters, whatever they become.
@@ -216,7 +236,8 @@ def torque_from_spec(spec: Any, *, q_start: Any = None, t_start: float = 0.0,
     ValueError
         The spec is malformed (see ``validate_spec``) or the controller rejects its gains.
     """
-    s = validate_spec(spec)
+    s = validate_spec(spec, arm=params)
+    n = 3 if params is None else _joints(params)
     source = s["source"]
     if source == "free":
         return None
@@ -228,7 +249,9 @@ def torque_from_spec(spec: Any, *, q_start: Any = None, t_start: float = 0.0,
         return controllers.PDControl(s["q_ref"], s["Kp"], s["Kd"])
     model = None
     if any(f != 1.0 for f in s.get("model", {}).values()):
-        true = params if params is not None else RPRParams()
+        true = _rpr_of(params) if params is not None else RPRParams()
+        if true is None:  # validate_spec refuses a model for another arm already
+            raise ValueError("model needs the seed's RPR arm")
         model = true.replace(**{k: f * getattr(true, k) for k, f in s["model"].items()})
     if source == "pd":
         return controllers.PDGravityCompensation(s["q_ref"], s["Kp"], s["Kd"], model=model)
@@ -237,9 +260,9 @@ def torque_from_spec(spec: Any, *, q_start: Any = None, t_start: float = 0.0,
         start = ref.get("q_start", q_start)
         if start is None:
             raise ValueError("a quintic reference needs q_start (or the current q)")
-        q0 = list(vec3("q_start", [float(v) for v in start], strict=True))
-        reference: Any = controllers.QuinticReference((q0[0], q0[1], q0[2]), ref["q_goal"],
-                                                      ref["duration"], t_start=t_start)
+        q0 = _vector("q_start", [float(v) for v in start], n, strict=True)
+        reference: Any = controllers.QuinticReference(q0, ref["q_goal"], ref["duration"],
+                                                      t_start=t_start)
     else:
         reference = controllers.SinusoidReference(ref["center"], ref["amplitude"],
                                                   ref["frequency"])
