@@ -11,6 +11,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from rpr_core import (
     Arm,
@@ -429,3 +431,38 @@ def test_trajectory_files_of_a_two_joint_arm_round_trip(tmp_path: Any) -> None:
     assert again.arm == arm and again.params is None and again.events == r.events
     np.testing.assert_array_equal(again.qdd, r.qdd)
     assert json.loads(doc)["arm"]["name"] == "coupled-pp"
+
+
+# ------------------------------------------------------------------------------------------
+# Properties over random arms of two joints
+# ------------------------------------------------------------------------------------------
+
+
+def random_two_joint_arm(rng: np.random.Generator, types: str) -> Arm:
+    u = rng.uniform
+    joints = [{"type": t, "a": u(0.0, 0.5), "alpha": u(-math.pi, math.pi), "d": u(0.0, 0.3),
+               "theta": u(-1.0, 1.0)} for t in types]
+    links = [{"mass": u(0.3, 3.0), "com": u(-0.2, 0.2, 3).tolist(),
+              "inertia": np.diag(u(1e-3, 0.05, 3)).tolist()} for _ in types]
+    limits = [[0.0, u(0.2, 0.5)] if t == "P" else None for t in types]
+    return Arm.from_dh(joints=joints, links=links, limits=limits,
+                       gravity=[0.0, -9.81, 0.0] if u() < 0.7 else [0.0, 0.0, 0.0])
+
+
+@settings(max_examples=8, deadline=None, derandomize=True)
+@given(seed=st.integers(0, 2**32 - 1), types=st.sampled_from(["RR", "RP", "PR", "PP"]))
+def test_power_balance_property(seed: int, types: str) -> None:
+    """Random arm of two joints, state and torque law, end stops on the prismatic joints (so
+    with impacts and locked phases): E(t) − E(0) = W(t) − dissipated(t) at every sample, and
+    no sample leaves the limits."""
+    rng = np.random.default_rng(seed)
+    arm = random_two_joint_arm(rng, types)
+    q0 = [rng.uniform(0.0, lim[1]) if lim else rng.uniform(-3, 3) for lim in arm.limits]
+    a, w = rng.uniform(-3, 3, 2), rng.uniform(0, 6, 2)
+    r = simulate(q0, rng.uniform(-2, 2, 2), 1.0, arm,
+                 torque=lambda t, q, qd: a * np.cos(w * t), sample_rate=50)
+    scale = abs(r.energy[0]) + np.abs(r.work).max() + r.dissipated[-1] + r.kinetic.max()
+    assert np.abs(r.energy_residual).max() <= 1e-9 * scale
+    for lim, q in zip(arm.limits, r.q.T):
+        if lim is not None:
+            assert lim[0] <= q.min() and q.max() <= lim[1]
