@@ -388,6 +388,24 @@ def test_start_on_a_stop() -> None:
     np.testing.assert_allclose(r.q[-1, 1], 0.5 * 1.0 / (p.m2 + p.m3) * 0.25, rtol=1e-9)
 
 
+def test_start_on_a_stop_moving_inward_leaves_it() -> None:
+    """On the stop but moving away from it: no impact, no lock, the velocity is kept."""
+    p = RPRParams(g=0.0)
+    r = simulate([0.0, p.q2_max, 0.0], [0.0, -0.5, 0.0], 0.2, p, sample_rate=10)
+    assert not r.events and r.qd[0, 1] == -0.5
+    np.testing.assert_allclose(r.q[:, 1], p.q2_max - 0.5 * r.t, atol=1e-12)
+    np.testing.assert_allclose(r.kinetic, 0.5 * (p.m2 + p.m3) * 0.25, rtol=1e-12)
+
+
+def test_events_name_the_prismatic_joint() -> None:
+    r = simulate([1.2, 0.2, 0.5], [-3.0, 2.0, 4.0], 1.0, RPRParams())
+    assert r.events and {e.joint for e in r.events} == {1}
+    assert {e.limit for e in r.events} <= {"q2_min", "q2_max"}
+    sim = LiveSimulator([0.0, 0.4, 0.0], [0.0, 0.0, 0.0], RPRParams(g=0.0),
+                        torque=[0.0, 1.0, 0.0])
+    assert sim.on_stop == "q2_max" and sim.locked == ("q2_max",) and sim.n == 3
+
+
 def test_released_from_stop_when_force_reverses() -> None:
     """f2 = cos(2πt) pushes the slider into q2_min, then pulls it off at t = 0.25 s."""
     p = RPRParams(g=0.0)

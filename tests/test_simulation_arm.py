@@ -247,6 +247,31 @@ def test_impacts_keep_the_momenta_of_the_free_joints() -> None:
     assert np.abs(r.energy_residual).max() < 1e-9 * (r.kinetic[0] + 1.0)
 
 
+def test_live_stepping_equals_one_simulate_call_for_an_arm() -> None:
+    arm = Arm.preset("cylindrical-rpp")
+    q0, qd0 = [0.0, 0.25, 0.3], [2.0, 0.8, 1.5]
+    ctrl = PDGravityCompensation([1.0, 0.1, 0.1], Kp=20.0, Kd=1.0)
+    r = simulate(q0, qd0, 1.0, arm, torque=ctrl)
+    sim = LiveSimulator(q0, qd0, arm, torque=ctrl)
+    events = []
+    for _ in range(60):
+        events += sim.advance(1 / 60)
+    assert len(events) >= 2 and events == r.events == sim.events
+    np.testing.assert_allclose(sim.q, r.q[-1], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(sim.qdd, r.qdd[-1], rtol=0, atol=1e-9)
+    assert sim.dissipated == pytest.approx(r.dissipated[-1], rel=1e-15)
+    snap = sim.snapshot()
+    assert snap["arm"] is arm and snap["params"] is None and len(snap["tau"]) == 3
+    # A narrower stroke clamps the radial joint onto its new stop (an impact if moving out).
+    narrow = arm.replace(limits=[None, [0.0, 0.5], [0.0, 0.1]])
+    sim.set_state(q=[0.0, 0.25, 0.2], qd=[0.0, 0.0, 0.3])
+    residual = sim.energy_residual
+    new = sim.set_params(narrow)
+    assert [(e.limit, e.joint) for e in new] == [("q3_max", 2)] and sim.q[2] == 0.1
+    assert new[0].energy_lost > 0.0 and sim.arm is narrow
+    assert sim.energy_residual == pytest.approx(residual, abs=1e-14)  # re-based, continuous
+
+
 def test_start_outside_the_limits_names_the_joint() -> None:
     arm = Arm.preset("cylindrical-rpp")
     with pytest.raises(ValueError, match=r"q0\[2\] \(q3 = 0.9\).*joint 3"):
