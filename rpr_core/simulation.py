@@ -653,7 +653,8 @@ class _Model:
     def holds(self, t: float, full: Full, lay: _Layout) -> list[float]:
         """Per locked joint: >= 0 while its stop has to push to keep q̈_l = 0 (it stays locked)."""
         q, v = lay.clamp(full)
-        return self._margins(t, q, v, lay)
+        lam = self.locked_accel(t, q, v, lay)[1]
+        return [-x if upper else x for x, (_, upper, _) in zip(lam, lay.locked)]
 
     def pull(self, t: float, y: np.ndarray, lay: _Layout) -> float:
         """−min(:meth:`holds`) at the solver state y of the locked motion ``lay``: > 0 once a
@@ -663,12 +664,6 @@ class _Model:
         if len(lam) == 1:
             return lam[0] if lay.locked[0][1] else -lam[0]
         return max(x if upper else -x for x, (_, upper, _) in zip(lam, lay.locked))
-
-    def _margins(self, t: float, q: Vec, v: Vec, lay: _Layout) -> list[float]:
-        lam = self.locked_accel(t, q, v, lay)[1]
-        if len(lam) == 1:
-            return [-lam[0] if lay.locked[0][1] else lam[0]]
-        return [-x if upper else x for x, (_, upper, _) in zip(lam, lay.locked)]
 
     def at_stop(self, full: Full, leaving: Sequence[tuple[int, bool]] = ()) -> list[Stop]:
         """The joints resting on a stop (q_i at the limit, q̇_i = 0), but those ``leaving``."""
