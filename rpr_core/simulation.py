@@ -28,8 +28,8 @@ joint that pulls hardest).
 
 A stiff motion (e.g. PD damping on a light link 3, eigenvalue ≈ −K_d / d33) holds an explicit
 method's steps down by stability, not accuracy: the implicit ``STIFF_METHOD`` (LSODA) then takes
-over, at the start when the Jacobian of the right-hand side says so, or on the way when the
-explicit method stalls (``STALL_STEPS``). ``LiveSimulator.advance`` also takes a wall-clock
+over, at the start when the Jacobian of the right-hand side says so (a decay faster than
+``STIFF_DECAY``), or on the way when the explicit method stalls (``STALL_STEPS``). ``LiveSimulator.advance`` also takes a wall-clock
 budget, so that a motion too fast to integrate in time slows the display down instead of
 freezing it.
 
@@ -60,6 +60,7 @@ __all__ = [
     "DEFAULT_METHOD",
     "DEFAULT_RTOL",
     "DEFAULT_SAMPLE_RATE",
+    "STIFF_DECAY",
     "STIFF_METHOD",
     "LiveSimulator",
     "SimulationError",
@@ -99,6 +100,13 @@ STALL_SPAN = 0.01  # [s]
 # 1e100 and stop the simulation with a non-finite acceleration.
 _STABLE = 3.0
 _RHO_FIRST_STEP = 1e3  # [1/s]
+# A mode that decays faster than STIFF_DECAY (−Re λ of the Jacobian) holds an explicit method's
+# steps below ~_STABLE / STIFF_DECAY = 0.3 ms (> 40 000 right-hand sides per simulated second,
+# more than a display frame can spend): the implicit method starts at once. A fast oscillation
+# (λ ≈ ±iω, a high K_p) decays slowly and stays with the explicit method, which resolves it. E.g.
+# PD damping K_d on a light wrist (the SCARA preset's d44 ≈ 1.3e-4 kg·m²: −K_d / d44 ≈ −6e4 /s
+# at K_d = 8).
+STIFF_DECAY = 1e4  # [1/s]
 
 TorqueSource = Union[None, Controller, Callable[..., Any], Any]
 Vec = tuple[float, ...]
@@ -841,8 +849,8 @@ class _Stepper:
         self.fun = fun
         options = self.options
         if self.stiff_cls is not None:
-            rho = _spectral_radius(fun, t, y0)
-            if rho * STALL_SPAN / STALL_STEPS > _STABLE:
+            rho, decay = _jacobian_rates(fun, t, y0)
+            if decay > STIFF_DECAY or rho * STALL_SPAN / STALL_STEPS > _STABLE:
                 self.cls, self.stiff_cls = self.stiff_cls, None
                 self.switched = t
             elif rho > _RHO_FIRST_STEP and "first_step" not in options:
@@ -1125,9 +1133,10 @@ def _singular_as_error() -> Iterator[None]:
 
 
 
-def _spectral_radius(fun: Callable[[float, np.ndarray], np.ndarray], t: float,
-                     y: np.ndarray) -> float:
-    """max |λ| of the Jacobian ∂f/∂y at (t, y) by forward differences; 0 if it cannot be had."""
+def _jacobian_rates(fun: Callable[[float, np.ndarray], np.ndarray], t: float,
+                    y: np.ndarray) -> tuple[float, float]:
+    """(ρ, σ) of the Jacobian ∂f/∂y at (t, y) by forward differences: the spectral radius
+    ρ = max |λ| and the fastest decay σ = max(−Re λ, 0); (0, 0) if they cannot be had."""
     try:
         f0 = fun(t, y)
         n = y.size
@@ -1137,10 +1146,11 @@ def _spectral_radius(fun: Callable[[float, np.ndarray], np.ndarray], t: float,
             yj = y.copy()
             yj[j] += d
             J[:, j] = (fun(t, yj) - f0) / d
-        rho = float(np.abs(np.linalg.eigvals(J)).max())
+        lam = np.linalg.eigvals(J)
+        rho, decay = float(np.abs(lam).max()), float(max(-lam.real.min(), 0.0))
     except (SimulationError, ZeroDivisionError, np.linalg.LinAlgError, ValueError):
-        return 0.0
-    return rho if math.isfinite(rho) else 0.0
+        return 0.0, 0.0
+    return (rho, decay) if math.isfinite(rho) and math.isfinite(decay) else (0.0, 0.0)
 
 
 def _options(max_step: float, first_step: Optional[float]) -> dict[str, Any]:

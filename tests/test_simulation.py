@@ -728,7 +728,7 @@ def test_an_implicit_method_takes_over_when_the_explicit_one_stalls() -> None:
 def test_a_stall_found_on_the_way_hands_over_too(monkeypatch: pytest.MonkeyPatch) -> None:
     """Without the look at the Jacobian (stiffness that sets in mid-run), the stall test
     (STALL_STEPS explicit steps covering < STALL_SPAN) hands over to LSODA within 10 ms."""
-    monkeypatch.setattr(simulation, "_spectral_radius", lambda fun, t, y: 0.0)
+    monkeypatch.setattr(simulation, "_jacobian_rates", lambda fun, t, y: (0.0, 0.0))
     r = simulate([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], 0.5, LIGHT_LINK_3, torque=LESSON_PD,
                  sample_rate=20)
     assert r.info["method"] == "LSODA" and 0.0 < r.info["switched"] < 0.01

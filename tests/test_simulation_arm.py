@@ -491,3 +491,22 @@ def test_power_balance_property(seed: int, types: str) -> None:
     for lim, q in zip(arm.limits, r.q.T):
         if lim is not None:
             assert lim[0] <= q.min() and q.max() <= lim[1]
+
+
+def test_a_stiff_wrist_hands_over_to_the_implicit_method_at_once() -> None:
+    """PD damping on the SCARA's light wrist (d44 ≈ 1.3e-4 kg·m²) decays at ≈ K_d / d44: far
+    faster than STIFF_DECAY, so LSODA starts at once (DOP853 would crawl at ~20 µs steps); the
+    motion agrees with Radau run from the start, with the end stop on."""
+    from rpr_core import simulation
+    arm = Arm.preset("scara")
+    q0, qd0 = [0.3, 0.3, 0.1, 0.3], [0.5, -0.3, 0.2, 0.4]
+    ctrl = PDGravityCompensation(np.add(q0, 0.1), Kp=40.0, Kd=8.0)
+    D = arm.inertia_matrix(q0)
+    assert 8.0 / D[3, 3] > 4 * simulation.STIFF_DECAY
+    r = simulate(q0, qd0, 1.0, arm, torque=ctrl, sample_rate=20)
+    assert r.info["method"] == "LSODA" and r.info["switched"] == 0.0
+    ref = simulate(q0, qd0, 1.0, arm, torque=ctrl, sample_rate=20, method="Radau", rtol=1e-9,
+                   atol=1e-11)
+    assert [e.limit for e in r.events] == [e.limit for e in ref.events] == ["q3_max"]
+    np.testing.assert_allclose(r.q, ref.q, atol=1e-6)
+    assert abs(r.energy_residual).max() < 1e-7
