@@ -29,9 +29,9 @@ joint that pulls hardest).
 A stiff motion (e.g. PD damping on a light link 3, eigenvalue ≈ −K_d / d33) holds an explicit
 method's steps down by stability, not accuracy: the implicit ``STIFF_METHOD`` (LSODA) then takes
 over, at the start when the Jacobian of the right-hand side says so (a decay faster than
-``STIFF_DECAY``), or on the way when the explicit method stalls (``STALL_STEPS``). ``LiveSimulator.advance`` also takes a wall-clock
-budget, so that a motion too fast to integrate in time slows the display down instead of
-freezing it.
+``STIFF_DECAY``), or on the way when the explicit method stalls (``STALL_STEPS``).
+``LiveSimulator.advance`` also takes a wall-clock budget, so that a motion too fast to integrate
+in time slows the display down instead of freezing it.
 
 scipy is imported only when a solver is built, so ``import rpr_core`` stays free of scipy.
 """
