@@ -39,6 +39,7 @@ scipy is imported only when a solver is built, so ``import rpr_core`` stays free
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import threading
 import time
@@ -246,17 +247,14 @@ class _Plant:
 
         return mass_bias
 
-    def _flat_rpr(self) -> Callable[[Sequence[float], Sequence[float]], Sequence[float]]:
-        kernel = _k.mass_bias
-        k = self.params.kernel_constants  # type: ignore[union-attr]
+    def _flat_rpr(self) -> Callable[..., Sequence[float]]:
+        """``flat(*q, *q̇)``: the kernel's (d11, d12, d13, d22, d23, d33, h1, h2, h3)."""
+        return functools.partial(_k.mass_bias, k=self.params.kernel_constants)  # type: ignore[union-attr]
 
-        def flat(q: Sequence[float], v: Sequence[float]) -> Sequence[float]:
-            return kernel(q[0], q[1], q[2], v[0], v[1], v[2], k)
-
-        return flat
-
-    def _flat_arm(self, q: Sequence[float], v: Sequence[float]) -> Sequence[float]:
-        D, b = self.arm.mass_and_bias(np.array(q, dtype=float), np.array(v, dtype=float))
+    def _flat_arm(self, *x: float) -> Sequence[float]:
+        """``flat(*q, *q̇)``: an Arm's D (row by row), then b."""
+        n = self.n
+        D, b = self.arm.mass_and_bias(np.array(x[:n]), np.array(x[n:]))
         return D.ravel().tolist() + b.tolist()
 
     def _mass_bias_arm(self, q: Sequence[float], v: Sequence[float]) -> _MassBias:
@@ -338,6 +336,7 @@ class _Layout:
         self.free = tuple(i for i in range(n) if i not in self.lock_idx)
         self.m = len(self.free)
         self.names = tuple(_stop_name(i, upper) for i, upper, _ in locked)
+        self.watch: tuple[tuple[int, int, int, tuple[float, float]], ...] = ()
 
     def qv(self, s: list[float]) -> tuple[Vec, Vec]:
         """(q, q̇), n floats each, from the solver's state values ``s``."""
@@ -376,15 +375,12 @@ class _Layout:
         """Full states (N, 2n + 1) of solver states y (N, size)."""
         if not self.locked:
             return y
-        n, m = self.n, self.m
-        Y = np.zeros((y.shape[0], 2 * n + 1))
-        free = list(self.free)
-        Y[:, free] = y[:, :m]
-        Y[:, [n + i for i in free]] = y[:, m:2 * m]
-        for i, _, L in self.locked:
-            Y[:, i] = L
-        Y[:, 2 * n] = y[:, 2 * m]
-        return Y
+        N, m = y.shape[0], self.m
+        q, v = [y[:, k] for k in range(m)], [y[:, m + k] for k in range(m)]
+        for i, _, L in self.locked:  # by joint: each goes in at its own index
+            q.insert(i, np.full(N, L))
+            v.insert(i, np.zeros(N))
+        return np.column_stack(q + v + [y[:, 2 * m]])
 
 
 def _torque_call(torque: TorqueSource, plant: _Plant) -> Optional[Callable[..., Any]]:
@@ -480,7 +476,7 @@ class _Model:
         call = _torque_call(torque, plant)
         self.tau_fn = None if call is None else _checked(call, _describe(torque), n)
         self.zero: Vec = (0.0,) * n
-        self.free = _Layout(n, ())
+        self.free = self._watching(_Layout(n, ()))
         self._layouts: dict[tuple[Stop, ...], _Layout] = {(): self.free}
         self._accel: dict[_Layout, Callable[[float, Vec, Vec],
                                             tuple[list[float], list[float], Vec]]] = {}
@@ -491,7 +487,16 @@ class _Model:
         key = tuple(sorted(locked))
         lay = self._layouts.get(key)
         if lay is None:
-            lay = self._layouts[key] = _Layout(self.n, key)
+            lay = self._layouts[key] = self._watching(_Layout(self.n, key))
+        return lay
+
+    def _watching(self, lay: _Layout) -> _Layout:
+        """``lay`` with its ``watch``: per free joint with stops, (joint, column of its q and of
+        its q̇ in the solver's state, the positions past its stops that make an impact)."""
+        plant = self.plant
+        lay.watch = tuple((i, k, lay.m + k, (plant.stop(i, False) - self.slack[i][0],
+                                             plant.stop(i, True) + self.slack[i][1]))
+                          for k, i in enumerate(lay.free) if i in self.slack)
         return lay
 
     def tau(self, t: float, q: Vec, qd: Vec) -> Vec:
@@ -580,7 +585,7 @@ class _Model:
 
             def accel2(t: float, q: Vec, v: Vec) -> tuple[list[float], list[float], Vec]:
                 tau = zero if f is None else f(t, q, v)
-                x = flat(q, v)
+                x = flat(*q, *v)
                 A, B, C = x[ii], x[ij], x[jj]
                 r1, r2 = tau[i] - x[bi], tau[j] - x[bj]
                 det = A * C - B * B
@@ -646,7 +651,7 @@ class _Model:
             v.insert(l, 0.0)
             vi, vj = v[i], v[j]
             tau = zero if f is None else f(t, tuple(q), tuple(v))
-            x = flat(q, v)
+            x = flat(*q, *v)
             A, B, C = x[ii], x[ij], x[jj]
             r1, r2 = tau[i] - x[bi], tau[j] - x[bj]
             det = A * C - B * B
@@ -944,15 +949,10 @@ class _Stepper:
     def _find_impact(self, mode: _Layout, t_old: float, y_old: np.ndarray, t_new: float,  # noqa: PLR0917
                      y_new: np.ndarray, interp: Any) -> tuple[Optional[_Hit], Any]:
         """The first free joint to pass one of its stops within the step, if any."""
-        m = self.model
         best: Optional[_Hit] = None
-        for k, i in enumerate(mode.free):
-            if i not in m.slack:
-                continue
-            (s_lo, s_hi) = m.slack[i]
-            bounds = (m.plant.stop(i, False) - s_lo, m.plant.stop(i, True) + s_hi)
-            found, interp = self._crossing_of(k, mode.m + k, bounds, t_old, y_old, t_new,
-                                              y_new, interp)
+        for i, cq, cv, bounds in mode.watch:
+            found, interp = self._crossing_of(cq, cv, bounds, t_old, y_old, t_new, y_new,
+                                              interp)
             if found is not None and (best is None or found[0] < best[0]):
                 best = (found[0], "impact", ((i, found[1]),))
         return best, interp

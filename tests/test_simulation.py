@@ -775,7 +775,7 @@ def test_singular_to_round_off_is_a_simulation_error(monkeypatch: pytest.MonkeyP
     simulate and advance say so with a SimulationError, never a ZeroDivisionError."""
     d33_zero = (1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     monkeypatch.setattr(simulation, "_k", types.SimpleNamespace(
-        forward_dynamics=lambda *a: None, mass_bias=lambda *a: d33_zero))
+        forward_dynamics=lambda *a: None, mass_bias=lambda *a, **kw: d33_zero))
     p = RPRParams()
     on_stop = [Q0[0], p.q2_max, Q0[2]]
     for q0 in (Q0, on_stop):
