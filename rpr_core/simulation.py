@@ -296,29 +296,61 @@ def _solve(D: Sequence[Sequence[float]], r: Sequence[float], idx: Sequence[int])
         a, b, c = D[i][i], D[i][j], D[j][j]
         det = a * c - b * b
         return [(c * r[0] - b * r[1]) / det, (a * r[1] - b * r[0]) / det]
+    if m == 3:
+        return _ldlt3(D, r, idx)
     if m == 1:
         return [r[0] / D[idx[0]][idx[0]]]
     if m == 0:
         return []
     A = [[D[i][j] for j in idx] for i in idx]
-    L = [[0.0] * m for _ in range(m)]
     d = [0.0] * m
-    for j in range(m):
-        s = A[j][j] - sum(L[j][k] * L[j][k] * d[k] for k in range(j))
-        if not s > 0.0:
-            if s == 0.0:
-                raise ZeroDivisionError("zero pivot in the LDLᵀ of D")
-            raise SimulationError(f"D(q) is not positive definite (a pivot of {s!r}): it is "
-                                  f"singular to round-off, or the state diverged")
-        d[j] = s
+    for j in range(m):  # A becomes L (unit lower, below the diagonal) and d
+        Aj = A[j]
+        s = Aj[j]
+        for k in range(j):
+            s -= Aj[k] * Aj[k] * d[k]
+        d[j] = _pivot(s)
         for i in range(j + 1, m):
-            L[i][j] = (A[i][j] - sum(L[i][k] * L[j][k] * d[k] for k in range(j))) / s
+            Ai, u = A[i], A[i][j]
+            for k in range(j):
+                u -= Ai[k] * Aj[k] * d[k]
+            Ai[j] = u / s
     x = list(r)
     for i in range(m):
-        x[i] -= sum(L[i][k] * x[k] for k in range(i))
+        for k in range(i):
+            x[i] -= A[i][k] * x[k]
     for i in range(m - 1, -1, -1):
-        x[i] = x[i] / d[i] - sum(L[k][i] * x[k] for k in range(i + 1, m))
+        x[i] /= d[i]
+        for k in range(i + 1, m):
+            x[i] -= A[k][i] * x[k]
     return x
+
+
+def _ldlt3(D: Sequence[Sequence[float]], r: Sequence[float], idx: Sequence[int]
+           ) -> list[float]:
+    """:func:`_solve` of a 3×3, the LDLᵀ written out."""
+    i, j, k = idx
+    Di, Dj = D[i], D[j]
+    a, b, c, d, e, f = Di[i], Di[j], Di[k], Dj[j], Dj[k], D[k][k]
+    d1 = _pivot(a)
+    l21, l31 = b / d1, c / d1
+    d2 = _pivot(d - l21 * b)
+    l32 = (e - l31 * b) / d2
+    d3 = _pivot(f - l31 * c - l32 * l32 * d2)
+    z2 = r[1] - l21 * r[0]
+    x3 = (r[2] - l31 * r[0] - l32 * z2) / d3
+    x2 = z2 / d2 - l32 * x3
+    return [r[0] / d1 - l21 * x2 - l31 * x3, x2, x3]
+
+
+def _pivot(s: float) -> float:
+    """A pivot of an LDLᵀ of D, checked: > 0 (D positive definite)."""
+    if not s > 0.0:
+        if s == 0.0:
+            raise ZeroDivisionError("zero pivot in the LDLᵀ of D")
+        raise SimulationError(f"D(q) is not positive definite (a pivot of {s!r}): it is "
+                              f"singular to round-off, or the state diverged")
+    return s
 
 
 class _Layout:

@@ -510,3 +510,26 @@ def test_a_stiff_wrist_hands_over_to_the_implicit_method_at_once() -> None:
     assert [e.limit for e in r.events] == [e.limit for e in ref.events] == ["q3_max"]
     np.testing.assert_allclose(r.q, ref.q, atol=1e-6)
     assert abs(r.energy_residual).max() < 1e-7
+
+
+def test_the_reduced_solve_of_the_free_joints() -> None:
+    """``_solve`` (D_rr x = r over any subset r of the joints; Cramer up to 2×2, LDLᵀ above)
+    against numpy on random positive definite matrices; a singular one is refused."""
+    from rpr_core import simulation
+    rng = np.random.default_rng(0)
+    for n in (1, 2, 3, 4):
+        for _ in range(50):
+            A = rng.normal(size=(n, n))
+            D = A @ A.T + 0.1 * np.eye(n)
+            for m in range(n + 1):
+                idx = tuple(sorted(rng.choice(n, m, replace=False).tolist()))
+                r = rng.normal(size=m)
+                x = simulation._solve(D.tolist(), r.tolist(), idx)
+                if m:
+                    ref = np.linalg.solve(D[np.ix_(idx, idx)], r)
+                    np.testing.assert_allclose(x, ref, rtol=1e-12, atol=1e-12)
+    for bad in (np.diag([1.0, 1.0, 0.0, 1.0]), np.diag([1.0, -1.0, 1.0, 1.0])):
+        with pytest.raises((ZeroDivisionError, simulation.SimulationError)):
+            simulation._solve(bad.tolist(), [1.0] * 4, (0, 1, 2, 3))
+        with pytest.raises((ZeroDivisionError, simulation.SimulationError)):
+            simulation._solve(bad.tolist(), [1.0] * 3, (0, 1, 2))
