@@ -543,7 +543,10 @@ class ComputedTorque(Controller):
     def _law(self, t: float, q: Vec, qd: Vec, params: Any) -> Vec:
         r, u, a = self.reference._eval(t)
         model = params if self.model is None else self.model
-        k = _kernel_constants(model) if len(q) == 3 else None
+        if type(model) is RPRParams:  # the seed's arm: the generated kernel, written out below
+            k: Optional[tuple[float, ...]] = model.kernel_constants
+        else:
+            k = _kernel_constants(model) if len(q) == 3 else None
         if k is None:
             v = [ai + kd * (ui - vi) + kp * (ri - qi)
                  for ri, ui, ai, kp, kd, qi, vi in zip(r, u, a, self.Kp, self.Kd, q, qd)]
