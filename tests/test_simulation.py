@@ -388,6 +388,24 @@ def test_start_on_a_stop() -> None:
     np.testing.assert_allclose(r.q[-1, 1], 0.5 * 1.0 / (p.m2 + p.m3) * 0.25, rtol=1e-9)
 
 
+def test_start_on_a_stop_moving_inward_leaves_it() -> None:
+    """On the stop but moving away from it: no impact, no lock, the velocity is kept."""
+    p = RPRParams(g=0.0)
+    r = simulate([0.0, p.q2_max, 0.0], [0.0, -0.5, 0.0], 0.2, p, sample_rate=10)
+    assert not r.events and r.qd[0, 1] == -0.5
+    np.testing.assert_allclose(r.q[:, 1], p.q2_max - 0.5 * r.t, atol=1e-12)
+    np.testing.assert_allclose(r.kinetic, 0.5 * (p.m2 + p.m3) * 0.25, rtol=1e-12)
+
+
+def test_events_name_the_prismatic_joint() -> None:
+    r = simulate([1.2, 0.2, 0.5], [-3.0, 2.0, 4.0], 1.0, RPRParams())
+    assert r.events and {e.joint for e in r.events} == {1}
+    assert {e.limit for e in r.events} <= {"q2_min", "q2_max"}
+    sim = LiveSimulator([0.0, 0.4, 0.0], [0.0, 0.0, 0.0], RPRParams(g=0.0),
+                        torque=[0.0, 1.0, 0.0])
+    assert sim.on_stop == "q2_max" and sim.locked == ("q2_max",) and sim.n == 3
+
+
 def test_released_from_stop_when_force_reverses() -> None:
     """f2 = cos(2πt) pushes the slider into q2_min, then pulls it off at t = 0.25 s."""
     p = RPRParams(g=0.0)
@@ -710,7 +728,7 @@ def test_an_implicit_method_takes_over_when_the_explicit_one_stalls() -> None:
 def test_a_stall_found_on_the_way_hands_over_too(monkeypatch: pytest.MonkeyPatch) -> None:
     """Without the look at the Jacobian (stiffness that sets in mid-run), the stall test
     (STALL_STEPS explicit steps covering < STALL_SPAN) hands over to LSODA within 10 ms."""
-    monkeypatch.setattr(simulation, "_spectral_radius", lambda fun, t, y: 0.0)
+    monkeypatch.setattr(simulation, "_jacobian_rates", lambda fun, t, y: (0.0, 0.0))
     r = simulate([0.0, 0.2, 0.0], [0.0, 0.0, 0.0], 0.5, LIGHT_LINK_3, torque=LESSON_PD,
                  sample_rate=20)
     assert r.info["method"] == "LSODA" and 0.0 < r.info["switched"] < 0.01
@@ -757,7 +775,7 @@ def test_singular_to_round_off_is_a_simulation_error(monkeypatch: pytest.MonkeyP
     simulate and advance say so with a SimulationError, never a ZeroDivisionError."""
     d33_zero = (1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     monkeypatch.setattr(simulation, "_k", types.SimpleNamespace(
-        forward_dynamics=lambda *a: None, mass_bias=lambda *a: d33_zero))
+        forward_dynamics=lambda *a: None, mass_bias=lambda *a, **kw: d33_zero))
     p = RPRParams()
     on_stop = [Q0[0], p.q2_max, Q0[2]]
     for q0 in (Q0, on_stop):
