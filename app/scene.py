@@ -65,9 +65,17 @@ FRAMES_FRONT = np.array([0.0, 0.0, 0.045])  # frames drawn this far toward the v
 # of the links (whose cylinders would hide their in-plane axes) [m]
 ARC_RADIUS = 0.0055  # tube radius of the moment arcs [m]
 STROKE_RADIUS = 0.003  # tube radius of the stroke's dimension line [m]
-ARC_SEGMENTS = 10  # tube segments per moment arc
+ARC_SEGMENTS = 10  # tube segments of the longest moment arc
+# A shorter arc gets fewer: one per ARC_STEP of its sweep, at least one. Each instance costs a
+# software rasterizer about as much as a glyph of a label, and a chord of 12° on the largest arc
+# (16 cm) strays 0.9 mm from the circle, a pixel at the default zoom.
+ARC_STEP = math.radians(12.0)
 # Sides of the round shapes: few, as a software rasterizer pays for every small triangle.
 CYLINDER_SIDES, HEAD_SIDES = 8, 8  # 10 sides cost 2-3 ms a frame more (software)
+# The thin tubes (arrow shafts, moment arcs, the stroke's dimension line) are open prisms of
+# TUBE_SIDES sides, 12 triangles where a closed 8-sided cylinder has 32: a few pixels wide, they
+# look round all the same, and their ends are hidden in a head, a joint or the next segment.
+TUBE_SIDES = 6
 AXIS_COLORS = [(220, 40, 40), (30, 160, 60), (40, 80, 220)]  # x, y, z
 HIDDEN = 1e-6  # scale of an instance that is not shown (a zero-area mesh draws no pixel), ...
 HIDDEN_AT = (0.0, 0.0, -1e5)  # ... put far behind the plane, where viser culls it [m]
@@ -75,6 +83,8 @@ PRESENTATION_ARROWS = 1.6  # arrows and lines in presentation mode, × normal
 # 3D label sizes: viser draws a label's em at 12 CSS px × font_screen_scale, whatever the zoom.
 LABEL_EM_PX = 12.0
 PRESENTATION_LABEL_PX = 18.6  # no 3D text under 18 px on a projector
+# A hidden label's text is emptied too: viser draws every glyph of every label, a hidden one's as
+# zero-area quads, and with software rendering each glyph costs about 25 µs a frame.
 
 # --- where viser 1.1.1 puts its control panel (client/src/App.tsx, ControlPanel/*.tsx) ------
 MOBILE_MAX_WIDTH = 576  # [CSS px] ``max-width: 36em``: the panel becomes a bottom sheet
@@ -226,6 +236,31 @@ def _grid_segments(*, half: float, cell: float, every: int, z: float
     return np.array(cells, dtype=np.float32), np.array(sections, dtype=np.float32)
 
 
+def unit_tube(sides: int = TUBE_SIDES) -> tuple[np.ndarray, np.ndarray]:
+    """An open tube (a prism without caps) of radius 1 from z = 0 to z = 1: (vertices (V, 3),
+    faces (F, 3)), its faces turned outward.
+
+    >>> v, f = unit_tube(6)
+    >>> v.shape, f.shape
+    ((12, 3), (12, 3))
+    """
+    ang = 2 * np.pi * np.arange(sides) / sides
+    ring = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+    verts = np.concatenate([np.column_stack([ring, np.zeros(sides)]),
+                            np.column_stack([ring, np.ones(sides)])])
+    i = np.arange(sides)
+    j = (i + 1) % sides
+    faces = np.concatenate([np.stack([i, j, sides + j], axis=-1),
+                            np.stack([i, sides + j, sides + i], axis=-1)])
+    return verts.astype(np.float32), faces.astype(np.uint32)
+
+
+def arc_segments(sweep: float) -> int:
+    """How many tube segments draw a moment arc of ``sweep`` [rad]: one per ``ARC_STEP``, at
+    least 1, at most ``ARC_SEGMENTS``."""
+    return int(min(max(math.ceil(abs(sweep) / ARC_STEP - 1e-9), 1), ARC_SEGMENTS))
+
+
 def _pose_along(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float]:
     """(wxyz taking +z onto b − a, |b − a|)."""
     d = b - a
@@ -253,13 +288,15 @@ class _Batch:
         self.wxyzs[i] = wxyz
         self.scales[i] = scale
 
-    def segment(self, i: int, a: np.ndarray, b: np.ndarray, radius: float) -> None:
-        """A cylinder of ``radius`` [m] from a to b."""
+    def segment(self, i: int, a: np.ndarray, b: np.ndarray, radius: float,
+                extend: float = 0.0) -> None:
+        """A cylinder of ``radius`` [m] from a to b, made ``extend`` [m] longer at both ends."""
         wxyz, n = _pose_along(a, b)
         if n < 1e-9:
             self.hide(i)
         else:
-            self.put(i, a, wxyz, (radius, radius, n))
+            d = (b - a) / n
+            self.put(i, a - extend * d, wxyz, (radius, radius, n + 2 * extend))
 
     def commit(self, cache: _Cache, handle: Any) -> None:
         cache.set(handle, "batched_positions", self.positions)
@@ -298,7 +335,7 @@ ARROWS: dict[str, tuple[tuple[float, float, float], int]] = {
     "velocity": ((0.006, 0.016, 0.035), 3),
     "acceleration": ((0.006, 0.016, 0.035), 3),
 }
-# The arm's own cylinders, in this order before the arrow shafts: (name, radius [m], colour).
+# The arm's own cylinders, closed and round: (name, radius [m], colour).
 # The balls of the centres of mass and of the tool are discs facing the viewer (short cylinders
 # along z0: the same outline face-on, and one object fewer to draw).
 ARM_CYLINDERS: tuple[tuple[str, float, tuple[int, int, int]], ...] = (
@@ -326,11 +363,12 @@ def _arrow_slots() -> dict[str, slice]:
 
 ARROW_SLOTS = _arrow_slots()
 N_ARROWS = sum(n for _, n in ARROWS.values())
-# Cylinder instances: the arm's, the arrow shafts, the stroke (5 segments), the moment arcs.
-SHAFT0 = len(ARM_CYLINDERS)
+N_CYLINDERS = len(ARM_CYLINDERS)
+# Tube instances: the arrow shafts, the stroke (5 segments), the moment arcs.
+SHAFT0 = 0
 STROKE0 = SHAFT0 + N_ARROWS
 ARC0 = STROKE0 + 5
-N_CYLINDERS = ARC0 + 3 * ARC_SEGMENTS
+N_TUBES = ARC0 + 3 * ARC_SEGMENTS
 
 class _History(Protocol):
     """What the trace reads of a simulation history (``app.session.SimHistory``)."""
@@ -449,17 +487,22 @@ class ArmScene:
                                         thickness_units="screen")
 
     def _build_meshes(self) -> None:
-        """Every cylinder (the arm's parts and the thin tubes, see N_CYLINDERS) and every arrow
-        head, as two batched meshes."""
-        colors = ([c for _, _, c in ARM_CYLINDERS] + self._arrow_colors()
-                  + [_darker(LINK_COLORS[1], 0.8)] * 5
-                  + [VECTOR_COLORS["moment"]] * (3 * ARC_SEGMENTS))
+        """The arm's cylinders (ARM_CYLINDERS), the thin tubes (see N_TUBES) and every arrow
+        head, as three batched meshes."""
         self._cyl = _Batch(N_CYLINDERS)
         self.cylinders = self.scene.add_batched_meshes_simple(
             "/arm/cylinders", *unit_cylinder(CYLINDER_SIDES), **_MATERIAL,
             batched_wxyzs=self._cyl.wxyzs, batched_positions=self._cyl.positions,
-            batched_scales=self._cyl.scales, batched_colors=np.array(colors, dtype=np.uint8),
-            lod="off")
+            batched_scales=self._cyl.scales,
+            batched_colors=np.array([c for _, _, c in ARM_CYLINDERS], dtype=np.uint8), lod="off")
+        tube_colors = (self._arrow_colors() + [_darker(LINK_COLORS[1], 0.8)] * 5
+                       + [VECTOR_COLORS["moment"]] * (3 * ARC_SEGMENTS))
+        self._tube = _Batch(N_TUBES)
+        self.tubes = self.scene.add_batched_meshes_simple(
+            "/arm/tubes", *unit_tube(TUBE_SIDES), **_MATERIAL,
+            batched_wxyzs=self._tube.wxyzs, batched_positions=self._tube.positions,
+            batched_scales=self._tube.scales,
+            batched_colors=np.array(tube_colors, dtype=np.uint8), lod="off")
         self._cone = _Batch(N_ARROWS)
         self.cones = self.scene.add_batched_meshes_simple(
             "/arm/arrow_heads", *unit_cone(HEAD_SIDES), **_MATERIAL,
@@ -620,6 +663,7 @@ class ArmScene:
         self._arrows("velocity", _at_front(d.velocities) if show_v else None)
         self._arrows("acceleration", _at_front(d.accelerations) if show_a else None)
         self._cyl.commit(self._c, self.cylinders)
+        self._tube.commit(self._c, self.tubes)
         self._cone.commit(self._c, self.cones)
         self._draw_trace(snap, bool(view["show_trace"]))
         self._draw_legend(d, view)
@@ -634,21 +678,21 @@ class ArmScene:
         off = SHAFT0
         for j, i in enumerate(range(sl.start, sl.stop)):
             if points is None:
-                self._cyl.hide(off + i)
+                self._tube.hide(off + i)
                 self._cone.hide(i)
                 continue
             a, b = np.asarray(points[j][0], dtype=float), np.asarray(points[j][1], dtype=float)
             wxyz, length = _pose_along(a, b)
             if length < 1e-6:
-                self._cyl.hide(off + i)
+                self._tube.hide(off + i)
                 self._cone.hide(i)
                 continue
             h = min(head_len, length)
             d = (b - a) / length
             if shaft > 0 and length - h > 1e-6:
-                self._cyl.put(off + i, a, wxyz, (shaft, shaft, length - h))
+                self._tube.put(off + i, a, wxyz, (shaft, shaft, length - h))
             else:
-                self._cyl.hide(off + i)
+                self._tube.hide(off + i)
             self._cone.put(i, b - h * d, wxyz, (head, head, h))
 
     def _draw_arm(self, d: ArmDrawing) -> None:
@@ -696,8 +740,9 @@ class ArmScene:
     def _draw_frames(self, d: ArmDrawing, show: bool) -> None:
         """Frame 0 at the base, the DH frames 1-3 on their links (x red, y green, z blue)."""
         self._arrows("frame0", _FRAME0_ARROWS)
-        for lab in self.dh_labels:
+        for i, lab in enumerate(self.dh_labels):
             self._c.set(lab, "visible", show)
+            self._c.set(lab, "text", f"{i + 1}" if show else "")  # no glyphs when hidden
         self._arrows("dh", _frame_arrows(np.asarray(d.geo.frames), DH_LENGTH) + FRAMES_FRONT
                      if show else None)
 
@@ -709,7 +754,7 @@ class ArmScene:
                      if show and not p.horizontal else None)
         c.set(self.gravity_label, "visible", show)
         c.set(self.gravity_label, "position", g_at + np.array([0.03, -0.12, 0.0]))
-        c.set(self.gravity_label, "text",
+        c.set(self.gravity_label, "text", "" if not show else
               "gravity off (horizontal plane)" if p.horizontal else f"g = {p.g:.3g} m/s²")
 
     def _draw_forces(self, d: ArmDrawing, show: bool) -> None:
@@ -722,7 +767,7 @@ class ArmScene:
             c.set(self.force_labels[i], "visible", show)
             c.set(self.force_labels[i], "position", ends[i] + np.array([0.035, 0.0, 0.0]))
             c.set(self.force_labels[i], "text",
-                  f"f{i + 1}".translate(SUBSCRIPT) + f" {float(mag):.3g} N")
+                  f"f{i + 1}".translate(SUBSCRIPT) + f" {float(mag):.3g} N" if show else "")
 
     def _draw_moments(self, d: ArmDrawing, show: bool) -> None:
         """The moments τ_i about z0 as arcs with a head, and their labels."""
@@ -731,14 +776,18 @@ class ArmScene:
         heads = np.zeros((3, 2, 3))
         for i in range(3):
             sweep, ang = float(m.sweep[i]), float(m.end_angle[i])
+            n = arc_segments(sweep)
             pts = arc_points(m.center[i] + _FRONT, float(m.radius[i]), float(m.start[i]), sweep,
-                             n=ARC_SEGMENTS + 1)
+                             n=n + 1)
+            # Open tubes meet at a bend with a notch on its outer side: each is made longer by
+            # what closes it, r tan(bend / 2) at both ends.
+            overlap = ARC_RADIUS * k * math.tan(abs(sweep) / n / 2)
             for j in range(ARC_SEGMENTS):
-                if show:
-                    self._cyl.segment(ARC0 + i * ARC_SEGMENTS + j, pts[j], pts[j + 1],
-                                      ARC_RADIUS * k)
+                if show and j < n:
+                    self._tube.segment(ARC0 + i * ARC_SEGMENTS + j, pts[j], pts[j + 1],
+                                       ARC_RADIUS * k, extend=overlap)
                 else:
-                    self._cyl.hide(ARC0 + i * ARC_SEGMENTS + j)
+                    self._tube.hide(ARC0 + i * ARC_SEGMENTS + j)
             end = pts[-1]
             tangent = np.sign(sweep) * np.array([-math.sin(ang), math.cos(ang), 0.0])
             if abs(sweep) < 1e-9:
@@ -751,7 +800,8 @@ class ArmScene:
             out = np.array([math.cos(ang), math.sin(ang), 0.0])
             c.set(lab, "position", end + LABEL_OUT * out)
             c.set(lab, "anchor", "center-left" if out[0] > 0.3 else "center-right")
-            c.set(lab, "text", f"τ{i + 1}".translate(SUBSCRIPT) + f" {m.value[i]:+.3g} N·m")
+            c.set(lab, "text",
+                  f"τ{i + 1}".translate(SUBSCRIPT) + f" {m.value[i]:+.3g} N·m" if show else "")
         self._arrows("moment", heads if show else None)
 
     def _draw_stroke(self, d: ArmDrawing) -> None:
@@ -764,7 +814,7 @@ class ArmScene:
         segments = ((a, b), (a - tick, a + tick), (b - tick, b + tick),
                     (geo.stroke[0] + front, a), (geo.stroke[1] + front, b))
         for j, (s0, s1) in enumerate(segments):
-            self._cyl.segment(STROKE0 + j, s0, s1, STROKE_RADIUS * k)
+            self._tube.segment(STROKE0 + j, s0, s1, STROKE_RADIUS * k)
 
     def _draw_trace(self, snap: Snapshot, show: bool) -> None:
         """The end-effector trace of the simulation (a followed lecturer's, while following)."""

@@ -177,6 +177,7 @@ _LABELS = """(hide) => { const m = window.__viserMutable; let k = 0;
 PARTS: dict[str, list[str]] = {
     "grid": ["/grid"],
     "cylinders": ["/arm/cylinders"],
+    "tubes": ["/arm/tubes"],
     "arrow heads": ["/arm/arrow_heads"],
 }
 

@@ -17,7 +17,7 @@ from app.scene import (
     FILL,
     MOBILE_MAX_WIDTH,
     N_ARROWS,
-    N_CYLINDERS,
+    N_TUBES,
     PANEL_MARGIN,
     PANEL_WIDTH,
     PRESENTATION_PANEL_WIDTH,
@@ -118,7 +118,7 @@ def test_instance_slots_do_not_overlap():
     slots = sorted((s.start, s.stop) for s in ARROW_SLOTS.values())
     assert slots[0][0] == 0 and slots[-1][1] == N_ARROWS
     assert all(a[1] == b[0] for a, b in zip(slots, slots[1:]))
-    assert SHAFT0 + N_ARROWS == STROKE0 and STROKE0 + 5 == ARC0 < N_CYLINDERS
+    assert SHAFT0 + N_ARROWS == STROKE0 and STROKE0 + 5 == ARC0 < N_TUBES
 
 
 @pytest.mark.parametrize("shape", [unit_cylinder, unit_cone])
@@ -149,7 +149,7 @@ def test_arrows_are_a_shaft_and_a_head_from_tail_to_tip(presentation):
     from app.scene import ARROWS, HIDDEN_AT, PRESENTATION_ARROWS, ArmScene, _Batch
 
     sc = object.__new__(ArmScene)  # only the instance arrays, no browser
-    sc._cyl, sc._cone, sc._presentation = _Batch(N_CYLINDERS), _Batch(N_ARROWS), presentation
+    sc._tube, sc._cone, sc._presentation = _Batch(N_TUBES), _Batch(N_ARROWS), presentation
     pts = np.array([[[0.1, 0.2, 0.0], [0.4, 0.6, 0.0]],  # 0.5 m long
                     [[1.0, 1.0, 0.0], [1.0, 1.0, 0.0]],  # nothing to show
                     [[0.0, 0.0, 0.0], [0.0, 0.01, 0.0]]])  # shorter than a head
@@ -159,15 +159,15 @@ def test_arrows_are_a_shaft_and_a_head_from_tail_to_tip(presentation):
     i = ARROW_SLOTS["force"].start
     d = np.array([0.6, 0.8, 0.0])
     shaft, head = SHAFT0 + i, i
-    np.testing.assert_allclose(sc._cyl.positions[shaft], pts[0, 0], atol=1e-6)
-    np.testing.assert_allclose(_z_axis(sc._cyl.wxyzs[shaft]), d, atol=1e-6)
-    np.testing.assert_allclose(sc._cyl.scales[shaft], [shaft_r * k, shaft_r * k,
+    np.testing.assert_allclose(sc._tube.positions[shaft], pts[0, 0], atol=1e-6)
+    np.testing.assert_allclose(_z_axis(sc._tube.wxyzs[shaft]), d, atol=1e-6)
+    np.testing.assert_allclose(sc._tube.scales[shaft], [shaft_r * k, shaft_r * k,
                                                        0.5 - head_len * k], atol=1e-6)
     tip = sc._cone.positions[head] + _z_axis(sc._cone.wxyzs[head]) * sc._cone.scales[head][2]
     np.testing.assert_allclose(tip, pts[0, 1], atol=1e-6)
     np.testing.assert_allclose(sc._cone.scales[head][:2], [head_r * k] * 2, atol=1e-6)
     # A zero arrow is hidden beyond the far plane; a short one is all head.
-    for batch, j in ((sc._cyl, SHAFT0 + i + 1), (sc._cone, i + 1), (sc._cyl, SHAFT0 + i + 2)):
+    for batch, j in ((sc._tube, SHAFT0 + i + 1), (sc._cone, i + 1), (sc._tube, SHAFT0 + i + 2)):
         np.testing.assert_allclose(batch.positions[j], HIDDEN_AT)
         assert batch.scales[j].max() < 1e-5
     np.testing.assert_allclose(sc._cone.scales[i + 2][2], 0.01, atol=1e-6)
@@ -235,7 +235,7 @@ def test_the_scene_draws_the_drawing_models_forces_and_legend():
     d = arm_drawing(snap, screen_scales(state.params))
     front = np.array([0.0, 0.0, Z_FRONT])
     for j, i in enumerate(range(ARROW_SLOTS["force"].start, ARROW_SLOTS["force"].stop)):
-        np.testing.assert_allclose(sc.cylinders.batched_positions[SHAFT0 + i],
+        np.testing.assert_allclose(sc.tubes.batched_positions[SHAFT0 + i],
                                    d.forces.tail[j] + front, atol=1e-6)
         tip = (sc.cones.batched_positions[i]
                + _z_axis(sc.cones.batched_wxyzs[i]) * sc.cones.batched_scales[i][2])
