@@ -9,13 +9,15 @@ arcs show comes from the drawing model of ``app.drawing`` (which the print figur
 this module is its viser back end. It knows the tab only through the viser client and the
 callbacks it is given.
 
-Cheap to draw without a GPU (bench/bench_latency.py --frames): few objects, few small
-triangles, few pixels. Every cylinder is an instance of one batched mesh: the arm's parts
-(joint axes, the three links, the discs of the COMs and of the tool) and the thin tubes (arrow
-shafts, the segments of the moment arcs and of the stroke's dimension line); the arrow heads are
-instances of a batched cone; the grid is one object of 50 cm hairlines. Three objects and the
-labels, where there were 28: with software rendering each object drawn costs about as much as a
-label layer, whatever its size.
+Cheap to draw without a GPU (bench/bench_latency.py --frames): few objects, few instances, few
+small triangles. The arm's parts (joint axes, the three links, the discs of the COMs and of the
+tool) are instances of one batched cylinder; the thin tubes (arrow shafts, the segments of the
+moment arcs and of the stroke's dimension line) of one batched open prism; the arrow heads of a
+batched cone; the grid is one object of 50 cm hairlines. With software rendering (SwiftShader,
+measured) every instance drawn costs about 25 µs a frame whatever its size, a glyph of a 3D label
+as much as a tube (viser draws each glyph as an instance), and a triangle about 1 µs: hence open
+tubes of 12 triangles, arcs of as few segments as their sweep needs, and hidden labels without
+text.
 
 The camera frames the arm for the part of the view that viser's control panel leaves free
 (``free_view``): the browser reports its viewport size once it is shown and on every resize

@@ -26,8 +26,9 @@ three.js's ``scene.onBeforeRender`` to ``scene.onAfterRender`` followed by a one
 ``readPixels``, which waits until the GPU process (SwiftShader here: software rendering, the
 stand-in for a weak GPU) has drawn everything; frames are requested one at a time
 (``requestRender``), in rounds alternating between the two pages; medians are compared.
-Goal: ratio <= 1.5. ``--frames --parts`` also prints what hiding each layer of the lab's scene
-saves.
+Each page is timed once the other's frames have stopped (``SETTLE_S``). Goal: ratio <= 1.5.
+``--frames --parts`` also prints what each layer of the lab's scene costs: frames timed in pairs,
+with the layer and without it (``_PAIRED``), the median difference.
 
 Run: ``python3 bench/bench_latency.py [presses] [--bare-key-guard]`` or
 ``python3 bench/bench_latency.py --frames [frames per round] [--dpr X] [--parts]`` (from the
@@ -155,30 +156,59 @@ _FRAMES = """async (n) => {
   return out;
 }"""
 
-# Take out of the scene (or put back) the scene nodes whose names start with one of
-# ``prefixes``: viser sets every node's ``visible`` from its scene tree again, so hiding a node
-# that way would not last to the timed frames.
-_HIDE = """([prefixes, hide]) => {
-  const m = window.__viserMutable; let k = 0;
-  for (const [name, o] of Object.entries(m.nodeRefFromName)) {
-    if (o && prefixes.some((p) => name === p || name.startsWith(p + '/'))) {
-      if (hide && o.parent) { o.userData.__parent = o.parent; o.parent.remove(o); k++; }
-      else if (!hide && o.userData.__parent) {
-        o.userData.__parent.add(o); delete o.userData.__parent; k++; } } }
-  m.requestRender(); return k;
+# What one layer of the scene costs: frames drawn in pairs, one with the layer and one without,
+# ``k`` pairs; the median of the differences [ms] (pairs of consecutive frames: the slow drifts
+# of a shared machine cancel). A layer is the scene nodes whose names start with one of
+# ``prefixes``, taken out of the scene and put back (viser sets every node's ``visible`` from
+# its scene tree again, so hiding a node that way would not last to the timed frame), or with
+# no prefixes viser's label meshes (every 3D label is drawn by two of them).
+_PAIRED = """async ([prefixes, k]) => {
+  const m = window.__viserMutable, scene = m.scene;
+  const gl = m.canvas.getContext('webgl2') || m.canvas.getContext('webgl');
+  const px = new Uint8Array(4), objs = [];
+  if (prefixes.length) {
+    for (const [name, o] of Object.entries(m.nodeRefFromName))
+      if (o && o.parent && prefixes.some((p) => name === p || name.startsWith(p + '/')))
+        objs.push(o);
+  } else {
+    scene.traverse((o) => { if (o.isMesh && o.material && o.material.uniforms
+      && o.material.uniforms.uLabelData) objs.push(o); });
+  }
+  const parents = objs.map((o) => o.parent);
+  let t0 = null, last = null;
+  const before = scene.onBeforeRender, after = scene.onAfterRender;
+  scene.onBeforeRender = function () { t0 = performance.now(); };
+  scene.onAfterRender = function () { if (t0 === null) return;
+    gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px); last = performance.now() - t0;
+    t0 = null; };
+  const frame = () => new Promise((r) => requestAnimationFrame(() => r()));
+  const once = async () => { last = null; m.requestRender();
+    for (let j = 0; j < 30 && last === null; j++) await frame(); return last; };
+  const d = [];
+  for (let i = 0; i < k; i++) {
+    const x = await once();
+    objs.forEach((o) => o.parent && o.parent.remove(o));
+    const y = await once();
+    objs.forEach((o, j) => parents[j].add(o));
+    if (x !== null && y !== null) d.push(x - y);
+  }
+  scene.onBeforeRender = before; scene.onAfterRender = after; m.requestRender();
+  d.sort((a, b) => a - b);
+  return [objs.length, d.length ? d[d.length >> 1] : NaN];
 }"""
+# viser renders on demand, and each request keeps frames coming for 250 ms
+# (RENDER_SETTLE_MS of its client): a page's frames are timed only once the other page's
+# settle window has closed, so that the two do not share the CPU.
+SETTLE_S = 0.3
 
-_LABELS = """(hide) => { const m = window.__viserMutable; let k = 0;
-  m.scene.traverse((o) => { if (o.isMesh && o.material && o.material.uniforms
-      && o.material.uniforms.uLabelData) { o.visible = !hide; k++; } });
-  m.requestRender(); return k; }"""
-
-# Scene layers of the lab that ``--parts`` hides one at a time (scene node prefixes).
+# Scene layers of the lab that ``--parts`` hides one at a time (scene node prefixes; none: the
+# 3D labels).
 PARTS: dict[str, list[str]] = {
     "grid": ["/grid"],
     "cylinders": ["/arm/cylinders"],
     "tubes": ["/arm/tubes"],
     "arrow heads": ["/arm/arrow_heads"],
+    "labels": [],
 }
 
 
@@ -207,27 +237,17 @@ def frames_main(n: int = 10, rounds: int = 10, parts: bool = False, dpr: float =
             lab_t: list[float] = []
             bare_t: list[float] = []
             for _ in range(rounds):
-                lab_page.bring_to_front()
-                lab_t += lab_page.evaluate(_FRAMES, n)
-                bare_page.bring_to_front()
-                bare_t += bare_page.evaluate(_FRAMES, n)
+                for page, out in ((lab_page, lab_t), (bare_page, bare_t)):
+                    page.bring_to_front()
+                    page.wait_for_timeout(SETTLE_S * 1000)
+                    out.extend(page.evaluate(_FRAMES, n))
             lab_med, bare_med = statistics.median(lab_t), statistics.median(bare_t)
             saved: list[tuple[str, float]] = []
             if parts:
                 lab_page.bring_to_front()
-                for name, prefixes in [*PARTS.items(), ("labels", [])]:
-                    # against the lab's frames right before, not the whole run's
-                    with_it = statistics.median(lab_page.evaluate(_FRAMES, n * 2))
-                    if prefixes:
-                        lab_page.evaluate(_HIDE, [prefixes, True])
-                    else:
-                        lab_page.evaluate(_LABELS, True)
-                    without = statistics.median(lab_page.evaluate(_FRAMES, n * 2))
-                    if prefixes:
-                        lab_page.evaluate(_HIDE, [prefixes, False])
-                    else:
-                        lab_page.evaluate(_LABELS, False)
-                    saved.append((name, with_it - without))
+                lab_page.wait_for_timeout(SETTLE_S * 1000)
+                for name, prefixes in PARTS.items():
+                    saved.append((name, lab_page.evaluate(_PAIRED, [prefixes, n * 4])[1]))
             for c in ctxs:
                 c.close()
     finally:

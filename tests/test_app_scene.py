@@ -243,3 +243,94 @@ def test_the_scene_draws_the_drawing_models_forces_and_legend():
         mag = float(np.linalg.norm(snap.ne.f_world[j]))
         assert sc.force_labels[j].text.endswith(f" {mag:.3g} N")
     assert f"1 m of arrow = {d.scales.force:g} N" in sc.legend.text
+
+
+def test_the_open_tube_is_a_prism_that_faces_outward():
+    from app.scene import unit_tube
+
+    for sides in (3, 6, 9):
+        v, f = unit_tube(sides)
+        assert v.dtype == np.float32 and f.dtype == np.uint32 and f.max() < len(v)
+        assert v.shape == (2 * sides, 3) and f.shape == (2 * sides, 3)
+        np.testing.assert_allclose(np.hypot(v[:, 0], v[:, 1]), 1.0, atol=1e-6)
+        assert sorted(set(v[:, 2].tolist())) == [0.0, 1.0]
+        a, b, c = (v[f[:, k]].astype(float) for k in range(3))
+        normal = np.cross(b - a, c - a)
+        centroid = (a + b + c) / 3
+        radial = centroid * np.array([1.0, 1.0, 0.0])
+        assert ((normal * radial).sum(axis=1) > 0).all()
+        # Its side is covered: the triangles' area is that of the prism's side.
+        area = 0.5 * np.linalg.norm(normal, axis=1).sum()
+        assert area == pytest.approx(sides * 2 * math.sin(math.pi / sides))
+
+
+@pytest.mark.parametrize("degrees, n", [(0.0, 1), (5.0, 1), (12.0, 1), (12.1, 2), (35.0, 3),
+                                        (-35.0, 3), (119.9, 10), (340.0, 10)])
+def test_a_moment_arc_gets_a_segment_per_step_of_its_sweep(degrees, n):
+    from app.scene import arc_segments
+
+    assert arc_segments(math.radians(degrees)) == n
+
+
+def _scene(state):
+    from app.scene import ArmScene
+    from app.snapshot import SimInfo, compute_snapshot
+
+    class _History:
+        def __len__(self) -> int:
+            return 0
+
+        def end_effector(self, last: int) -> np.ndarray:
+            return np.zeros((0, 3))
+
+    history = _History()
+    sc = ArmScene(_Client(), state=lambda: state, refresh=lambda: None,
+                  shown_history=lambda: history, own_history=lambda: history)
+    snap = compute_snapshot(state, SimInfo())
+    sc.update(snap, frozenset())
+    return sc, snap
+
+
+@pytest.mark.parametrize("q", [(0.5, 0.2, -0.4), (1.5, 0.0, 2.5), (-2.0, 0.3, 0.1)])
+def test_moment_arcs_are_closed_tubes_of_as_many_segments_as_they_need(q):
+    """Each arc's segments follow its circle; at every bend the outer edges of the two open
+    tubes meet (no notch); the slots it does not need are hidden."""
+    from app.drawing import arm_drawing, screen_scales
+    from app.scene import ARC_RADIUS, ARC_SEGMENTS, HIDDEN_AT, Z_FRONT, arc_segments
+    from rpr_core.lab_state import LabState
+
+    state = LabState(q=q, qd=(0.3, -0.5, 0.8), qdd=(2.0, 0.0, -3.0))
+    sc, snap = _scene(state)
+    m = arm_drawing(snap, screen_scales(state.params)).moments
+    t = sc._tube
+    for i in range(3):
+        n = arc_segments(float(m.sweep[i]))
+        slots = range(ARC0 + i * ARC_SEGMENTS, ARC0 + (i + 1) * ARC_SEGMENTS)
+        shown = [j for j in slots if not np.allclose(t.positions[j], HIDDEN_AT)]
+        assert shown == list(slots)[:n]
+        axes = [_z_axis(t.wxyzs[j]) for j in shown]
+        centre = m.center[i] + np.array([0.0, 0.0, Z_FRONT])
+        for j, d in zip(shown, axes):
+            np.testing.assert_allclose(t.scales[j][:2], ARC_RADIUS, rtol=1e-6)
+            mid = t.positions[j] + d * t.scales[j][2] / 2  # a chord's midpoint: inside
+            assert np.linalg.norm(mid - centre) <= m.radius[i] + 1e-6
+        for (j1, d1), (j2, d2) in zip(zip(shown, axes), zip(shown[1:], axes[1:])):
+            end = t.positions[j1] + d1 * t.scales[j1][2]
+            out = np.cross(d1, [0.0, 0.0, 1.0]) * np.sign(m.sweep[i])  # away from the centre
+            joint = (end + t.positions[j2]) / 2
+            bisector = (d1 + d2) / np.linalg.norm(d1 + d2)
+            edge_end = end + ARC_RADIUS * out
+            assert (edge_end - joint) @ bisector >= -1e-7
+
+
+def test_hidden_layers_leave_their_labels_without_text():
+    from rpr_core.lab_state import LabState
+
+    hidden = {"show_forces": False, "show_moments": False, "show_frames": False,
+              "show_gravity": False}
+    sc, _ = _scene(LabState(q=(0.5, 0.2, -0.4), view=hidden))
+    for lab in sc.force_labels + sc.moment_labels + sc.dh_labels + [sc.gravity_label]:
+        assert lab.visible is False and lab.text == ""
+    sc, _ = _scene(LabState(q=(0.5, 0.2, -0.4)))
+    assert [lab.text for lab in sc.dh_labels] == ["1", "2", "3"]
+    assert all(lab.visible and lab.text for lab in sc.force_labels + sc.moment_labels)
