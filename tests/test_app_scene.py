@@ -17,7 +17,7 @@ from app.scene import (
     FILL,
     MOBILE_MAX_WIDTH,
     N_ARROWS,
-    N_CYLINDERS,
+    N_TUBES,
     PANEL_MARGIN,
     PANEL_WIDTH,
     PRESENTATION_PANEL_WIDTH,
@@ -118,7 +118,7 @@ def test_instance_slots_do_not_overlap():
     slots = sorted((s.start, s.stop) for s in ARROW_SLOTS.values())
     assert slots[0][0] == 0 and slots[-1][1] == N_ARROWS
     assert all(a[1] == b[0] for a, b in zip(slots, slots[1:]))
-    assert SHAFT0 + N_ARROWS == STROKE0 and STROKE0 + 5 == ARC0 < N_CYLINDERS
+    assert SHAFT0 + N_ARROWS == STROKE0 and STROKE0 + 5 == ARC0 < N_TUBES
 
 
 @pytest.mark.parametrize("shape", [unit_cylinder, unit_cone])
@@ -149,7 +149,7 @@ def test_arrows_are_a_shaft_and_a_head_from_tail_to_tip(presentation):
     from app.scene import ARROWS, HIDDEN_AT, PRESENTATION_ARROWS, ArmScene, _Batch
 
     sc = object.__new__(ArmScene)  # only the instance arrays, no browser
-    sc._cyl, sc._cone, sc._presentation = _Batch(N_CYLINDERS), _Batch(N_ARROWS), presentation
+    sc._tube, sc._cone, sc._presentation = _Batch(N_TUBES), _Batch(N_ARROWS), presentation
     pts = np.array([[[0.1, 0.2, 0.0], [0.4, 0.6, 0.0]],  # 0.5 m long
                     [[1.0, 1.0, 0.0], [1.0, 1.0, 0.0]],  # nothing to show
                     [[0.0, 0.0, 0.0], [0.0, 0.01, 0.0]]])  # shorter than a head
@@ -159,15 +159,15 @@ def test_arrows_are_a_shaft_and_a_head_from_tail_to_tip(presentation):
     i = ARROW_SLOTS["force"].start
     d = np.array([0.6, 0.8, 0.0])
     shaft, head = SHAFT0 + i, i
-    np.testing.assert_allclose(sc._cyl.positions[shaft], pts[0, 0], atol=1e-6)
-    np.testing.assert_allclose(_z_axis(sc._cyl.wxyzs[shaft]), d, atol=1e-6)
-    np.testing.assert_allclose(sc._cyl.scales[shaft], [shaft_r * k, shaft_r * k,
+    np.testing.assert_allclose(sc._tube.positions[shaft], pts[0, 0], atol=1e-6)
+    np.testing.assert_allclose(_z_axis(sc._tube.wxyzs[shaft]), d, atol=1e-6)
+    np.testing.assert_allclose(sc._tube.scales[shaft], [shaft_r * k, shaft_r * k,
                                                        0.5 - head_len * k], atol=1e-6)
     tip = sc._cone.positions[head] + _z_axis(sc._cone.wxyzs[head]) * sc._cone.scales[head][2]
     np.testing.assert_allclose(tip, pts[0, 1], atol=1e-6)
     np.testing.assert_allclose(sc._cone.scales[head][:2], [head_r * k] * 2, atol=1e-6)
     # A zero arrow is hidden beyond the far plane; a short one is all head.
-    for batch, j in ((sc._cyl, SHAFT0 + i + 1), (sc._cone, i + 1), (sc._cyl, SHAFT0 + i + 2)):
+    for batch, j in ((sc._tube, SHAFT0 + i + 1), (sc._cone, i + 1), (sc._tube, SHAFT0 + i + 2)):
         np.testing.assert_allclose(batch.positions[j], HIDDEN_AT)
         assert batch.scales[j].max() < 1e-5
     np.testing.assert_allclose(sc._cone.scales[i + 2][2], 0.01, atol=1e-6)
@@ -235,7 +235,7 @@ def test_the_scene_draws_the_drawing_models_forces_and_legend():
     d = arm_drawing(snap, screen_scales(state.params))
     front = np.array([0.0, 0.0, Z_FRONT])
     for j, i in enumerate(range(ARROW_SLOTS["force"].start, ARROW_SLOTS["force"].stop)):
-        np.testing.assert_allclose(sc.cylinders.batched_positions[SHAFT0 + i],
+        np.testing.assert_allclose(sc.tubes.batched_positions[SHAFT0 + i],
                                    d.forces.tail[j] + front, atol=1e-6)
         tip = (sc.cones.batched_positions[i]
                + _z_axis(sc.cones.batched_wxyzs[i]) * sc.cones.batched_scales[i][2])
@@ -243,3 +243,94 @@ def test_the_scene_draws_the_drawing_models_forces_and_legend():
         mag = float(np.linalg.norm(snap.ne.f_world[j]))
         assert sc.force_labels[j].text.endswith(f" {mag:.3g} N")
     assert f"1 m of arrow = {d.scales.force:g} N" in sc.legend.text
+
+
+def test_the_open_tube_is_a_prism_that_faces_outward():
+    from app.scene import unit_tube
+
+    for sides in (3, 6, 9):
+        v, f = unit_tube(sides)
+        assert v.dtype == np.float32 and f.dtype == np.uint32 and f.max() < len(v)
+        assert v.shape == (2 * sides, 3) and f.shape == (2 * sides, 3)
+        np.testing.assert_allclose(np.hypot(v[:, 0], v[:, 1]), 1.0, atol=1e-6)
+        assert sorted(set(v[:, 2].tolist())) == [0.0, 1.0]
+        a, b, c = (v[f[:, k]].astype(float) for k in range(3))
+        normal = np.cross(b - a, c - a)
+        centroid = (a + b + c) / 3
+        radial = centroid * np.array([1.0, 1.0, 0.0])
+        assert ((normal * radial).sum(axis=1) > 0).all()
+        # Its side is covered: the triangles' area is that of the prism's side.
+        area = 0.5 * np.linalg.norm(normal, axis=1).sum()
+        assert area == pytest.approx(sides * 2 * math.sin(math.pi / sides))
+
+
+@pytest.mark.parametrize("degrees, n", [(0.0, 1), (5.0, 1), (12.0, 1), (12.1, 2), (35.0, 3),
+                                        (-35.0, 3), (119.9, 10), (340.0, 10)])
+def test_a_moment_arc_gets_a_segment_per_step_of_its_sweep(degrees, n):
+    from app.scene import arc_segments
+
+    assert arc_segments(math.radians(degrees)) == n
+
+
+def _scene(state):
+    from app.scene import ArmScene
+    from app.snapshot import SimInfo, compute_snapshot
+
+    class _History:
+        def __len__(self) -> int:
+            return 0
+
+        def end_effector(self, last: int) -> np.ndarray:
+            return np.zeros((0, 3))
+
+    history = _History()
+    sc = ArmScene(_Client(), state=lambda: state, refresh=lambda: None,
+                  shown_history=lambda: history, own_history=lambda: history)
+    snap = compute_snapshot(state, SimInfo())
+    sc.update(snap, frozenset())
+    return sc, snap
+
+
+@pytest.mark.parametrize("q", [(0.5, 0.2, -0.4), (1.5, 0.0, 2.5), (-2.0, 0.3, 0.1)])
+def test_moment_arcs_are_closed_tubes_of_as_many_segments_as_they_need(q):
+    """Each arc's segments follow its circle; at every bend the outer edges of the two open
+    tubes meet (no notch); the slots it does not need are hidden."""
+    from app.drawing import arm_drawing, screen_scales
+    from app.scene import ARC_RADIUS, ARC_SEGMENTS, HIDDEN_AT, Z_FRONT, arc_segments
+    from rpr_core.lab_state import LabState
+
+    state = LabState(q=q, qd=(0.3, -0.5, 0.8), qdd=(2.0, 0.0, -3.0))
+    sc, snap = _scene(state)
+    m = arm_drawing(snap, screen_scales(state.params)).moments
+    t = sc._tube
+    for i in range(3):
+        n = arc_segments(float(m.sweep[i]))
+        slots = range(ARC0 + i * ARC_SEGMENTS, ARC0 + (i + 1) * ARC_SEGMENTS)
+        shown = [j for j in slots if not np.allclose(t.positions[j], HIDDEN_AT)]
+        assert shown == list(slots)[:n]
+        axes = [_z_axis(t.wxyzs[j]) for j in shown]
+        centre = m.center[i] + np.array([0.0, 0.0, Z_FRONT])
+        for j, d in zip(shown, axes):
+            np.testing.assert_allclose(t.scales[j][:2], ARC_RADIUS, rtol=1e-6)
+            mid = t.positions[j] + d * t.scales[j][2] / 2  # a chord's midpoint: inside
+            assert np.linalg.norm(mid - centre) <= m.radius[i] + 1e-6
+        for (j1, d1), (j2, d2) in zip(zip(shown, axes), zip(shown[1:], axes[1:])):
+            end = t.positions[j1] + d1 * t.scales[j1][2]
+            out = np.cross(d1, [0.0, 0.0, 1.0]) * np.sign(m.sweep[i])  # away from the centre
+            joint = (end + t.positions[j2]) / 2
+            bisector = (d1 + d2) / np.linalg.norm(d1 + d2)
+            edge_end = end + ARC_RADIUS * out
+            assert (edge_end - joint) @ bisector >= -1e-7
+
+
+def test_hidden_layers_leave_their_labels_without_text():
+    from rpr_core.lab_state import LabState
+
+    hidden = {"show_forces": False, "show_moments": False, "show_frames": False,
+              "show_gravity": False}
+    sc, _ = _scene(LabState(q=(0.5, 0.2, -0.4), view=hidden))
+    for lab in sc.force_labels + sc.moment_labels + sc.dh_labels + [sc.gravity_label]:
+        assert lab.visible is False and lab.text == ""
+    sc, _ = _scene(LabState(q=(0.5, 0.2, -0.4)))
+    assert [lab.text for lab in sc.dh_labels] == ["1", "2", "3"]
+    assert all(lab.visible and lab.text for lab in sc.force_labels + sc.moment_labels)
