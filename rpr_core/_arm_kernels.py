@@ -142,7 +142,8 @@ def _ldlt_lines(n: int, batch: bool) -> list[str]:
     lines: list[str] = []
 
     def check(p: str, d: str) -> None:
-        test = f"({p} > {PIVOT_TOLERANCE!r}*{d}).all()" if batch else \
+        # _all, not .all(): an arm whose D is constant (a Cartesian arm) has float pivots
+        test = f"_all({p} > {PIVOT_TOLERANCE!r}*{d})" if batch else \
             f"{p} > {PIVOT_TOLERANCE!r}*{d}"
         lines.append(f"if not {test}: return None")
 
@@ -248,7 +249,8 @@ def source(model: DHModel, kind: str, form: str) -> str:
 
 
 def _compile(text: str, name: str) -> Callable[..., Any]:
-    namespace: dict[str, Any] = {"_cos": math.cos, "_sin": math.sin, "_empty": np.empty}
+    namespace: dict[str, Any] = {"_cos": math.cos, "_sin": math.sin, "_empty": np.empty,
+                                 "_all": np.all}
     exec(compile(text, f"<arm kernel {name}>", "exec"), namespace)  # noqa: S102
     return namespace["kernel"]
 

@@ -347,3 +347,23 @@ def test_forward_dynamics_refuses_a_state_where_d_is_singular():
         arm.forward_dynamics(bad, good, good)
     with pytest.raises(ValueError, match="singular"):
         arm.forward_dynamics(np.stack([good, bad]), good, good)
+
+
+@pytest.mark.parametrize("name", Arm.presets())
+def test_a_batch_gives_each_states_own_numbers(name: str) -> None:
+    """Every kernel over a batch equals it state by state (a Cartesian arm's D and g do not
+    depend on q: its batch kernels meet plain floats)."""
+    arm = Arm.from_dict(Arm.preset(name).to_dict())
+    rng = np.random.default_rng(11)
+    lo = np.array([-1.0 if lim is None else lim[0] for lim in arm.limits])
+    hi = np.array([1.0 if lim is None else lim[1] for lim in arm.limits])
+    Q = rng.uniform(lo, hi, (6, arm.n))
+    QD, U = rng.normal(size=(6, arm.n)), rng.normal(size=(6, arm.n))
+    batch = (arm.forward_dynamics(Q, QD, U), arm.inverse_dynamics(Q, QD, U),
+             arm.inertia_matrix(Q), arm.gravity_vector(Q), arm.christoffel_symbols(Q))
+    for i in range(6):
+        one = (arm.forward_dynamics(Q[i], QD[i], U[i]), arm.inverse_dynamics(Q[i], QD[i], U[i]),
+               arm.inertia_matrix(Q[i]), arm.gravity_vector(Q[i]),
+               arm.christoffel_symbols(Q[i]))
+        for b, o in zip(batch, one):
+            np.testing.assert_allclose(b[i], o, rtol=1e-12, atol=1e-12)
