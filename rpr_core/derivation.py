@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import ast
 import concurrent.futures
+import functools
 import hashlib
 import json
 import math
@@ -622,11 +623,17 @@ def _short_trig_printer() -> Any:
     class Printer(LatexPrinter):  # type: ignore[misc]
         def _short(self, expr: Any, letter: str, exp: str | None) -> str:
             parts = expr.args[0].as_coefficients_dict()
-            names = [str(s) for s in parts]
-            if all(parts[s] == 1 and n.startswith("q_") for s, n in zip(parts, names)):
-                text = f"{letter}_{{{''.join(sorted(n[2:] for n in names))}}}"
-                return text if exp is None else f"{text}^{{{exp}}}"
-            return str(self._print_Function(expr, exp=exp))
+            names = {str(s): c for s, c in parts.items()}
+            if all(n.startswith("q_") and n[2:].isdigit() and c in (1, -1)
+                   for n, c in names.items()):
+                plus = "".join(sorted(n[2:] for n, c in names.items() if c == 1))
+                minus = "".join(sorted(n[2:] for n, c in names.items() if c == -1))
+                text = f"{letter}_{{{plus}{'-' + minus if minus else ''}}}"
+            else:
+                text = rf"\{type(expr).__name__}{{\left({self._print(expr.args[0])} \right)}}"
+                if exp is not None:  # \sin^{2}{\left(x \right)}, as sympy writes it
+                    return text.replace("{", f"^{{{exp}}}{{", 1)
+            return text if exp is None else f"{text}^{{{exp}}}"
 
         def _print_sin(self, expr: Any, exp: str | None = None) -> str:
             return self._short(expr, "s", exp)
@@ -635,6 +642,9 @@ def _short_trig_printer() -> Any:
             return self._short(expr, "c", exp)
 
     return Printer()
+
+
+_FACTOR_TERMS = 8
 
 
 def _pretty(expr: Any, masses: set[Any]) -> Any:
@@ -652,8 +662,8 @@ def _pretty(expr: Any, masses: set[Any]) -> Any:
     by_mass: dict[Any, list[Any]] = {}
     for (mass, trig), rests in groups.items():
         coeff = sp.Add(*rests)
-        if len(rests) <= 40:
-            coeff = sp.factor(coeff)
+        # factoring is what costs here; past 8 terms a factor is rare and slow to find
+        coeff = sp.factor(coeff) if len(rests) <= _FACTOR_TERMS else coeff
         by_mass.setdefault(mass, []).append(coeff * trig)
     return sp.Add(*[m * sp.Add(*parts) for m, parts in by_mass.items()])
 
@@ -666,14 +676,13 @@ def _moves(factor: Any) -> bool:
         str(x).startswith("q_") for x in factor.free_symbols)
 
 
-def _latex(key: str, expr: Any, n: int, printer: Any, masses: set[Any]) -> str:
+def _latex(key: str, expr: Any, n: int, text: Callable[[Any], str]) -> str:
     """``label = expression``; a matrix as ``bmatrix`` (what ``latex2mathml`` reads)."""
     if getattr(expr, "is_Matrix", False):
-        rows = [" & ".join(printer.doprint(_pretty(expr[r, c], masses))
-                           for c in range(expr.cols)) for r in range(expr.rows)]
+        rows = [" & ".join(text(expr[r, c]) for c in range(expr.cols)) for r in range(expr.rows)]
         body = r"\begin{bmatrix} " + r" \\ ".join(rows) + r" \end{bmatrix}"
     else:
-        body = printer.doprint(_pretty(expr, masses))
+        body = text(expr)
     return f"{_label(key, n)} = {body}"
 
 
@@ -693,7 +702,12 @@ def _derive(spec: dict[str, Any], key: str) -> Derivation:
     entries = _entries(alg, _lagrange(alg, L), _newton_euler(alg, L))
     printer = _short_trig_printer()
     masses = {m for m in t.m if m != 0}
-    latex = {k: _latex(k, e, len(t.types), printer, masses) for k, e in entries.items()}
+
+    @functools.lru_cache(maxsize=None)
+    def text(e: Any) -> str:  # D's entries are also d_ij, τ's are τ_i, ...
+        return str(printer.doprint(_pretty(e, masses)))
+
+    latex = {k: _latex(k, e, len(t.types), text) for k, e in entries.items()}
     return Derivation(key=key, description=spec, types=t.types, values=dict(t.values),
                       latex=latex, mathml={k: _mathml(v) for k, v in latex.items()},
                       srepr={k: sp.srepr(e) for k, e in entries.items()}, exprs=entries)
@@ -741,7 +755,8 @@ def _parse_srepr(text: str) -> Any:
 
     try:
         return build(ast.parse(text, mode="eval").body)
-    except (SyntaxError, TypeError, RecursionError, MemoryError) as e:
+    except (SyntaxError, TypeError, AttributeError, ArithmeticError, RecursionError,
+            MemoryError) as e:
         raise ValueError(f"unreadable srepr text: {e}") from None
 
 
