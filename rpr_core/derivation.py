@@ -273,6 +273,9 @@ class _Algebra:
         self.I = QQ_I(0, 1)
         self.half = QQ_I.from_sympy(sp.Rational(1, 2))
         self.domain = QQ_I
+        self._atoms: dict[tuple[int, ...], tuple[Any, Any]] = {}
+        self._srepr: list[str] = []
+        self._trig_srepr: dict[tuple[tuple[int, ...], str], str] = {}
 
     def _all_params(self) -> list[Any]:
         t = self.t
@@ -334,12 +337,10 @@ class _Algebra:
         out = {m: c * self.I * (m[z] - m[w]) for m, c in p.items() if m[z] != m[w]}
         return self.R(out)
 
-    def to_sympy(self, p: Any) -> Any:
-        """The canonical sympy form: a sum of (rest monomial) · cos(k·φ) or sin(k·φ)."""
-        import sympy as sp
-
+    def terms(self, p: Any) -> list[Term]:
+        """The canonical terms of ``p``: (coefficient, "cos"/"sin"/"", k, rest exponents), one per
+        c · cos(k·φ) · rest (or sin, or no trig), k's first non-zero entry positive."""
         zs = [(z, w) for z, w, _ in self.angle.values()]
-        phis = [phi for _, _, phi in self.angle.values()]
         skip = {k for pair in zs for k in pair}
         acc: dict[tuple[Any, ...], list[Any]] = {}
         for monom, coeff in p.items():
@@ -349,26 +350,73 @@ class _Algebra:
             rest = tuple(e for j, e in enumerate(monom) if j not in skip)
             pair = acc.setdefault((kk, rest), [self.domain.zero, self.domain.zero])
             pair[1 if flip else 0] += coeff
-        rest_syms = [g for j, g in enumerate(self.symbols) if j not in skip]
-        terms = []
+        out: list[Term] = []
         for (kk, rest), (a, b) in acc.items():
-            mono = sp.Mul(*[s**e for s, e in zip(rest_syms, rest) if e])
             if not any(kk):
-                terms.append(_rational(a) * mono)
+                out.append((_real(a), "", kk, rest))
                 continue
-            arg = sp.Add(*[x * phi for x, phi in zip(kk, phis)])
-            cos_c, sin_c = a + b, (a - b) * self.I
-            terms.append(mono * (_rational(cos_c) * sp.cos(arg) + _rational(sin_c) * sp.sin(arg)))
-        return sp.Add(*terms)
+            for c, fn in ((a + b, "cos"), ((a - b) * self.I, "sin")):
+                if c:
+                    out.append((_real(c), fn, kk, rest))
+        return out
+
+    def to_sympy(self, terms: list[Term]) -> Any:
+        """The sympy sum of canonical ``terms``."""
+        import sympy as sp
+
+        rest_syms = self.rest_symbols()
+        out = []
+        for (num, den), fn, k, rest in terms:
+            mono = [s**e if e > 1 else s for s, e in zip(rest_syms, rest) if e]
+            atom = [self._trig(k)[fn == "sin"]] if fn else []
+            out.append(sp.Mul(sp.Rational(num, den), *atom, *mono))
+        return sp.Add(*out)
+
+    def to_srepr(self, terms: list[Term]) -> str:
+        """``sp.srepr`` text of the sum of ``terms``, written directly (what sympy's printer
+        takes seconds over, for the long entries of a 4-joint arm)."""
+        import sympy as sp
+
+        if not self._srepr:
+            self._srepr = [sp.srepr(x) for x in self.rest_symbols()]
+        parts = []
+        for (num, den), fn, k, rest in terms:
+            factors = [f"Integer({num})" if den == 1 else f"Rational({num}, {den})"]
+            if fn:
+                if (k, fn) not in self._trig_srepr:
+                    self._trig_srepr[k, fn] = sp.srepr(self._trig(k)[fn == "sin"])
+                factors.append(self._trig_srepr[k, fn])
+            factors += [text if e == 1 else f"Pow({text}, Integer({e}))"
+                        for text, e in zip(self._srepr, rest) if e]
+            parts.append(factors[0] if len(factors) == 1 else f"Mul({', '.join(factors)})")
+        if not parts:
+            return "Integer(0)"
+        return parts[0] if len(parts) == 1 else f"Add({', '.join(parts)})"
+
+    def rest_symbols(self) -> list[Any]:
+        """The sympy symbols of the generators other than z, w, in ``terms`` order."""
+        skip = {k for z, w, _ in self.angle.values() for k in (z, w)}
+        return [g for j, g in enumerate(self.symbols) if j not in skip]
+
+    def _trig(self, k: tuple[int, ...]) -> tuple[Any, Any]:
+        """cos(k·φ), sin(k·φ), made once per k."""
+        import sympy as sp
+
+        if k not in self._atoms:
+            phis = [phi for _, _, phi in self.angle.values()]
+            arg = sp.Add(*[x * phi for x, phi in zip(k, phis)])
+            self._atoms[k] = (sp.cos(arg), sp.sin(arg))
+        return self._atoms[k]
 
 
-def _rational(c: Any) -> Any:
-    """A Gaussian rational that must be real, as a sympy Rational."""
-    import sympy as sp
+Term = tuple[tuple[int, int], str, tuple[int, ...], tuple[int, ...]]
 
+
+def _real(c: Any) -> tuple[int, int]:
+    """A Gaussian rational that must be real, as (numerator, denominator)."""
     if c.y != 0:
         raise AssertionError(f"an imaginary part survived the derivation: {c}")
-    return sp.Rational(int(c.x.numerator), int(c.x.denominator))
+    return int(c.x.numerator), int(c.x.denominator)
 
 
 # ----------------------------------------------------------------------------------------------
@@ -572,31 +620,71 @@ def _newton_euler(alg: _Algebra, L: _Links) -> dict[str, Any]:
 # From the ring to sympy, and to text
 
 def _entries(alg: _Algebra, lg: dict[str, Any], ne: dict[str, Any]) -> dict[str, Any]:
-    """Every entry as canonical sympy (a scalar or a column/square ``ImmutableMatrix``), in the
-    order a page shows them."""
-    import sympy as sp
-
+    """Every entry, in the order a page shows them: a ring element, or rows of them (a square
+    matrix, or a column)."""
     n = len(alg.t.types)
-    s = alg.to_sympy
-    out: dict[str, Any] = {}
-    D = [[s(lg["D"][j][k]) for k in range(n)] for j in range(n)]
-    out["D"] = sp.ImmutableMatrix(D)
-    out.update({f"d{j + 1}{k + 1}": D[j][k] for j in range(n) for k in range(j, n)})
-    out.update({f"c{i + 1}{j + 1}{k + 1}": s(lg["c"][i][j][k])
+    out: dict[str, Any] = {"D": lg["D"]}
+    out.update({f"d{j + 1}{k + 1}": lg["D"][j][k] for j in range(n) for k in range(j, n)})
+    out.update({f"c{i + 1}{j + 1}{k + 1}": lg["c"][i][j][k]
                 for i in range(n) for j in range(n) for k in range(n)})
-    C = [[s(lg["C"][k][j]) for j in range(n)] for k in range(n)]
-    out["C"] = sp.ImmutableMatrix(C)
-    out.update({f"C{k + 1}{j + 1}": C[k][j] for k in range(n) for j in range(n)})
-    out["P"] = s(lg["P"])
+    out["C"] = lg["C"]
+    out.update({f"C{k + 1}{j + 1}": lg["C"][k][j] for k in range(n) for j in range(n)})
+    out["P"] = lg["P"]
     for name in ("g", "tau"):
-        col = [s(x) for x in lg[name]]
-        out[name] = sp.ImmutableMatrix(col)
-        out.update({f"{name}{i + 1}": col[i] for i in range(n)})
+        out[name] = [[x] for x in lg[name]]
+        out.update({f"{name}{i + 1}": lg[name][i] for i in range(n)})
     for i in range(n):
         for name in ("omega", "alpha", "a_c", "f", "tau"):
-            out[f"ne_{name}{i + 1}"] = sp.ImmutableMatrix([s(x) for x in ne[name][i]])
-    out["ne_u"] = sp.ImmutableMatrix([s(x) for x in ne["u"]])
+            out[f"ne_{name}{i + 1}"] = [[x] for x in ne[name][i]]
+    out["ne_u"] = [[x] for x in ne["u"]]
     return out
+
+
+class _Output:
+    """The entries as canonical terms, turned into sympy and ``srepr`` text once, on demand."""
+
+    def __init__(self, alg: _Algebra, raw: dict[str, Any]) -> None:
+        self.alg, self.raw = alg, raw
+        self._terms: dict[int, list[Term]] = {}
+        self._exprs: dict[int, Any] = {}
+        self.exprs: dict[str, Any] = {}
+
+    def terms(self, p: Any) -> list[Term]:
+        if id(p) not in self._terms:
+            self._terms[id(p)] = self.alg.terms(p)
+        return self._terms[id(p)]
+
+    def _scalar(self, p: Any) -> Any:
+        if id(p) not in self._exprs:
+            self._exprs[id(p)] = self.alg.to_sympy(self.terms(p))
+        return self._exprs[id(p)]
+
+    def expr(self, key: str) -> Any:
+        """Entry ``key`` as sympy: an expression or an ``ImmutableMatrix``."""
+        import sympy as sp
+
+        if key not in self.exprs:
+            v = self.raw[key]
+            self.exprs[key] = (sp.ImmutableMatrix([[self._scalar(x) for x in row] for row in v])
+                               if isinstance(v, list) else self._scalar(v))
+        return self.exprs[key]
+
+    def srepr(self, key: str) -> str:
+        v = self.raw[key]
+        if not isinstance(v, list):
+            return self.alg.to_srepr(self.terms(v))
+        rows = ", ".join("[" + ", ".join(self.alg.to_srepr(self.terms(x)) for x in row) + "]"
+                         for row in v)
+        return f"ImmutableDenseMatrix([{rows}])"
+
+    def size(self, key: str) -> int:
+        """The most terms of any entry of ``key``."""
+        v = self.raw[key]
+        return max(len(self.terms(x)) for row in v for x in row) if isinstance(v, list) \
+            else len(self.terms(v))
+
+    def zero(self, key: str) -> bool:
+        return not self.terms(self.raw[key])
 
 
 def _label(key: str, n: int) -> str:
@@ -686,6 +774,88 @@ def _latex(key: str, expr: Any, n: int, text: Callable[[Any], str]) -> str:
     return f"{_label(key, n)} = {body}"
 
 
+DISPLAY_TERMS = 300  # past this many terms, τ_k, C_kj and the matrices are shown by their parts
+
+
+def _names_matrix(key: str, n: int) -> str:
+    """D, C, g, τ, u by the names of their entries (the seed's eqs. 4 and 13)."""
+    if key in ("tau", "ne_u"):
+        body = {"tau": r"D(q)\ddot{q} + C(q, \dot{q})\dot{q} + g(q)", "ne_u": r"\tau"}[key]
+        return f"{_label(key, n)} = {body}"
+    if key == "g":
+        rows = [f"g_{{{i}}}" for i in range(1, n + 1)]
+    else:
+        name = key.lower()
+        rows = [" & ".join(f"{name}_{{{r}{c}}}" for c in range(1, n + 1)) for r in range(1, n + 1)]
+    return f"{_label(key, n)} = " + r"\begin{bmatrix} " + r" \\ ".join(rows) + r" \end{bmatrix}"
+
+
+def _by_parts(key: str, out: _Output, n: int) -> str:
+    """τ_k = Σ_j d_kj q̈_j + Σ_{i<=j} (2) c_ijk q̇_i q̇_j + g_k (Spong eq. 7.98), C_kj = Σ_i c_ijk
+    q̇_i (eq. 7.102): a long entry in terms of the shorter ones, as the book writes it."""
+    if key.startswith("tau"):
+        k = int(key[3:])
+        parts = [rf"d_{{{k}{j}}} \ddot{{q}}_{{{j}}}" for j in range(1, n + 1)
+                 if not out.zero(f"d{min(j, k)}{max(j, k)}")]
+        for i in range(1, n + 1):
+            for j in range(i, n + 1):
+                if not out.zero(f"c{i}{j}{k}"):
+                    parts.append(rf"c_{{{i}{i}{k}}} \dot{{q}}_{{{i}}}^{{2}}" if i == j else
+                                 rf"2 c_{{{i}{j}{k}}} \dot{{q}}_{{{i}}} \dot{{q}}_{{{j}}}")
+        parts += [] if out.zero(f"g{k}") else [f"g_{{{k}}}"]
+    else:
+        k, j = int(key[1]), int(key[2])
+        parts = [rf"c_{{{i}{j}{k}}} \dot{{q}}_{{{i}}}" for i in range(1, n + 1)
+                 if not out.zero(f"c{i}{j}{k}")]
+    return f"{_label(key, n)} = {' + '.join(parts) or '0'}"
+
+
+def _recursion(key: str, types: str) -> str:
+    """A long Newton-Euler vector by its step of the recursion (Spong eqs. 7.146-7.159; the
+    seed's eqs. 27-43), in frame i; terms of frame n + 1 are 0."""
+    n = len(types)
+    name, i = key[3:].rstrip("0123456789"), int(key[3:].lstrip("abcdefghijklmnopqrstuvwxyz_"))
+    R, P = rf"(R_{{{i}}}^{{{i - 1}}})^{{T}}", types[i - 1] == "P"
+    nxt = rf"R_{{{i + 1}}}^{{{i}}}" if i < n else ""
+    b, qd, qdd, w = f"b_{{{i}}}", rf"\dot{{q}}_{{{i}}}", rf"\ddot{{q}}_{{{i}}}", rf"\omega_{{{i}}}"
+    r_c, r_e = f"r_{{{i},c{i}}}", f"r_{{{i + 1},c{i}}}"
+    body = {
+        "omega": rf"{R} \omega_{{{i - 1}}}" + ("" if P else f" + {b} {qd}"),
+        "alpha": rf"{R} \alpha_{{{i - 1}}}" + ("" if P else rf" + {b} {qdd} + {w} \times {b} {qd}"),
+        "a_c": (rf"{R} a_{{e,{i - 1}}} + \alpha_{{{i}}} \times {r_c} + {w} \times ({w} \times {r_c})"
+                + (rf" + {b} {qdd} + 2 {qd} {w} \times {b}" if P else "")),
+        "f": (f"{nxt} f_{{{i + 1}}} + " if nxt else "") + f"m_{{{i}}} (a_{{c,{i}}} - g_{{{i}}})",
+        "tau": ((rf"{nxt} \tau_{{{i + 1}}} " if nxt else "") + rf"- f_{{{i}}} \times {r_c}"
+                + (rf" + ({nxt} f_{{{i + 1}}}) \times {r_e}" if nxt else "")
+                + rf" + I_{{{i}}} \alpha_{{{i}}} + {w} \times (I_{{{i}}} {w})"),
+    }[name]
+    return f"{_label(key, n)} = {body}"
+
+
+def _texts(out: _Output, types: str, masses: set[Any]) -> dict[str, str]:
+    """The LaTeX of every entry: in full, or, past ``DISPLAY_TERMS`` terms, by its parts."""
+    n = len(types)
+    printer = _short_trig_printer()
+
+    @functools.lru_cache(maxsize=None)
+    def text(e: Any) -> str:  # D's entries are also d_ij, τ's are τ_i, ...
+        return str(printer.doprint(_pretty(e, masses)))
+
+    latex = {}
+    for key in out.raw:
+        if out.size(key) <= DISPLAY_TERMS:
+            latex[key] = _latex(key, out.expr(key), n, text)
+        elif key in ("D", "C", "g", "tau", "ne_u"):
+            latex[key] = _names_matrix(key, n)
+        elif key.startswith("ne_"):
+            latex[key] = _recursion(key, types)
+        elif key[0] in "tC":
+            latex[key] = _by_parts(key, out, n)
+        else:  # d_ij, c_ijk, g_k, P: shown in full, however long
+            latex[key] = _latex(key, out.expr(key), n, text)
+    return latex
+
+
 def _mathml(tex: str) -> str:
     import latex2mathml.converter
 
@@ -694,23 +864,18 @@ def _mathml(tex: str) -> str:
 
 def _derive(spec: dict[str, Any], key: str) -> Derivation:
     """The whole derivation of ``spec`` (no cache)."""
-    import sympy as sp
-
     t = _table(spec)
     alg = _Algebra(t)
     L = _links(alg)
-    entries = _entries(alg, _lagrange(alg, L), _newton_euler(alg, L))
-    printer = _short_trig_printer()
-    masses = {m for m in t.m if m != 0}
-
-    @functools.lru_cache(maxsize=None)
-    def text(e: Any) -> str:  # D's entries are also d_ij, τ's are τ_i, ...
-        return str(printer.doprint(_pretty(e, masses)))
-
-    latex = {k: _latex(k, e, len(t.types), text) for k, e in entries.items()}
+    lagrange, ne = _lagrange(alg, L), _newton_euler(alg, L)
+    for u, tau in zip(ne["u"], lagrange["tau"]):  # two routes, one τ: a cheap self-check
+        if alg.reduce(u - tau) != 0:
+            raise AssertionError("Newton-Euler and Euler-Lagrange disagree")
+    out = _Output(alg, _entries(alg, lagrange, ne))
+    latex = _texts(out, t.types, {m for m in t.m if m != 0})
     return Derivation(key=key, description=spec, types=t.types, values=dict(t.values),
                       latex=latex, mathml={k: _mathml(v) for k, v in latex.items()},
-                      srepr={k: sp.srepr(e) for k, e in entries.items()}, exprs=entries)
+                      srepr={k: out.srepr(k) for k in out.raw}, exprs=dict(out.exprs))
 
 
 # ----------------------------------------------------------------------------------------------

@@ -289,15 +289,16 @@ def test_the_pinocchio_helper_is_the_seeds_arm():
                                    inverse_dynamics(q, qd, qdd, p), atol=1e-10)
 
 
-_RIGHT = st.sampled_from([0.0, HALF_PI, -HALF_PI, math.pi])
-_LENGTH = st.one_of(st.just(0.0), st.floats(-0.6, 0.6, allow_nan=False))
+# The simplest example hypothesis tries first is a spatial arm (α = π/2, lengths 0.05 m), not
+# an arm of zeros; zeros come up among the others.
+_RIGHT = st.sampled_from([HALF_PI, 0.0, -HALF_PI, math.pi])
+_LENGTH = st.builds(lambda x, sign: x * sign, st.floats(0.05, 0.6), st.sampled_from([1, -1, 0]))
 
 
 @st.composite
-def random_arm(draw) -> dict[str, Any]:
-    """1-4 joints, random types and DH numbers; one α at most off the right angles (a generic α
+def random_arm(draw, n: int) -> dict[str, Any]:
+    """n joints, random types and DH numbers; one α at most off the right angles (a generic α
     multiplies the size of every expression), θ offsets anything; full random inertias."""
-    n = draw(st.integers(1, 4))
     generic = draw(st.integers(0, n))  # the joint (1-based) whose α is generic; 0 for none
     joints = []
     for i in range(1, n + 1):
@@ -317,17 +318,21 @@ def random_arm(draw) -> dict[str, Any]:
     return {"joints": joints, "links": links, "gravity": gravity}
 
 
-@settings(max_examples=8, deadline=None, derandomize=True,
+@pytest.mark.slow
+@pytest.mark.parametrize("n", [1, 2, 3, 4])
+@settings(max_examples=2, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow])
-@given(desc=random_arm())
-def test_random_arms_agree_with_pinocchio(desc):
+@given(data=st.data())
+def test_random_arms_agree_with_pinocchio(n, data):
+    """Two random arms of each size (8 in all: the derivation takes seconds)."""
     import pinocchio as pin
 
+    desc = data.draw(random_arm(n))
     d = derivation.derive(desc, cache=False)
     model = _pinocchio_from_dh(desc)
     data = model.createData()
     rng = np.random.default_rng(5)
-    n = d.n
+    assert d.n == n
     for _ in range(3):
         q, qd, qdd = rng.uniform(-1.5, 1.5, n), rng.uniform(-2, 2, n), rng.uniform(-3, 3, n)
         M = pin.crba(model, data, q)
