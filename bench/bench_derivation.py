@@ -7,8 +7,10 @@ Run from the repository root::
 Each measurement runs in a fresh Python process, with a fresh cache directory
 (``RPR_LAB_CACHE``): *cold* is ``import sympy`` plus the derivation (both printed), *cached* is
 ``import rpr_core.derivation`` plus reading the file that the cold run wrote, and *(read)* the
-reading alone (it checks that sympy was not imported). Goals: a 3-joint arm cold in <= 10 s, any arm cached in <= 0.5 s.
-Wall-clock times on a machine possibly shared with other work: the minimum of ``--repeat`` runs.
+reading alone (it checks that sympy was not imported). Goals: a 3-joint arm cold in <= 10 s,
+any arm cached in <= 0.5 s. Wall-clock times (and the derivation's CPU time, which a machine
+shared with other work disturbs less): the minimum of ``--repeat`` runs. MathML: characters of
+all entries.
 """
 
 from __future__ import annotations
@@ -113,11 +115,12 @@ t0 = time.perf_counter()
 import sympy
 t1 = time.perf_counter()
 from rpr_core import derivation
+c1 = time.process_time()
 d = derivation.derive(json.loads(sys.argv[1]))
 t2 = time.perf_counter()
 assert not d.from_cache
-print(json.dumps({"import": t1 - t0, "derive": t2 - t1, "keys": len(d.keys()),
-                  "chars": sum(map(len, d.mathml.values()))}))
+print(json.dumps({"import": t1 - t0, "derive": t2 - t1, "cpu": time.process_time() - c1,
+                  "keys": len(d.keys()), "chars": sum(map(len, d.mathml.values()))}))
 """
 
 _CACHED = """
@@ -144,8 +147,8 @@ def main() -> None:
     parser.add_argument("--only", nargs="*", choices=sorted(ARMS), help="arms to measure")
     parser.add_argument("--repeat", type=int, default=1, help="runs per arm (minimum kept)")
     args = parser.parse_args()
-    print(f"{'arm':24} {'n':>2} {'import sympy':>13} {'derive':>8} {'cold':>8} {'cached':>8}"
-          f" {'MathML':>10}")
+    print(f"{'arm':24} {'n':>2} {'import sympy':>12} {'derive':>8} {'(cpu)':>7} {'cold':>7}"
+          f" {'cached':>7} {'(read)':>8} {'MathML':>8}")
     for name in args.only or ARMS:
         desc = ARMS[name]()
         cold, cached = [], []
@@ -156,9 +159,9 @@ def main() -> None:
         c = min(cold, key=lambda r: r["import"] + r["derive"])
         o = min(r["open"] for r in cached)
         read = min(r["read"] for r in cached)
-        print(f"{name:24} {len(desc['joints']):>2} {c['import']:>12.2f}s {c['derive']:>7.2f}s"
-              f" {c['import'] + c['derive']:>7.2f}s {o:>7.3f}s {c['chars'] / 1e3:>8.0f} k",
-              flush=True)
+        print(f"{name:24} {len(desc['joints']):>2} {c['import']:>11.2f}s {c['derive']:>7.2f}s"
+              f" {c['cpu']:>6.2f}s {c['import'] + c['derive']:>6.2f}s {o:>6.3f}s"
+              f" {read * 1e3:>6.1f}ms {c['chars'] / 1e3:>6.0f} k", flush=True)
 
 
 if __name__ == "__main__":

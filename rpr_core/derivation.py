@@ -5,8 +5,9 @@ P(q), g(q) = ∂P/∂q, τ = D q̈ + C q̇ + g (Spong, Hutchinson & Vidyasagar, 
 Control*, sections 7.1-7.3), and the Newton-Euler recursion of each link (section 7.5, with the
 seed's conventions: f_i is the force on link i by link i−1, τ_i the moment on link i about the
 origin of frame i−1, both in frame i), as LaTeX, as MathML and as sympy ``srepr`` text, keyed by
-entry (``"D"``, ``"d11"``, ``"c112"``, ``"C"``, ``"C12"``, ``"P"``, ``"g"``, ``"g1"``, ``"tau"``,
-``"tau1"``, ``"ne_omega1"``, ``"ne_alpha1"``, ``"ne_a_c1"``, ``"ne_f1"``, ``"ne_tau1"``, ``"ne_u"``).
+entry (``"D"``, ``"d11"``, ``"c112"``, ``"C"``, ``"C12"``, ``"P"``, ``"g"``, ``"g1"``,
+``"tau"``, ``"tau1"``, ``"ne_omega1"``, ``"ne_alpha1"``, ``"ne_a_c1"``, ``"ne_f1"``,
+``"ne_tau1"``, ``"ne_u"``).
 
 The description is the dict of the ``rpr_core.Arm`` contract (or anything with ``.to_dict()``):
 joints with ``type``/``a``/``alpha``/``d``/``theta`` (A_i = Rot_z(θ) Trans_z(d) Trans_x(a)
@@ -56,7 +57,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import Any, TypeGuard
 
 from rpr_core._excerpt import excerpt
 
@@ -445,8 +446,8 @@ def _dot(alg: _Algebra, a: Vec, b: Vec) -> Any:
 
 
 def _mat_vec(alg: _Algebra, M: list[list[Any]], v: Vec) -> Vec:
-    return (_dot(alg, tuple(M[0]), v), _dot(alg, tuple(M[1]), v),  # type: ignore[arg-type]
-            _dot(alg, tuple(M[2]), v))  # type: ignore[arg-type]
+    return (_dot(alg, tuple(M[0]), v), _dot(alg, tuple(M[1]), v),
+            _dot(alg, tuple(M[2]), v))
 
 
 def _mat_t_vec(alg: _Algebra, M: list[list[Any]], v: Vec) -> Vec:
@@ -486,7 +487,7 @@ def _links(alg: _Algebra) -> _Links:
         out.b.append((alg.R.zero, sa, ca))
         r_e = (o(t.a[i]), r(d * sa), r(d * ca))
         out.r_e.append(r_e)
-        out.r_c.append(_add(r_e, tuple(o(x) for x in t.com[i])))  # type: ignore[arg-type]
+        out.r_c.append(_add(r_e, tuple(o(x) for x in t.com[i])))
     return out
 
 
@@ -500,7 +501,7 @@ def _jacobians(alg: _Algebra, L: _Links) -> list[tuple[Vec, Vec]]:
     out = []
     for i, kind in enumerate(alg.t.types):
         R = L.R[i]
-        w, v = _mat_t_vec(alg, R, w), _mat_t_vec(alg, R, v)  # type: ignore[assignment]
+        w, v = _mat_t_vec(alg, R, w), _mat_t_vec(alg, R, v)
         if kind == "R":
             w = _add(w, _scale(alg, L.qd[i], L.b[i]))
             slide = zero
@@ -520,10 +521,10 @@ def _inertia_matrix(alg: _Algebra, L: _Links) -> list[list[Any]]:
     for i, (w, v_c) in enumerate(_jacobians(alg, L)):
         Jw = [tuple(c.diff(qd[j]) for c in w) for j in range(n)]
         Jv = [tuple(c.diff(qd[j]) for c in v_c) for j in range(n)]
-        IJw = [_mat_vec(alg, L.inertia[i], Jw[j]) for j in range(n)]  # type: ignore[arg-type]
+        IJw = [_mat_vec(alg, L.inertia[i], Jw[j]) for j in range(n)]
         for j in range(n):
             for k in range(j, n):
-                e = L.m[i] * _dot(alg, Jv[j], Jv[k]) + _dot(alg, Jw[j], IJw[k])  # type: ignore[arg-type]
+                e = L.m[i] * _dot(alg, Jv[j], Jv[k]) + _dot(alg, Jw[j], IJw[k])
                 D[j][k] = alg.reduce(D[j][k] + e)
                 D[k][j] = D[j][k]
     return D
@@ -540,7 +541,7 @@ def _potential(alg: _Algebra, L: _Links) -> Any:
         R0 = [[alg.reduce(sum((R0[r][k] * L.R[i][k][c] for k in range(3)), alg.R.zero))
                for c in range(3)] for r in range(3)]
         com = tuple(a - b for a, b in zip(L.r_c[i], L.r_e[i]))
-        p_c = _add(o, _mat_vec(alg, R0, com))  # type: ignore[arg-type]
+        p_c = _add(o, _mat_vec(alg, R0, com))
         P = P - L.m[i] * _dot(alg, L.gravity, p_c)
     return alg.reduce(P)
 
@@ -607,7 +608,7 @@ def _newton_euler(alg: _Algebra, L: _Links) -> dict[str, Any]:
         Iw = _mat_vec(alg, L.inertia[i], k["omega"])
         Idw = _mat_vec(alg, L.inertia[i], k["alpha"])
         tau[i] = _add(t_in, _cross(alg, L.r_c[i], f[i]),
-                      _cross(alg, f_in, r_next_c), Idw,  # type: ignore[arg-type]
+                      _cross(alg, f_in, r_next_c), Idw,
                       _cross(alg, k["omega"], Iw))
         f_next, tau_next = f[i], tau[i]
     u = [_dot(alg, tau[i] if kind == "R" else f[i], L.b[i])
@@ -708,7 +709,7 @@ def _short_trig_printer() -> Any:
     """sympy's LaTeX printer with the book's short names: sin q_1 → s_{1}, cos(q_1+q_2) → c_{12}."""
     from sympy.printing.latex import LatexPrinter
 
-    class Printer(LatexPrinter):  # type: ignore[misc]
+    class Printer(LatexPrinter):
         def _short(self, expr: Any, letter: str, exp: str | None) -> str:
             parts = expr.args[0].as_coefficients_dict()
             names = {str(s): c for s, c in parts.items()}
@@ -822,7 +823,8 @@ def _recursion(key: str, types: str) -> str:
     body = {
         "omega": rf"{R} \omega_{{{i - 1}}}" + ("" if P else f" + {b} {qd}"),
         "alpha": rf"{R} \alpha_{{{i - 1}}}" + ("" if P else rf" + {b} {qdd} + {w} \times {b} {qd}"),
-        "a_c": (rf"{R} a_{{e,{i - 1}}} + \alpha_{{{i}}} \times {r_c} + {w} \times ({w} \times {r_c})"
+        "a_c": (rf"{R} a_{{e,{i - 1}}} + \alpha_{{{i}}} \times {r_c}"
+                + rf" + {w} \times ({w} \times {r_c})"
                 + (rf" + {b} {qdd} + 2 {qd} {w} \times {b}" if P else "")),
         "f": (f"{nxt} f_{{{i + 1}}} + " if nxt else "") + f"m_{{{i}}} (a_{{c,{i}}} - g_{{{i}}})",
         "tau": ((rf"{nxt} \tau_{{{i + 1}}} " if nxt else "") + rf"- f_{{{i}}} \times {r_c}"
@@ -857,7 +859,7 @@ def _texts(out: _Output, types: str, masses: set[Any]) -> dict[str, str]:
 
 
 def _mathml(tex: str) -> str:
-    import latex2mathml.converter
+    import latex2mathml.converter  # only a new derivation needs it (a tenth of a second)
 
     return str(latex2mathml.converter.convert(tex, display="block"))
 
@@ -998,7 +1000,7 @@ class Derivation:
         n = self.n
         syms = [[sp.Symbol(f"{p}_{i}", real=True) for i in range(1, n + 1)]
                 for p in ("q", "qdot", "qddot")]
-        return sp.lambdify(syms, expr, modules="numpy")  # type: ignore[no-any-return]
+        return sp.lambdify(syms, expr, modules="numpy")
 
 
 # ----------------------------------------------------------------------------------------------
@@ -1014,7 +1016,7 @@ def _cache_path(key: str) -> Path:
     return cache_dir() / f"{key}.v{FORMAT}.json"
 
 
-def _strings(value: Any) -> bool:
+def _strings(value: Any) -> TypeGuard[dict[str, str]]:
     return isinstance(value, dict) and all(
         isinstance(k, str) and isinstance(v, str) for k, v in value.items())
 

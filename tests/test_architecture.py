@@ -20,8 +20,9 @@ from structure import (
     module_files,
 )
 
-# Third-party packages heavy enough to import only where needed (start-up time).
-HEAVY = {"sympy", "scipy", "matplotlib"}
+# Third-party packages heavy enough to import only where needed (start-up time). latex2mathml
+# serves only a new derivation (rpr_core/derivation.py): a cached one opens without it.
+HEAVY = {"sympy", "scipy", "matplotlib", "latex2mathml"}
 # The project's own imports that wait, and why: start-up time is the time to the first page
 # (bench/bench_startup.py), so the server imports the tabs' code once viser serves the page, and
 # each command of ``rpr-lab`` loads only its own code. They still count for cycles above.
