@@ -121,8 +121,10 @@ def _link(i: int, row: Any) -> dict[str, Any]:
     inertia = [_vector(f"{where}.inertia[{r}]", v) for r, v in enumerate(rows)]
     for r in range(3):
         for c in range(r):
-            if inertia[r][c] != inertia[c][r]:
+            x, y = inertia[r][c], inertia[c][r]
+            if abs(x - y) > 1e-12 * max(1.0, abs(x), abs(y)):
                 raise ValueError(f"{where}.inertia must be symmetric (got {excerpt(rows)})")
+            inertia[r][c] = inertia[c][r] = (x + y) / 2  # one number for I_xy and I_yx
     return {"mass": mass, "com": com, "inertia": inertia}
 
 
@@ -985,8 +987,10 @@ class Derivation:
         if key not in self.exprs:
             try:
                 self.exprs[key] = _parse_srepr(self.srepr[key])
-            except ValueError:  # a damaged cache file: derive again
-                self.exprs.update(_derive(dict(self.description), self.key).exprs)
+            except ValueError:  # a damaged cache file: derive again, and mend the file
+                fresh = _derive(dict(self.description), self.key)
+                _store(fresh)
+                self.exprs[key] = fresh.exprs.get(key) or _parse_srepr(fresh.srepr[key])
         return self.exprs[key]
 
     def function(self, key: str) -> Callable[..., Any]:

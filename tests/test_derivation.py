@@ -13,6 +13,7 @@ Then the cache (disk, atomic, corrupt files, never executed), the background poo
 
 from __future__ import annotations
 
+import doctest
 import json
 import math
 import os
@@ -130,6 +131,10 @@ def evaluate(d: derivation.Derivation, key: str, q, qd=None, qdd=None) -> np.nda
     f = d.function(key)
     return np.asarray(f(q, zeros if qd is None else qd, zeros if qdd is None else qdd),
                       dtype=float)
+
+
+def test_doctests(tmp_path):
+    assert doctest.testmod(derivation).failed == 0
 
 
 # ----------------------------------------------------------------------------------------------
@@ -439,6 +444,8 @@ def test_the_cache_never_executes_what_it_reads(tmp_path):
     assert d.from_cache
     assert sp.expand(d.expr("d11") - good.expr("d11")) == 0  # derived again instead
     assert not marker.exists()
+    assert json.loads(path.read_text())["srepr"]["d11"] == good.srepr["d11"]  # file mended
+    assert derivation.derive(elbow_description()).expr("tau") == good.expr("tau")
 
 
 @pytest.mark.parametrize("text", [
@@ -699,6 +706,13 @@ def _broken(path: str, value: Any) -> dict[str, Any]:
 def test_a_bad_description_names_the_field(path, value, message):
     with pytest.raises(ValueError, match=message):
         derivation.derive(_broken(path, value), cache=False)
+
+
+def test_round_off_asymmetry_of_an_inertia_is_one_number():
+    desc = elbow_description()
+    desc["links"][1]["inertia"] = [[0.1, 0.02, 0], [0.02 + 1e-16, 0.1, 0], [0, 0, 0.1]]
+    spec = derivation.normalize(desc)
+    assert spec["links"][1]["inertia"][0][1] == spec["links"][1]["inertia"][1][0]
 
 
 def test_a_description_that_is_not_an_object_is_refused():
