@@ -958,12 +958,12 @@ class Derivation:
     """
 
     key: str
-    description: Mapping[str, Any]
+    description: Mapping[str, Any] = field(repr=False)
     types: str
-    values: Mapping[str, float]
-    latex: Mapping[str, str]
-    mathml: Mapping[str, str]
-    srepr: Mapping[str, str]
+    values: Mapping[str, float] = field(repr=False)
+    latex: Mapping[str, str] = field(repr=False)
+    mathml: Mapping[str, str] = field(repr=False)
+    srepr: Mapping[str, str] = field(repr=False)
     from_cache: bool = False
     exprs: dict[str, Any] = field(default_factory=dict, repr=False)
 

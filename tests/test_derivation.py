@@ -575,7 +575,10 @@ def test_at_most_two_derivations_run_at_once(fresh_pool, monkeypatch):
     monkeypatch.setattr(derivation, "derive", slow)
     futures = [derivation.derive_in_background(elbow_description(lc1=0.1 * k))
                for k in range(1, 6)]
-    time.sleep(0.3)
+    deadline = time.monotonic() + 10
+    while running[0] < 2 and time.monotonic() < deadline:  # a loaded machine starts them late
+        time.sleep(0.01)
+    time.sleep(0.2)  # room for a third to start, if the pool let it
     assert most[0] == derivation.MAX_CONCURRENT == 2
     release.set()
     assert [f.result(timeout=10) for f in futures] == ["done"] * 5
