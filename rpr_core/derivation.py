@@ -966,6 +966,7 @@ class Derivation:
     srepr: Mapping[str, str] = field(repr=False)
     from_cache: bool = False
     exprs: dict[str, Any] = field(default_factory=dict, repr=False)
+    _functions: dict[str, Callable[..., Any]] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         for name in ("values", "latex", "mathml", "srepr"):
@@ -998,13 +999,13 @@ class Derivation:
         with the parameters' ``values`` substituted."""
         import sympy as sp
 
-        expr = self.expr(key)
-        values = {s: self.values[s.name] for s in expr.free_symbols if s.name in self.values}
-        expr = expr.xreplace(values)
-        n = self.n
-        syms = [[sp.Symbol(f"{p}_{i}", real=True) for i in range(1, n + 1)]
-                for p in ("q", "qdot", "qddot")]
-        return sp.lambdify(syms, expr, modules="numpy")
+        if key not in self._functions:
+            expr = self.expr(key)
+            values = {s: self.values[s.name] for s in expr.free_symbols if s.name in self.values}
+            syms = [[sp.Symbol(f"{p}_{i}", real=True) for i in range(1, self.n + 1)]
+                    for p in ("q", "qdot", "qddot")]
+            self._functions[key] = sp.lambdify(syms, expr.xreplace(values), modules="numpy")
+        return self._functions[key]
 
 
 # ----------------------------------------------------------------------------------------------
