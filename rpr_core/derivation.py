@@ -202,6 +202,8 @@ class _Table:
 
 
 def _table(spec: dict[str, Any]) -> _Table:
+    """Name every number of ``normalize``'s output: a_i, d_i, α_i/θ_i (when not kπ/2), m_i,
+    r_{ci,x..z} (COM of link i from origin i, frame i), I_{i,xx..zz} (about the COM, frame i)."""
     import sympy as sp
 
     n = len(spec["joints"])
