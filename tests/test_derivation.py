@@ -324,15 +324,28 @@ def random_arm(draw, n: int) -> dict[str, Any]:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("n", [1, 2, 3, 4])
+@pytest.mark.parametrize("n", [1, 2, 3])
 @settings(max_examples=2, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_random_arms_agree_with_pinocchio(n, data):
-    """Two random arms of each size (8 in all: the derivation takes seconds)."""
+    """Two random arms of each size up to 3 (the derivation takes seconds)."""
+    _agrees_with_pinocchio(data.draw(random_arm(n)), n)
+
+
+def test_every_preset_derivation_agrees_with_pinocchio():
+    """The presets (the SCARA has 4 joints). A random 4-joint arm is not derived here: with
+    generic offsets and full inertias its derivation alone takes 40-50 s on this machine."""
+    from rpr_core import Arm
+
+    for name in Arm.presets():
+        arm = Arm.preset(name)
+        _agrees_with_pinocchio(arm.to_dict(), arm.n)
+
+
+def _agrees_with_pinocchio(desc, n):
     import pinocchio as pin
 
-    desc = data.draw(random_arm(n))
     d = derivation.derive(desc, cache=False)
     model = _pinocchio_from_dh(desc)
     data = model.createData()
