@@ -1,5 +1,6 @@
 """Where the 3D scene and the figures put things: pure functions of (q, params) over
-``rpr_core.kinematics``.
+``rpr_core.kinematics`` for the seed's RPR, of (arm, q) over ``rpr_core.Arm`` for any serial arm
+(``chain_geometry``, ``arm_reach`` of an ``Arm``).
 
 Frame 0 has x0 to the right, y0 up, z0 toward the viewer (seed). Link 1 is a sleeve from the base
 joint along the direction (c1, s1) to distance l1; link 2 is a rod sliding in it whose outer end
@@ -10,16 +11,25 @@ length l3, at angle q1 + q3.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from rpr_core import RPRParams, com_positions, frame_transforms
+from rpr_core import Arm, RPRParams, com_positions, frame_transforms
 
 __all__ = [
+    "FREE_STROKE",
     "ArmGeometry",
+    "ChainGeometry",
+    "Part",
+    "chain_geometry",
+    "chain_reach",
+    "is_planar",
+    "workspace_points",
+    "joint_range",
     "arc_points",
     "arm_geometry",
     "arm_reach",
@@ -38,14 +48,52 @@ __all__ = [
 ROD_FRACTION = 0.8  # length of the rod of link 2 as a fraction of l1 (it stays in the sleeve)
 
 
-def arm_reach(params: RPRParams) -> float:
-    """The arm at its longest [m]: l1, the longest stroke of joint 2 either way, and l3. Sizes
-    the 3D view's framing, its moment scale and a figure's lengths.
+FREE_STROKE = (0.0, 0.5)  # the stroke drawn for a prismatic joint without limits [m]
+
+
+def arm_reach(params: RPRParams | Arm) -> float:
+    """The arm at its longest [m]. Sizes the 3D view's framing, its moment scale and a figure's
+    lengths.
+
+    For the seed's RPR (its ``RPRParams``, or the ``Arm`` built from them): l1, the longest
+    stroke of joint 2 either way, and l3. For any other ``Arm``: ``chain_reach``.
 
     >>> round(arm_reach(RPRParams(l1=0.5, l3=0.4, q2_min=-0.1, q2_max=0.3)), 12)
     1.2
     """
+    if isinstance(params, Arm):
+        return chain_reach(params) if params.rpr is None else arm_reach(params.rpr)
     return params.l1 + max(abs(params.q2_max), abs(params.q2_min)) + params.l3
+
+
+def joint_range(arm: Arm, i: int) -> tuple[float, float] | None:
+    """The stroke [lo, hi] [m] of joint ``i`` (0-based) if it is prismatic (its limits, else
+    ``FREE_STROKE``); None for a revolute joint (any angle)."""
+    if arm.joints[i].type != "P":
+        return None
+    lim = arm.limits[i] if arm.limits is not None else None
+    return (float(lim[0]), float(lim[1])) if lim is not None else FREE_STROKE
+
+
+def chain_reach(arm: Arm) -> float:
+    """An upper bound [m] of the distance from the base of every frame origin, elbow and COM of
+    ``arm`` over its joint ranges (``joint_range``), by the triangle inequality along the DH
+    chain: o_i − o_{i−1} = d_i z_{i−1} + a_i x_i and c_i − o_{i−1} = d_i z_{i−1} + R_0^i (a_i e_x
+    + r_ci) (Spong, Hutchinson & Vidyasagar, Sec. 3.2), with d_i at its largest |d_i + q_i| over
+    the stroke of a prismatic joint. For the seed's RPR it equals l1 + max|q2| + l3.
+
+    >>> round(chain_reach(Arm.preset("planar-rr")), 12)
+    0.9
+    """
+    total = best = 0.0
+    for i, (joint, link) in enumerate(zip(arm.joints, arm.links)):
+        rng = joint_range(arm, i)
+        d = abs(joint.d) if rng is None else max(abs(joint.d + rng[0]), abs(joint.d + rng[1]))
+        com = float(np.linalg.norm(np.array([joint.a, 0.0, 0.0]) + np.asarray(link.com)))
+        best = max(best, total + d + com)
+        total += d + abs(joint.a)
+        best = max(best, total)
+    return best
 
 
 @dataclass(frozen=True)
@@ -256,3 +304,166 @@ def unit_cone(sides: int = 16) -> tuple[np.ndarray, np.ndarray]:
                             np.stack([np.full(sides, c0), j, i], axis=-1)])
     return verts.astype(np.float32), faces.astype(np.uint32)
 
+
+
+# --- any serial arm: the DH chain as parts --------------------------------------------------
+AXIS_HALF = 0.055  # a revolute joint's axis is drawn this far either side of its origin [m]
+ROD_SHARE = 0.8  # a prismatic joint's rod is this share of its sleeve long
+
+
+@dataclass(frozen=True)
+class Part:
+    """One straight piece of the drawn arm, from ``a`` to ``b`` (each shape (3,), frame 0 [m]).
+
+    ``kind`` is "link" (the d or a offset of a DH row), "axis" (a revolute joint's axis),
+    "sleeve" (the guide of a prismatic joint, fixed in the link before it) or "rod" (the part of
+    a prismatic joint's link that slides in it); ``link`` is the link it belongs to, 1..n, or
+    0 for the base.
+    """
+
+    kind: str
+    link: int
+    a: np.ndarray
+    b: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class ChainGeometry:
+    """Points [m] of any serial arm at one state, in frame 0.
+
+    Joint i (1-based) turns or slides about z_{i−1} at the origin o_{i−1} of frame i−1; link i
+    runs from o_{i−1} along z_{i−1} by d_i to its elbow e_i, then along x_i by a_i to o_i
+    (standard DH, A_i = Rot_z(θ_i) Trans_z(d_i) Trans_x(a_i) Rot_x(α_i)).
+
+    Attributes
+    ----------
+    frames : ndarray, shape (n+1, 4, 4)
+        T_0^i, i = 0..n.
+    origins : ndarray, shape (n+1, 3)
+        o_0..o_n (o_n: the end effector).
+    elbows : ndarray, shape (n, 3)
+        e_i = o_{i−1} + d_i z_{i−1}.
+    com : ndarray, shape (n, 3)
+    axes : ndarray, shape (n, 3)
+        Unit axis z_{i−1} of joint i.
+    joints : ndarray, shape (n, 3)
+        Where link i meets link i−1: o_{i−1} for a revolute joint, the sleeve's mouth (the
+        near end of the stroke) for a prismatic one; the force f_i acts there.
+    parts : tuple of Part
+        Three per joint, in joint order, the same kinds at every q (a part may have length
+        0, e.g. a link with no d offset).
+    strokes : tuple of (int, ndarray, ndarray)
+        For each prismatic joint i (1-based): where its elbow can be, the points at the two
+        ends of its stroke.
+    """
+
+    frames: np.ndarray
+    origins: np.ndarray
+    elbows: np.ndarray
+    com: np.ndarray
+    axes: np.ndarray
+    joints: np.ndarray
+    parts: tuple[Part, ...]
+    strokes: tuple[tuple[int, np.ndarray, np.ndarray], ...]
+
+    @property
+    def n(self) -> int:
+        return len(self.com)
+
+    def points(self) -> np.ndarray:
+        """Every point of the arm drawn (origins, elbows, COMs, the parts' ends), (N, 3)."""
+        ends = [p.a for p in self.parts] + [p.b for p in self.parts]
+        return np.concatenate([self.origins, self.elbows, self.com, np.array(ends)])
+
+
+def chain_geometry(arm: Arm, q: Any, *, frames: np.ndarray | None = None,
+                   com: np.ndarray | None = None) -> ChainGeometry:
+    """The parts of ``arm`` at ``q`` (shape (n,)): ``ChainGeometry``.
+
+    ``frames`` (T_0^i, i = 0..n, shape (n+1, 4, 4)) and ``com`` (shape (n, 3)) at ``q`` are used
+    when the caller has them.
+    """
+    qv = np.asarray(q, dtype=float).reshape(arm.n)
+    T = np.asarray(arm.frame_transforms(qv) if frames is None else frames, dtype=float)
+    c = np.asarray(arm.com_positions(qv) if com is None else com, dtype=float)
+    origins = T[:, :3, 3].copy()
+    axes = T[:-1, :3, 2].copy()
+    parts: list[Part] = []
+    strokes: list[tuple[int, np.ndarray, np.ndarray]] = []
+    elbows, joints = np.zeros((arm.n, 3)), np.zeros((arm.n, 3))
+    for i, joint in enumerate(arm.joints):
+        o, z = origins[i], axes[i]
+        d = joint.d + (qv[i] if joint.type == "P" else 0.0)
+        elbows[i] = o + d * z
+        joints[i] = o
+        rng = joint_range(arm, i)
+        if rng is None:
+            parts.append(Part("axis", i, o - AXIS_HALF * z, o + AXIS_HALF * z))
+            parts.append(Part("link", i + 1, o, elbows[i]))
+        else:
+            joints[i] = _prismatic(parts, strokes, i, o=o, z=z, d=joint.d, rng=rng,
+                                   elbow=elbows[i])
+        parts.append(Part("link", i + 1, elbows[i], origins[i + 1]))
+    return ChainGeometry(frames=T, origins=origins, elbows=elbows, com=c, axes=axes,
+                         joints=joints, parts=tuple(parts), strokes=tuple(strokes))
+
+
+def _prismatic(parts: list[Part], strokes: list[tuple[int, np.ndarray, np.ndarray]], i: int,
+               *, o: np.ndarray, z: np.ndarray, d: float, rng: tuple[float, float],
+               elbow: np.ndarray) -> np.ndarray:
+    """The sleeve, rod and stroke of prismatic joint i+1 (0-based ``i``); returns the mouth.
+
+    The sleeve (link i's) ends at the mouth, the near end of the stroke d + lo; it starts at
+    o_{i−1} or, when that is nearer than the stroke is long, a stroke before the mouth. The rod
+    (link i+1's) ends at the elbow, ``ROD_SHARE`` of the sleeve long.
+    """
+    lo, hi = d + rng[0], d + rng[1]
+    stroke = max(hi - lo, 1e-3)
+    start = 0.0 if abs(lo) >= stroke else lo - math.copysign(stroke, lo if lo else 1.0)
+    mouth = o + lo * z
+    parts.append(Part("sleeve", i, o + start * z, mouth))
+    parts.append(Part("rod", i + 1, elbow - ROD_SHARE * abs(lo - start) * z, elbow))
+    strokes.append((i + 1, mouth, o + hi * z))
+    return mouth
+
+
+def is_planar(arm: Arm) -> bool:
+    """Whether every frame origin and COM of ``arm`` stays in the x0-y0 plane and gravity lies
+    in it, at a few fixed poses (then the book's face-on view shows all of the arm).
+
+    >>> is_planar(Arm.preset("planar-rr")), is_planar(Arm.preset("scara"))
+    (True, False)
+    """
+    return _planar(arm)
+
+
+@functools.lru_cache(maxsize=64)
+def _planar(arm: Arm) -> bool:
+    rng = np.random.default_rng(7)
+    q = rng.uniform(-2.0, 2.0, size=(5, arm.n))
+    pts = np.concatenate([arm.joint_positions(q).reshape(-1, 3),
+                          arm.com_positions(q).reshape(-1, 3)])
+    tol = 1e-9 * max(chain_reach(arm), 1.0)
+    return bool(np.all(np.abs(pts[:, 2]) <= tol) and abs(arm.gravity[2]) <= 1e-12)
+
+
+def workspace_points(arm: Arm) -> np.ndarray:
+    """Frame origins and COMs of ``arm`` over a grid of its joint ranges (revolute joints at
+    every 60°, prismatic ones at both ends of their strokes), shape (N, 3) [m]: what a view of
+    every pose must show."""
+    return _workspace(arm)
+
+
+@functools.lru_cache(maxsize=64)
+def _workspace(arm: Arm) -> np.ndarray:
+    axes = []
+    for i in range(arm.n):
+        rng = joint_range(arm, i)
+        axes.append(np.linspace(0.0, 2 * math.pi, 6, endpoint=False) if rng is None
+                    else np.array(rng))
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, arm.n)
+    pts = np.concatenate([arm.joint_positions(grid).reshape(-1, 3),
+                          arm.com_positions(grid).reshape(-1, 3)])
+    out = np.unique(np.round(pts, 9), axis=0)
+    out.setflags(write=False)
+    return out

@@ -37,19 +37,22 @@ from app.drawing import ArmDrawing, Arrows, arm_drawing, screen_scales
 from app.geometry import (
     arc_points,
     arm_reach,
+    is_planar,
     link_geometry,
     link_poses,
     quat_z_to,
     unit_cone,
     unit_cylinder,
+    workspace_points,
 )
+from app.scene_chain import ChainLayer
 from app.snapshot import Snapshot
-from app.style import LINK_COLOR_NAMES, LINK_COLORS, VECTOR_COLORS
-from rpr_core import RPRParams
+from app.style import ARM_LINK_COLOR_NAMES, LINK_COLOR_NAMES, LINK_COLORS, VECTOR_COLORS
+from rpr_core import Arm, RPRParams
 from rpr_core.lab_state import Camera, LabState
 
 __all__ = ["ArmScene", "VIEW_REPORT_HTML", "VIEW_REPORT_LABEL", "content_box", "default_camera",
-           "free_view", "parse_view_report", "project"]
+           "free_view", "parse_view_report", "project", "spatial_camera", "view_basis"]
 
 SUBSCRIPT = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
 Z_FRONT = 0.05  # arrows and labels sit this far in front of the links [m]
@@ -88,19 +91,26 @@ FOV_DEG = 75.0  # viser's vertical field of view
 FILL = 0.9  # share of the free view's width or height that the framed content fills
 
 
-def gravity_anchor(params: RPRParams) -> np.ndarray:
-    """Tail of the gravity arrow, up and left of the base [m]."""
+def gravity_anchor(params: RPRParams | Arm) -> np.ndarray:
+    """Tail of the gravity arrow, up and left of the base [m] (of the base and the whole
+    workspace, seen from the 3D view, for an arm that leaves the plane)."""
     r = arm_reach(params)
+    if _is_spatial(params):
+        right, up, _ = view_basis(params)  # type: ignore[arg-type]
+        return -1.0 * r * right + 0.55 * r * up
     return np.array([-0.42 * r, 0.4 * r, 0.0])
 
 
-def legend_anchor(params: RPRParams) -> np.ndarray:
+def legend_anchor(params: RPRParams | Arm) -> np.ndarray:
     """Bottom-left corner of the arrow scales' legend, below the base [m]."""
     r = arm_reach(params)
+    if _is_spatial(params):
+        right, up, _ = view_basis(params)  # type: ignore[arg-type]
+        return -1.0 * r * right - 0.35 * r * up
     return np.array([-0.45 * r, -0.45 * r, 0.0])
 
 
-def content_box(params: RPRParams) -> tuple[float, float, float, float]:
+def content_box(params: RPRParams | Arm) -> tuple[float, float, float, float]:
     """What the default camera shows, in frame 0 [m]: (x_min, y_min, x_max, y_max).
 
     The arm stretched out along x0 (q = 0, as in the book's figure) with its force arrows and
@@ -108,6 +118,38 @@ def content_box(params: RPRParams) -> tuple[float, float, float, float]:
     """
     r = arm_reach(params)
     return (-0.5 * r, -0.48 * r, 1.02 * r, 0.45 * r)
+
+
+def _is_spatial(params: RPRParams | Arm) -> bool:
+    """Whether ``params`` is an arm that leaves the x0-y0 plane (seen in 3D, not face-on)."""
+    return isinstance(params, Arm) and params.rpr is None and not is_planar(params)
+
+
+# The 3D view of an arm that leaves the plane: from in front (−e2), a little from the right
+# (e1) and above (up), in the arm's basis (``view_basis``).
+VIEW_FROM = (0.55, -1.5, 0.85)
+
+
+def view_basis(arm: Arm) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(right, up, toward the viewer) of the default view of ``arm``, unit vectors in frame 0
+    (up is the world's: the view looks down on it, so it is not quite the screen's up).
+
+    A planar arm (and the seed's) is seen face-on: x0, y0, z0. Any other is seen from
+    ``VIEW_FROM`` with "up" against gravity (z0 without gravity) and e1 the axis of frame 0
+    least along up.
+    """
+    if arm.rpr is not None or is_planar(arm):
+        return np.eye(3)[0], np.eye(3)[1], np.eye(3)[2]
+    g = np.asarray(arm.gravity, dtype=float)
+    up = -g / np.linalg.norm(g) if np.linalg.norm(g) > 0 else np.eye(3)[2]
+    e1 = np.eye(3)[int(np.argmin(np.abs(up)))]
+    e1 = e1 - (e1 @ up) * up
+    e1 /= np.linalg.norm(e1)
+    toward = VIEW_FROM[0] * e1 + VIEW_FROM[1] * np.cross(up, e1) + VIEW_FROM[2] * up
+    toward /= np.linalg.norm(toward)
+    right = np.cross(-toward, up)
+    right /= np.linalg.norm(right)
+    return right, up, toward
 
 
 def free_view(width: float, height: float, *, presentation: bool = False
@@ -125,9 +167,11 @@ def free_view(width: float, height: float, *, presentation: bool = False
     return (0.0, 0.0, float(right), float(height))
 
 
-def default_camera(params: RPRParams, aspect: float | None = None,
+def default_camera(params: RPRParams | Arm, aspect: float | None = None,
                    free: tuple[float, float, float, float] | None = None) -> Camera:
-    """Face-on view of the plane of motion, as in the book: x0 right, y0 up, z0 to the viewer.
+    """Face-on view of the plane of motion, as in the book: x0 right, y0 up, z0 to the viewer
+    (``params``: the seed's parameters, or any arm; an arm that leaves the plane gets
+    ``spatial_camera``).
 
     The camera looks straight at the plane from the distance at which ``content_box`` fills
     ``FILL`` of the free part of the view (its width or its height, whichever is tighter), its
@@ -140,6 +184,8 @@ def default_camera(params: RPRParams, aspect: float | None = None,
         f = free_view(w, h)
         aspect = w / h if aspect is None else aspect
         free = (f[0] / w, f[1] / h, f[2] / w, f[3] / h) if free is None else free
+    if _is_spatial(params):
+        return spatial_camera(params, aspect, free)  # type: ignore[arg-type]
     fl, ft, fr, fb = free
     x0, y0, x1, y1 = content_box(params)
     t = math.tan(math.radians(FOV_DEG) / 2)
@@ -166,6 +212,43 @@ def project(cam: Camera, points: Any, aspect: float) -> np.ndarray:
     x = (rel @ right) / (depth * t * aspect)
     y = (rel @ up) / (depth * t)
     return np.stack([(1 + x) / 2, (1 - y) / 2], axis=-1)
+
+
+def spatial_camera(arm: Arm, aspect: float, free: tuple[float, float, float, float]
+                   ) -> Camera:
+    """The 3D view of an arm that leaves the plane (``view_basis``), framing every pose.
+
+    What is framed: ``app.geometry.workspace_points`` (every frame origin and COM over the
+    joints' ranges), the gravity arrow and the legend. The camera's distance and centre are
+    refined a few times through ``project`` (perspective makes near points larger) until the
+    content fills ``FILL`` of the free part of the view (fractions ``free``), centred in it.
+    """
+    right, up, toward = view_basis(arm)
+    r = arm_reach(arm)
+    g_at, leg = gravity_anchor(arm), legend_anchor(arm)
+    pts = np.concatenate([workspace_points(arm), [g_at, g_at - 0.25 * up, leg,
+                                                  leg + 0.6 * r * right + 0.25 * r * up]])
+    fl, ft, fr, fb = free
+    t = math.tan(math.radians(FOV_DEG) / 2)
+    screen_up = np.cross(right, -toward)
+    look = pts.mean(axis=0)
+    dist = 3.0 * r
+    for _ in range(8):
+        cam = _camera(look + dist * toward, look, up)
+        uv = project(cam, pts, aspect)
+        lo, hi = uv.min(axis=0), uv.max(axis=0)
+        share = max((hi[0] - lo[0]) / (fr - fl), (hi[1] - lo[1]) / (fb - ft))
+        du = (lo + hi) / 2 - [(fl + fr) / 2, (ft + fb) / 2]
+        look = look + (2 * t * dist) * (du[0] * aspect * right - du[1] * screen_up)
+        dist *= share / FILL
+    return _camera(look + dist * toward, look, up)
+
+
+def _camera(position: np.ndarray, look_at: np.ndarray, up: np.ndarray) -> Camera:
+    def v3(v: np.ndarray) -> tuple[float, float, float]:
+        return (float(v[0]) + 0.0, float(v[1]) + 0.0, float(v[2]) + 0.0)  # no −0.0
+
+    return Camera(position=v3(position), look_at=v3(look_at), up=v3(up))
 
 
 # The browser's viewport size [CSS px] as "width height", typed into a hidden text input. The
@@ -285,6 +368,11 @@ class _Cache:
         setattr(handle, attr, value)
         self._last[key] = value.copy() if isinstance(value, np.ndarray) else value
 
+    def forget(self, handle: Any) -> None:
+        """Drop what was assigned to ``handle`` (removed: its id may be a new handle's)."""
+        for key in [k for k in self._last if k[0] == id(handle)]:
+            del self._last[key]
+
 
 _MISSING = object()
 
@@ -383,6 +471,7 @@ class ArmScene:
         self._theme = "light"
         self._presentation = False
         self._params: RPRParams | None = None
+        self._chain: ChainLayer | None = None  # the drawing of an arm other than the seed's
         self.viewport: tuple[int, int] | None = None  # [CSS px], as the browser reports it
         self._framed: Camera | None = None  # the camera this scene last chose, if any
         self.framed_for: tuple[Any, bool] | None = None  # (viewport, presentation) of it
@@ -541,7 +630,7 @@ class ArmScene:
 
     def _reset_camera(self) -> None:
         aspect, free = self.framing()
-        cam = default_camera(self._state().params, aspect, free)
+        cam = default_camera(self._state().arm, aspect, free)
         self._framed = cam
         self.framed_for = (self.viewport, self._presentation)
         self._ours = [*self._ours[-7:], np.asarray(cam.position, dtype=float)]
@@ -564,7 +653,7 @@ class ArmScene:
             pos = np.asarray(self.client.camera.position, dtype=float)
         except (AssertionError, AttributeError):
             return True
-        tol = 1e-3 * arm_reach(state.params)
+        tol = 1e-3 * arm_reach(state.arm)
         ours = list(self._ours)
         if self._initial_camera is not None:
             ours.append(np.asarray(self._initial_camera.position, dtype=float))
@@ -598,6 +687,7 @@ class ArmScene:
         sizes = [(lab, 1.15) for lab in self.force_labels + self.moment_labels]
         sizes += [(lab, 0.9) for lab in self.com_labels + self.dh_labels + [self.stroke_label]]
         sizes += [(lab, 1.05) for lab in self.frame0_labels + [self.gravity_label, self.legend]]
+        sizes += self._chain.label_sizes() if self._chain is not None else []
         for lab, base in sizes:
             scale = max(base * 1.45, PRESENTATION_LABEL_PX / LABEL_EM_PX) if presentation else base
             self._c.set(lab, "font_screen_scale", round(scale, 3))
@@ -609,6 +699,11 @@ class ArmScene:
     def update(self, snap: Snapshot, pushed: frozenset[str]) -> None:
         """Show ``snap``: the arm, its frames, forces, moments, COM vectors, trace and legend."""
         view = snap.state.view
+        if snap.arm.rpr is None:  # any other arm: its DH chain (app.scene_chain)
+            self._update_chain(snap)
+            return
+        if self._chain is not None:
+            self._leave_chain()
         d = arm_drawing(snap, screen_scales(snap.params, presentation=self._presentation))
         self._draw_arm(d)
         self._draw_frames(d, bool(view["show_frames"]))
@@ -623,6 +718,52 @@ class ArmScene:
         self._cone.commit(self._c, self.cones)
         self._draw_trace(snap, bool(view["show_trace"]))
         self._draw_legend(d, view)
+
+    def _update_chain(self, snap: Snapshot) -> None:
+        """Show an arm other than the seed's through its ``ChainLayer`` (built for the arm when
+        it is first shown; the seed's parts hidden meanwhile)."""
+        arm, view = snap.arm, snap.state.view
+        if self._chain is None or self._chain.arm != arm:
+            self._enter_chain(arm)
+        chain = self._chain
+        assert chain is not None
+        chain.scale = PRESENTATION_ARROWS if self._presentation else 1.0
+        d = arm_drawing(snap, screen_scales(arm, presentation=self._presentation))
+        chain.update(d, view, view_basis(arm), gravity_anchor(arm))
+        self._draw_trace(snap, bool(view["show_trace"]))
+        self._draw_legend(d, view)
+
+    def _enter_chain(self, arm: Arm) -> None:
+        if self._chain is not None:
+            self._chain.remove()
+        else:  # the seed's parts and labels out of sight
+            for i in range(N_CYLINDERS):
+                self._cyl.hide(i)
+            for i in range(N_ARROWS):
+                self._cone.hide(i)
+            self._cyl.commit(self._c, self.cylinders)
+            self._cone.commit(self._c, self.cones)
+            for lab in self._seed_labels():
+                self._c.set(lab, "visible", False)
+        self._chain = ChainLayer(self.scene, arm, cache=self._c, material=_MATERIAL,
+                                 arrows=ARROWS)
+        self.set_theme(self._theme, self._presentation)  # sizes the new labels
+        if self._seen_camera:
+            self._reframe()
+
+    def _leave_chain(self) -> None:
+        """Back to the seed's drawing: the chain's nodes removed, the seed's labels shown."""
+        assert self._chain is not None
+        self._chain.remove()
+        self._chain = None
+        for lab in [*self.com_labels, self.stroke_label]:
+            self._c.set(lab, "visible", True)
+        if self._seen_camera:
+            self._reframe()
+
+    def _seed_labels(self) -> list[Any]:
+        return [*self.force_labels, *self.moment_labels, *self.com_labels, *self.dh_labels,
+                self.stroke_label, self.gravity_label]
 
     def _arrows(self, kind: str, points: np.ndarray | None) -> None:
         """Put the arrows of ``kind`` (shape (n, 2, 3) [m], or None: hidden) into the shaft and
@@ -780,8 +921,8 @@ class ArmScene:
         """The scales of every arrow layer shown; the links named by colour first (colour is
         never the only way to tell them apart)."""
         s = d.scales
-        parts = ["links: " + ", ".join(f"{i + 1} {name}"
-                                       for i, name in enumerate(LINK_COLOR_NAMES))]
+        names = LINK_COLOR_NAMES if d.seed else ARM_LINK_COLOR_NAMES[:d.x.arm.n]
+        parts = ["links: " + ", ".join(f"{i + 1} {name}" for i, name in enumerate(names))]
         if view["show_forces"]:
             parts.append(f"forces f (red): 1 m of arrow = {s.force:g} N")
         if view["show_moments"]:
@@ -792,7 +933,7 @@ class ArmScene:
             parts.append(f"COM acceleration (pink): 1 m = {s.acceleration:g} m/s²")
         self._c.set(self.legend, "visible", bool(parts))
         self._c.set(self.legend, "text", "\n".join(parts))
-        self._c.set(self.legend, "position", legend_anchor(d.x.params))
+        self._c.set(self.legend, "position", legend_anchor(d.x.params if d.seed else d.x.arm))
 
 
 def _at_front(arrows: Arrows) -> np.ndarray:

@@ -7,7 +7,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-__all__ = ["ASSET_FILES", "LINK_COLORS", "LINK_COLOR_NAMES", "MATH_FONT_URL", "VECTOR_COLORS",
+__all__ = ["ARM_LINK_COLORS", "ARM_LINK_COLOR_NAMES", "ASSET_FILES", "LINK_COLORS",
+           "LINK_COLOR_NAMES", "MATH_FONT_URL", "VECTOR_COLORS",
            "SIG_DIGITS", "hex_color"]
 
 # The math font every machine shows (Latin Modern Math, app/assets, with its licence), served by
@@ -26,6 +27,9 @@ LINK_COLORS: tuple[tuple[int, int, int], ...] = (
 # Their names, for text that names a link by its colour ("link 1 (blue)"): colour alone must
 # never be the only way to tell the links apart (WCAG 1.4.1).
 LINK_COLOR_NAMES: tuple[str, ...] = ("blue", "orange", "green")
+# Any arm's links (up to 4): the seed's three colours, then link 4's, each with its name.
+ARM_LINK_COLORS: tuple[tuple[int, int, int], ...] = (*LINK_COLORS, (140, 86, 75))
+ARM_LINK_COLOR_NAMES: tuple[str, ...] = (*LINK_COLOR_NAMES, "brown")
 
 # One colour per kind of vector.
 VECTOR_COLORS: dict[str, tuple[int, int, int]] = {
