@@ -2,9 +2,12 @@
 
 ``describe_arm`` is a pure function of a display ``Snapshot``: the joint values, where each link
 points on screen (frame 0 face-on: x0 to the right, y0 up, as in the seed's figure) and the
-largest Newton-Euler force and moment. ``ArmDescription`` puts it in a polite live region at the
-top of the control panel (outside every folder, so a collapsed folder never hides it) and updates
-it at most ``MAX_RATE`` times a second, not on every frame.
+largest Newton-Euler force and moment. Any arm is described (``describe_chain``): each joint's
+value in its unit (degrees and radians for a revolute joint, metres for a prismatic one), where
+each link points (on screen for a planar arm; along the axes of frame 0, and up or down against
+gravity, for one that leaves the plane) and how long it is. ``ArmDescription`` puts it in a
+polite live region at the top of the control panel (outside every folder, so a collapsed folder
+never hides it) and updates it at most ``MAX_RATE`` times a second, not on every frame.
 
 Examples
 --------
@@ -29,13 +32,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from app.format import MINUS, fmt
-from app.style import LINK_COLOR_NAMES
+from app.geometry import chain_geometry, is_planar
+from app.style import ARM_LINK_COLOR_NAMES, LINK_COLOR_NAMES
 
 if TYPE_CHECKING:
     from app.snapshot import Snapshot
     from app.tab import Tab
 
-__all__ = ["MAX_RATE", "ArmDescription", "compass", "describe_arm", "link_directions"]
+__all__ = ["MAX_RATE", "ArmDescription", "compass", "describe_arm", "describe_chain",
+           "link_directions", "spatial_direction"]
 
 MAX_RATE = 2.0  # live-region updates per second at most (a screen reader reads each one)
 _SUB = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
@@ -86,6 +91,8 @@ def describe_arm(snap: Snapshot) -> str:
         q₃ = 0° (+0.000 rad). Link 1 (blue) points up-right at 30°, ... Largest force: f₂ on
         link 2 (orange), 12.34 N; largest moment: τ₁ on link 1 (blue), 5.678 N·m."``
     """
+    if snap.arm.rpr is None:
+        return describe_chain(snap)
     q = np.asarray(snap.state.q, dtype=float)
     q1, q2, q3 = (float(v) for v in q)
     joints = (f"Joints: q₁ = {_angle(math.degrees(q1))} ({fmt(q1)} rad), q₂ = {fmt(q2)} m, "
@@ -104,6 +111,80 @@ def describe_arm(snap: Snapshot) -> str:
     if snap.state.params.g == 0:
         loads += " Gravity is off (horizontal plane)."
     return f"{joints} {links} {loads}"
+
+
+def spatial_direction(v: np.ndarray, up: np.ndarray | None = None) -> str:
+    """Where a direction of frame 0 points, in words: the axes of frame 0 it mostly runs
+    along (each component over sin 22.5° of its length), then "up" or "down" when ``up`` (a
+    unit vector against gravity) is given and the direction is within 60° of it.
+
+    >>> spatial_direction(np.array([1.0, 0.0, -1.0]))
+    'along +x₀ −z₀'
+    >>> spatial_direction(np.array([0.0, 0.1, 1.0]), np.array([0.0, 0.0, 1.0]))
+    'along +z₀ (up)'
+    """
+    n = float(np.linalg.norm(v))
+    if n < 1e-12:
+        return "nowhere (no length)"
+    u = v / n
+    axes = [("+" if u[k] > 0 else MINUS) + "xyz"[k] + "₀" for k in range(3)
+            if abs(u[k]) > math.sin(math.radians(22.5))]
+    text = "along " + " ".join(axes)
+    if up is not None and abs(float(u @ up)) > 0.5:
+        text += " (up)" if float(u @ up) > 0 else " (down)"
+    return text
+
+
+def _joint_text(i: int, kind: str, value: float) -> str:
+    sym = f"q{str(i + 1).translate(_SUB)}"
+    if kind == "P":
+        return f"{sym} = {fmt(value)} m"
+    return f"{sym} = {_angle(math.degrees(value))} ({fmt(value)} rad)"
+
+
+def describe_chain(snap: Snapshot) -> str:
+    """Any arm at ``snap`` (``describe_arm`` of an arm other than the seed's) in three
+    sentences: joints, links, largest force and moment.
+
+    A link is described by the direction from the origin of frame i−1 to that of frame i
+    (its DH offsets d and a together) and that distance; a link of no length (a joint on top
+    of the next) says so.
+    """
+    arm = snap.arm
+    q = np.asarray(snap.state.q, dtype=float)
+    joints = "Joints: " + ", ".join(_joint_text(i, j.type, float(q[i]))
+                                    for i, j in enumerate(arm.joints)) + "."
+    c = chain_geometry(arm, q, com=np.asarray(snap.com))
+    planar = is_planar(arm)
+    g = np.asarray(arm.gravity, dtype=float)
+    up = -g / np.linalg.norm(g) if np.linalg.norm(g) > 0 else None
+    name = [f"link {i + 1} ({ARM_LINK_COLOR_NAMES[i]})" for i in range(arm.n)]
+    parts = []
+    for i in range(arm.n):
+        v = c.origins[i + 1] - c.origins[i]
+        length = float(np.linalg.norm(v))
+        if length < 1e-9:
+            where = "has no length here"
+        elif planar:
+            deg = math.degrees(math.atan2(v[1], v[0]))
+            where = f"points {compass(deg)} at {_angle(deg)}, {fmt(length, signed=False)} m"
+        else:
+            where = f"points {spatial_direction(v, up)}, {fmt(length, signed=False)} m"
+        parts.append(f"{name[i]} {where}")
+    links = parts[0][0].upper() + ", ".join(parts)[1:] + "."
+    loads = _loads(snap, name)
+    if up is None:
+        loads += " Gravity is off."
+    return f"{joints} {links} {loads}"
+
+
+def _loads(snap: Snapshot, name: list[str]) -> str:
+    f = np.linalg.norm(np.asarray(snap.ne.f_world, dtype=float), axis=1)  # [N]
+    t = np.linalg.norm(np.asarray(snap.ne.tau_world, dtype=float), axis=1)  # [N·m]
+    i, j = int(np.argmax(f)), int(np.argmax(t))
+    return (f"Largest force: f{str(i + 1).translate(_SUB)} on {name[i]}, "
+            f"{fmt(float(f[i]), signed=False)} N; largest moment: "
+            f"τ{str(j + 1).translate(_SUB)} on {name[j]}, {fmt(float(t[j]), signed=False)} N·m.")
 
 
 class ArmDescription:

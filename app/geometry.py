@@ -28,6 +28,7 @@ __all__ = [
     "chain_geometry",
     "chain_reach",
     "is_planar",
+    "view_basis",
     "workspace_points",
     "joint_range",
     "arc_points",
@@ -467,3 +468,39 @@ def _workspace(arm: Arm) -> np.ndarray:
     out = np.unique(np.round(pts, 9), axis=0)
     out.setflags(write=False)
     return out
+
+
+# The 3D view of an arm that leaves the plane: from in front (−e2), a little from the right
+# (e1) and above (up), in the arm's basis (``view_basis``).
+VIEW_FROM = (0.55, -1.5, 0.85)
+
+
+def view_basis(arm: Arm) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(right, up, toward the viewer) of the default view of ``arm``, unit vectors in frame 0
+    (up is the world's: the view looks down on it, so it is not quite the screen's up).
+
+    A planar arm (and the seed's) is seen face-on: x0, y0, z0. Any other is seen from
+    ``VIEW_FROM`` with "up" against gravity (z0 without gravity) and e1 the direction across
+    up in which the arm reaches farthest at q = 0 (seen side-on, it points to the right), or
+    the axis of frame 0 least along up when it reaches straight up.
+    """
+    if arm.rpr is not None or is_planar(arm):
+        return np.eye(3)[0], np.eye(3)[1], np.eye(3)[2]
+    return _spatial_basis(arm)
+
+
+@functools.lru_cache(maxsize=64)
+def _spatial_basis(arm: Arm) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    g = np.asarray(arm.gravity, dtype=float)
+    up = -g / np.linalg.norm(g) if np.linalg.norm(g) > 0 else np.eye(3)[2]
+    pts = np.concatenate([arm.joint_positions(np.zeros(arm.n)), arm.com_positions(np.zeros(arm.n))])
+    across = pts - np.outer(pts @ up, up)
+    far = across[int(np.argmax(np.linalg.norm(across, axis=1)))]
+    e1 = far if np.linalg.norm(far) > 1e-6 else np.eye(3)[int(np.argmin(np.abs(up)))]
+    e1 = e1 - (e1 @ up) * up
+    e1 /= np.linalg.norm(e1)
+    toward = VIEW_FROM[0] * e1 + VIEW_FROM[1] * np.cross(up, e1) + VIEW_FROM[2] * up
+    toward /= np.linalg.norm(toward)
+    right = np.cross(-toward, up)
+    right /= np.linalg.norm(right)
+    return right, up, toward

@@ -43,6 +43,7 @@ from app.geometry import (
     quat_z_to,
     unit_cone,
     unit_cylinder,
+    view_basis,
     workspace_points,
 )
 from app.scene_chain import ChainLayer
@@ -52,7 +53,7 @@ from rpr_core import Arm, RPRParams
 from rpr_core.lab_state import Camera, LabState
 
 __all__ = ["ArmScene", "VIEW_REPORT_HTML", "VIEW_REPORT_LABEL", "content_box", "default_camera",
-           "free_view", "parse_view_report", "project", "spatial_camera", "view_basis"]
+           "free_view", "parse_view_report", "project", "chain_camera"]
 
 SUBSCRIPT = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
 Z_FRONT = 0.05  # arrows and labels sit this far in front of the links [m]
@@ -92,21 +93,24 @@ FILL = 0.9  # share of the free view's width or height that the framed content f
 
 
 def gravity_anchor(params: RPRParams | Arm) -> np.ndarray:
-    """Tail of the gravity arrow, up and left of the base [m] (of the base and the whole
-    workspace, seen from the 3D view, for an arm that leaves the plane)."""
+    """Tail of the gravity arrow, up and left of the base [m] (left of the whole workspace,
+    as the view shows it, for an arm other than the seed's)."""
     r = arm_reach(params)
-    if _is_spatial(params):
+    if _is_chain(params):
         right, up, _ = view_basis(params)  # type: ignore[arg-type]
-        return -1.0 * r * right + 0.55 * r * up
+        return -(0.8 if _is_spatial(params) else 1.05) * r * right + 0.55 * r * up
     return np.array([-0.42 * r, 0.4 * r, 0.0])
 
 
 def legend_anchor(params: RPRParams | Arm) -> np.ndarray:
-    """Bottom-left corner of the arrow scales' legend, below the base [m]."""
+    """Bottom-left corner of the arrow scales' legend, below the base [m] (below and left of
+    the whole workspace for an arm other than the seed's)."""
     r = arm_reach(params)
-    if _is_spatial(params):
+    if _is_chain(params):
         right, up, _ = view_basis(params)  # type: ignore[arg-type]
-        return -1.0 * r * right - 0.35 * r * up
+        if _is_spatial(params):
+            return -0.8 * r * right - 0.35 * r * up
+        return -1.05 * r * right - 1.0 * r * up
     return np.array([-0.45 * r, -0.45 * r, 0.0])
 
 
@@ -120,36 +124,14 @@ def content_box(params: RPRParams | Arm) -> tuple[float, float, float, float]:
     return (-0.5 * r, -0.48 * r, 1.02 * r, 0.45 * r)
 
 
+def _is_chain(params: RPRParams | Arm) -> bool:
+    """Whether ``params`` is an arm other than the seed's (framed by ``chain_camera``)."""
+    return isinstance(params, Arm) and params.rpr is None
+
+
 def _is_spatial(params: RPRParams | Arm) -> bool:
     """Whether ``params`` is an arm that leaves the x0-y0 plane (seen in 3D, not face-on)."""
     return isinstance(params, Arm) and params.rpr is None and not is_planar(params)
-
-
-# The 3D view of an arm that leaves the plane: from in front (−e2), a little from the right
-# (e1) and above (up), in the arm's basis (``view_basis``).
-VIEW_FROM = (0.55, -1.5, 0.85)
-
-
-def view_basis(arm: Arm) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(right, up, toward the viewer) of the default view of ``arm``, unit vectors in frame 0
-    (up is the world's: the view looks down on it, so it is not quite the screen's up).
-
-    A planar arm (and the seed's) is seen face-on: x0, y0, z0. Any other is seen from
-    ``VIEW_FROM`` with "up" against gravity (z0 without gravity) and e1 the axis of frame 0
-    least along up.
-    """
-    if arm.rpr is not None or is_planar(arm):
-        return np.eye(3)[0], np.eye(3)[1], np.eye(3)[2]
-    g = np.asarray(arm.gravity, dtype=float)
-    up = -g / np.linalg.norm(g) if np.linalg.norm(g) > 0 else np.eye(3)[2]
-    e1 = np.eye(3)[int(np.argmin(np.abs(up)))]
-    e1 = e1 - (e1 @ up) * up
-    e1 /= np.linalg.norm(e1)
-    toward = VIEW_FROM[0] * e1 + VIEW_FROM[1] * np.cross(up, e1) + VIEW_FROM[2] * up
-    toward /= np.linalg.norm(toward)
-    right = np.cross(-toward, up)
-    right /= np.linalg.norm(right)
-    return right, up, toward
 
 
 def free_view(width: float, height: float, *, presentation: bool = False
@@ -170,8 +152,7 @@ def free_view(width: float, height: float, *, presentation: bool = False
 def default_camera(params: RPRParams | Arm, aspect: float | None = None,
                    free: tuple[float, float, float, float] | None = None) -> Camera:
     """Face-on view of the plane of motion, as in the book: x0 right, y0 up, z0 to the viewer
-    (``params``: the seed's parameters, or any arm; an arm that leaves the plane gets
-    ``spatial_camera``).
+    (``params``: the seed's parameters, or its arm; any other arm gets ``chain_camera``).
 
     The camera looks straight at the plane from the distance at which ``content_box`` fills
     ``FILL`` of the free part of the view (its width or its height, whichever is tighter), its
@@ -184,8 +165,8 @@ def default_camera(params: RPRParams | Arm, aspect: float | None = None,
         f = free_view(w, h)
         aspect = w / h if aspect is None else aspect
         free = (f[0] / w, f[1] / h, f[2] / w, f[3] / h) if free is None else free
-    if _is_spatial(params):
-        return spatial_camera(params, aspect, free)  # type: ignore[arg-type]
+    if _is_chain(params):
+        return chain_camera(params, aspect, free)  # type: ignore[arg-type]
     fl, ft, fr, fb = free
     x0, y0, x1, y1 = content_box(params)
     t = math.tan(math.radians(FOV_DEG) / 2)
@@ -214,9 +195,10 @@ def project(cam: Camera, points: Any, aspect: float) -> np.ndarray:
     return np.stack([(1 + x) / 2, (1 - y) / 2], axis=-1)
 
 
-def spatial_camera(arm: Arm, aspect: float, free: tuple[float, float, float, float]
-                   ) -> Camera:
-    """The 3D view of an arm that leaves the plane (``view_basis``), framing every pose.
+def chain_camera(arm: Arm, aspect: float, free: tuple[float, float, float, float]
+                 ) -> Camera:
+    """The view of an arm other than the seed's (``view_basis``: face-on for a planar arm, in
+    3D for one that leaves the plane), framing every pose.
 
     What is framed: ``app.geometry.workspace_points`` (every frame origin and COM over the
     joints' ranges), the gravity arrow and the legend. The camera's distance and centre are
