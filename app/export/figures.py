@@ -34,8 +34,16 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from app.drawing import PRINT_ARCS, ArmDrawing, arm_drawing, print_scales
-from app.geometry import nice_ceil
-from app.style import LINK_COLOR_NAMES, LINK_COLORS, SIG_DIGITS, VECTOR_COLORS, hex_color
+from app.geometry import is_planar, nice_ceil, view_basis
+from app.style import (
+    ARM_LINK_COLOR_NAMES,
+    ARM_LINK_COLORS,
+    LINK_COLOR_NAMES,
+    LINK_COLORS,
+    SIG_DIGITS,
+    VECTOR_COLORS,
+    hex_color,
+)
 from rpr_core.lab_state import LabState
 from rpr_core.quantities import quantities_at
 
@@ -78,6 +86,7 @@ _GRAVITY = hex_color(VECTOR_COLORS["gravity"])
 _VELOCITY = hex_color(VECTOR_COLORS["velocity"])
 _ACCEL = hex_color(VECTOR_COLORS["acceleration"])
 _LINKS = tuple(hex_color(c) for c in LINK_COLORS)
+_ARM_LINKS = tuple(hex_color(c) for c in ARM_LINK_COLORS)
 _FRAME = "#404040"
 
 
@@ -209,7 +218,7 @@ def _com_symbol(ax: Axes, at: np.ndarray, r: float) -> None:
 def figure_drawing(state: LabState) -> ArmDrawing:
     """The drawing model of the arm figure at ``state`` (``app.drawing``): the quantities at it,
     round scales for its longest arrows (``print_scales``) and arcs sized by the reach."""
-    x = quantities_at(state.q, state.qd, state.qdd, state.params)
+    x = quantities_at(state.q, state.qd, state.qdd, state.arm)
     return arm_drawing(x, print_scales(x), PRINT_ARCS)
 
 
@@ -241,6 +250,12 @@ def arm_figure(state: LabState, *, size: tuple[float, float] = (7.0, 6.0),
     with _rendering():
         d = figure_drawing(state)
         fig = Figure(figsize=size, layout="constrained")
+        if not d.seed:
+            chain = _ChainSheet(fig.add_subplot(), d)
+            _draw_chain(chain, state)
+            _finish(fig, chain, state, box=_chain_margins(chain, state), width=size[0],
+                    title=title)
+            return fig
         sheet = _Sheet(fig.add_subplot(), d)
         _draw_arm(sheet)
         _draw_frames(sheet, bool(state.view["show_frames"]))
@@ -284,6 +299,213 @@ class _Sheet:
 
         self.legend.append(Line2D([], [], color=color, lw=lw, label=label))
 
+    @staticmethod
+    def flat(vectors: np.ndarray) -> np.ndarray:
+        """Vectors of frame 0 (n, 3) as drawn on the page (the plane of motion), (n, 2)."""
+        return np.asarray(vectors)[:, :2]
+
+
+class _ChainSheet:
+    """The axes of the figure of an arm other than the seed's, seen as the 3D view shows it
+    (``app.geometry.view_basis``: face-on for a planar arm). Points are drawn in the view's
+    coordinates (right, screen up, toward the viewer): ``p`` and ``vec`` give their first two."""
+
+    def __init__(self, ax: Axes, d: ArmDrawing) -> None:
+        from matplotlib.lines import Line2D
+
+        ax.set_aspect("equal")
+        ax.set_axis_off()
+        right, _, toward = view_basis(d.x.arm)
+        self.V = np.array([right, np.cross(right, -toward), toward])
+        self.ax, self.d, self.reach, self.n = ax, d, d.reach, d.x.arm.n
+        c = d.chain
+        self.pts: list[np.ndarray] = [self.p(v) for v in c.points()]
+        self.coms = np.array([self.p(v) for v in c.com])
+        self.placer = _Placer(0.075 * self.reach)
+        self.placer.taken.extend([self.p(v) for v in [*c.origins, *c.com]])
+        self.legend: list[Any] = [Line2D([], [], color=_ARM_LINKS[i], lw=6,
+                                         label=f"link {i + 1} ({ARM_LINK_COLOR_NAMES[i]})")
+                                  for i in range(self.n)]
+        self.legend.append(Line2D([], [], ls="", marker="o", mfc="white", mec="black", ms=8,
+                                  label="centre of mass"))
+
+    def p(self, point: np.ndarray) -> np.ndarray:
+        """Where a point of frame 0 is on the page, shape (2,) [m]."""
+        return (self.V @ np.asarray(point, dtype=float))[:2]
+
+    def vec(self, v: np.ndarray) -> np.ndarray:
+        return (self.V @ np.asarray(v, dtype=float))[:2]
+
+    def flat(self, vectors: np.ndarray) -> np.ndarray:
+        """Vectors of frame 0 (n, 3) as seen on the page, (n, 2)."""
+        return (np.asarray(vectors, dtype=float) @ self.V.T)[:, :2]
+
+    def frame(self, T: np.ndarray) -> np.ndarray:
+        """T_0^i in the view's coordinates (its third axis out of the page), shape (4, 4)."""
+        out = np.eye(4)
+        out[:3, :3] = self.V @ T[:3, :3]
+        out[:3, 3] = self.V @ T[:3, 3]
+        return out
+
+    def legend_line(self, color: str, lw: float, label: str) -> None:
+        from matplotlib.lines import Line2D
+
+        self.legend.append(Line2D([], [], color=color, lw=lw, label=label))
+
+
+def _draw_chain(sh: _ChainSheet, state: LabState) -> None:
+    """Every layer of an arm other than the seed's, as ``state.view`` asks."""
+    _draw_chain_arm(sh)
+    _draw_chain_frames(sh, bool(state.view["show_frames"]))
+    if state.view["show_forces"]:
+        _draw_chain_forces(sh)
+    if state.view["show_moments"]:
+        _draw_chain_moments(sh)
+    _draw_com_vectors(sh, state.view)
+
+
+_PART_WIDTH = {"link": 7.0, "sleeve": 11.0, "rod": 5.5, "axis": 3.0}
+
+
+def _draw_chain_arm(sh: _ChainSheet) -> None:
+    """The links along their DH offsets, the sleeves and rods of prismatic joints with their
+    strokes, revolute joints' axes, the ground, the joints, the tool and the COMs."""
+    from matplotlib import patches
+
+    ax, reach, c = sh.ax, sh.reach, sh.d.chain
+    for k, part in enumerate(c.parts):
+        a, b = sh.p(part.a), sh.p(part.b)
+        if float(np.hypot(*(b - a))) < 1e-9:
+            continue
+        color = ("#3c3c3c" if part.kind == "axis" else
+                 _ARM_LINKS[part.link - 1] if part.link > 0 else "#8a8a8a")
+        ax.plot(*np.array([a, b]).T, color=color, lw=_PART_WIDTH[part.kind],
+                solid_capstyle="round" if part.kind == "link" else "butt",
+                zorder=3 if part.kind == "rod" else 2, alpha=0.9 if part.kind == "sleeve" else 1,
+                gid=f"{part.kind}-{part.link}-{k}")
+    for i, lo, hi in c.strokes:
+        _chain_stroke(sh, i, sh.p(lo), sh.p(hi))
+    _draw_ground(sh)
+    for i, joint in enumerate(sh.d.x.arm.joints):
+        at = sh.p(c.joints[i])
+        if joint.type == "R":
+            ax.add_patch(patches.Circle((float(at[0]), float(at[1])), 0.022 * reach,
+                                        fc="white", ec="black", lw=1.3, zorder=9))
+        else:
+            ax.add_patch(patches.Rectangle((float(at[0]) - 0.012 * reach,
+                                            float(at[1]) - 0.012 * reach),
+                                           0.024 * reach, 0.024 * reach, fc="white",
+                                           ec="black", lw=1.1, zorder=9))
+    tip = sh.p(c.origins[-1])
+    ax.plot([tip[0]], [tip[1]], marker="o", ms=4, color="black", zorder=9)
+    for com in c.com:
+        _com_symbol(ax, sh.p(com), 0.018 * reach)
+
+
+def _chain_stroke(sh: _ChainSheet, i: int, lo: np.ndarray, hi: np.ndarray) -> None:
+    """The stroke of prismatic joint i (1-based): ticks at both ends, a dotted line beside."""
+    along = hi - lo
+    n = float(np.hypot(*along))
+    normal = np.array([-along[1], along[0]]) / n if n > 1e-9 else np.array([0.0, 1.0])
+    off = 0.035 * sh.reach * normal
+    color = _ARM_LINKS[i - 1]
+    for c in (lo, hi):
+        sh.ax.plot(*np.array([c - off, c + off]).T, color=color, lw=1.2, zorder=2)
+    sh.ax.plot(*np.array([lo + off, hi + off]).T, color=color, lw=0.8, ls=":", zorder=2,
+               gid=f"stroke-{i}")
+
+
+def _draw_chain_frames(sh: _ChainSheet, show_dh: bool) -> None:
+    """Frame 0 (always) and the DH frames 1..n; an axis normal to the page as ⊙ / ⊗ beside
+    its origin, on the side away from the link that ends there."""
+    L = 0.16 * sh.reach
+    c = sh.d.chain
+    _frame(sh.ax, sh.frame(c.frames[0]), 0, L, color="black", lw=1.6, label_size=12,
+           points=sh.pts, normal_at=0.45 * L * np.array([-1.0, 0.55]), placer=sh.placer)
+    if not show_dh:
+        return
+    for i in range(1, sh.n + 1):
+        link = sh.p(c.origins[i]) - sh.p(c.origins[i - 1])
+        n = float(np.hypot(*link))
+        side = (np.array([link[1], -link[0]]) / n if n > 1e-9
+                else np.array([-1.0, 0.55]) / math.hypot(1.0, 0.55))
+        _frame(sh.ax, sh.frame(c.frames[i]), i, 0.7 * L, color=_FRAME, lw=1.0, label_size=10,
+               points=sh.pts, normal_at=0.4 * L * side, placer=sh.placer)
+
+
+def _draw_chain_forces(sh: _ChainSheet) -> None:
+    """The Newton-Euler forces f_i (on link i by link i−1) at the joints, as seen."""
+    f, reach = sh.d.forces, sh.reach
+    mags = f.magnitude
+    for i in range(sh.n):
+        at, vec = sh.p(f.tail[i]), sh.vec(f.vector[i])
+        if mags[i] <= 1e-9 * max(1.0, float(mags.max())) or float(np.hypot(*vec)) < 1e-9:
+            continue
+        _arrow(sh.ax, at, vec, _FORCE, lw=2.2, gid=f"force-f{i + 1}")
+        unit = vec / np.hypot(*vec)
+        side = np.array([-unit[1], unit[0]])
+        near = [at + vec + 0.07 * reach * (a * unit + b * side)
+                for a, b in ((0, 1), (0, -1), (1, 1), (1, -1), (2, 0), (-1, 1), (-1, -1))]
+        lab = _label(sh.ax, at + vec + 0.07 * reach * unit, f"$f_{{{i + 1}}}$", _ARM_LINKS[i],
+                     size=14, placer=sh.placer, movable=True, candidates=near)
+        sh.pts.extend([at + vec, lab])
+    sh.legend_line(_FORCE, 2.2, f"forces $f_i$: 1 m of arrow = {_fmt_scale(f.scale)} N")
+
+
+def _draw_chain_moments(sh: _ChainSheet) -> None:
+    """The Newton-Euler moments τ_i as arcs about their own axes, as seen (an ellipse when
+    the axis is not normal to the page)."""
+    from matplotlib import patches
+
+    m, reach = sh.d.moment_arcs, sh.reach
+    for i in range(sh.n):
+        if abs(float(m.sweep[i])) < 1e-6:
+            continue
+        k = max(8, int(abs(float(m.sweep[i])) / 0.05))
+        pts = np.array([sh.p(v) for v in m.points(i, k)])
+        sh.ax.plot(*pts.T, color=_MOMENT, lw=1.6, solid_capstyle="butt", zorder=6,
+                   gid=f"moment-tau{i + 1}")
+        sh.ax.add_patch(patches.FancyArrowPatch(tuple(pts[-2]), tuple(pts[-1]),
+                                                arrowstyle="-|>", mutation_scale=11, lw=1.6,
+                                                color=_MOMENT, zorder=6, shrinkA=0, shrinkB=0))
+        out = pts[-1] - sh.p(m.center[i])
+        out = out / max(float(np.hypot(*out)), 1e-12)
+        around = [pts[-1] + 0.06 * reach * out * s for s in (1.0, 1.6, 2.2)] + list(pts[::-3])
+        lab = _label(sh.ax, around[0], f"$\\tau_{{{i + 1}}}$", _ARM_LINKS[i], size=13,
+                     placer=sh.placer, movable=True, candidates=around[1:])
+        sh.pts.extend([*pts[[0, -1]], lab])
+    how = ("counter-clockwise = +$z_0$" if is_planar(sh.d.x.arm)
+           else "right-handed about each moment's axis")
+    sh.legend_line(_MOMENT, 1.6, f"moments $\\tau_i$ (arcs, {how}): "
+                                 f"quarter turn = {_fmt_scale(m.scale)} N m")
+
+
+def _chain_margins(sh: _ChainSheet, state: LabState) -> tuple[np.ndarray, np.ndarray]:
+    """Gravity (top right, along g as seen, or a note that it is off) and the scale bar;
+    returns the drawing's lower-left and upper-right corners [m]."""
+    ax, reach = sh.ax, sh.reach
+    pts = np.array(sh.pts)
+    lo, hi = pts.min(axis=0) - 0.08 * reach, pts.max(axis=0) + 0.08 * reach
+    g = np.asarray(state.arm.gravity, dtype=float)
+    mag = float(np.linalg.norm(g))
+    seen = sh.vec(g)
+    if state.view["show_gravity"] and mag > 0 and float(np.hypot(*seen)) > 1e-9:
+        g_at = np.array([hi[0], hi[1]])
+        _arrow(ax, g_at, 0.16 * reach * seen / float(np.hypot(*seen)), _GRAVITY, lw=2.0)
+        ax.text(float(g_at[0]) + 0.04 * reach, float(g_at[1]) - 0.08 * reach,
+                f"$g = {_num(mag, 'm/s^2')}$", color=_GRAVITY, fontsize=10, ha="left",
+                va="center")
+        hi = hi + np.array([0.22 * reach, 0.0])
+    elif mag == 0:
+        ax.text(float(hi[0]), float(hi[1]), "gravity off", color=_GRAVITY, fontsize=10,
+                ha="right", va="top")
+    bar = nice_ceil(0.2 * reach) if reach > 0 else 0.1
+    y_bar = lo[1] - 0.02 * reach
+    ax.plot([lo[0], lo[0] + bar], [y_bar, y_bar], color="black", lw=2.0, solid_capstyle="butt")
+    ax.text(float(lo[0] + bar / 2), float(y_bar - 0.035 * reach), f"{_fmt_scale(bar)} m",
+            fontsize=9, ha="center", va="top")
+    return lo - np.array([0.0, 0.09 * reach]), hi
+
 
 def _draw_arm(sh: _Sheet) -> None:
     """The links (the sleeve of link 1, the rod of link 2 sliding in it, link 3 on joint 3),
@@ -307,7 +529,7 @@ def _draw_arm(sh: _Sheet) -> None:
     _draw_joints(sh)
 
 
-def _draw_ground(sh: _Sheet) -> None:
+def _draw_ground(sh: _Sheet | _ChainSheet) -> None:
     """Hatched ground under joint 1."""
     from matplotlib import patches
 
@@ -398,7 +620,7 @@ def _draw_moments(sh: _Sheet) -> None:
                                  f"quarter turn = {_fmt_scale(m.scale)} N m")
 
 
-def _draw_com_vectors(sh: _Sheet, view: dict[str, Any]) -> None:
+def _draw_com_vectors(sh: _Sheet | _ChainSheet, view: dict[str, Any]) -> None:
     """COM velocities v_ci = J_vi q̇ (eq. 2) and accelerations a_ci (Newton-Euler, frame 0)."""
     for key, name, sym, unit, color in (
             ("show_velocities", "velocity", "v", "m/s", _VELOCITY),
@@ -406,8 +628,8 @@ def _draw_com_vectors(sh: _Sheet, view: dict[str, Any]) -> None:
         if not view[key]:
             continue
         arrows = sh.d.velocities if name == "velocity" else sh.d.accelerations
-        vectors = arrows.vector[:, :2]
-        for i in range(3):
+        vectors = sh.flat(arrows.vector)
+        for i in range(len(sh.coms)):
             _arrow(sh.ax, sh.coms[i], vectors[i], color, lw=1.6, gid=f"{name}-{sym}{i + 1}")
             sh.pts.append(sh.coms[i] + vectors[i])
         sh.legend_line(color, 1.6, f"COM {name} ${sym}_{{c,i}}$: 1 m = "
@@ -441,7 +663,7 @@ def _draw_margins(sh: _Sheet, state: LabState) -> tuple[np.ndarray, np.ndarray]:
     return lo - np.array([0.0, 0.09 * reach]), hi
 
 
-def _finish(fig: Figure, sh: _Sheet, state: LabState, *,
+def _finish(fig: Figure, sh: _Sheet | _ChainSheet, state: LabState, *,
             box: tuple[np.ndarray, np.ndarray], width: float, title: str | None) -> None:
     """Limits, legend, the figure's size (the drawing fills the width; the height follows its
     aspect ratio) and the caption with the state."""
@@ -453,15 +675,22 @@ def _finish(fig: Figure, sh: _Sheet, state: LabState, *,
     height = min(max(width * float(hi[1] - lo[1]) / float(hi[0] - lo[0]), 0.45 * width),
                  1.4 * width)
     fig.set_size_inches(width, height + 0.25 * len(sh.legend) / 2 + 0.9)
-    (q1, q2, q3), qd, qdd = state.q, state.qd, state.qdd
-    caption = (f"$q = ({_num(q1, 'rad')},\\ {_num(q2, 'm')},\\ {_num(q3, 'rad')})$\n"
-               f"$\\dot q = ({_num(qd[0], 'rad/s')},\\ {_num(qd[1], 'm/s')},\\ "
-               f"{_num(qd[2], 'rad/s')})$\n"
-               f"$\\ddot q = ({_num(qdd[0], 'rad/s^2')},\\ {_num(qdd[1], 'm/s^2')},"
-               f"\\ {_num(qdd[2], 'rad/s^2')})$")
+    caption = _caption(state)
     if title:
         caption = title + "\n" + caption
     fig.suptitle(caption, fontsize=9, linespacing=1.6)
+
+
+def _caption(state: LabState) -> str:
+    """q, q̇ and q̈ of ``state``, each joint in its unit (rad or m, per second, per second²)."""
+    types = state.arm.types
+    rows = []
+    for sym, values, per in (("q", state.q, ""), ("\\dot q", state.qd, "/s"),
+                             ("\\ddot q", state.qdd, "/s^2")):
+        cells = ",\\ ".join(_num(v, ("m" if t == "P" else "rad") + per)
+                             for v, t in zip(values, types))
+        rows.append(f"${sym} = ({cells})$")
+    return "\n".join(rows)
 
 
 def _fmt_scale(x: float) -> str:
