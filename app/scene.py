@@ -215,7 +215,7 @@ def chain_camera(arm: Arm, aspect: float, free: tuple[float, float, float, float
     screen_up = np.cross(right, -toward)
     look = pts.mean(axis=0)
     dist = 3.0 * r
-    for _ in range(8):
+    for _ in range(40):  # converges to round-off in about 20 steps
         cam = _camera(look + dist * toward, look, up)
         uv = project(cam, pts, aspect)
         lo, hi = uv.min(axis=0), uv.max(axis=0)

@@ -174,3 +174,53 @@ def test_live_region_is_polite_and_updates_at_most_max_rate(monkeypatch):
     assert describe_arm(snaps[1]) in s.handle.sent[-1]
     region.render(snaps[1], frozenset())  # the same text is not sent again
     assert len(s.handle.sent) == n + 1
+
+
+# Any arm: each joint in its unit, each link's direction and length, the largest loads.
+@pytest.mark.parametrize("name", [n for n in rpr_core.Arm.presets() if n != "rpr"])
+def test_any_arm_is_described(name):
+    from app.describe import describe_chain, spatial_direction
+    from app.geometry import is_planar, joint_range
+    from app.style import ARM_LINK_COLOR_NAMES
+
+    arm = rpr_core.Arm.preset(name)
+    rng = np.random.default_rng(4)
+    q = [rng.uniform(*(joint_range(arm, i) or (-3.0, 3.0))) for i in range(arm.n)]
+    state = LabState(arm=arm).replace(q=tuple(q), qd=tuple(rng.uniform(-1, 1, arm.n)),
+                                      qdd=tuple(rng.uniform(-2, 2, arm.n)))
+    snap = compute_snapshot(state)
+    text = describe_arm(snap)
+    assert text == describe_chain(snap)
+    joints, links, loads = text.split(". ", 2)
+    for i, t in enumerate(arm.types):
+        sym = "q" + str(i + 1).translate(str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉"))
+        said = f"{sym} = {fmt(q[i])} m" if t == "P" else f"({fmt(q[i])} rad)"
+        assert said in joints, (name, said, joints)
+    o = arm.joint_positions(np.array(q))
+    g = np.asarray(arm.gravity, dtype=float)
+    for i in range(arm.n):
+        v = o[i + 1] - o[i]
+        assert f"link {i + 1} ({ARM_LINK_COLOR_NAMES[i]})" in links.lower()
+        if np.linalg.norm(v) < 1e-9:
+            continue
+        assert f"{fmt(float(np.linalg.norm(v)), signed=False)} m" in links
+        if is_planar(arm):
+            deg = math.degrees(math.atan2(v[1], v[0]))
+            assert f"points {compass(deg)}" in links
+        else:
+            assert spatial_direction(v, -g / np.linalg.norm(g)) in links
+    f = np.linalg.norm(snap.ne.f_world, axis=1)
+    t = np.linalg.norm(snap.ne.tau_world, axis=1)
+    i, j = int(np.argmax(f)), int(np.argmax(t))
+    assert f"{fmt(float(f[i]), signed=False)} N" in loads and f"link {i + 1} (" in loads
+    assert f"{fmt(float(t[j]), signed=False)} N·m." in loads
+
+
+def test_spatial_directions_name_the_axes_and_up():
+    from app.describe import spatial_direction
+
+    up = np.array([0.0, 0.0, 1.0])
+    assert spatial_direction(np.array([0.0, 0.0, -2.0]), up) == "along −z₀ (down)"
+    assert spatial_direction(np.array([0.0, -1.0, 0.0]), up) == "along −y₀"
+    assert spatial_direction(np.array([1.0, 1.0, 0.0])) == "along +x₀ +y₀"
+    assert spatial_direction(np.zeros(3)) == "nowhere (no length)"

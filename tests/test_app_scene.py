@@ -14,6 +14,7 @@ from app.geometry import arm_geometry, unit_cone, unit_cylinder
 from app.scene import (
     ARC0,
     ARROW_SLOTS,
+    ARROWS,
     FILL,
     MOBILE_MAX_WIDTH,
     N_ARROWS,
@@ -29,7 +30,10 @@ from app.scene import (
     parse_view_report,
     project,
 )
-from rpr_core import RPRParams
+from app.style import ARM_LINK_COLOR_NAMES
+from rpr_core import Arm, RPRParams
+
+SUB = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
 
 # (width, height) [CSS px] of the devices of tests/browser/test_devices.py
 DEVICES = {"iPhone 13": (390, 664), "iPhone 13 landscape": (750, 342),
@@ -184,6 +188,9 @@ class _Handle:
     def on_update(self, callback: object) -> None:
         pass
 
+    def remove(self) -> None:
+        self.removed = True
+
 
 class _Nodes:
     """``client.scene`` / ``client.gui``: every ``add_*`` gives a handle, keyed by its name."""
@@ -243,3 +250,132 @@ def test_the_scene_draws_the_drawing_models_forces_and_legend():
         mag = float(np.linalg.norm(snap.ne.f_world[j]))
         assert sc.force_labels[j].text.endswith(f" {mag:.3g} N")
     assert f"1 m of arrow = {d.scales.force:g} N" in sc.legend.text
+
+
+class _NoHistory:
+    def __len__(self) -> int:
+        return 0
+
+    def end_effector(self, last: int) -> np.ndarray:
+        return np.zeros((0, 3))
+
+
+def _moving(arm):
+    """A state of ``arm`` off its home pose, moving."""
+    from app.geometry import joint_range
+    from rpr_core.lab_state import LabState
+
+    q = [0.7 if j.type == "R" else 0.5 * sum(joint_range(arm, i))
+         for i, j in enumerate(arm.joints)]
+    return LabState(arm=arm).replace(q=tuple(q), qd=tuple([0.5] * arm.n),
+                                     qdd=tuple([-0.8] * arm.n),
+                                     view={"show_velocities": True, "show_accelerations": True,
+                                           "show_trace": True})
+
+
+def _scene(holder):
+    from app.scene import ArmScene
+
+    client, history = _Client(), _NoHistory()
+    sc = ArmScene(client, state=lambda: holder[0], refresh=lambda: None,
+                  shown_history=lambda: history, own_history=lambda: history)
+    return client, sc
+
+
+@pytest.mark.parametrize("name", Arm.presets())
+def test_the_scene_draws_any_arm_from_the_drawing_model(name):
+    """Every preset updates the scene: its own layer for an arm other than the seed's, whose
+    force arrows run from the drawing's joints to its tips, with one label per link."""
+    from app.drawing import arm_drawing, screen_scales
+    from app.snapshot import compute_snapshot
+
+    arm = Arm.preset(name)
+    holder = [_moving(arm)]
+    client, sc = _scene(holder)
+    snap = compute_snapshot(holder[0])
+    sc.update(snap, frozenset())
+    if arm.rpr is not None:
+        assert sc._chain is None and "/chain/cylinders" not in client.scene.added
+        return
+    layer = sc._chain
+    assert layer is not None and layer.arm == arm
+    d = arm_drawing(snap, screen_scales(arm))
+    positions = layer.cylinders.batched_positions
+    assert np.isfinite(positions).all() and np.isfinite(layer.cones.batched_scales).all()
+    front = layer.front(np.array([0.0, 0.0, 1.0]))
+    for j, i in enumerate(range(layer.slots["force"].start, layer.slots["force"].stop)):
+        head = ARROWS["force"][0][2]
+        if np.linalg.norm(d.forces.vector[j]) > head:  # else the head alone, from the tail
+            np.testing.assert_allclose(positions[layer.shaft0 + i], d.forces.tail[j] + front,
+                                       atol=1e-6)
+        tip = (layer.cones.batched_positions[i]
+               + _z_axis(layer.cones.batched_wxyzs[i]) * layer.cones.batched_scales[i][2])
+        np.testing.assert_allclose(tip, d.forces.tip[j] + front, atol=1e-5)
+        mag = float(np.linalg.norm(snap.ne.f_world[j]))
+        assert layer.force_labels[j].text == f"f{j + 1}".translate(SUB) + f" {mag:.3g} N"
+    # Each link's part runs between the drawing's points.
+    for k, part in enumerate(d.chain.parts):
+        if np.linalg.norm(part.b - part.a) > 1e-9:
+            np.testing.assert_allclose(positions[layer.part0 + k], part.a, atol=1e-6)
+    assert len(layer.moment_labels) == len(layer.com_labels) == arm.n
+    assert len(layer.stroke_labels) == arm.types.count("P")
+    assert sc.legend.text.startswith("links: " + ", ".join(
+        f"{i + 1} {c}" for i, c in enumerate(ARM_LINK_COLOR_NAMES[:arm.n])))
+    # The seed's own parts are out of sight meanwhile.
+    assert (sc.cylinders.batched_scales <= 1e-5).all()
+    assert not any(lab.visible for lab in sc.force_labels)
+
+
+def test_switching_arms_rebuilds_the_layer_and_the_seed_comes_back_as_it_was():
+    from app.snapshot import compute_snapshot
+    from rpr_core.lab_state import LabState
+
+    holder = [LabState(q=(0.5, 0.2, -0.4), qd=(0.3, 0.1, -0.2))]
+    client, sc = _scene(holder)
+    sc.update(compute_snapshot(holder[0]), frozenset())
+    seed_positions = np.array(sc.cylinders.batched_positions)
+    seed_text = [lab.text for lab in sc.force_labels]
+    layers = []
+    for name in ("scara", "planar-rr", "cylindrical-rpp"):
+        holder[0] = _moving(Arm.preset(name))
+        sc.update(compute_snapshot(holder[0]), frozenset())
+        layers.append(sc._chain)
+    assert all(getattr(layer.cylinders, "removed", False) for layer in layers[:-1])
+    holder[0] = LabState(q=(0.5, 0.2, -0.4), qd=(0.3, 0.1, -0.2))
+    sc.update(compute_snapshot(holder[0]), frozenset())
+    assert sc._chain is None and getattr(layers[-1].cylinders, "removed", False)
+    np.testing.assert_array_equal(sc.cylinders.batched_positions, seed_positions)
+    assert [lab.text for lab in sc.force_labels] == seed_text
+    assert all(lab.visible for lab in sc.force_labels + sc.com_labels)
+
+
+@pytest.mark.parametrize("name", ["planar-rr", "cylindrical-rpp", "scara", "cartesian-ppp"])
+@pytest.mark.parametrize("device", DEVICES)
+def test_the_camera_frames_every_pose_of_any_arm(name, device):
+    """Another arm's default view holds its whole workspace (every frame origin and COM over
+    the joints' ranges) in the free part of the view, filling FILL of it one way."""
+    from app.geometry import view_basis, workspace_points
+
+    arm = Arm.preset(name)
+    w, h = DEVICES[device]
+    fr = _fractions(w, h)
+    cam = default_camera(arm, w / h, fr)
+    pts = workspace_points(arm)
+    uv = project(cam, pts, w / h)
+    assert (uv[:, 0] >= fr[0] - 1e-6).all() and (uv[:, 0] <= fr[2] + 1e-6).all()
+    assert (uv[:, 1] >= fr[1] - 1e-6).all() and (uv[:, 1] <= fr[3] + 1e-6).all()
+    right, up, toward = view_basis(arm)
+    np.testing.assert_allclose(cam.up, up, atol=1e-12)
+    view = np.subtract(cam.position, cam.look_at)
+    np.testing.assert_allclose(view / np.linalg.norm(view), toward, atol=1e-9)
+    span = (uv.max(axis=0) - uv.min(axis=0)) / [fr[2] - fr[0], fr[3] - fr[1]]
+    assert max(span) > 0.3 * FILL  # the arm's workspace, not a dot in the view
+    if name.startswith("planar"):
+        assert cam.up == (0.0, 1.0, 0.0) and cam.position[:2] == cam.look_at[:2]  # face-on
+    else:
+        assert abs(float(up @ [0.0, 0.0, 1.0])) == pytest.approx(1.0)  # up against gravity
+
+
+def test_the_seeds_arm_keeps_the_seeds_camera():
+    p = RPRParams(l1=0.7)
+    assert default_camera(Arm.from_rpr(p)) == default_camera(p)

@@ -18,7 +18,7 @@ from app.export.figures import (
     simulation_figure,
 )
 from app.style import LINK_COLORS, VECTOR_COLORS, hex_color
-from rpr_core import RPRParams
+from rpr_core import Arm, RPRParams
 from rpr_core.lab_state import LabState
 
 SVG_NS = "{http://www.w3.org/2000/svg}"
@@ -141,3 +141,62 @@ def test_simulation_figure() -> None:
     ET.fromstring(figure_bytes(fig, "svg"))
     with pytest.raises(ValueError, match="same length"):
         simulation_figure(t, q[:-1], t, t)
+
+
+# --- any arm ------------------------------------------------------------------------------
+def _chain_state(name: str) -> LabState:
+    from app.geometry import joint_range
+
+    arm = Arm.preset(name)
+    q = [0.6 if j.type == "R" else 0.3 * joint_range(arm, i)[0] + 0.7 * joint_range(arm, i)[1]
+         for i, j in enumerate(arm.joints)]
+    return LabState(arm=arm).replace(q=tuple(q), qd=tuple([0.5] * arm.n),
+                                     qdd=tuple([0.9] * arm.n),
+                                     view={"show_velocities": True,
+                                           "show_accelerations": True})
+
+
+@pytest.mark.parametrize("name", [n for n in Arm.presets() if n != "rpr"])
+def test_every_arm_has_a_figure_with_its_layers(name: str) -> None:
+    from app.style import ARM_LINK_COLOR_NAMES
+
+    state = _chain_state(name)
+    arm = state.arm
+    fig = arm_figure(state)
+    svg = figure_bytes(fig, "svg")
+    assert svg == figure_bytes(arm_figure(state), "svg")  # reproducible
+    ids = svg_ids(svg)
+    d = figure_drawing(state)
+    for i in range(1, arm.n + 1):
+        assert any(x.startswith((f"link-{i}-", f"rod-{i}-")) for x in ids), (name, i)
+        for gid, layer in ((f"force-f{i}", d.forces), (f"velocity-v{i}", d.velocities),
+                           (f"acceleration-a{i}", d.accelerations)):
+            # Every arrow is drawn, but one of no length (a COM on a fixed axis).
+            assert (gid in ids) == (np.linalg.norm(layer.vector[i - 1]) > 1e-9), (name, gid)
+    assert sum(x.startswith("moment-tau") for x in ids) >= 1
+    assert {f"stroke-{i + 1}" for i, t in enumerate(arm.types) if t == "P"} <= ids
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert labels[:arm.n] == [f"link {i + 1} ({ARM_LINK_COLOR_NAMES[i]})" for i in range(arm.n)]
+    # The caption gives each joint in its unit.
+    import re
+
+    rows = fig.get_suptitle().split("\n")
+    for row, per in zip(rows, ("", "/s", "/s^2")):
+        units = re.findall(r"\\mathrm\{([^}]*)\}", row)
+        assert units == [("m" if t == "P" else "rad") + per for t in arm.types], row
+    assert figure_bytes(fig, "png").startswith(b"\x89PNG")
+
+
+def test_a_planar_arms_figure_is_the_plane_face_on() -> None:
+    """The drawn force arrows of a planar arm are f_i's x0-y0 components at the joints."""
+    from matplotlib.patches import FancyArrowPatch
+
+    state = _chain_state("planar-rrr")
+    d = figure_drawing(state)
+    fig = arm_figure(state)
+    arrows = {p.get_gid(): p for p in fig.axes[0].patches
+              if isinstance(p, FancyArrowPatch) and (p.get_gid() or "").startswith("force")}
+    for i in range(3):
+        path = arrows[f"force-f{i + 1}"]._posA_posB
+        np.testing.assert_allclose(path[0], d.forces.tail[i, :2], atol=1e-12)
+        np.testing.assert_allclose(path[1], d.forces.tip[i, :2], atol=1e-12)

@@ -41,8 +41,8 @@ def _arm_points(state: LabState) -> np.ndarray:
     return np.array([p + d for p in pts for d in pad])
 
 
-def _open(browser: Any, lab_server: Any, state: LabState) -> tuple[Any, Any, Any]:
-    ctx = browser.new_context(viewport=LAPTOP)
+def _open(chromium: Any, lab_server: Any, state: LabState) -> tuple[Any, Any, Any]:
+    ctx = chromium.new_context(viewport=LAPTOP)
     before = {s.client_id for s in lab_server.sessions}
     page = ctx.new_page()
     page.set_default_timeout(90_000)
