@@ -201,10 +201,12 @@ class ChainLayer:
             self._c.forget(node)
 
     # --- update ---------------------------------------------------------------------------
-    def front(self, toward: np.ndarray) -> np.ndarray:
-        """Where arrows and labels sit relative to the links: in front of a planar arm's
-        plane, as the seed's; on the links of an arm seen in 3D."""
-        return 0.05 * toward if self.planar else np.zeros(3)
+    @staticmethod
+    def front(toward: np.ndarray) -> np.ndarray:
+        """Where arrows and labels sit relative to the links: 5 cm toward the viewer of the
+        default view (in front of a planar arm's plane, as the seed's), so that a force along
+        a link is not hidden inside it."""
+        return 0.05 * toward
 
     def update(self, d: ArmDrawing, view: Mapping[str, Any], basis: tuple[np.ndarray, ...],
                gravity_at: np.ndarray) -> None:

@@ -287,6 +287,7 @@ def test_the_scene_draws_any_arm_from_the_drawing_model(name):
     """Every preset updates the scene: its own layer for an arm other than the seed's, whose
     force arrows run from the drawing's joints to its tips, with one label per link."""
     from app.drawing import arm_drawing, screen_scales
+    from app.geometry import view_basis
     from app.snapshot import compute_snapshot
 
     arm = Arm.preset(name)
@@ -302,7 +303,7 @@ def test_the_scene_draws_any_arm_from_the_drawing_model(name):
     d = arm_drawing(snap, screen_scales(arm))
     positions = layer.cylinders.batched_positions
     assert np.isfinite(positions).all() and np.isfinite(layer.cones.batched_scales).all()
-    front = layer.front(np.array([0.0, 0.0, 1.0]))
+    front = layer.front(view_basis(arm)[2])
     for j, i in enumerate(range(layer.slots["force"].start, layer.slots["force"].stop)):
         head = ARROWS["force"][0][2]
         if np.linalg.norm(d.forces.vector[j]) > head:  # else the head alone, from the tail
