@@ -664,10 +664,15 @@ class ArmScene:
         self.set_camera(cam)
 
     def _aspect(self) -> float:
+        """The view's width / height as the client reports it, within [0.1, 10] (a client may
+        report anything: an infinite aspect would put the camera on the point it looks at)."""
         try:
-            return float(self.client.camera.aspect)
-        except (AssertionError, ZeroDivisionError, AttributeError):  # not reported yet
+            aspect = float(self.client.camera.aspect)
+        except (AssertionError, ZeroDivisionError, AttributeError, TypeError, ValueError):
+            aspect = math.nan  # not reported yet
+        if not math.isfinite(aspect) or aspect <= 0.0:
             return ASSUMED_VIEW[0] / ASSUMED_VIEW[1]
+        return min(max(aspect, 0.1), 10.0)
 
     def _camera_untouched(self) -> bool:
         """Whether the view is still the one this scene framed (or never framed)."""

@@ -469,3 +469,18 @@ def test_the_camera_frames_every_pose_of_any_arm(name, device):
 def test_the_seeds_arm_keeps_the_seeds_camera():
     p = RPRParams(l1=0.7)
     assert default_camera(Arm.from_rpr(p)) == default_camera(p)
+
+
+@pytest.mark.parametrize("aspect", [math.inf, 1e300, 0.0, -2.0, math.nan, 1e-300])
+def test_a_reset_view_survives_any_aspect_a_client_reports(aspect):
+    """A client reports its camera's aspect; any value frames a camera off its look-at point."""
+    from app.scene import ArmScene
+    from rpr_core.lab_state import LabState
+
+    client, history = _Client(), _NoHistory()
+    client.camera.aspect = aspect
+    sc = ArmScene(client, state=lambda: LabState(), refresh=lambda: None,
+                  shown_history=lambda: history, own_history=lambda: history)
+    sc.reset_camera()
+    position, look_at = np.array(client.camera.position), np.array(client.camera.look_at)
+    assert np.isfinite(position).all() and np.linalg.norm(position - look_at) > 0.1
