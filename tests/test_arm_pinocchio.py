@@ -59,7 +59,9 @@ def pinocchio_differences(arm: Arm, states: list[tuple[np.ndarray, ...]]) -> dic
             "D (crba)": rel(arm.inertia_matrix(q), D),
             "C qd": rel(arm.coriolis_matrix(q, qd) @ qd, Cqd),
             "g": rel(arm.gravity_vector(q), g),
-            "qdd (aba)": rel(arm.forward_dynamics(q, qd, tau), qdd_aba),
+            # q̈ in the metric of D (the backward error of the solve): an arm whose D is
+            # nearly singular (parallel axes through one point) amplifies round-off in q̈ itself
+            "qdd (aba)": rel(D @ arm.forward_dynamics(q, qd, tau), D @ qdd_aba),
             "f_i (data.f)": rel(ne.f_world, f_w),
             "tau_i (data.f)": rel(ne.tau_world, tau_w),
             "mass_and_bias": max(rel(arm.mass_and_bias(q, qd)[0], D),
