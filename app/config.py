@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from app.classroom.tokens import check_token_strength
+
+if TYPE_CHECKING:
+    from rpr_core.arm import Arm
 
 __all__ = ["DEFAULT_MAX_SESSIONS", "ServerConfig"]
 
@@ -36,6 +40,8 @@ class ServerConfig:
         ``"light"`` or ``"dark"``.
     max_sessions : int
         Most tabs served at once; one more is shown "the lab is full" instead of the lab.
+    arm : rpr_core.Arm or None
+        The arm every new tab opens with (``--arm`` / ``--arm-file``); None: the seed's RPR.
     """
 
     host: str = "127.0.0.1"
@@ -46,6 +52,7 @@ class ServerConfig:
     presentation: bool = False
     theme: str = "light"
     max_sessions: int = DEFAULT_MAX_SESSIONS
+    arm: Arm | None = None
 
     def __post_init__(self) -> None:
         if self.theme not in ("light", "dark"):

@@ -13,6 +13,7 @@ import threading
 import time
 import traceback
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import viser
@@ -49,16 +50,48 @@ def build_parser() -> argparse.ArgumentParser:
                    help="larger text and arrows, for a projector")
     p.add_argument("--theme", choices=("light", "dark"), default="light",
                    help="colour theme (default light)")
+    arm = p.add_mutually_exclusive_group()
+    arm.add_argument("--arm", metavar="NAME", default=None,
+                     help="open every tab with this preset arm (rpr, planar-rr, planar-rrr, "
+                          "cartesian-ppp, cylindrical-rpp, scara; default rpr, the seed's)")
+    arm.add_argument("--arm-file", metavar="ARM.json", default=None,
+                     help="open every tab with the arm described in this JSON file (its DH "
+                          "table, links, gravity, limits)")
     p.add_argument("--max-sessions", metavar="N", type=int, default=DEFAULT_MAX_SESSIONS,
                    help=f"most browser tabs served at once (default {DEFAULT_MAX_SESSIONS}); "
                         "one more is told the lab is full")
     return p
 
 
+def _fail(message: str) -> None:
+    """One line on stderr (whatever the message holds) and exit status 2, as ``rpr-lab export``
+    reports a bad state file."""
+    print("rpr-lab: error: " + " ".join(str(message).splitlines()), file=sys.stderr)
+    raise SystemExit(2)
+
+
+def _arm_option(ns: argparse.Namespace) -> Any:
+    """The arm of ``--arm NAME`` or ``--arm-file ARM.json`` (validated), or None."""
+    if ns.arm is None and ns.arm_file is None:
+        return None
+    from rpr_core import Arm  # start-up time: the model loads only for --arm / --arm-file
+
+    try:
+        if ns.arm is not None:
+            return Arm.preset(ns.arm)
+        return Arm.from_json(Path(ns.arm_file))
+    except (ValueError, RecursionError) as e:  # RecursionError: JSON nested too deeply
+        what = "--arm" if ns.arm is not None else f"--arm-file {ns.arm_file!r}"
+        _fail(f"{what}: {e if isinstance(e, ValueError) else 'nested too deeply'}")
+        raise  # pragma: no cover (_fail exits)
+
+
 def parse_args(argv: list[str]) -> ServerConfig:
-    """Parse command-line arguments into a ``ServerConfig`` (``SystemExit`` on bad input)."""
+    """Parse command-line arguments into a ``ServerConfig`` (``SystemExit`` on bad input; a bad
+    ``--arm`` / ``--arm-file`` exits 2 with one line on stderr)."""
     parser = build_parser()
     ns = parser.parse_args(argv)
+    arm = _arm_option(ns)
     if ns.lesson is not None:  # fail at start-up, not in every tab
         from lessons import find_lesson  # start-up time: the lessons load only for --lesson
 
@@ -73,7 +106,7 @@ def parse_args(argv: list[str]) -> ServerConfig:
                             lesson_seed=ns.lesson_seed,
                             instructor_token=ns.instructor_token,
                             presentation=ns.presentation, theme=ns.theme,
-                            max_sessions=ns.max_sessions)
+                            max_sessions=ns.max_sessions, arm=arm)
     except ValueError as e:
         parser.error(str(e))
         raise  # pragma: no cover (parser.error exits)

@@ -15,6 +15,7 @@ Public API (used by the lessons, exports and classroom code)::
 
     session.client, session.server, session.state
     session.set_state(q=..., qd=..., qdd=...)   session.set_params(params)
+    session.set_arm(arm, keep_state=False)      (any rpr_core.Arm of 1-4 joints)
     session.set_view(**options)                 session.apply(lab_state)
     session.show_panels(names | None)
     session.start_simulation(spec)  .pause_simulation()  .resume_simulation()
@@ -47,7 +48,8 @@ from app.tab_state import TabState
 from app.theme import TabTheme
 from app.viser_compat import wait_taken
 from rpr_core import RPRParams
-from rpr_core._validate import vec3
+from rpr_core._validate import as_vector, vec3
+from rpr_core.arm import Arm
 from rpr_core.lab_state import VIEW_DEFAULTS, Camera, LabState
 
 __all__ = ["PANEL_NAMES", "Session"]
@@ -55,6 +57,23 @@ __all__ = ["PANEL_NAMES", "Session"]
 PANEL_NAMES = ("state", "params", "euler_lagrange", "newton_euler", "properties", "simulation",
                "lessons", "export")
 JOINTS = ("q", "qd", "qdd")
+
+
+def joint_vector(name: str, value: Any, n: int) -> tuple[float, ...]:
+    """``value`` as the n finite floats of one joint vector (``vec3``'s checks and messages for
+    three joints, the seed's arm's); ``ValueError`` naming ``name`` otherwise."""
+    if n == 3:
+        return vec3(name, value)
+    a = as_vector(name, value, n)
+    if a.ndim != 1:
+        raise ValueError(f"{name} must have shape ({n},), got shape {a.shape}")
+    return tuple(float(v) for v in a)
+
+
+def _home_into(arm: Arm, q: tuple[float, ...]) -> tuple[float, ...]:
+    """``q`` with each limited joint clamped into its stroke."""
+    lims = arm.limits or (None,) * arm.n
+    return tuple(v if lim is None else min(max(v, lim[0]), lim[1]) for v, lim in zip(q, lims))
 
 
 def _look_changed(old: dict[str, Any], new: dict[str, Any]) -> bool:
@@ -72,7 +91,7 @@ class Session:
         if initial is None:
             view = dict(VIEW_DEFAULTS, presentation=server.config.presentation,
                         theme=server.config.theme)
-            initial = LabState(view=view)
+            initial = LabState(view=view, arm=getattr(server.config, "arm", None))
         self.tab_state = TabState(initial)
         self.sim_control = SimControl(self.tab_state, self.notify)
         self.render_loop = RenderLoop(
@@ -141,8 +160,8 @@ class Session:
     def on_render(self, renderer: Renderer, *, scene: bool = False) -> None:
         """Register ``renderer(snapshot, pushed)``, called on every display update.
 
-        ``pushed`` names the groups ("q", "qd", "qdd", "params", "view", "sim", "camera") changed
-        by something other than their own input widgets since the last update: widgets of those
+        ``pushed`` names the groups ("arm", "q", "qd", "qdd", "params", "view", "sim", "camera")
+        changed by something other than their own input widgets since the last update: widgets of those
         groups must be set from the snapshot. ``scene=True`` for renderers of the 3D view: they
         run after the panels' messages have been sent (app.render_loop).
         """
@@ -197,14 +216,16 @@ class Session:
                   _from_widget: bool = False) -> LabState:
         """Set joint positions [rad, m, rad], velocities and accelerations (any subset).
 
-        Raises ``ValueError`` (state unchanged) for non-finite values or q2 outside the stroke.
-        While a simulation plays, it is paused first: the student takes over.
+        Raises ``ValueError`` (state unchanged) for non-finite values, a vector of another length
+        than the arm's joints, or a prismatic joint outside its stroke. While a simulation
+        plays, it is paused first: the student takes over.
         """
-        changes = {name: vec3(name, value) for name, value in zip(JOINTS, (q, qd, qdd))
-                   if value is not None}
-        if not changes:
+        if q is None and qd is None and qdd is None:
             return self.state
         with self.tab_state.lock:
+            n = self.state.arm.n
+            changes = {name: joint_vector(name, value, n)
+                       for name, value in zip(JOINTS, (q, qd, qdd)) if value is not None}
             new = self.state.replace(**changes)  # validates the stroke
             self.sim_control.take_over()
             self.tab_state.set(new, () if _from_widget else changes)
@@ -214,9 +235,10 @@ class Session:
     def set_component(self, name: str, index: int, value: float, *,
                       _from_widget: bool = False) -> LabState:
         """Set one joint value, e.g. ``set_component("q", 1, 0.2)`` for q2 (atomic)."""
-        if name not in JOINTS or index not in (0, 1, 2):
-            raise ValueError(f"no joint value {name}[{index}]")
         with self.tab_state.lock:
+            if name not in JOINTS or not (isinstance(index, int)
+                                          and 0 <= index < self.state.arm.n):
+                raise ValueError(f"no joint value {name}[{index}]")
             vec = list(getattr(self.state, name))
             vec[index] = value
             return self.set_state(_from_widget=_from_widget, **{name: vec})
@@ -225,10 +247,14 @@ class Session:
         """Change the arm's parameters. q2 is clamped into a changed stroke.
 
         All or nothing: the simulator first (it may refuse: ``ValueError``), then the state.
+        ``ValueError`` while the arm is not the seed's RPR (``set_arm`` changes any arm).
         """
         if not isinstance(params, RPRParams):
             raise ValueError("params must be an RPRParams")
         with self.tab_state.lock:
+            if self.state.arm.rpr is None:
+                raise ValueError(f"the arm {self.state.arm.name!r} is not the seed's RPR: its "
+                                 "parameters are its DH table (set_arm)")
             q = list(self.state.q)
             clamped = min(max(q[1], params.q2_min), params.q2_max)
             moved = clamped != q[1]
@@ -252,6 +278,34 @@ class Session:
             return self.set_params(self.state.params.replace(**changes),
                                    _from_widget=_from_widget)
 
+    def set_arm(self, arm: Arm, *, keep_state: bool = False) -> LabState:
+        """Show ``arm`` (any ``rpr_core.Arm``): every panel follows.
+
+        Another arm starts at rest at its home pose, and a simulation of the previous arm is
+        dropped. With ``keep_state`` (an edit of the same arm's masses, gravity or DH table),
+        an arm of as many joints keeps q (clamped into its strokes), q̇ and q̈, and a simulation
+        goes on with the new arm. ``ValueError`` (nothing changed) when ``arm`` is no Arm or
+        the simulator refuses it.
+        """
+        if not isinstance(arm, Arm):
+            raise ValueError(f"arm must be an rpr_core.Arm (got {type(arm).__name__})")
+        with self.tab_state.lock:
+            old = self.state
+            keep = keep_state and arm.n == old.arm.n
+            if keep:
+                q = _home_into(arm, old.q)
+                new = old.replace(arm=arm, q=q, qd=old.qd, qdd=old.qdd)
+                plant = arm if arm.rpr is None else arm.rpr
+                events = self.sim_control.retune(plant, q != old.q)
+            else:
+                new = old.replace(arm=arm, q=(), qd=(), qdd=())
+                self.sim_control.drop()
+                events = []
+            self.tab_state.set(new, {"arm", "params", "q", "qd", "qdd", "sim"})
+        self.sim_control.announce(events)
+        self.tab_state.kick()
+        return new
+
     def set_view(self, _from_widget: bool = False, **options: Any) -> LabState:
         """Change view options (keys of ``rpr_core.lab_state.VIEW_DEFAULTS``)."""
         with self.tab_state.lock:
@@ -270,8 +324,10 @@ class Session:
             raise ValueError("apply() needs a LabState")
         old_view = self.state.view
         with self.tab_state.lock:
+            if lab_state.arm != self.state.arm:
+                self.sim_control.drop()  # a simulation of another arm cannot go on
             self.sim_control.take_over(tell=True)
-            self.tab_state.set(lab_state, {"q", "qd", "qdd", "params", "view"})
+            self.tab_state.set(lab_state, {"arm", "q", "qd", "qdd", "params", "view"})
         if self._ready and _look_changed(old_view, lab_state.view):
             self._apply_theme(lab_state.view)
         if lab_state.camera is not None and self.scene is not None:

@@ -19,6 +19,7 @@ from app.sim_history import SimHistory
 from app.snapshot import SimInfo
 from app.tab_state import TabState
 from rpr_core import RPRParams, end_effector_position
+from rpr_core.arm import Arm
 from rpr_core._excerpt import excerpt
 from rpr_core.lab_state import LabState
 from rpr_core.simulation import LiveSimulator, SimulationError
@@ -66,8 +67,25 @@ class SimControl:
             self.running = False
             self.stale = True
 
-    def retune(self, params: RPRParams, moved: bool) -> list[Any]:
-        """New parameters for the simulator (``moved``: q2 was clamped into the new stroke);
+    def drop(self) -> None:
+        """Forget the simulation (another arm is shown): stopped, no history, no start state.
+        The caller holds the lock or needs none."""
+        with self.tab.lock:
+            if self.simulator is None and not self.history:
+                return
+            self.simulator = None
+            self.running = self.stale = False
+            self.start_state = None
+            self.error = None
+            self.step_request = 0
+            self.energy_lost = 0.0
+            self.events = 0
+            self.history.clear()
+            self.tab.note("sim")
+
+    def retune(self, params: RPRParams | Arm, moved: bool) -> list[Any]:
+        """New parameters, or an edited arm of as many joints, for the simulator (``moved``: a
+        joint was clamped into its new stroke);
         the end-stop events they cause. ``ValueError`` (nothing changed) when the simulator
         refuses them. The caller holds the lock and announces the events after it."""
         with self.tab.lock:
@@ -89,8 +107,9 @@ class SimControl:
     def start(self, spec: dict[str, Any] | None = None) -> None:
         """Start from the tab's state with the torque source ``spec`` (``ValueError`` for a
         malformed one, rpr_core.torque_spec)."""
-        spec = validate_spec(spec if spec is not None else {"source": "free"})
         state = self.tab.state
+        spec = validate_spec(spec if spec is not None else {"source": "free"},
+                             arm=_plant_of(state))
         sim = _new_simulator(spec, state)
         with self.tab.lock:
             self.simulator = sim
@@ -110,14 +129,14 @@ class SimControl:
 
     def set_torque(self, spec: dict[str, Any]) -> None:
         """Change the torque source of the running (or paused) simulation."""
-        spec = validate_spec(spec)
         with self.tab.lock:
+            state = self.tab.state
+            spec = validate_spec(spec, arm=_plant_of(state))
             if self.simulator is None:
                 self.spec = spec
                 return
-            state = self.tab.state
             torque = torque_from_spec(spec, q_start=state.q, t_start=float(self.simulator.t),
-                                      params=state.params)
+                                      params=_plant_of(state))
             self.simulator.set_torque(torque)
             self.spec = spec
             self.tab.note("sim")
@@ -171,7 +190,7 @@ class SimControl:
             self.history.clear()
             if start is not None:
                 self.tab.replace({"q", "qd", "qdd"}, q=start[0], qd=start[1],
-                                 qdd=(0.0, 0.0, 0.0))
+                                 qdd=(0.0,) * len(start[0]))
             self.tab.note("sim")
         self.tab.kick()
 
@@ -246,19 +265,20 @@ class SimControl:
     def _publish(self, snap: dict[str, Any]) -> str | None:
         """Put the simulator's state into the tab and the history (under the lock); the error
         when it is beyond what the lab can show (the simulation stops, the last is kept)."""
-        params = self.tab.state.params
-        q1, q2, q3 = snap["q"]
-        q = (q1, min(max(q2, params.q2_min), params.q2_max), q3)  # round-off at a stop
-        qd1, qd2, qd3 = snap["qd"]
-        a1, a2, a3 = snap["qdd"]
+        arm = self.tab.state.arm
+        lims = arm.limits or (None,) * arm.n
+        q = tuple(float(v) if lim is None else min(max(float(v), lim[0]), lim[1])
+                  for v, lim in zip(snap["q"], lims))  # round-off at a stop
         try:
-            self.tab.replace({"q", "qd", "qdd"}, q=q, qd=(qd1, qd2, qd3), qdd=(a1, a2, a3))
+            self.tab.replace({"q", "qd", "qdd"}, q=q, qd=tuple(map(float, snap["qd"])),
+                             qdd=tuple(map(float, snap["qdd"])))
         except ValueError as e:  # beyond JOINT_LIMIT
             error = f"the motion left the range the lab can show: {e}"
             self._stop(error)
             return error
         self.tab.advanced()
-        ee = end_effector_position(np.array(snap["q"]), snap["params"])
+        ee = (end_effector_position(np.array(snap["q"]), snap["params"]) if arm.rpr is not None
+              else arm.joint_positions(np.array(snap["q"]))[-1])
         self.history.append(float(snap["t"]), q, float(snap["kinetic"]),
                             float(snap["potential"]), (float(ee[0]), float(ee[1]), float(ee[2])))
         return None
@@ -291,14 +311,22 @@ class SimControl:
     def announce(self, events: list[Any]) -> None:
         """A toast per end-stop impact (outside the lock)."""
         for ev in events:
-            limit = getattr(ev, "limit", "?")
-            where = "inner" if limit == "q2_min" else "outer"
+            limit = str(getattr(ev, "limit", "?"))
+            where = "inner" if limit.endswith("_min") else "outer"
             self._notify("End stop",
-                         f"q2 hit its {where} stop ({limit}) at t = {ev.t:.3f} s; "
+                         f"{limit.partition('_')[0]} hit its {where} stop ({limit}) at "
+                         f"t = {ev.t:.3f} s; "
                          f"{ev.energy_lost:.3g} J of kinetic energy lost in the impact.",
                          color="orange")
 
 
+def _plant_of(state: LabState) -> RPRParams | Arm:
+    """What the simulator simulates: the seed's RPR as its RPRParams (its own path, unchanged),
+    any other arm as the Arm."""
+    return state.params if state.arm.rpr is not None else state.arm
+
+
 def _new_simulator(spec: dict[str, Any], state: LabState) -> LiveSimulator:
-    torque = torque_from_spec(spec, q_start=state.q, params=state.params)
-    return LiveSimulator(np.array(state.q), np.array(state.qd), state.params, torque=torque)
+    plant = _plant_of(state)
+    torque = torque_from_spec(spec, q_start=state.q, params=plant)
+    return LiveSimulator(np.array(state.q), np.array(state.qd), plant, torque=torque)

@@ -11,6 +11,7 @@ __all__ = ["HISTORY_LEN", "SimHistory"]
 
 HISTORY_LEN = 1800  # samples kept for the live plots
 Vec3 = tuple[float, float, float]
+Vec = tuple[float, ...]  # one entry per joint
 
 
 @dataclass
@@ -22,7 +23,7 @@ class SimHistory:
     """
 
     t: list[float] = field(default_factory=list)
-    q: list[Vec3] = field(default_factory=list)
+    q: list[Vec] = field(default_factory=list)
     T: list[float] = field(default_factory=list)
     V: list[float] = field(default_factory=list)
     ee: list[Vec3] = field(default_factory=list)
@@ -37,7 +38,7 @@ class SimHistory:
             for lst in (self.t, self.q, self.T, self.V, self.ee):
                 lst.clear()
 
-    def append(self, t: float, q: Vec3, T: float, V: float, ee: Vec3) -> None:
+    def append(self, t: float, q: Vec, T: float, V: float, ee: Vec3) -> None:
         with self._lock:
             self.appended += 1
             self.t.append(t)
@@ -56,6 +57,7 @@ class SimHistory:
 
     def arrays(self) -> dict[str, np.ndarray]:
         with self._lock:
-            return {"t": np.array(self.t), "q": np.array(self.q).reshape(-1, 3),
+            n = len(self.q[0]) if self.q else 3  # the arm's joints
+            return {"t": np.array(self.t), "q": np.array(self.q).reshape(-1, n),
                     "T": np.array(self.T), "V": np.array(self.V),
                     "ee": np.array(self.ee).reshape(-1, 3)}

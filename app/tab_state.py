@@ -19,8 +19,9 @@ from rpr_core.lab_state import LabState
 __all__ = ["PUSH_ALL", "TabState"]
 
 # Groups of state a display update may have to push into the input widgets (changes that did not
-# come from those widgets): joint values, parameters, view options, simulation status.
-PUSH_ALL = frozenset({"q", "qd", "qdd", "params", "view", "sim", "camera"})
+# come from those widgets): the arm (its number and kinds of joints), joint values, parameters,
+# view options, simulation status.
+PUSH_ALL = frozenset({"arm", "q", "qd", "qdd", "params", "view", "sim", "camera"})
 
 
 class TabState:

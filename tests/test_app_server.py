@@ -105,3 +105,58 @@ def test_a_tab_that_left_before_its_session_was_made_gets_none():
     lab._on_disconnect(Client())  # type: ignore[arg-type]
     lab._on_connect(Client())  # type: ignore[arg-type]  # would fail building without viser
     assert lab.sessions == [] and lab._departed == set()
+
+
+# --- the arm: --arm NAME, --arm-file ARM.json ---------------------------------------------------
+
+def test_no_arm_option_opens_the_seeds_rpr():
+    assert parse_args([]).arm is None
+
+
+@pytest.mark.parametrize("name", ["rpr", "planar-rr", "scara"])
+def test_arm_names_a_preset(name):
+    from rpr_core import Arm
+
+    assert parse_args(["--arm", name]).arm == Arm.preset(name)
+
+
+def test_arm_file_is_read_and_validated(tmp_path):
+    from rpr_core import Arm
+
+    arm = Arm.preset("planar-rrr").replace(name="my-arm")
+    path = tmp_path / "arm.json"
+    path.write_text(arm.to_json())
+    assert parse_args(["--arm-file", str(path)]).arm == arm
+
+
+def _bad_arm_file(tmp_path, text: str) -> str:
+    path = tmp_path / "bad.json"
+    path.write_text(text)
+    return str(path)
+
+
+@pytest.mark.parametrize("argv, says", [
+    (["--arm", "delta-robot"], "unknown preset"),
+    (["--arm-file", "/nonexistent/arm.json"], "cannot read arm file"),
+    (["--arm-file", "<tmp>{not json"], "not valid JSON"),
+    (["--arm-file", '<tmp>{"joints": [], "links": []}'], "joints"),
+    (["--arm-file", "<tmp>" + '{"joints": [{"type": "X", "a": 0, "alpha": 0, "d": 0, '
+      '"theta": 0}], "links": [{"mass": 1, "com": [0, 0, 0], "inertia": [[0, 0, 0], '
+      '[0, 0, 0], [0, 0, 0]]}]}'], "joints[0].type"),
+    (["--arm-file", "<tmp>" + "[" * 100_000 + "]" * 100_000], "arm-file"),
+])
+def test_a_bad_arm_exits_2_with_one_line_on_stderr(argv, says, tmp_path, capsys):
+    if argv[1].startswith("<tmp>"):
+        argv = [argv[0], _bad_arm_file(tmp_path, argv[1][5:])]
+    with pytest.raises(SystemExit) as e:
+        parse_args(argv)
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1, err
+    assert err.startswith("rpr-lab: error: --arm") and says in err and "Traceback" not in err
+
+
+def test_arm_and_arm_file_exclude_each_other(capsys):
+    with pytest.raises(SystemExit) as e:
+        parse_args(["--arm", "rpr", "--arm-file", "x.json"])
+    assert e.value.code == 2 and "not allowed with" in capsys.readouterr().err

@@ -435,3 +435,82 @@ def test_a_motion_beyond_the_states_range_stops_the_simulation_cleanly(session, 
     assert snap.sim.error is not None and "left the range the lab can show" in snap.sim.error
     assert snap.state == before  # the last state the lab could show is kept
     assert session.errors == []
+
+
+# --- any arm ---------------------------------------------------------------------------------
+
+def test_switching_arms_and_back(session):
+    from rpr_core import Arm
+
+    session.set_state(q=(0.3, 0.1, -0.2))
+    for name in Arm.presets()[1:]:
+        arm = Arm.preset(name)
+        new = session.set_arm(arm)
+        snap = session.wait_idle()
+        assert snap.state is new and snap.state.arm == arm
+        assert len(snap.state.q) == arm.n == snap.D.shape[0] == len(snap.tau)
+        assert snap.state.qd == (0.0,) * arm.n  # another arm starts at rest at home
+        pushed = set().union(*(p for _, p in session.seen[-3:]))
+        assert {"arm", "q", "qd", "qdd", "params"} <= pushed
+        q = [0.1 * (i + 1) if lim is None else lim[1] / 2 for i, lim in enumerate(arm.limits)]
+        session.set_state(q=q)
+        session.set_component("qd", arm.n - 1, 0.5)
+        snap = session.wait_idle()
+        assert snap.state.q == tuple(q) and snap.state.qd[-1] == 0.5
+        with pytest.raises(ValueError, match="q"):
+            session.set_state(q=[0.0] * (arm.n + 1))
+        with pytest.raises(ValueError, match=r"no joint value q\[%d\]" % arm.n):
+            session.set_component("q", arm.n, 0.0)
+        with pytest.raises(ValueError, match="not the seed's RPR"):
+            session.set_params(RPRParams(m1=3.0))
+    session.set_arm(Arm.preset("rpr"))
+    snap = session.wait_idle()
+    assert snap.state == LabState()  # the seed's arm at rest, as a new tab
+    session.update_params(m1=3.0)
+    assert session.wait_idle().state.params.m1 == 3.0
+    assert session.errors == [] or all("ArmScene" in e or "describe" in e.lower()
+                                       for e in session.errors)
+
+
+def test_an_edit_of_the_same_arm_keeps_the_state_and_a_stroke_clamps_it(session):
+    from rpr_core import Arm
+
+    arm = Arm.preset("cylindrical-rpp")
+    session.set_arm(arm)
+    session.set_state(q=(0.4, 0.45, 0.3), qd=(0.1, 0.0, 0.2))
+    narrower = arm.replace(limits=(None, (0.0, 0.3), (0.0, 0.4)))
+    session.set_arm(narrower, keep_state=True)
+    snap = session.wait_idle()
+    assert snap.state.arm == narrower
+    assert snap.state.q == (0.4, 0.3, 0.3) and snap.state.qd == (0.1, 0.0, 0.2)
+    with pytest.raises(ValueError, match="Arm"):
+        session.set_arm("scara")  # type: ignore[arg-type]
+    assert session.state.arm == narrower
+
+
+def test_another_arm_drops_the_simulation_and_simulates_with_n_joints(session):
+    pytest.importorskip("rpr_core.simulation")
+    from rpr_core import Arm
+
+    session.start_simulation({"source": "free"})
+    session.pause_simulation()
+    arm = Arm.preset("planar-rr")
+    session.set_arm(arm)
+    snap = session.wait_idle()
+    assert not snap.sim.active and len(session.history) == 0
+    session.start_simulation({"source": "free"})
+    deadline = time.monotonic() + 60
+    while session.simulation_time < 0.1 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    session.pause_simulation()
+    snap = session.wait_idle()
+    assert snap.sim.active and snap.sim.t > 0 and len(snap.state.q) == 2
+    assert snap.state.q[0] < 0  # it fell under gravity (-y0) from the horizontal home pose
+    assert snap.E - snap.sim.energy0 == pytest.approx(0.0, abs=1e-6)
+    assert session.history.arrays()["q"].shape[1] == 2
+    with pytest.raises(ValueError):
+        session.start_simulation({"source": "constant", "tau": [0, 0, 0]})  # 3 for 2 joints
+    start = session.state.q
+    session.start_simulation({"source": "constant", "tau": [0.0, 0.0]})
+    session.reset_simulation()
+    assert session.wait_idle().state.q == start

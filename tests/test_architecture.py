@@ -28,7 +28,7 @@ HEAVY = {"sympy", "scipy", "matplotlib"}
 DEFERRED = {
     ("app.server", "app.session"): "a tab's code, once the page is served",
     ("app.server", "app.scene"): "the initial camera, once the page is served",
-    ("app.server", "rpr_core"): "the initial camera's arm, once the page is served",
+    ("app.server", "rpr_core"): "the initial camera's arm, once the page is served; --arm",
     ("app.server", "lessons"): "only when --lesson names one to check",
     ("app.cli", "app.export.cli"): "only `rpr-lab export` needs it",
 }
