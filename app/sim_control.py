@@ -19,8 +19,8 @@ from app.sim_history import SimHistory
 from app.snapshot import SimInfo
 from app.tab_state import TabState
 from rpr_core import RPRParams, end_effector_position
-from rpr_core.arm import Arm
 from rpr_core._excerpt import excerpt
+from rpr_core.arm import Arm
 from rpr_core.lab_state import LabState
 from rpr_core.simulation import LiveSimulator, SimulationError
 from rpr_core.torque_spec import LIMITS, torque_from_spec, validate_spec
