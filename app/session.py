@@ -162,8 +162,8 @@ class Session:
 
         ``pushed`` names the groups ("arm", "q", "qd", "qdd", "params", "view", "sim", "camera")
         changed by something other than their own input widgets since the last update: widgets
-        of those groups must be set from the snapshot. ``scene=True`` for renderers of the 3D view: they
-        run after the panels' messages have been sent (app.render_loop).
+        of those groups must be set from the snapshot. ``scene=True`` for renderers of the 3D
+        view: they run after the panels' messages have been sent (app.render_loop).
         """
         loop = self.render_loop
         (loop.scene_renderers if scene else loop.renderers).append(renderer)
