@@ -14,30 +14,61 @@ from typing import TYPE_CHECKING, Any
 
 from app.format import parse_number
 from app.snapshot import Snapshot
+from rpr_core.lab_state import LabState
 
 if TYPE_CHECKING:
     from app.tab import Tab as Session
 
-__all__ = ["JOINT_LABELS", "build", "parse_triple"]
+__all__ = ["JOINT_LABELS", "MAX_JOINTS", "build", "joint_label", "joint_range", "parse_numbers",
+           "parse_triple"]
 
 DOT, DDOT = "\u0307", "\u0308"
-SUB = "₁₂₃"
-# (group, index) -> (label, unit)
-JOINT_LABELS = {
-    ("q", 0): (f"q{SUB[0]}", "rad"), ("q", 1): (f"q{SUB[1]}", "m"), ("q", 2): (f"q{SUB[2]}", "rad"),
-    ("qd", 0): (f"q{DOT}{SUB[0]}", "rad/s"), ("qd", 1): (f"q{DOT}{SUB[1]}", "m/s"),
-    ("qd", 2): (f"q{DOT}{SUB[2]}", "rad/s"),
-    ("qdd", 0): (f"q{DDOT}{SUB[0]}", "rad/s²"), ("qdd", 1): (f"q{DDOT}{SUB[1]}", "m/s²"),
-    ("qdd", 2): (f"q{DDOT}{SUB[2]}", "rad/s²"),
-}
-# (group, index) -> (min, max, step); q2's range is the stroke.
-RANGES = {
-    ("q", 0): (-math.pi, math.pi, 0.01), ("q", 2): (-math.pi, math.pi, 0.01),
-    ("qd", 0): (-5.0, 5.0, 0.05), ("qd", 1): (-2.0, 2.0, 0.02), ("qd", 2): (-5.0, 5.0, 0.05),
-    ("qdd", 0): (-20.0, 20.0, 0.1), ("qdd", 1): (-5.0, 5.0, 0.05), ("qdd", 2): (-20.0, 20.0, 0.1),
-}
-Q2_STEP = 0.005
+SUB = "₁₂₃₄"
+MAX_JOINTS = 4  # an rpr_core.Arm has 1-4 joints: a row of sliders each, the unused ones hidden
 GROUPS = ("q", "qd", "qdd")
+_ACCENT = {"q": "", "qd": DOT, "qdd": DDOT}
+_UNITS = {"R": ("rad", "rad/s", "rad/s²"), "P": ("m", "m/s", "m/s²")}
+# (group, joint type) -> (min, max, step) of the velocity and acceleration sliders
+_RATE_RANGES = {("qd", "R"): (-5.0, 5.0, 0.05), ("qd", "P"): (-2.0, 2.0, 0.02),
+                ("qdd", "R"): (-20.0, 20.0, 0.1), ("qdd", "P"): (-5.0, 5.0, 0.05)}
+Q2_STEP = 0.005  # the step of a prismatic joint's slider [m]
+
+
+def joint_label(group: str, i: int, kind: str) -> tuple[str, str]:
+    """(label, unit) of joint i's (from 0) q, q̇ or q̈ for a joint of type ``kind`` ("R"/"P").
+
+    >>> joint_label("qd", 1, "P")
+    ('q̇₂', 'm/s')
+    """
+    return f"q{_ACCENT[group]}{SUB[i]}", _UNITS[kind][GROUPS.index(group)]
+
+
+def arm_scale(arm: Any) -> float:
+    """A length of the arm's size [m]: the sum of its DH lengths |a_i| + |d_i|, at least 0.5;
+    an unlimited prismatic joint's slider spans ± this."""
+    return max(0.5, float(sum(abs(j.a) + abs(j.d) for j in arm.joints)))
+
+
+def joint_range(group: str, i: int, arm: Any) -> tuple[float, float, float]:
+    """(min, max, step) of joint i's slider of ``group``: a revolute q within ±π, a prismatic q
+    within its stroke (or ± ``arm_scale`` when it has none); rates by the joint's type."""
+    kind = arm.types[i]
+    if group != "q":
+        return _RATE_RANGES[(group, kind)]
+    if kind == "R":
+        return (-math.pi, math.pi, 0.01)
+    lim = arm.limits[i] if arm.limits else None
+    if lim is None:
+        r = round(arm_scale(arm), 2)
+        return (-r, r, Q2_STEP)
+    return (float(lim[0]), float(lim[1]), Q2_STEP)
+
+
+# The seed's RPR's sliders, (group, index) -> (label, unit) and (min, max, step); q2's range is
+# its stroke.
+JOINT_LABELS = {(g, i): joint_label(g, i, "RPR"[i]) for g in GROUPS for i in range(3)}
+RANGES = {(g, i): _RATE_RANGES[(g, "RPR"[i])] if g != "q" else (-math.pi, math.pi, 0.01)
+          for g in GROUPS for i in range(3) if (g, i) != ("q", 1)}
 VIEW_TOGGLES = (
     ("show_frames", "DH frames 1-3"),
     ("show_forces", "Forces f_i"),
@@ -47,6 +78,19 @@ VIEW_TOGGLES = (
     ("show_accelerations", "COM accelerations"),
     ("show_trace", "End-effector trace"),
 )
+
+
+def parse_numbers(text: str, n: int) -> tuple[float, ...]:
+    """n numbers typed by a student (commas and/or spaces); ``parse_triple`` for n = 3.
+
+    >>> parse_numbers("0.5 -1", 2)
+    (0.5, -1.0)
+    """
+    parts = [p for p in re.split(r"[,\s;]+", text.strip().strip("()[]")) if p]
+    if len(parts) != n:
+        raise ValueError(f"type {n} number{'s' if n != 1 else ''} separated by commas "
+                         f"(got {len(parts)})")
+    return tuple(parse_number(p) for p in parts)
 
 
 def parse_triple(text: str) -> tuple[float, float, float]:
@@ -63,14 +107,11 @@ def parse_triple(text: str) -> tuple[float, float, float]:
     ...
     ValueError: '10000000000000000000000000000000000000… (403 characters) is not a finite number
     """
-    parts = [p for p in re.split(r"[,\s;]+", text.strip().strip("()[]")) if p]
-    if len(parts) != 3:
-        raise ValueError(f"type 3 numbers separated by commas (got {len(parts)})")
-    a, b, c = (parse_number(p) for p in parts)
+    a, b, c = parse_numbers(text, 3)
     return (a, b, c)
 
 
-def _fmt_triple(v: tuple[float, float, float]) -> str:
+def _fmt_triple(v: tuple[float, ...]) -> str:
     return ", ".join(f"{x:.6g}" for x in v)
 
 
@@ -82,35 +123,59 @@ def _stroke_marks(lo: float, hi: float) -> tuple[tuple[float, str], ...]:
     return ((lo, f"{lo:g}"), (hi, f"{hi:g}"))
 
 
-def _add_slider(gui: Any, st: Any, group: str, i: int) -> Any:
-    """The slider of one joint's q, q̇ or q̈; q₂'s range is the stroke, q₁'s and q₃'s ±π."""
-    label, unit = JOINT_LABELS[(group, i)]
-    if (group, i) == ("q", 1):
-        lo, hi, step = st.params.q2_min, st.params.q2_max, Q2_STEP
-    else:
-        lo, hi, step = RANGES[(group, i)]
-    value = min(max(getattr(st, group)[i], lo), hi)
-    if group == "q" and i != 1:
+def _slider_props(st: Any, group: str, i: int) -> dict[str, Any]:
+    """Label, range, marks, hint and visibility of joint i's slider of ``group`` for the arm of
+    ``st``: the seed's RPR's q₂ spans its stroke, q₁ and q₃ ±π."""
+    arm = st.arm
+    if i >= arm.n:
+        return {"visible": False}
+    label, unit = joint_label(group, i, arm.types[i])
+    lo, hi, step = joint_range(group, i, arm)
+    if group == "q" and arm.types[i] == "R":
         marks: Any = ((lo, "−π"), (0.0, "0"), (hi, "π"))
     else:
         marks = _stroke_marks(lo, hi)
-    return gui.add_slider(f"{label} [{unit}]", min=lo, max=hi, step=step, initial_value=value,
-                          marks=marks, hint=f"{label} in {unit}; arrow keys step by {step:g}")
+    return {"label": f"{label} [{unit}]", "min": lo, "max": hi, "step": step, "marks": marks,
+            "hint": f"{label} in {unit}; arrow keys step by {step:g}", "visible": True}
+
+
+def _add_slider(gui: Any, st: Any, group: str, i: int) -> Any:
+    """The slider of one joint's q, q̇ or q̈ (hidden beyond the arm's joints)."""
+    props = _slider_props(st, group, i)
+    if not props["visible"]:  # a row for a 4-joint arm, shown when one is chosen
+        label, unit = joint_label(group, i, "R")
+        return gui.add_slider(f"{label} [{unit}]", min=-1.0, max=1.0, step=0.01,
+                              initial_value=0.0, visible=False)
+    lo, hi = props["min"], props["max"]
+    value = min(max(getattr(st, group)[i], lo), hi)
+    return gui.add_slider(props["label"], min=lo, max=hi, step=props["step"],
+                          initial_value=value, marks=props["marks"], hint=props["hint"])
 
 
 def _add_sliders(gui: Any, st: Any) -> dict[tuple[str, int], Any]:
-    """Nine sliders: q₁ q₂ q₃, then q̇, then q̈."""
+    """A slider per joint: q₁ q₂ q₃ (q₄), then q̇, then q̈."""
     return {(group, i): _add_slider(gui, st, group, i)
-            for group in GROUPS for i in range(3)}
+            for group in GROUPS for i in range(MAX_JOINTS)}
+
+
+def _typed_hints(arm: Any) -> dict[str, str]:
+    """The hint of each typed input: the seed's RPR's as before, else the joints and units."""
+    if arm.rpr is not None:
+        return {"q": "q1 [rad], q2 [m], q3 [rad], separated by commas; Enter",
+                "qd": "q̇1, q̇2, q̇3; Enter", "qdd": "q̈1, q̈2, q̈3; Enter"}
+    return {group: ", ".join(f"{label} [{unit}]" for label, unit in
+                             (joint_label(group, i, k) for i, k in enumerate(arm.types)))
+            + (", separated by commas; Enter" if group == "q" else "; Enter")
+            for group in GROUPS}
 
 
 def _add_typed_inputs(gui: Any, st: Any) -> dict[str, Any]:
-    """A text input per group for three typed numbers."""
+    """A text input per group for the arm's n typed numbers."""
+    hints = _typed_hints(st.arm)
     return {
-        "q": gui.add_text("Type q", _fmt_triple(st.q),
-                          hint="q1 [rad], q2 [m], q3 [rad], separated by commas; Enter"),
-        "qd": gui.add_text("Type q̇", _fmt_triple(st.qd), hint="q̇1, q̇2, q̇3; Enter"),
-        "qdd": gui.add_text("Type q̈", _fmt_triple(st.qdd), hint="q̈1, q̈2, q̈3; Enter"),
+        "q": gui.add_text("Type q", _fmt_triple(st.q), hint=hints["q"]),
+        "qd": gui.add_text("Type q̇", _fmt_triple(st.qd), hint=hints["qd"]),
+        "qdd": gui.add_text("Type q̈", _fmt_triple(st.qdd), hint=hints["qdd"]),
     }
 
 
@@ -144,7 +209,7 @@ class _StatePanel:
         # What each typed input last showed or sent: it is rewritten only when the state
         # changed elsewhere, never while being typed.
         self.typed_last = {"q": st.q, "qd": st.qd, "qdd": st.qdd}
-        self.stroke = [st.params.q2_min, st.params.q2_max]
+        self.shown_arm = st.arm  # the arm whose joints the sliders show
 
     def wire(self, reset: Any, view_btn: Any) -> None:
         for (group, i), h in self.sliders.items():
@@ -171,7 +236,7 @@ class _StatePanel:
         if event.client is None:
             return
         try:
-            vals = parse_triple(h.value)
+            vals = parse_numbers(h.value, self.session.state.arm.n)
             prev = self.typed_last[group]
             self.typed_last[group] = vals  # do not rewrite the text being typed
             try:
@@ -186,9 +251,10 @@ class _StatePanel:
             self.msg.content = _msg_html(f"{name}: {e}; the previous value is kept")
 
     def reset_state(self) -> None:
-        params = self.session.state.params
-        q2 = min(max(0.0, params.q2_min), params.q2_max)
-        self.session.set_state(q=(0.0, q2, 0.0), qd=(0.0, 0.0, 0.0), qdd=(0.0, 0.0, 0.0))
+        """q = 0 with each stroke's value nearest 0 (the arm's home pose), q̇ = q̈ = 0."""
+        arm = self.session.state.arm
+        zeros = (0.0,) * arm.n
+        self.session.set_state(q=LabState(arm=arm).q, qd=zeros, qdd=zeros)
         self.msg.content = ""
 
     def reset_view(self) -> None:
@@ -209,22 +275,28 @@ class _StatePanel:
         if event.client is not None and theme.value in ("light", "dark"):
             self.session.set_view(_from_widget=True, theme=str(theme.value))
 
-    def follow_stroke(self, prm: Any) -> bool:
-        """Give the q₂ slider the arm's stroke; True when it changed."""
-        if [prm.q2_min, prm.q2_max] == self.stroke:
+    def follow_arm(self, st: Any) -> bool:
+        """Give the sliders the arm's joints (labels, units, ranges, strokes; rows beyond its
+        joints hidden) and the typed inputs its hints; True when anything changed."""
+        old, arm = self.shown_arm, st.arm
+        if arm == old:
             return False
-        self.stroke[:] = [prm.q2_min, prm.q2_max]
-        q2 = self.sliders[("q", 1)]
-        q2.min = prm.q2_min
-        q2.max = prm.q2_max
-        q2.marks = _stroke_marks(prm.q2_min, prm.q2_max)
+        self.shown_arm = arm
+        for (group, i), h in self.sliders.items():
+            before = _slider_props(LabState(arm=old), group, i)
+            for key, value in _slider_props(st, group, i).items():
+                if before.get(key) != value:  # (viser's slider has no readable marks)
+                    setattr(h, key, value)
+        if arm.types != old.types or (arm.rpr is None) != (old.rpr is None):
+            for group, hint in _typed_hints(arm).items():
+                self.typed[group].hint = hint
         return True
 
     def show_sliders(self, s: Any, pushed: frozenset[str]) -> None:
         for group in GROUPS:
             if group in pushed:
                 vals = getattr(s, group)
-                for i in range(3):
+                for i in range(len(vals)):
                     h = self.sliders[(group, i)]
                     v = min(max(vals[i], h.min), h.max)
                     if h.value != v:
@@ -248,8 +320,8 @@ class _StatePanel:
 
     def render(self, snap: Snapshot, pushed: frozenset[str]) -> None:
         s = snap.state
-        if self.follow_stroke(s.params):
-            pushed = pushed | {"q"}
+        if self.follow_arm(s):
+            pushed = pushed | {"q", "qd", "qdd"}
         self.show_sliders(s, pushed)
         self.show_typed(s)
         if "view" in pushed:
@@ -263,7 +335,9 @@ def build(session: Session) -> None:
         sliders = _add_sliders(gui, st)
         typed = _add_typed_inputs(gui, st)
         msg = gui.add_html("")
-        reset = gui.add_button("Reset state to rest", hint="q = q̇ = q̈ = 0 (q2 into the stroke)")
+        reset = gui.add_button("Reset state to rest",
+                               hint="q = q̇ = q̈ = 0 (each prismatic joint into its stroke)"
+                               if st.arm.rpr is None else "q = q̇ = q̈ = 0 (q2 into the stroke)")
         view_btn = gui.add_button("Reset view", hint="Face-on camera, as in the book")
         with gui.add_folder("Show in 3D", expand_by_default=False):
             view = _add_view_controls(gui, st.view)
