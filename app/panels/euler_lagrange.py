@@ -1,5 +1,9 @@
 """Euler-Lagrange panel: D(q), C(q, q̇), g(q) entry by entry (seed formula, live value), the
-non-zero Christoffel symbols, and τ = D q̈ + C q̇ + g term by term, seed eqs. (3)-(25)."""
+non-zero Christoffel symbols, and τ = D q̈ + C q̇ + g term by term, seed eqs. (3)-(25).
+
+For an arm other than the seed's RPR: D, C, g and the τ breakdown of its n joints with live
+numbers, its non-zero Christoffel symbols, and the formulas of its symbolic derivation
+(``app.panels._derived``), "deriving…" until they are ready."""
 
 from __future__ import annotations
 
@@ -9,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from app.format import fmt, math_el, mathml_block, mathml_vector
+from app.panels._derived import DerivedFormulas, entry_keys, formulas_html
 from app.panels._live import Changes, Live, matrix_html, num, wrap
 from app.snapshot import Snapshot
 from rpr_core import _generated
@@ -72,25 +77,95 @@ class _Blocks:
     christoffel: dict[str, Live]
     g: Live
     tau: Live
+    handles: tuple[Any, ...]  # every top-level handle: shown for the seed's RPR only
 
 
 def _add_blocks(gui: Any) -> _Blocks:
     d = Live(gui)
-    with gui.add_folder("Entries of D(q), eqs. (3)-(10)", expand_by_default=False):
+    with gui.add_folder("Entries of D(q), eqs. (3)-(10)", expand_by_default=False) as f1:
         d_entries = _add_entries(gui, "D_def", ["d11", "d12", "d13", "d22", "d23", "d33"])
     c = Live(gui)
-    with gui.add_folder("Entries of C(q, q̇), eqs. (12)-(22)", expand_by_default=False):
+    with gui.add_folder("Entries of C(q, q̇), eqs. (12)-(22)", expand_by_default=False) as f2:
         c_entries = _add_entries(gui, "C_def", [key for row in C_KEYS for key in row])
-    with gui.add_folder("Christoffel symbols c_ijk, eq. (11)", expand_by_default=False):
+    with gui.add_folder("Christoffel symbols c_ijk, eq. (11)", expand_by_default=False) as f3:
         christoffel = _add_christoffel_entries(gui)
     g = Live(gui)
     with gui.add_folder("Potential energy and g(q), eqs. (23)-(24)",
-                        expand_by_default=False):
+                        expand_by_default=False) as f4:
         gui.add_html(wrap(mathml_block("P") + mathml_block("g")))
     tau = Live(gui)
-    with gui.add_folder("The equations of motion, eq. (25)", expand_by_default=False):
+    with gui.add_folder("The equations of motion, eq. (25)", expand_by_default=False) as f5:
         gui.add_html(wrap(mathml_block("euler_lagrange")))
-    return _Blocks(d, d_entries, c, c_entries, christoffel, g, tau)
+    handles = (d.handle, f1, c.handle, f2, f3, g.handle, f4, tau.handle, f5)
+    return _Blocks(d, d_entries, c, c_entries, christoffel, g, tau, handles)
+
+
+@dataclass(frozen=True)
+class _ArmBlocks:
+    """The blocks of an arm other than the seed's: live D, C, g, τ; its Christoffel symbols;
+    its derived formulas."""
+
+    live: Live
+    christoffel: Live
+    formulas: Live
+    handles: tuple[Any, ...]
+
+
+def _add_arm_blocks(gui: Any, visible: bool) -> _ArmBlocks:
+    live = Live(gui, visible=visible)
+    with gui.add_folder("Christoffel symbols c_ijk (non-zero)", expand_by_default=False,
+                        visible=visible) as f1:
+        christoffel = Live(gui)
+    with gui.add_folder("Formulas: D, c_ijk, P, g, τ (derived)", expand_by_default=False,
+                        visible=visible) as f2:
+        formulas = Live(gui)
+    return _ArmBlocks(live, christoffel, formulas, (live.handle, f1, f2))
+
+
+def _keys(name: str, n: int) -> list[list[str]]:
+    return [[f"{name}{i}{j}" for j in range(1, n + 1)] for i in range(1, n + 1)]
+
+
+def _vector_html(name: str, key: str, values: np.ndarray, ch: Changes, note: str = "") -> str:
+    cells = [fmt(float(v)) for v in values]
+    attrs = [f' class="{"changed" if ch.changed(f"{key}{i + 1}", float(v)) else ""}" '
+             f'data-k="{key}{i + 1}" data-v="{float(v)!r}"' for i, v in enumerate(values)]
+    return ('<div style="overflow-x:auto">' + math_el(
+        f'<mrow>{name}<mo>=</mo>{mathml_vector(cells, attrs=attrs)}</mrow>', display=True)
+        + f"</div>{note}")
+
+
+def _arm_live_html(snap: Snapshot, ch: Changes) -> str:
+    """D, C, g and the τ breakdown of any arm, n × n and n-vectors."""
+    n = snap.arm.n
+    no_g = not any(snap.arm.gravity)
+    note = '<div class="note">Gravity off: g(q) = 0.</div>' if no_g else ""
+    g_name = ('<mrow><mi>g</mi><mo stretchy="false">(</mo><mi>q</mi><mo stretchy="false">)'
+              "</mo></mrow>")
+    return wrap(matrix_html(_D_NAME, _keys("d", n), snap.D, ch)
+                + matrix_html(_C_NAME, _keys("C", n), snap.C, ch)
+                + _vector_html(g_name, "g", snap.g, ch, note)
+                + _tau_breakdown(snap, ch, tags=False))
+
+
+def _christoffel_html(snap: Snapshot) -> str:
+    """Every non-zero c_ijk of the arm at this state, as a table (c_ijk = c_jik: i <= j)."""
+    cs = np.asarray(snap.christoffel)
+    n = cs.shape[0]
+    rows = [f'<tr><th>c<sub>{i + 1}{j + 1}{k + 1}</sub></th><td class="num" '
+            f'data-k="c{i + 1}{j + 1}{k + 1}" data-v="{float(cs[i, j, k])!r}">'
+            f"{fmt(float(cs[i, j, k]))}</td></tr>"
+            for k in range(n) for i in range(n) for j in range(i, n)
+            if abs(float(cs[i, j, k])) > 1e-12]
+    if not rows:
+        return wrap('<div class="note">Every c_ijk is 0 at this state.</div>')
+    return wrap('<div class="note">The non-zero ones at this state (c_ijk = c_jik; k is the row '
+                "of C).</div><table>" + "".join(rows) + "</table>")
+
+
+def _formula_keys(n: int) -> list[str]:
+    return (entry_keys("d", n, dims=2, upper=True) + entry_keys("c", n, dims=3)
+            + ["P"] + entry_keys("g", n, dims=1) + entry_keys("tau", n, dims=1))
 
 
 def _entry(value: str) -> str:
@@ -132,11 +207,28 @@ def _g_html(snap: Snapshot, ch: Changes) -> str:
 def build(session: Session) -> None:
     gui = session.client.gui
     ch = Changes()
+    other = session.state.arm.rpr is None
     with gui.add_folder("Euler-Lagrange  D, C, g, τ") as folder:
         blocks = _add_blocks(gui)
+        arm_blocks = _add_arm_blocks(gui, other)
     session.register_panel("euler_lagrange", folder)
+    derived = DerivedFormulas(session.refresh)
+    shown = [not other]  # the seed's RPR's blocks are shown
 
     def render(snap: Snapshot, pushed: frozenset[str]) -> None:
+        rpr = snap.arm.rpr is not None
+        if rpr != shown[0]:
+            shown[0] = rpr
+            for h in blocks.handles:
+                h.visible = rpr
+            for h in arm_blocks.handles:
+                h.visible = not rpr
+        if not rpr:
+            arm_blocks.live.set(_arm_live_html(snap, ch))
+            arm_blocks.christoffel.set(_christoffel_html(snap))
+            arm_blocks.formulas.set(formulas_html(derived.get(snap.arm),
+                                                  _formula_keys(snap.arm.n), skip_zero=True))
+            return
         _show_d_and_c(blocks, snap, ch)
         cs = snap.christoffel
         for key, live in blocks.christoffel.items():
@@ -148,7 +240,7 @@ def build(session: Session) -> None:
     session.on_render(render)
 
 
-def _tau_breakdown(snap: Snapshot, ch: Changes) -> str:
+def _tau_breakdown(snap: Snapshot, ch: Changes, *, tags: bool = True) -> str:
     """τ = D q̈ + C q̇ + g as a table: the three vectors and their sum side by side, one row per
     joint, the dominant term of each row in bold (narrow enough for the control panel)."""
     terms = np.stack([snap.Dqdd, snap.Cqd, snap.g])  # (3 terms, 3 joints)
@@ -159,10 +251,13 @@ def _tau_breakdown(snap: Snapshot, ch: Changes) -> str:
              math_el(f"<mrow><mo>+</mo><mi>C</mi>{q_d}</mrow>"),
              math_el("<mrow><mo>+</mo><mi>g</mi></mrow>"),
              math_el("<mrow><mo>=</mo><mi>τ</mi></mrow>"))
-    rows_label = ("τ₁ [N·m]", "f₂ [N]", "τ₃ [N·m]")
-    out = ['<span class="tag">(25)</span><table><tr><th></th>'
+    n = len(snap.tau)
+    rows_label = (("τ₁ [N·m]", "f₂ [N]", "τ₃ [N·m]") if tags else
+                  tuple(f"τ{'₁₂₃₄'[i]} [N·m]" if k == "R" else f"f{'₁₂₃₄'[i]} [N]"
+                        for i, k in enumerate(snap.arm.types)))
+    out = [('<span class="tag">(25)</span>' if tags else "") + '<table><tr><th></th>'
            + "".join(f'<th style="text-align:right">{h}</th>' for h in heads) + "</tr>"]
-    for i in range(3):
+    for i in range(n):
         cells = [f'<th class="rpr-l{i + 1}">{rows_label[i]}</th>']
         for t, key in enumerate(("Dqdd", "Cqd", "gq", "tau")):
             v = float(terms[t, i]) if t < 3 else float(snap.tau[i])
@@ -172,6 +267,8 @@ def _tau_breakdown(snap: Snapshot, ch: Changes) -> str:
             style = ' style="font-weight:700"' if bold or t == 3 else ""
             cells.append(f'<td class="{cls}"{style} data-k="{k}" data-v="{v!r}">{fmt(v)}</td>')
         out.append("<tr>" + "".join(cells) + "</tr>")
+    what = ("joint torques and the force of joint 2" if tags else
+            "a torque for each revolute joint, a force for each prismatic one")
     out.append('</table><div class="note">Bold: the term that dominates each row, and the '
-               "sum τ (joint torques and the force of joint 2).</div>")
+               f"sum τ ({what}).</div>")
     return "".join(out)

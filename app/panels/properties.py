@@ -29,9 +29,10 @@ def _property_rows(snap: Snapshot) -> list[tuple[str, str, str]]:
          '<span class="ok">skew-symmetric to round-off</span>' if skew_ok
          else '<span class="bad">not skew-symmetric</span>'),
         ("Kinetic energy T = ½ q̇ᵀ D q̇", num("T", snap.T, unit="J"), ""),
-        ("Potential energy V = P, eq. (23)", num("V", snap.V, unit="J"),
+        ("Potential energy V = P" + (", eq. (23)" if snap.arm.rpr is not None else ""),
+         num("V", snap.V, unit="J"),
          '<span class="note">0 in the horizontal plane</span>'
-         if snap.state.params.horizontal else ""),
+         if not any(snap.arm.gravity) else ""),
         ("Total energy E = T + V", num("E", snap.E, unit="J"), ""),
     ]
 
