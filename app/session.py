@@ -54,8 +54,8 @@ from rpr_core.lab_state import VIEW_DEFAULTS, Camera, LabState
 
 __all__ = ["PANEL_NAMES", "Session"]
 
-PANEL_NAMES = ("state", "params", "euler_lagrange", "newton_euler", "properties", "simulation",
-               "lessons", "export")
+PANEL_NAMES = ("state", "params", "dh_table", "euler_lagrange", "newton_euler", "properties",
+               "simulation", "lessons", "export")
 JOINTS = ("q", "qd", "qdd")
 
 

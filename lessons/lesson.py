@@ -51,8 +51,8 @@ __all__ = ["FORMULA_NAMES", "LESSON_FILE", "PANELS", "SEED_EQUATIONS", "Lesson",
 
 LESSON_FILE = re.compile(r"^(\d{2})-([a-z0-9][a-z0-9-]*)\.md$")
 SEED_EQUATIONS = range(1, 47)  # the seed numbers its equations (1)-(46)
-PANELS = ("state", "params", "euler_lagrange", "newton_euler", "properties", "simulation",
-          "lessons", "export")
+PANELS = ("state", "params", "dh_table", "euler_lagrange", "newton_euler", "properties",
+          "simulation", "lessons", "export")
 PLANES = {"vertical": 9.81, "horizontal": 0.0}
 
 FRONT_KEYS = {"title", "goals", "equations", "summary"}

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 from app.panels import (
     classroom,
+    dh_table,
     euler_lagrange,
     export,
     lessons,
@@ -35,6 +36,7 @@ __all__ = ["ORDER", "build_all"]
 ORDER = (
     (state, "state"),
     (params, "params"),
+    (dh_table, "dh_table"),  # the arm's DH table: after its parameters, before its dynamics
     (euler_lagrange, "euler_lagrange"),
     (newton_euler, "newton_euler"),
     (properties, "properties"),
