@@ -91,7 +91,8 @@ class Session:
         if initial is None:
             view = dict(VIEW_DEFAULTS, presentation=server.config.presentation,
                         theme=server.config.theme)
-            initial = LabState(view=view, arm=getattr(server.config, "arm", None))
+            arm: Any = getattr(server.config, "arm", None)  # None: the seed's RPR
+            initial = LabState(view=view, arm=arm)
         self.tab_state = TabState(initial)
         self.sim_control = SimControl(self.tab_state, self.notify)
         self.render_loop = RenderLoop(

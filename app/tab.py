@@ -22,6 +22,7 @@ if TYPE_CHECKING:
     from app.snapshot import Snapshot
     from lessons import Lesson
     from rpr_core import RPRParams
+    from rpr_core.arm import Arm
     from rpr_core.lab_state import Camera, LabState
 
 __all__ = ["CLASSROOM", "LESSONS", "ClassroomLink", "LabHost", "LessonsLink", "PanelKey",
@@ -159,6 +160,8 @@ class Tab(Protocol):
     def set_params(self, params: RPRParams, *, _from_widget: bool = False) -> LabState: ...
 
     def update_params(self, *, _from_widget: bool = False, **changes: Any) -> LabState: ...
+
+    def set_arm(self, arm: Arm, *, keep_state: bool = False) -> LabState: ...
 
     def set_view(self, _from_widget: bool = False, **options: Any) -> LabState: ...
 
