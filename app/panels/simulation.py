@@ -1,16 +1,22 @@
 """Simulation panel: play / pause / step / reset, speed, the torque source and its gains, and
 live uPlot plots of q(t) and of the energies. While a simulation plays, every slider and panel
-follows the simulated state (the session's update thread drives them)."""
+follows the simulated state (the session's update thread drives them).
+
+The seed's RPR's vectors (τ, q_ref, the reference, the gains) are three-number inputs; for any
+other arm they are text inputs of its n numbers (``arm_spec``), and the model error (a factor of
+the RPR's m₃) is not offered."""
 
 from __future__ import annotations
 
 import html
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from app.format import MINUS
 from app.panels._live import Live, num, wrap
+from app.panels.state import parse_numbers
 from app.snapshot import Snapshot
 from app.style import LINK_COLORS, hex_color
 from rpr_core.torque_spec import LIMITS, validate_spec
@@ -18,7 +24,7 @@ from rpr_core.torque_spec import LIMITS, validate_spec
 if TYPE_CHECKING:
     from app.tab import Tab as Session
 
-__all__ = ["SOURCE_LABELS", "build", "spec_from_inputs"]
+__all__ = ["ARM_VECTORS", "SOURCE_LABELS", "arm_spec", "build", "spec_from_inputs"]
 
 SOURCE_LABELS = {
     "free": "free motion (τ = 0)",
@@ -66,6 +72,60 @@ def spec_from_inputs(source: str, values: dict[str, Any]) -> dict[str, Any]:
     return {"source": source}
 
 
+# The n-number text inputs of an arm other than the seed's: key -> (label, default of a
+# revolute joint, of a prismatic one).
+ARM_VECTORS: dict[str, tuple[str, float, float]] = {
+    "tau": ("τ constant", 0.0, 0.0), "q_ref": ("q_ref", 0.5, 0.2),
+    "q_goal": ("q_goal", 0.8, 0.3), "center": ("Centre", 0.3, 0.2),
+    "amplitude": ("Amplitude", 0.4, 0.1), "Kp": ("Kp [1/s²]", 60.0, 60.0),
+    "Kd": ("Kd [1/s]", 15.0, 15.0),
+}
+_ARM_UNITS = {"tau": ("N·m", "N"), "q_ref": ("rad", "m"), "q_goal": ("rad", "m"),
+              "center": ("rad", "m"), "amplitude": ("rad", "m")}
+
+
+def _arm_label(key: str, arm: Any) -> str:
+    """``"q_ref [rad, m] (2 numbers)"``: the input's name, units per joint, how many."""
+    label = ARM_VECTORS[key][0]
+    units = _ARM_UNITS.get(key)
+    if units is not None:
+        label += " [" + ", ".join(units[k == "P"] for k in arm.types) + "]"
+    return f"{label} ({arm.n} number{'s' if arm.n != 1 else ''})"
+
+
+def _arm_default(key: str, arm: Any) -> str:
+    """The default text of an n-number input: a value per joint, inside each stroke."""
+    _, r, p = ARM_VECTORS[key]
+    vals = []
+    for i, kind in enumerate(arm.types):
+        v = r if kind == "R" else p
+        lim = arm.limits[i] if arm.limits else None
+        if lim is not None and key in ("q_ref", "q_goal", "center"):
+            v = min(max(v, lim[0]), lim[1])
+        vals.append(f"{v:g}".replace("-", MINUS))
+    return ", ".join(vals)
+
+
+def arm_spec(source: str, texts: dict[str, str], values: dict[str, Any], n: int
+             ) -> dict[str, Any]:
+    """The spec of ``source`` for an arm of n joints: its vectors from ``texts`` (n numbers
+    each, ``ValueError`` naming the input), the rest from ``values`` (``spec_from_inputs``).
+
+    >>> arm_spec("pd", {"q_ref": "0.5, 0.1", "Kp": "40 40", "Kd": "9, 9"}, {}, 2)
+    {'source': 'pd', 'q_ref': [0.5, 0.1], 'Kp': [40.0, 40.0], 'Kd': [9.0, 9.0]}
+    """
+    needed = {"constant": ("tau",), "pd_plain": ("q_ref", "Kp", "Kd"),
+              "pd": ("q_ref", "Kp", "Kd"),
+              "computed_torque": ("q_goal", "center", "amplitude", "Kp", "Kd")}.get(source, ())
+    vectors: dict[str, Any] = {}
+    for key in needed:
+        try:
+            vectors[key] = parse_numbers(texts[key], n)
+        except ValueError as e:
+            raise ValueError(f"{ARM_VECTORS[key][0]}: {e}") from None
+    return spec_from_inputs(source, {**values, **vectors, "model_m3": 1.0})
+
+
 def _bounds(key: str, *, signed: bool = True) -> dict[str, Any]:
     """``min``/``max``/``hint`` of a vector input: the server-side bound
     (rpr_core.torque_spec.LIMITS)."""
@@ -91,11 +151,24 @@ class _TorqueInputs:
     kp: Any
     kd: Any
     model_m3: Any
+    arm_vectors: dict[str, Any]  # key of ARM_VECTORS -> its text input (another arm than the RPR)
+    # [0] for the seed's RPR, [n] for another arm of n joints (set by follow_arm)
+    arm_n: list[int] = field(default_factory=lambda: [0])
 
     def handles(self) -> tuple[Any, ...]:
-        return tuple(getattr(self, f.name) for f in fields(self))
+        return (*(getattr(self, f.name) for f in fields(self)
+                  if f.name not in ("arm_vectors", "arm_n")), *self.arm_vectors.values())
 
     def per_source(self) -> dict[str, tuple[Any, ...]]:
+        if not self.seed_arm:
+            v = self.arm_vectors
+            return {
+                "constant": (v["tau"],),
+                "pd_plain": (v["q_ref"], v["Kp"], v["Kd"]),
+                "pd": (v["q_ref"], v["Kp"], v["Kd"]),
+                "computed_torque": (self.reference, v["q_goal"], self.duration, v["center"],
+                                    v["amplitude"], self.frequency, v["Kp"], v["Kd"]),
+            }
         return {
             "constant": (self.tau,),
             "pd_plain": (self.q_ref, self.kp, self.kd),
@@ -105,10 +178,39 @@ class _TorqueInputs:
                                 self.model_m3),
         }
 
+    @property
+    def seed_arm(self) -> bool:
+        return self.arm_n[0] == 0
+
+    def follow_arm(self, arm: Any) -> None:
+        """Offer the inputs of ``arm``: the RPR's three-number ones, or n-number texts."""
+        for handles in self.per_source().values():  # the previous arm's kind of inputs
+            for h in handles:
+                h.visible = False
+        self.arm_n[0] = 0 if arm.rpr is not None else arm.n
+        if arm.rpr is None:
+            for key, h in self.arm_vectors.items():
+                h.label = _arm_label(key, arm)
+                h.value = _arm_default(key, arm)
+        self.show_current()
+
+    def _references(self) -> tuple[tuple[Any, ...], tuple[Any, ...]]:
+        """(the quintic's inputs, the sinusoid's) of this kind of arm."""
+        v = self.arm_vectors
+        if self.seed_arm:
+            return (self.q_goal, self.duration), (self.center, self.amplitude, self.frequency)
+        return (v["q_goal"], self.duration), (v["center"], v["amplitude"], self.frequency)
+
     def current_source(self) -> str:
         return _LABEL_TO_SOURCE.get(str(self.source.value), "free")
 
     def spec(self) -> dict[str, Any]:
+        if not self.seed_arm:
+            return arm_spec(self.current_source(),
+                            {k: str(h.value) for k, h in self.arm_vectors.items()},
+                            {"reference": self.reference.value,
+                             "duration": self.duration.value,
+                             "frequency": self.frequency.value}, self.arm_n[0])
         return spec_from_inputs(self.current_source(), {
             "tau": self.tau.value, "q_ref": self.q_ref.value, "Kp": self.kp.value,
             "Kd": self.kd.value, "reference": self.reference.value,
@@ -127,8 +229,11 @@ class _TorqueInputs:
                 h.visible = id(h) in wanted
         if src == "computed_torque":
             quintic = self.reference.value == "quintic"
-            self.q_goal.visible = self.duration.visible = quintic
-            self.center.visible = self.amplitude.visible = self.frequency.visible = not quintic
+            quintic_inputs, sinusoid_inputs = self._references()
+            for h in quintic_inputs:
+                h.visible = quintic
+            for h in sinusoid_inputs:
+                h.visible = not quintic
 
 
 def _add_run_controls(gui: Any) -> tuple[Any, Any]:
@@ -177,14 +282,30 @@ def _add_torque_inputs(gui: Any) -> _TorqueInputs:
         visible=False,
         hint=f"the controller's m₃ is this times the arm's ({LIMITS['model_min']:g} … "
              f"{LIMITS['model']:g}; 1 = exact model)")
+    arm_vectors = {key: gui.add_text(f"{label} (n numbers)", "", visible=False,
+                                     hint="one number per joint, separated by commas")
+                   for key, (label, _, _) in ARM_VECTORS.items()}
     return _TorqueInputs(source=source, tau=tau, q_ref=q_ref, kp=kp, kd=kd, model_m3=model_m3,
-                         **reference)
+                         arm_vectors=arm_vectors, **reference)
 
 
 def _add_plot(gui: Any, title: str, series: tuple[dict[str, Any], ...]) -> Any:
     """A live uPlot of the history against t [s]."""
     return gui.add_uplot(_EMPTY, ({"label": "t [s]"}, *series), title=title,
                          scales={"x": {"time": False}}, height=190)
+
+
+def _empty(n: int) -> tuple[np.ndarray, ...]:
+    """A q(t) plot of n joints with no history yet."""
+    return (np.zeros(1),) * (n + 1)
+
+
+def _q_series(arm: Any) -> tuple[dict[str, Any], ...]:
+    """t, then q_i in link i's colour with its unit."""
+    colors = [hex_color(c) for c in LINK_COLORS] + ["#8c564b"]  # a 4th link's: brown
+    return ({"label": "t [s]"}, *(
+        {"label": f"q{'₁₂₃₄'[i]} [{'rad' if k == 'R' else 'm'}]", "stroke": colors[i], "width": 2}
+        for i, k in enumerate(arm.types)))
 
 
 def _add_plots(gui: Any) -> tuple[Any, Any]:
@@ -232,6 +353,26 @@ class _SimulationPanel:
         self.sent: dict[str, Any] | None = None  # the last spec this panel gave the session
         self.frame = 0
         self.plotted: tuple[int, int, int] | None = None
+        self.shown_arm = session.state.arm  # whose inputs and q(t) series are shown
+        if self.shown_arm.rpr is None:
+            torque.follow_arm(self.shown_arm)
+            self.q_plot.series = _q_series(self.shown_arm)
+            self.q_plot.data = _empty(self.shown_arm.n)
+
+    def validated(self, spec: dict[str, Any]) -> dict[str, Any]:
+        """``validate_spec`` for the tab's arm (three numbers per vector for the seed's RPR)."""
+        arm = self.session.state.arm
+        return validate_spec(spec, arm=None if arm.rpr is not None else arm)
+
+    def follow_arm(self, arm: Any) -> None:
+        """Another arm: its inputs, and q(t) with a series per joint."""
+        self.shown_arm = arm
+        self.torque.follow_arm(arm)
+        self.sent = None
+        self.q_plot.series = _q_series(arm)
+        self.q_plot.data = _empty(arm.n)
+        self.e_plot.data = _EMPTY
+        self.plotted = None
 
     def error(self, e: Exception) -> None:
         self.msg.set(wrap(f'<div class="msg">{html.escape(str(e))}</div>'))
@@ -244,7 +385,7 @@ class _SimulationPanel:
             if what in ("Play", "Step"):  # both run with the torque source chosen now
                 spec = self.torque.spec()
                 if session.simulation_spec != spec:
-                    self.sent = validate_spec(spec)
+                    self.sent = self.validated(spec)
                     session.set_torque(spec)
                 if what == "Play":
                     session.resume_simulation()
@@ -269,7 +410,7 @@ class _SimulationPanel:
         self.torque.show_current()
         try:
             spec = self.torque.spec()
-            self.sent = validate_spec(spec)
+            self.sent = self.validated(spec)
             self.msg.set("")
             self.session.set_torque(spec)
         except (ValueError, RuntimeError) as e:
@@ -301,14 +442,19 @@ class _SimulationPanel:
         self.plotted = key
         h = hist.arrays()
         if n == 0:
-            self.q_plot.data = _EMPTY
+            self.q_plot.data = _empty(self.shown_arm.n)
             self.e_plot.data = _EMPTY
-        else:
+        elif h["q"].shape[1] == self.shown_arm.n:  # (not a followed lecturer's other arm)
             t = h["t"]
-            self.q_plot.data = (t, h["q"][:, 0], h["q"][:, 1], h["q"][:, 2])
+            self.q_plot.data = (t, *(h["q"][:, i] for i in range(h["q"].shape[1])))
             self.e_plot.data = (t, h["T"], h["V"], h["T"] + h["V"])
 
     def render(self, snap: Snapshot, pushed: frozenset[str]) -> None:
+        if snap.arm != self.shown_arm and (snap.arm.rpr is None or self.shown_arm.rpr is None
+                                           or snap.arm.n != self.shown_arm.n):
+            self.follow_arm(snap.arm)
+        elif snap.arm != self.shown_arm:
+            self.shown_arm = snap.arm  # the seed's RPR with other parameters: same inputs
         if "sim" in pushed:
             self.follow_session_spec(snap.sim)
         self.status.set(_status_html(snap.sim))
