@@ -306,6 +306,25 @@ def test_followers_see_the_lecturer_move_live_and_detached_ones_do_not(
     assert hub.counts() == (2, 2)
 
 
+def test_followers_get_the_lecturers_arm_even_at_the_same_joint_values(
+        hub: ClassroomHub) -> None:
+    from rpr_core import Arm
+
+    lec = lecturer_of(hub)
+    stu = FakeSession()
+    hub.register(stu)
+    hub.start_broadcast(lec)
+    for name in ("planar-rrr", "cartesian-ppp", "rpr"):  # three joints, all at q = 0
+        lec.apply(LabState(arm=Arm.preset(name)))
+        lec.render()
+        assert wait_until(lambda: stu.state.arm == Arm.preset(name)), name
+        assert stu.state.q == lec.state.q and hub.following(stu)
+    custom = Arm.preset("scara").replace(name="mine")
+    lec.apply(LabState(arm=custom, q=(0.1, 0.2, 0.05, 0.3)))
+    lec.render()
+    assert wait_until(lambda: stu.state.arm == custom and stu.state.q == (0.1, 0.2, 0.05, 0.3))
+
+
 def test_followers_plot_the_lecturers_simulation_history(hub: ClassroomHub) -> None:
     lec = lecturer_of(hub)
     lec.history = SimHistory()  # type: ignore[attr-defined]

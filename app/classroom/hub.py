@@ -68,7 +68,7 @@ LOCAL_VIEW_KEYS = ("theme", "presentation")  # the student's own display, never 
 def _key(state: LabState) -> tuple[Any, ...]:
     """What following compares: everything pushed, without the student's own display options."""
     view = tuple(sorted((k, v) for k, v in state.view.items() if k not in LOCAL_VIEW_KEYS))
-    return (state.q, state.qd, state.qdd, state.params, view)
+    return (state.q, state.qd, state.qdd, state.params, view, state.arm)
 
 
 @dataclass(eq=False)
@@ -584,7 +584,8 @@ def _compare_and_set(f: Tab, state: LabState, expected: tuple[Any, ...] | None,
             return "same", key
         if getattr(f, "simulating", False):
             f.reset_simulation()  # the lecturer drives now
-        if full or cur.params != target.params or _key(cur)[4] != key[4]:
+        if (full or cur.params != target.params or cur.arm != target.arm
+                or _key(cur)[4] != key[4]):
             f.apply(target)
         else:
             f.set_state(q=target.q, qd=target.qd, qdd=target.qdd)
