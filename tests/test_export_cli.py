@@ -259,3 +259,38 @@ def test_rpr_lab_export_command(tmp_path: Path) -> None:
     assert r.returncode == 2 and r.stdout == ""
     assert r.stderr.startswith("rpr-lab export: error: ") and r.stderr.count("\n") == 1, r.stderr
     assert "q must hold 3 finite numbers" in r.stderr and "Traceback" not in r.stderr
+
+
+# --- an arm other than the seed's ------------------------------------------------------------
+
+@pytest.mark.parametrize("name, q", [("planar-rr", (0.3, -0.4)),
+                                     ("cylindrical-rpp", (0.5, 0.25, 0.1))])
+def test_an_arm_other_than_the_seeds_exports_what_can_be_drawn(name, q, tmp_path, capsys):
+    from rpr_core import Arm
+
+    arm = Arm.preset(name)
+    n = arm.n
+    state = LabState(arm=arm, q=q, qd=tuple(0.5 - 0.25 * i for i in range(n)),
+                     qdd=tuple(1.0 + i for i in range(n)))
+    path = tmp_path / "state.json"
+    path.write_text(state.to_json())
+    code, out, err = run(["--state", str(path), "--out", str(tmp_path / "out"),
+                          "--duration", "0.5"], capsys)
+    assert code == 0, err
+    out_dir = tmp_path / "out"
+    assert LabState.from_json((out_dir / "state.json").read_text()) == state
+    tex = (out_dir / "dynamics.tex").read_text()
+    assert "\\tag{derived}" in tex and "\\tag{25}" not in tex and f"'{name}'" in tex
+    Dqdd, Cqd, g, tau = _numeric_vectors(tex)
+    x = np.array(state.q), np.array(state.qd), np.array(state.qdd)
+    rel = 5.1e-4
+    np.testing.assert_allclose(tau, arm.inverse_dynamics(*x), rtol=rel, atol=1e-12)
+    np.testing.assert_allclose(g, arm.gravity_vector(x[0]), rtol=rel, atol=1e-12)
+    np.testing.assert_allclose(Dqdd, arm.inertia_matrix(x[0]) @ x[2], rtol=rel)
+    header = (out_dir / "simulation.csv").read_text().splitlines()[0].split(",")
+    assert header[:1 + n] == ["t", *(f"q{i + 1}" for i in range(n))]
+    for figure in ("arm", "simulation"):  # drawn, or said why not (stderr and a file)
+        drawn = (out_dir / f"{figure}.svg").exists()
+        if not drawn:
+            notes = (out_dir / pack.NOTES).read_text()
+            assert f"{figure}.{{svg,pdf,png}}" in notes and "note:" in err

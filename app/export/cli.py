@@ -21,7 +21,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from app.export.pack import DEFAULT_DURATION, export_files, zip_bytes
+from app.export.pack import DEFAULT_DURATION, NOTES, export_files, zip_bytes
 from app.style import SIG_DIGITS
 from rpr_core.lab_state import LabState
 
@@ -154,4 +154,6 @@ def main(argv: list[str] | None = None) -> int:
         return EXIT_FAILED
     for path in written:
         print(path)
+    if NOTES in files:  # another arm than the seed's: what could not be drawn, and why
+        _complain("note: " + files[NOTES].decode("utf-8").replace("\n", " ").strip())
     return 0

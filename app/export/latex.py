@@ -3,7 +3,9 @@
 Everything is ``amsmath`` (``equation``, ``align``, ``bmatrix``) with the seed's equation numbers
 as ``\\tag{..}``, so a block pasted into a document carries the same number as the problem text.
 The symbolic forms are the seed's own formulas (``rpr_core.formulas``, eqs. 4-25 and 44-46), the
-numbers come from ``rpr_core`` at the given state. No sympy is needed.
+numbers come from ``rpr_core`` at the given state. No sympy is needed for the seed's RPR; any other
+arm's symbolic forms come from its derivation (``rpr_core.derivation``, from the disk cache when
+it is there), tagged "derived" instead of a seed equation number.
 
 Examples
 --------
@@ -20,6 +22,7 @@ Examples
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Sequence
 
@@ -27,7 +30,9 @@ import numpy as np
 
 from app.style import SIG_DIGITS
 from rpr_core import coriolis_matrix, formulas, gravity_vector, inertia_matrix, inverse_dynamics
+from rpr_core.derivation import derive
 from rpr_core.lab_state import LabState
+from rpr_core.quantities import quantities_at
 
 __all__ = [
     "ZERO_TOL",
@@ -288,7 +293,61 @@ def _header(state: LabState, digits: int) -> str:
     ])
 
 
+def _arm_header(state: LabState, digits: int) -> str:
+    arm = state.arm
+    return "\n".join([
+        f"% RPR Dynamics Lab: D, C, g and tau of the arm {arm.name!r} ({arm.types}, standard DH).",
+        "% Needs \\usepackage{amsmath}. The formulas are derived symbolically",
+        "% (rpr_core.derivation), each parameter a named symbol (a_i, d_i, m_i, r_{ci}, I_i, g).",
+        "% arm: " + json.dumps(arm.to_dict(), separators=(",", ":")),
+        f"% q = {list(state.q)!r}",
+        f"% qd = {list(state.qd)!r}",
+        f"% qdd = {list(state.qdd)!r}",
+        f"% numbers rounded to {digits} significant digits",
+        "",
+    ])
+
+
+def arm_symbolic_latex(state: LabState) -> str:
+    """D, C, P, g and τ of an arm other than the seed's, from its symbolic derivation."""
+    d = derive(state.arm)
+    blocks = ["% ---- Symbolic, derived (Spong et al., sections 7.1-7.3) ----",
+              "% symbols: " + ", ".join(f"{k} = {v!r}" for k, v in d.values.items())]
+    for key, what in (("D", "the inertia matrix"), ("C", "the Coriolis matrix"),
+                      ("P", "the potential energy"), ("g", "the gravity vector g = dP/dq"),
+                      ("tau", "the joint efforts tau = D qddot + C qdot + g")):
+        blocks += [f"% {what}", _equation(d.latex[key], "derived")]
+    return "\n".join(blocks) + "\n"
+
+
+def arm_numeric_latex(state: LabState, *, digits: int = SIG_DIGITS) -> str:
+    """D, C, g and τ of any arm at ``state``, numeric ``bmatrix`` blocks (SI units), each after a
+    ``% numeric NAME`` comment line as ``numeric_latex`` writes them."""
+    x = quantities_at(state.q, state.qd, state.qdd, state.arm)
+    v = {"q": np.array(state.q), "qd": np.array(state.qd), "qdd": np.array(state.qdd),
+         "D": x.D, "C": x.C, "g": x.g, "Dqdd": x.Dqdd, "Cqd": x.Cqd, "tau": x.tau}
+
+    def vec(name: str) -> str:
+        return _numeric_bmatrix(np.asarray(v[name]), digits)
+
+    return "\n".join([
+        f"% ---- Numeric at the state below, {digits} significant digits, SI units ----",
+        "% numeric state",
+        _equation(f"q = {vec('q')}, \\quad \\dot{{q}} = {vec('qd')}, \\quad "
+                  f"\\ddot{{q}} = {vec('qdd')}", None),
+        "% numeric D", _equation(f"D(q) = {vec('D')}", None),
+        "% numeric C", _equation(f"C(q,\\dot{{q}}) = {vec('C')}", None),
+        "% numeric g", _equation(f"g(q) = {vec('g')}", None),
+        "% numeric tau = D(q) qddot + C(q, qdot) qdot + g(q)",
+        _equation(f"\\tau = {vec('Dqdd')} + {vec('Cqd')} + {vec('g')} = {vec('tau')}", None),
+    ]) + "\n"
+
+
 def dynamics_latex(state: LabState, *, digits: int = SIG_DIGITS) -> str:
-    """The whole LaTeX export: a header naming the state, the symbolic and the numeric forms."""
+    """The whole LaTeX export: a header naming the state, the symbolic and the numeric forms
+    (for an arm other than the seed's: its derived formulas and its numbers)."""
+    if state.arm.rpr is None:
+        return (_arm_header(state, digits) + arm_symbolic_latex(state) + "\n"
+                + arm_numeric_latex(state, digits=digits))
     return (_header(state, digits) + symbolic_latex() + "\n"
             + numeric_latex(state, digits=digits))

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import io
 import zipfile
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 from urllib.parse import urlsplit
 
@@ -48,7 +48,8 @@ def simulate_state(state: LabState, duration: float = DEFAULT_DURATION) -> Any:
     Returns the ``rpr_core.trajectory.SimulationResult`` (``t``, ``q``, ``kinetic``,
     ``potential``, ``events``, ``to_csv()``).
     """
-    return simulate(np.array(state.q), np.array(state.qd), float(duration), state.params)
+    plant = state.params if state.arm.rpr is not None else state.arm
+    return simulate(np.array(state.q), np.array(state.qd), float(duration), plant)
 
 
 def simulation_plot(result: Any, state: LabState, *, title: str | None = None) -> Any:
@@ -74,22 +75,44 @@ def export_files(state: LabState, *, duration: float = DEFAULT_DURATION,
     if not duration > 0.0:
         raise ValueError(f"duration must be > 0 s (got {duration!r})")
     files: dict[str, bytes] = {}
-    arm = figures.arm_figure(state)
-    for fmt in formats:
-        files[f"arm.{fmt}"] = figures.figure_bytes(arm, fmt, dpi=dpi)
+    skipped: list[str] = []
+    _figure_files(files, skipped, "arm", lambda: figures.arm_figure(state), state,
+                  formats=formats, dpi=dpi)
     files["dynamics.tex"] = dynamics_latex(state, digits=digits).encode("utf-8")
     if simulation:
         result = simulate_state(state, duration)
-        fig = simulation_plot(result, state,
-                              title=f"Free motion ($\\tau = 0$) from the exported state, "
-                                    f"{duration:g} s")
-        for fmt in formats:
-            files[f"simulation.{fmt}"] = figures.figure_bytes(fig, fmt, dpi=dpi)
+        title = f"Free motion ($\\tau = 0$) from the exported state, {duration:g} s"
+        _figure_files(files, skipped, "simulation",
+                      lambda: simulation_plot(result, state, title=title), state,
+                      formats=formats, dpi=dpi)
         files["simulation.csv"] = result.to_csv().encode("utf-8")
     files["state.json"] = state.to_json().encode("utf-8")
+    if skipped:
+        files[NOTES] = ("Not exported:\n" + "".join(f"- {s}\n" for s in skipped)).encode()
     for name, data in (extra or {}).items():
         files[name] = bytes(data)
     return files
+
+
+NOTES = "not-exported.txt"  # what an export of another arm than the seed's could not draw
+
+
+def _figure_files(files: dict[str, bytes], skipped: list[str], name: str,
+                  make: Callable[[], Any], state: LabState, *, formats: tuple[str, ...],
+                  dpi: float) -> None:
+    """``name.{fmt}`` of the figure ``make()`` into ``files``. For an arm other than the seed's
+    that the figures cannot draw (yet), the failure is noted in ``skipped`` instead; for the
+    seed's RPR it is raised."""
+    try:
+        fig = make()
+        out = {f"{name}.{fmt}": figures.figure_bytes(fig, fmt, dpi=dpi) for fmt in formats}
+    except Exception as e:
+        if state.arm.rpr is not None:
+            raise
+        skipped.append(f"{name}.{{{','.join(formats)}}}: the figures cannot draw the arm "
+                       f"{state.arm.name!r} ({type(e).__name__}: {e})")
+        return
+    files.update(out)
 
 
 def zip_bytes(files: Mapping[str, bytes], *, folder: str = "rpr-lab-export") -> bytes:
