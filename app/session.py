@@ -109,6 +109,7 @@ class Session:
         self._ready = False
         self._closed = False
         self._guard_drawing = False
+        self.drawing_failures: list[str] = []  # arms the 3D view could not draw (once each)
 
     # --- construction -------------------------------------------------------------------
     def build(self) -> None:
@@ -176,8 +177,9 @@ class Session:
 
     def _drawing_guard(self, renderer: Renderer) -> Renderer:
         """The 3D scene and its description in words, for an arm they cannot draw yet: the
-        failure is reported once per arm (errors, stderr) instead of on every update, and the
-        panels keep working. A failure for the seed's RPR is raised as before."""
+        failure is reported once per arm on stderr (and in ``drawing_failures``), not on every
+        update nor as an error of the tab, and the panels keep working. A failure for the
+        seed's RPR is raised as before."""
         failed: set[str] = set()
 
         def guarded(snap: Snapshot, pushed: frozenset[str]) -> None:
@@ -188,7 +190,7 @@ class Session:
                     raise
                 if snap.arm.key not in failed:
                     failed.add(snap.arm.key)
-                    self.errors.append(f"drawing {snap.arm.name!r}: {e!r}")
+                    self.drawing_failures.append(f"{snap.arm.name!r}: {e!r}")
                     print(f"[rpr-lab] the 3D view cannot draw the arm {snap.arm.name!r} "
                           f"yet: {e!r}", file=sys.stderr)
 

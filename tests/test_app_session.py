@@ -468,8 +468,7 @@ def test_switching_arms_and_back(session):
     assert snap.state == LabState()  # the seed's arm at rest, as a new tab
     session.update_params(m1=3.0)
     assert session.wait_idle().state.params.m1 == 3.0
-    assert session.errors == [] or all("ArmScene" in e or "describe" in e.lower()
-                                       for e in session.errors)
+    assert session.errors == []
 
 
 def test_an_edit_of_the_same_arm_keeps_the_state_and_a_stroke_clamps_it(session):

@@ -32,31 +32,31 @@ class DerivedFormulas:
 
     def __init__(self, refresh: Callable[[], None]) -> None:
         self._refresh = refresh
-        self._lock = threading.Lock()  # this object's two fields (the update thread, the pool)
+        self._lock = threading.Lock()  # the two fields below, changed together
         self._arm: Arm | None = None
         self._future: Future[Derivation] | None = None
 
     def get(self, arm: Arm) -> Derivation | BaseException | None:
         """``arm``'s derivation, the exception that ended it, or None while it runs."""
         with self._lock:
-            if arm != self._arm or self._future is None:
+            new = arm != self._arm or self._future is None
+            if new:
                 self._arm = arm
                 try:
                     self._future = derive_in_background(arm)
                 except ValueError as e:
                     self._future = None
                     return e
-                self._future.add_done_callback(self._done)
             future = self._future
+        if new:  # outside the lock: a future done already calls back at once, in this thread
+            future.add_done_callback(self._done)
         if not future.done():
             return None
         error = future.exception()
         return error if error is not None else future.result()
 
     def _done(self, future: Future[Derivation]) -> None:
-        with self._lock:
-            ours = future is self._future
-        if ours:
+        if future is self._future:  # (one read of a field: no lock needed)
             self._refresh()  # the next update finds the result
 
 

@@ -92,7 +92,8 @@ def _error_html(text: str, field: str) -> str:
 
 
 _OTHER_NOTE = ('<div class="rpr"><div class="note">This arm\'s lengths, offsets, centres of mass, '
-               "inertias and strokes are its DH table: open <b>Edit the DH table</b>.</div></div>")
+               "inertias and strokes are its DH table: open the panel “Edit the DH table” below."
+               "</div></div>")
 
 
 class _ArmFields:
