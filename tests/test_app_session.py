@@ -513,3 +513,25 @@ def test_another_arm_drops_the_simulation_and_simulates_with_n_joints(session):
     session.start_simulation({"source": "constant", "tau": [0.0, 0.0]})
     session.reset_simulation()
     assert session.wait_idle().state.q == start
+
+
+def test_a_tab_opens_with_the_servers_arm_and_a_state_with_an_arm_opens_it():
+    from rpr_core import Arm
+
+    arm = Arm.preset("cartesian-ppp")
+    s = Session(SimpleNamespace(config=ServerConfig(arm=arm), sessions=[]), _Client())  # type: ignore[arg-type]
+    seen: list[Any] = []
+    s.on_render(lambda snap, pushed: seen.append((snap, pushed)))
+    s.start()
+    try:
+        snap = s.wait_idle()
+        assert snap.state.arm == arm and snap.state.q == (0.0, 0.0, 0.0)
+        other = Arm.preset("planar-rr").replace(name="link arm")
+        s.apply(LabState.from_query(LabState(arm=other, q=(0.2, -0.1)).to_query()))
+        snap = s.wait_idle()
+        assert snap.state.arm == other and snap.state.q == (0.2, -0.1)
+        assert "arm" in seen[-1][1]
+        s.apply(LabState.from_json('{"q": [0.1, 0.2, 0.3]}'))  # an old file: the seed's RPR
+        assert s.wait_idle().state == LabState(q=(0.1, 0.2, 0.3))
+    finally:
+        s.close()

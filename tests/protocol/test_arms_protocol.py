@@ -1,0 +1,115 @@
+"""Any arm over viser's websocket protocol (no browser): the Arm dropdown switches the tab's arm
+and every panel follows (the derived formulas arrive after "deriving…"); a state link carrying
+an arm opens it, a custom one is offered in the dropdown; the Simulation panel plays a PD
+controller on an arm of two joints with its n-number inputs."""
+
+from __future__ import annotations
+
+import re
+import time
+from typing import Any
+
+import numpy as np
+import pytest
+from viser_client import ProtocolClient
+
+from app.panels.simulation import SOURCE_LABELS
+from rpr_core import Arm
+from rpr_core.lab_state import LabState
+
+
+@pytest.fixture
+def tab(lab: Any) -> Any:
+    before = {s.client_id for s in lab.sessions}
+    client = ProtocolClient(lab.url)
+    deadline = time.monotonic() + 60
+    session = None
+    while session is None and time.monotonic() < deadline:
+        new = [s for s in lab.sessions if s.client_id not in before and s.ready]
+        session = new[0] if new else None
+        time.sleep(0.02)
+    assert session is not None
+    client.find("Arm", timeout=60)
+    session.wait_idle(30)
+    yield client, session
+    client.close()
+
+
+def _shown_value(client: Any, key: str) -> float | None:
+    """The live number ``key`` of a shown HTML component (the seed's RPR's blocks keep their
+    content while hidden)."""
+    pat = re.compile(rf'data-k="{re.escape(key)}"[^>]*?data-v="([^"]+)"')
+    with client._lock:
+        for c in client.components.values():
+            content = c.props.get("content")
+            if isinstance(content, str) and c.props.get("visible", True) is not False:
+                m = pat.search(content)
+                if m:
+                    return float(m.group(1))
+    return None
+
+
+def _set(client: Any, label: str, value: Any) -> None:
+    client.set_value(client.find(label), value)
+    time.sleep(0.07)  # a browser sends changes to different inputs >= 50 ms apart
+
+
+def test_the_dropdown_switches_the_arm_and_the_formulas_arrive(tab: Any) -> None:
+    client, session = tab
+    for name in ("planar-rr", "cylindrical-rpp"):
+        arm = Arm.preset(name)
+        _set(client, "Arm", name)
+        client.wait_for(lambda arm=arm: session.state.arm == arm, 20, name)
+        q = np.array(session.state.q)
+        tau = arm.inverse_dynamics(q, np.zeros(arm.n), np.zeros(arm.n))
+        n = arm.n
+        client.wait_for(lambda n=n, tau=tau: (v := _shown_value(client, f"tau{n}")) is not None
+                        and abs(v - tau[-1]) <= 1e-9 * max(1.0, abs(tau[-1])), 30,
+                        f"τ{n} of {name}")
+        client.wait_for(lambda n=n: client.html_containing(f'data-derived="d{n}{n}"'), 120,
+                        f"the derived d{n}{n} of {name}")
+        client.wait_for(lambda n=n: client.html_containing(f'data-derived="ne_tau{n}"'), 120,
+                        f"the derived Newton-Euler of {name}")
+    assert session.errors == []
+
+
+def test_a_state_link_with_an_arm_opens_it_and_a_custom_one_is_offered(tab: Any) -> None:
+    client, session = tab
+    custom = Arm.preset("planar-rrr").replace(name="my three links")
+    link = LabState(arm=custom, q=(0.1, 0.2, 0.3)).to_query()
+    session.apply(LabState.from_query(link))
+    arm_input = client.find("Arm")
+    client.wait_for(lambda: client.component(arm_input).value == "custom: my three links", 20,
+                    "the dropdown to show the custom arm")
+    assert "custom: my three links" in client.component(arm_input).props.get("options", ())
+    assert session.wait_idle(30).state.q == (0.1, 0.2, 0.3)
+    _set(client, "Arm", "rpr")
+    client.wait_for(lambda: session.state == LabState(view=session.state.view), 20, "the RPR")
+    _set(client, "Arm", "custom: my three links")  # still on offer
+    client.wait_for(lambda: session.state.arm == custom, 20, "the custom arm back")
+
+
+def test_a_pd_controller_plays_on_an_arm_of_two_joints(tab: Any) -> None:
+    client, session = tab
+    _set(client, "Arm", "planar-rr")
+    client.wait_for(lambda: session.state.arm.name == "planar-rr", 20, "planar-rr")
+    session.wait_idle(30)
+    _set(client, "Torque source", SOURCE_LABELS["pd"])
+    q_ref = next(uid for uid, c in client.components.items()
+                 if str(c.props.get("label", c.label)).startswith("q_ref [rad, rad]"))
+    client.set_value(q_ref, "0.5, -0.25")
+    client.wait_for(lambda: session.simulation_spec.get("q_ref") == [0.5, -0.25], 20,
+                    "the spec with the typed q_ref")
+    client.set_value(q_ref, "1, 2, 3")  # three numbers for two joints: refused inline
+    client.wait_for(lambda: client.html_containing("type 2 numbers"), 20, "the message")
+    assert session.simulation_spec.get("q_ref") == [0.5, -0.25]
+    client.set_value(q_ref, "0.5, -0.25")
+    time.sleep(0.1)
+    _set(client, "Run", "Play")
+    client.wait_for(lambda: session.simulation_time > 1.0, 120, "a second of simulated time")
+    _set(client, "Run", "Pause")
+    snap = session.wait_idle(30)
+    assert snap.sim.active and not snap.sim.running and snap.sim.error is None
+    assert len(snap.state.q) == 2 and abs(snap.state.q[0]) > 0.05  # it moved toward q_ref
+    assert session.history.arrays()["q"].shape[1] == 2
+    assert session.errors == []
