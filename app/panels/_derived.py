@@ -48,6 +48,8 @@ class DerivedFormulas:
                     self._future = None
                     return e
             future = self._future
+        if future is None:  # (set above; for the type checker)
+            return None
         if new:  # outside the lock: a future done already calls back at once, in this thread
             future.add_done_callback(self._done)
         if not future.done():
