@@ -479,7 +479,7 @@ def test_a_reset_view_survives_any_aspect_a_client_reports(aspect):
 
     client, history = _Client(), _NoHistory()
     client.camera.aspect = aspect
-    sc = ArmScene(client, state=lambda: LabState(), refresh=lambda: None,
+    sc = ArmScene(client, state=LabState, refresh=lambda: None,
                   shown_history=lambda: history, own_history=lambda: history)
     sc.reset_camera()
     position, look_at = np.array(client.camera.position), np.array(client.camera.look_at)
