@@ -169,6 +169,12 @@ def _typed_hints(arm: Any) -> dict[str, str]:
             for group in GROUPS}
 
 
+def _reset_hint(arm: Any) -> str:
+    if arm.rpr is not None:
+        return "q = q̇ = q̈ = 0 (q2 into the stroke)"
+    return "q = q̇ = q̈ = 0 (each prismatic joint into its stroke)"
+
+
 def _add_typed_inputs(gui: Any, st: Any) -> dict[str, Any]:
     """A text input per group for the arm's n typed numbers."""
     hints = _typed_hints(st.arm)
@@ -212,6 +218,7 @@ class _StatePanel:
         self.shown_arm = st.arm  # the arm whose joints the sliders show
 
     def wire(self, reset: Any, view_btn: Any) -> None:
+        self.reset_button = reset
         for (group, i), h in self.sliders.items():
             h.on_update(partial(self.on_slider, group, i, h))
         for group, th in self.typed.items():
@@ -290,6 +297,8 @@ class _StatePanel:
         if arm.types != old.types or (arm.rpr is None) != (old.rpr is None):
             for group, hint in _typed_hints(arm).items():
                 self.typed[group].hint = hint
+            if getattr(self, "reset_button", None) is not None:
+                self.reset_button.hint = _reset_hint(arm)
         return True
 
     def show_sliders(self, s: Any, pushed: frozenset[str]) -> None:
@@ -335,9 +344,7 @@ def build(session: Session) -> None:
         sliders = _add_sliders(gui, st)
         typed = _add_typed_inputs(gui, st)
         msg = gui.add_html("")
-        reset = gui.add_button("Reset state to rest",
-                               hint="q = q̇ = q̈ = 0 (each prismatic joint into its stroke)"
-                               if st.arm.rpr is None else "q = q̇ = q̈ = 0 (q2 into the stroke)")
+        reset = gui.add_button("Reset state to rest", hint=_reset_hint(st.arm))
         view_btn = gui.add_button("Reset view", hint="Face-on camera, as in the book")
         with gui.add_folder("Show in 3D", expand_by_default=False):
             view = _add_view_controls(gui, st.view)
