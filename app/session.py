@@ -108,8 +108,6 @@ class Session:
         self._theme: TabTheme | None = None  # made in build(): the GUI is needed
         self._ready = False
         self._closed = False
-        self._guard_drawing = False
-        self.drawing_failures: list[str] = []  # arms the 3D view could not draw (once each)
 
     # --- construction -------------------------------------------------------------------
     def build(self) -> None:
@@ -120,12 +118,10 @@ class Session:
             self.client, state=lambda: self.state, refresh=self.refresh,
             shown_history=self.shown_history, own_history=lambda: self.history,
             initial_camera=getattr(getattr(self.server, "viser", None), "initial_camera", None))
-        self._guard_drawing = True  # see _drawing_guard
         self.on_render(self.scene.update, scene=True)
         if self.state.camera is not None:
             self.scene.set_camera(self.state.camera)
         describe.build(self)  # the 3D view in words, for screen readers
-        self._guard_drawing = False
         panels.build_all(self)
         self._ready = True
 
@@ -170,31 +166,8 @@ class Session:
         of those groups must be set from the snapshot. ``scene=True`` for renderers of the 3D
         view: they run after the panels' messages have been sent (app.render_loop).
         """
-        if getattr(self, "_guard_drawing", False):
-            renderer = self._drawing_guard(renderer)
         loop = self.render_loop
         (loop.scene_renderers if scene else loop.renderers).append(renderer)
-
-    def _drawing_guard(self, renderer: Renderer) -> Renderer:
-        """The 3D scene and its description in words, for an arm they cannot draw yet: the
-        failure is reported once per arm on stderr (and in ``drawing_failures``), not on every
-        update nor as an error of the tab, and the panels keep working. A failure for the
-        seed's RPR is raised as before."""
-        failed: set[str] = set()
-
-        def guarded(snap: Snapshot, pushed: frozenset[str]) -> None:
-            try:
-                renderer(snap, pushed)
-            except Exception as e:
-                if snap.arm.rpr is not None:
-                    raise
-                if snap.arm.key not in failed:
-                    failed.add(snap.arm.key)
-                    self.drawing_failures.append(f"{snap.arm.name!r}: {e!r}")
-                    print(f"[rpr-lab] the 3D view cannot draw the arm {snap.arm.name!r} "
-                          f"yet: {e!r}", file=sys.stderr)
-
-        return guarded
 
     def register_panel(self, name: str, folder: Any) -> None:
         self.registry.add_folder(name, folder)

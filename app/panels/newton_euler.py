@@ -16,7 +16,11 @@ from app.format import fmt, math_el, mathml_block, mathml_vector
 from app.panels._derived import DerivedFormulas, formulas_html
 from app.panels._live import Changes, Live, num, wrap
 from app.snapshot import Snapshot
-from app.style import LINK_COLOR_NAMES, LINK_COLORS, hex_color
+from app.style import (
+    ARM_LINK_COLOR_NAMES,
+    ARM_LINK_COLORS,
+    hex_color,
+)
 
 if TYPE_CHECKING:
     from app.tab import Tab as Session
@@ -78,13 +82,10 @@ def _add_actuated_efforts(gui: Any) -> dict[str, Live]:
 
 
 MAX_LINKS = 4
-_EXTRA_COLOR, _EXTRA_COLOR_NAME = (140, 86, 75), "brown"  # a 4th link's, until style has one
 
 
 def _link_color(i: int) -> tuple[tuple[int, int, int], str]:
-    if i < len(LINK_COLORS):
-        return LINK_COLORS[i], LINK_COLOR_NAMES[i]
-    return _EXTRA_COLOR, _EXTRA_COLOR_NAME
+    return ARM_LINK_COLORS[i], ARM_LINK_COLOR_NAMES[i]
 
 
 def _add_arm_blocks(gui: Any, visible: bool) -> tuple[list[Live], Live, Live, tuple[Any, ...]]:

@@ -18,7 +18,7 @@ from app.format import MINUS
 from app.panels._live import Live, num, wrap
 from app.panels.state import parse_numbers
 from app.snapshot import Snapshot
-from app.style import LINK_COLORS, hex_color
+from app.style import ARM_LINK_COLORS, LINK_COLORS, hex_color
 from rpr_core.torque_spec import LIMITS, validate_spec
 
 if TYPE_CHECKING:
@@ -302,7 +302,7 @@ def _empty(n: int) -> tuple[np.ndarray, ...]:
 
 def _q_series(arm: Any) -> tuple[dict[str, Any], ...]:
     """t, then q_i in link i's colour with its unit."""
-    colors = [hex_color(c) for c in LINK_COLORS] + ["#8c564b"]  # a 4th link's: brown
+    colors = [hex_color(c) for c in ARM_LINK_COLORS]
     return ({"label": "t [s]"}, *(
         {"label": f"q{'₁₂₃₄'[i]} [{'rad' if k == 'R' else 'm'}]", "stroke": colors[i], "width": 2}
         for i, k in enumerate(arm.types)))
