@@ -200,3 +200,28 @@ def test_a_planar_arms_figure_is_the_plane_face_on() -> None:
         path = arrows[f"force-f{i + 1}"]._posA_posB
         np.testing.assert_allclose(path[0], d.forces.tail[i, :2], atol=1e-12)
         np.testing.assert_allclose(path[1], d.forces.tip[i, :2], atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["planar-rr", "cartesian-ppp", "cylindrical-rpp", "scara"])
+def test_the_simulation_figure_of_any_arm_sorts_its_joints_into_angles_and_lengths(name):
+    from app.export import figures
+    from app.export.pack import simulate_state
+    from rpr_core import Arm
+    from rpr_core.lab_state import LabState
+
+    arm = Arm.preset(name)
+    state = LabState(arm=arm)
+    run = simulate_state(state, duration=0.5)
+    fig = figures.simulation_figure(run.t, run.q, run.kinetic, run.potential, arm=arm,
+                                    events=run.events)
+    axes = fig.axes
+    kinds = [k for k in "RP" if k in arm.types]
+    assert len(axes) == len(kinds) + 1
+    for ax, kind in zip(axes, kinds):
+        joints = [i for i, k in enumerate(arm.types) if k == kind]
+        assert [line.get_label() for line in ax.get_lines()][: len(joints)] == \
+            [f"$q_{i + 1}$" for i in joints]
+        strokes = [line for line in ax.get_lines() if line.get_linestyle() == "--"]
+        assert len(strokes) == (2 * sum(arm.limits[i] is not None for i in joints)
+                                if kind == "P" else 0)
+    assert figures.figure_bytes(fig, "png")[:8] == b"\x89PNG\r\n\x1a\n"

@@ -699,7 +699,7 @@ def _fmt_scale(x: float) -> str:
 
 
 def simulation_figure(t: Any, q: Any, kinetic: Any, potential: Any, *, params: Any = None,
-                      events: Sequence[Any] = (), title: str | None = None,
+                      arm: Any = None, events: Sequence[Any] = (), title: str | None = None,
                       size: tuple[float, float] = (7.0, 6.5)) -> Figure:
     """q(t) and the energies T(t), V(t), E = T + V of a simulation (or of the live history).
 
@@ -707,17 +707,26 @@ def simulation_figure(t: Any, q: Any, kinetic: Any, potential: Any, *, params: A
     ----------
     t : array_like, shape (N,)
         Time [s].
-    q : array_like, shape (N, 3)
-        Joint positions [rad, m, rad].
+    q : array_like, shape (N, n)
+        Joint positions [rad for a revolute joint, m for a prismatic one].
     kinetic, potential : array_like, shape (N,)
         T and V [J] (seed eq. 23 for V).
     params : RPRParams, optional
-        When given, the stroke limits of q2 are drawn.
+        The seed's arm (n = 3, joints R, P, R): its stroke limits of q2 are drawn.
+    arm : Arm, optional
+        Any other arm: its joint types sort the curves into angles and lengths, and the strokes
+        of its prismatic joints are drawn. Without ``params`` or ``arm``, the seed's joints.
     events : sequence
         Objects with attributes ``t`` and ``limit`` (end-stop events), drawn as dotted lines.
     """
+    seed = arm is None or getattr(arm, "rpr", None) is not None
+    types = "RPR" if seed else arm.types
+    if seed and params is None and arm is not None:
+        params = arm.rpr
+    limits = ([None, (params.q2_min, params.q2_max), None] if params is not None
+              else [None] * 3) if seed else list(arm.limits)
     t = np.asarray(t, dtype=float)
-    q = np.asarray(q, dtype=float).reshape(-1, 3)
+    q = np.asarray(q, dtype=float).reshape(-1, len(types))
     T = np.asarray(kinetic, dtype=float)
     V = np.asarray(potential, dtype=float)
     if not (len(t) == len(q) == len(T) == len(V)):
@@ -727,16 +736,11 @@ def simulation_figure(t: Any, q: Any, kinetic: Any, potential: Any, *, params: A
 
     with _rendering():
         fig = Figure(figsize=size, layout="constrained")
-        ax_a, ax_d, ax_e = fig.subplots(3, 1, sharex=True)
-        ax_a.plot(t, q[:, 0], color=_LINKS[0], lw=1.6, label="$q_1$")
-        ax_a.plot(t, q[:, 2], color=_LINKS[2], lw=1.6, label="$q_3$")
-        ax_a.set_ylabel("angle [rad]")
-        ax_d.plot(t, q[:, 1], color=_LINKS[1], lw=1.6, label="$q_2$")
-        ax_d.set_ylabel("$q_2$ [m]")
-        if params is not None:
-            for n, lim in enumerate((params.q2_min, params.q2_max)):
-                ax_d.axhline(lim, color=_LINKS[1], lw=0.8, ls="--",
-                             label="stroke limits" if n == 0 else None)
+        kinds = [k for k in "RP" if k in types]
+        axes = fig.subplots(len(kinds) + 1, 1, sharex=True)
+        for ax, kind in zip(axes, kinds):
+            _joint_curves(ax, t, q, types, kind=kind, limits=limits)
+        ax_e = axes[-1]
         E = T + V
         ax_e.plot(t, T, color=_VELOCITY, lw=1.2, label="$T$")
         ax_e.plot(t, V, color=_GRAVITY, lw=1.2, label="$V$")
@@ -744,16 +748,35 @@ def simulation_figure(t: Any, q: Any, kinetic: Any, potential: Any, *, params: A
         ax_e.set_ylabel("energy [J]")
         ax_e.set_xlabel("$t$ [s]")
         for ev in events:
-            for ax in (ax_a, ax_d, ax_e):
+            for ax in axes:
                 ax.axvline(float(ev.t), color=_FORCE, lw=0.8, ls=":")
-        for ax in (ax_a, ax_d, ax_e):
+        for ax in axes:
             ax.grid(True, color="#e0e0e0", lw=0.6)
             ax.legend(loc="best", fontsize=8.5, framealpha=0.85, edgecolor="none", ncols=3)
             if len(t):
                 ax.set_xlim(float(t[0]), float(t[-1]) if t[-1] > t[0] else float(t[0]) + 1.0)
         if title:
-            ax_a.set_title(title)
+            axes[0].set_title(title)
         return fig
+
+
+def _joint_curves(ax: Any, t: np.ndarray, q: np.ndarray, types: str, *, kind: str,
+                  limits: Sequence[Any]) -> None:
+    """The curves q_i(t) of the joints of one ``kind`` ("R": angles, "P": lengths) on ``ax``,
+    each in its link's colour, with the strokes of the prismatic ones dashed."""
+    joints = [i for i, k in enumerate(types) if k == kind]
+    for i in joints:
+        ax.plot(t, q[:, i], color=_ARM_LINKS[i], lw=1.6, label=f"$q_{i + 1}$")
+    if kind == "R":
+        ax.set_ylabel("angle [rad]")
+        return
+    ax.set_ylabel(f"$q_{joints[0] + 1}$ [m]" if len(joints) == 1 else "length [m]")
+    first = True
+    for i in joints:
+        for lim in limits[i] or ():
+            ax.axhline(lim, color=_ARM_LINKS[i], lw=0.8, ls="--",
+                       label="stroke limits" if first else None)
+            first = False
 
 
 def figure_bytes(fig: Figure, fmt: str, *, dpi: float = 200.0) -> bytes:

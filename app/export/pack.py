@@ -55,7 +55,7 @@ def simulate_state(state: LabState, duration: float = DEFAULT_DURATION) -> Any:
 def simulation_plot(result: Any, state: LabState, *, title: str | None = None) -> Any:
     """The q(t) / E(t) figure of a ``SimulationResult``."""
     return figures.simulation_figure(result.t, result.q, result.kinetic, result.potential,
-                                     params=state.params, events=getattr(result, "events", ()),
+                                     arm=state.arm, events=getattr(result, "events", ()),
                                      title=title)
 
 
@@ -131,7 +131,7 @@ def history_plot(t: Any, q: Any, kinetic: Any, potential: Any, state: LabState) 
     """The live plots (q(t), energies) of the app's simulation history as a figure."""
     n = min(len(t), len(q), len(kinetic), len(potential))  # appended concurrently: trim
     return figures.simulation_figure(list(t)[:n], list(q)[:n], list(kinetic)[:n],
-                                     list(potential)[:n], params=state.params,
+                                     list(potential)[:n], arm=state.arm,
                                      title="Simulation (live plots)")
 
 
