@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))  # this checkout's rpr_core, also when another is installed
 HALF_PI = math.pi / 2
 
 
@@ -37,44 +38,6 @@ def _j(kind: str, a: float = 0.0, alpha: float = 0.0, d: float = 0.0,
 def _l(mass: float, com: list[float], diag: list[float]) -> dict[str, Any]:
     inertia = [[diag[r] if r == c else 0.0 for c in range(3)] for r in range(3)]
     return {"mass": mass, "com": com, "inertia": inertia}
-
-
-def rpr() -> dict[str, Any]:
-    """The seed's RPR (rpr_core.kinematics.dh_table), RPRParams' defaults."""
-    return {"joints": [_j("R", alpha=HALF_PI, theta=HALF_PI), _j("P", alpha=-HALF_PI, d=0.5),
-                       _j("R", a=0.4, theta=-HALF_PI)],
-            "links": [_l(2.0, [0, 0, 0.25], [0, 0.04, 0]), _l(1.5, [0, 0, 0], [0, 0, 0.02]),
-                      _l(1.0, [-0.2, 0, 0], [0, 0, 0.015])],
-            "gravity": [0, -9.81, 0]}
-
-
-def planar(n: int) -> dict[str, Any]:
-    """Planar RR... elbow arms: links of 1, 0.8, 0.6 m, COMs mid-link, rod inertias."""
-    lengths = [1.0, 0.8, 0.6][:n]
-    return {"joints": [_j("R", a=a) for a in lengths],
-            "links": [_l(2.0 - 0.5 * i, [-a / 2, 0, 0], [0.001, 0.1 * a, 0.1 * a])
-                      for i, a in enumerate(lengths)],
-            "gravity": [0, -9.81, 0]}
-
-
-def cylindrical() -> dict[str, Any]:
-    """Spong's cylindrical arm (Example 3.?: R, then P along z0 rotated by α = −π/2, then P)."""
-    return {"joints": [_j("R", d=0.5), _j("P", alpha=-HALF_PI, d=0.3), _j("P", d=0.2)],
-            "links": [_l(5.0, [0, 0, -0.25], [0.1, 0.1, 0.05]), _l(2.0, [0, 0, -0.15],
-                                                                  [0.02, 0.02, 0.01]),
-                      _l(1.0, [0, 0, -0.1], [0.01, 0.01, 0.005])],
-            "gravity": [0, 0, -9.81]}
-
-
-def scara() -> dict[str, Any]:
-    """Spong's SCARA (Table 3.3): a1, a2, α2 = π, d3 prismatic, d4 offset, θ4."""
-    return {"joints": [_j("R", a=0.4, d=0.3), _j("R", a=0.3, alpha=math.pi), _j("P"),
-                       _j("R", d=0.1)],
-            "links": [_l(4.0, [-0.2, 0, 0], [0.01, 0.05, 0.05]),
-                      _l(3.0, [-0.15, 0, 0], [0.01, 0.03, 0.03]),
-                      _l(1.0, [0, 0, 0.1], [0.005, 0.005, 0.001]),
-                      _l(0.5, [0, 0, 0.02], [0.001, 0.001, 0.001])],
-            "gravity": [0, 0, -9.81]}
 
 
 def random_arm(seed: int, n: int = 4, right_angles: bool = False) -> dict[str, Any]:
@@ -99,12 +62,23 @@ def random_arm(seed: int, n: int = 4, right_angles: bool = False) -> dict[str, A
     return {"joints": joints, "links": links, "gravity": gravity}
 
 
+def _preset(name: str) -> Any:
+    def description() -> dict[str, Any]:
+        from rpr_core import Arm
+
+        return Arm.preset(name).to_dict()
+
+    return description
+
+
+# The shipped presets (the seed's RPR among them), then two random 4-joint arms.
 ARMS = {
-    "planar-rr": lambda: planar(2),
-    "planar-rrr": lambda: planar(3),
-    "cylindrical-rpp": cylindrical,
-    "scara-rrpr": scara,
-    "seed-rpr": rpr,
+    "rpr": _preset("rpr"),
+    "planar-rr": _preset("planar-rr"),
+    "planar-rrr": _preset("planar-rrr"),
+    "cartesian-ppp": _preset("cartesian-ppp"),
+    "cylindrical-rpp": _preset("cylindrical-rpp"),
+    "scara": _preset("scara"),
     "random-4-right-angles": lambda: random_arm(1, right_angles=True),
     "random-4": lambda: random_arm(2),
 }
