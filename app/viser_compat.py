@@ -48,6 +48,11 @@
   each connection; uses ``Message.deserialize``), the executor wrapped (reads
   ``GuiEvent.client_id`` and ``.target``).
 
+- ``set_slider_marks``: a slider's marks changed after it is made (the State panel's sliders
+  take the marks of each arm's joints: ±π for an angle, the stroke for a length). viser 1.1.1
+  takes ``marks`` only in ``add_slider``; its handle keeps them in the private prop ``_marks``
+  (a tuple of ``viser._messages.GuiSliderMark``), which an assignment sends like any prop.
+
 Not here because it runs in the browser: ``app.theme.A11Y_SCRIPT`` adds the accessible names,
 roles and keyboard access that viser 1.1.1's client leaves out, relying on its markup (folder
 headers as ``.mantine-Paper-root`` with ``cursor: pointer`` before a body with ``aria-hidden``,
@@ -80,8 +85,8 @@ from websockets.http11 import Response
 
 __all__ = ["MAX_MESSAGE_BYTES", "MAX_RENDER_BYTES", "MAX_UPLOAD_BYTES", "CoalescingExecutor",
            "WireGuard", "client_address", "fair_message_consumer", "fits_value",
-           "guard_gui_updates", "install_input_coalescing", "request_render", "start_viser",
-           "wait_taken"]
+           "guard_gui_updates", "install_input_coalescing", "request_render",
+           "set_slider_marks", "start_viser", "wait_taken"]
 
 # Largest screenshot reply accepted [bytes]: an uncompressed 3840×2160 RGBA frame is 33 MB and a
 # PNG of the 3D view is far smaller; viser's websocket refuses messages over 50 MiB anyway.
@@ -609,3 +614,10 @@ def install_input_coalescing(viser_server: Any) -> CoalescingExecutor:
         viser_server._thread_executor = ex
     return ex
 
+
+
+def set_slider_marks(handle: Any, marks: tuple[tuple[float, str], ...]) -> None:
+    """Give a slider made by ``add_slider`` new ``marks`` ((value, label) pairs), sent to the
+    client as viser sends any prop change."""
+    handle._marks = tuple(_messages.GuiSliderMark(value=float(v), label=label)
+                          for v, label in marks)

@@ -329,3 +329,20 @@ def test_gui_handles_are_unhashable_as_the_app_assumes() -> None:
 
     for cls in (GuiDropdownHandle, GuiVector3Handle):
         assert cls.__hash__ is None
+
+
+def test_a_slider_keeps_its_marks_in_the_private_prop_that_set_slider_marks_assigns() -> None:
+    from viser import _messages
+
+    from app.viser_compat import set_slider_marks
+
+    server = viser.ViserServer(port=0, verbose=False)
+    try:
+        h = server.gui.add_slider("x", min=0.0, max=1.0, step=0.1, initial_value=0.5,
+                                  marks=((0.0, "a"), (1.0, "b")))
+        assert "_marks" in h._prop_hints, RECHECK
+        set_slider_marks(h, ((0.0, "lo"), (0.5, "mid")))
+        assert h._impl.props._marks == (_messages.GuiSliderMark(value=0.0, label="lo"),
+                                        _messages.GuiSliderMark(value=0.5, label="mid"))
+    finally:
+        server.stop()

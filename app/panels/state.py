@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from app.format import parse_number
 from app.snapshot import Snapshot
+from app.viser_compat import set_slider_marks
 from rpr_core.lab_state import LabState
 
 if TYPE_CHECKING:
@@ -292,7 +293,11 @@ class _StatePanel:
         for (group, i), h in self.sliders.items():
             before = _slider_props(LabState(arm=old), group, i)
             for key, value in _slider_props(st, group, i).items():
-                if before.get(key) != value:  # (viser's slider has no readable marks)
+                if before.get(key) == value:
+                    continue
+                if key == "marks":  # not a public prop of viser's slider handle
+                    set_slider_marks(h, value)
+                else:
                     setattr(h, key, value)
         if arm.types != old.types or (arm.rpr is None) != (old.rpr is None):
             for group, hint in _typed_hints(arm).items():

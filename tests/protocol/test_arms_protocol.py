@@ -113,3 +113,22 @@ def test_a_pd_controller_plays_on_an_arm_of_two_joints(tab: Any) -> None:
     assert len(snap.state.q) == 2 and abs(snap.state.q[0]) > 0.05  # it moved toward q_ref
     assert session.history.arrays()["q"].shape[1] == 2
     assert session.errors == []
+
+
+def _marks(client: Any, label: str) -> list[tuple[float, Any]]:
+    props = client.component(client.find(label)).props
+    return [(m["value"], m["label"]) for m in props.get("_marks") or ()]
+
+
+def test_the_sliders_take_the_marks_of_each_arms_joints(tab: Any) -> None:
+    """An angle's slider is marked −π, 0, π; a length's its stroke; after a switch, the client
+    has each slider's new marks (the SCARA's q₃ is its quill's stroke, not the RPR's q₃ angle)."""
+    client, session = tab
+    assert _marks(client, "q₂ [m]") == [(0.0, "0"), (0.4, "0.4")]  # the RPR's stroke
+    session.set_arm(Arm.preset("scara"))
+    lo, hi = Arm.preset("scara").limits[2]
+    client.wait_for(lambda: _marks(client, "q₃ [m]") == [(lo, f"{lo:g}"), (hi, f"{hi:g}")])
+    client.wait_for(lambda: [label for _, label in _marks(client, "q₂ [rad]")]
+                    == ["−π", "0", "π"])
+    session.set_arm(Arm.preset("rpr"))
+    client.wait_for(lambda: _marks(client, "q₂ [m]") == [(0.0, "0"), (0.4, "0.4")])
