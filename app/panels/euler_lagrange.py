@@ -212,6 +212,9 @@ def build(session: Session) -> None:
         blocks = _add_blocks(gui)
         arm_blocks = _add_arm_blocks(gui, other)
     session.register_panel("euler_lagrange", folder)
+    if other:  # a tab that opens on another arm: the seed's blocks stay hidden from the start
+        for h in blocks.handles:
+            h.visible = False
     derived = DerivedFormulas(session.refresh)
     shown = [not other]  # the seed's RPR's blocks are shown
 

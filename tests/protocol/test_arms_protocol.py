@@ -132,3 +132,35 @@ def test_the_sliders_take_the_marks_of_each_arms_joints(tab: Any) -> None:
                     == ["−π", "0", "π"])
     session.set_arm(Arm.preset("rpr"))
     client.wait_for(lambda: _marks(client, "q₂ [m]") == [(0.0, "0"), (0.4, "0.4")])
+
+
+def _shown(client: Any, uuid: str) -> bool:
+    """Whether a component is visible with every folder it sits in."""
+    with client._lock:
+        while uuid in client.components:
+            c = client.components[uuid]
+            if c.props.get("visible", True) is False:
+                return False
+            uuid = c.container
+    return True
+
+
+@pytest.mark.parametrize("name", ["planar-rr", "scara"])
+def test_a_server_started_on_another_arm_shows_no_seed_equation_numbers(name: str) -> None:
+    """``rpr-lab --arm NAME``: the panels show the arm's own (derived) blocks from the first
+    frame; nothing visible cites the seed's equation numbers, which are the RPR's."""
+    from app.config import ServerConfig
+    from app.server import LabServer
+
+    server = LabServer(ServerConfig(port=0, arm=Arm.preset(name))).start()
+    try:
+        with ProtocolClient(server.url) as client:
+            client.find("Arm", timeout=60)
+            client.wait_for(lambda: any(s.ready for s in server.sessions), timeout=60)
+            next(s for s in server.sessions if s.ready).wait_idle(30)
+            with client._lock:
+                seed = [c.label for c in client.components.values()
+                        if re.search(r"eqs?\. \(\d", c.label or "") and _shown(client, c.uuid)]
+            assert seed == []
+    finally:
+        server.stop()
