@@ -30,6 +30,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
+from lessons.arm_names import DEFAULT_ARM, arm_formula_names, arm_live, lesson_arm
 from lessons.expr import NUMBER, ExpressionError, compile_expression, explain_error, to_latex
 from lessons.lesson import (
     FORMULA_NAMES,
@@ -51,7 +52,8 @@ from lessons.quantities import (
     SimValues,
     live_quantities,
 )
-from rpr_core import RPRParams, energy
+from rpr_core import Arm, RPRParams, energy
+from rpr_core.arm import Joint, Link
 from rpr_core.lab_state import VIEW_DEFAULTS
 from rpr_core.simulation import LiveSimulator
 from rpr_core.torque_spec import torque_from_spec
@@ -73,14 +75,24 @@ _SETTABLE_FROM = {"q": "state", "qd": "state", "qdd": "state", "params": "params
 class Scene:
     """The app state a lesson step describes: joint state, arm, view, panels, simulation."""
 
-    q: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    qd: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    qdd: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    q: tuple[float, ...] = (0.0, 0.0, 0.0)
+    qd: tuple[float, ...] = (0.0, 0.0, 0.0)
+    qdd: tuple[float, ...] = (0.0, 0.0, 0.0)
     params: dict[str, float] = field(default_factory=dict)  # changes from RPRParams()
     view: dict[str, Any] = field(default_factory=dict)
     panels: tuple[str, ...] | None = None
     simulate: dict[str, Any] | None = None  # the torque spec of a simulation that runs
     run: float = 0.0
+    arm_name: str = DEFAULT_ARM  # the lesson's arm (a preset name)
+
+    @property
+    def seed_arm(self) -> bool:
+        """True on the seed's RPR (``arm()`` is then its ``RPRParams``)."""
+        return self.arm_name == DEFAULT_ARM
+
+    def dh_arm(self) -> Arm:
+        """The lesson's arm as an ``rpr_core.Arm`` (the seed's built from ``arm()``)."""
+        return Arm.from_rpr(self.arm()) if self.seed_arm else lesson_arm(self.arm_name)
 
     def arm(self) -> Any:
         """The ``RPRParams`` (``ValueError`` if the merged parameters are invalid)."""
@@ -101,6 +113,9 @@ def scene_at(lesson: Lesson, index: int) -> Scene:
     previous one's.
     """
     scene = Scene()
+    if lesson.arm != DEFAULT_ARM:
+        n = lesson_arm(lesson.arm).n
+        scene = Scene(q=(0.0,) * n, qd=(0.0,) * n, qdd=(0.0,) * n, arm_name=lesson.arm)
     for step in lesson.steps[:index + 1]:
         if step.setup is not None:
             scene = scene.merged(step.setup)
@@ -196,11 +211,43 @@ def _random_arms(scene: Scene, n: int) -> list[tuple[Any, Any, Any, Any]]:
     return out
 
 
+def _random_dh_arms(arm: Arm, n: int) -> list[tuple[Any, Any, Any, Any]]:
+    """``n`` random variants (fixed seed) of a preset arm and states: masses, link lengths,
+    COM offsets, zz inertias and gravity scaled by 0.5 ... 1.5 (the arm's plane kept)."""
+    rng = random.Random(FORMULA_SEED)
+    out: list[Any] = []
+    for _ in range(n):
+        joints = tuple(Joint(j.type, j.a * rng.uniform(0.5, 1.5), j.alpha, j.d, j.theta)
+                       for j in arm.joints)
+        links = []
+        for link in arm.links:
+            s = rng.uniform(0.5, 1.5)
+            inertia: Any = tuple(tuple(x * s for x in row) for row in link.inertia)
+            com = (link.com[0] * rng.uniform(0.5, 1.5), *link.com[1:])
+            links.append(Link(link.mass * rng.uniform(0.5, 1.5), com, inertia))
+        g = rng.uniform(0.5, 1.5)
+        variant = arm.replace(joints=joints, links=tuple(links),
+                              gravity=tuple(x * g for x in arm.gravity))
+        states = [tuple(rng.uniform(-s, s) for _ in range(arm.n)) for s in (3.0, 2.0, 3.0)]
+        out.append((variant, *states))
+    return out
+
+
+def _samples(scene: Scene) -> list[tuple[Any, Mapping[str, float]]]:
+    """The live quantities at the random arms and states a formula is judged at."""
+    if scene.seed_arm:
+        return [(arm, live_quantities(q, qd, qdd, arm))
+                for arm, q, qd, qdd in _random_arms(scene, FORMULA_SAMPLES)]
+    return [(arm, arm_live(arm, q, qd, qdd))
+            for arm, q, qd, qdd in _random_dh_arms(scene.dh_arm(), FORMULA_SAMPLES)]
+
+
 def judge_formula(task: Task, scene: Scene, typed: str) -> FormulaVerdict:
     """Compare a typed formula with the task's quantity at many random arms and states."""
     assert task.formula is not None
+    names = FORMULA_NAMES if scene.seed_arm else arm_formula_names(scene.dh_arm())
     try:
-        expr = compile_expression(typed, FORMULA_NAMES)
+        expr = compile_expression(typed, names)
     except ExpressionError as e:
         return FormulaVerdict(False, explain_error(e))
     if expr.kind != NUMBER:
@@ -208,8 +255,7 @@ def judge_formula(task: Task, scene: Scene, typed: str) -> FormulaVerdict:
                                      "< > == and/or")
     latex = to_latex(typed)
     bad = 0
-    for arm, q, qd, qdd in _random_arms(scene, FORMULA_SAMPLES):
-        live = live_quantities(q, qd, qdd, arm)
+    for _arm, live in _samples(scene):
         try:
             want = float(task.formula.evaluate(live))
             got = float(expr.evaluate(live))
@@ -229,6 +275,8 @@ def evaluate_scene(scene: Scene) -> Mapping[str, float]:
 
     Raises ``ValueError`` for an invalid state, ``RuntimeError`` if the simulation fails.
     """
+    if not scene.seed_arm:  # lessons on other arms have no simulations (the parser says so)
+        return arm_live(scene.dh_arm(), scene.q, scene.qd, scene.qdd)
     params = scene.arm()
     q2 = scene.q[1]
     if not params.q2_min <= q2 <= params.q2_max:
@@ -374,6 +422,8 @@ def coverage(lessons: Iterable[Lesson]) -> dict[int, tuple[str, list[str]]]:
                 found.setdefault(eq, []).append(where)
 
     for lesson in lessons:
+        if lesson.arm != DEFAULT_ARM:  # its names are another arm's, not the seed's equations
+            continue
         for k, step in enumerate(lesson.steps):
             where = f"{lesson.number:02d}.{k + 1}"
             note(_task_reads(step.task), exercised, where)

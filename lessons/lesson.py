@@ -37,11 +37,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from lessons.arm_names import DEFAULT_ARM, arm_formula_names, arm_names, lesson_arm
 from lessons.expr import CONDITION, NUMBER, Expression, ExpressionError, compile_expression
 from lessons.quantities import INPUT_NAMES, NAMES
 from lessons.render import MathError, math_fragments, to_mathml
 from lessons.values import Entry, ValueSyntaxError, as_number, parse_block
-from rpr_core import RPRParams
+from rpr_core import Arm, RPRParams
+from rpr_core._excerpt import excerpt
 from rpr_core._validate import vec3
 from rpr_core.lab_state import VIEW_DEFAULTS
 from rpr_core.torque_spec import validate_spec
@@ -55,7 +57,7 @@ PANELS = ("state", "params", "dh_table", "euler_lagrange", "newton_euler", "prop
           "simulation", "lessons", "export")
 PLANES = {"vertical": 9.81, "horizontal": 0.0}
 
-FRONT_KEYS = {"title", "goals", "equations", "summary"}
+FRONT_KEYS = {"title", "goals", "equations", "summary", "arm"}
 SETUP_KEYS = {"q", "qd", "qdd", "params", "plane", "view", "panels", "simulate"}
 SOLUTION_KEYS = {"q", "qd", "qdd", "params", "plane", "simulate", "run"}
 TASK_KEYS = {"prompt", "check", "answer", "formula", "tolerance", "options", "verify", "solution",
@@ -96,9 +98,9 @@ class Setup:
     """
 
     line: int
-    q: tuple[float, float, float] | None = None
-    qd: tuple[float, float, float] | None = None
-    qdd: tuple[float, float, float] | None = None
+    q: tuple[float, ...] | None = None  # n entries for the lesson's arm
+    qd: tuple[float, ...] | None = None
+    qdd: tuple[float, ...] | None = None
     params: dict[str, float] = field(default_factory=dict)
     view: dict[str, Any] = field(default_factory=dict)
     panels: tuple[str, ...] | None = None
@@ -177,6 +179,7 @@ class Lesson:
     summary: str
     intro: str
     steps: tuple[Step, ...]
+    arm: str = DEFAULT_ARM  # the preset the lesson is on (front matter ``arm:``)
 
     @property
     def name(self) -> str:
@@ -222,6 +225,8 @@ class _Parser:
         self.path = path
         self.with_math = check_math
         self.problems: list[Problem] = []
+        self.arm_name = DEFAULT_ARM
+        self.arm: Arm | None = None  # None: the seed's RPR (its names, lessons.quantities)
 
     def problem(self, line: int, message: str) -> None:
         self.problems.append(Problem(self.path, line, message))
@@ -241,7 +246,8 @@ class _Parser:
             raise LessonError(self.problems)
         return Lesson(path=self.path, number=number, slug=slug, title=front["title"],
                       goals=front["goals"], equations=front["equations"],
-                      summary=front["summary"], intro=intro, steps=tuple(steps))
+                      summary=front["summary"], intro=intro, steps=tuple(steps),
+                      arm=self.arm_name)
 
     # --- front matter -------------------------------------------------------------------
     def front_matter(self) -> tuple[dict[str, Any], int]:
@@ -256,7 +262,10 @@ class _Parser:
             self.problem(1, "front matter is not closed by a line '---'")
             return out, len(self.lines)
         seen = self.front_entries(self.block(self.lines[1:end], 2))
-        for key in ("title", "goals", "equations"):
+        if "arm" in seen:
+            self.lesson_arm(seen["arm"])
+        required = ("title", "goals", "equations") if self.arm is None else ("title", "goals")
+        for key in required:
             if key not in seen:
                 self.problem(end + 1, f"front matter is missing {key}:")
         if "title" in seen:
@@ -280,6 +289,30 @@ class _Parser:
             else:
                 seen[e.key] = e
         return seen
+
+    def lesson_arm(self, e: Entry) -> None:
+        """``arm: <preset name>``: the arm the lesson is on (default the seed's "rpr")."""
+        name = e.value
+        if not isinstance(name, str) or name not in Arm.presets():
+            self.problem(e.line, f"arm: unknown arm {excerpt(name)}; known: "
+                                 f"{', '.join(Arm.presets())}")
+            return
+        self.arm_name = name
+        self.arm = None if name == DEFAULT_ARM else lesson_arm(name)
+
+    def names(self) -> frozenset[str]:
+        """The names expressions of this lesson may read (its arm's)."""
+        return frozenset(NAMES) if self.arm is None else arm_names(self.arm)
+
+    def unknown_name(self, name: str, where: str) -> str:
+        """Why ``name`` is refused in ``where`` (a seed-only name on another arm says so)."""
+        names = self.names()
+        if self.arm is not None and name in NAMES:
+            return (f"{where}: {excerpt(name)} is a quantity of the seed's RPR only, not of the "
+                    f"arm {self.arm_name!r} (python -m lessons names lists the seed's)")
+        close = difflib.get_close_matches(name, sorted(names), n=1)
+        hint = f" (did you mean {close[0]}?)" if close else ""
+        return f"{where}: unknown quantity {excerpt(name)}{hint}"
 
     def title(self, e: Entry) -> str:
         if not isinstance(e.value, str) or not e.value:
@@ -417,8 +450,10 @@ class _Parser:
         self.problem(e.line, f"unknown key {e.key!r} in {where}{hint}; "
                              f"known: {', '.join(sorted(known))}")
 
-    def vec3(self, e: Entry, what: str) -> tuple[float, float, float] | None:
+    def vec3(self, e: Entry, what: str) -> tuple[float, ...] | None:
         v = e.value
+        if self.arm is not None:
+            return self.vector(e, what, self.arm.n)
         if not isinstance(v, list) or len(v) != 3:
             self.problem(e.line, f"{what} must be a list of 3 numbers, like [0, 0.1, 0]")
             return None
@@ -427,6 +462,20 @@ class _Parser:
         except ValueError as err:
             self.problem(e.line, f"{what}: {err}")
             return None
+
+    def vector(self, e: Entry, what: str, n: int) -> tuple[float, ...] | None:
+        """A joint vector of the lesson's arm: ``n`` finite numbers."""
+        v = e.value
+        try:
+            if not isinstance(v, list) or len(v) != n:
+                raise ValueError(f"must be a list of {n} numbers, one per joint")
+            out = tuple(as_number(x) for x in v)
+            if not all(math.isfinite(x) for x in out):
+                raise ValueError("must be finite")
+        except ValueError as err:
+            self.problem(e.line, f"{what}: {err}")
+            return None
+        return out
 
     def setup(self, lines: list[str], first: int, fence_line: int, keys: set[str]) -> Setup:
         return self.setup_from(self.block(lines, first), fence_line, keys, "```setup")
@@ -444,7 +493,10 @@ class _Parser:
                 self.problem(e.line, f"{e.key} given twice in {where}")
                 continue
             seen.add(e.key)
-            if e.key == "params":
+            if self.arm is not None and e.key in ("params", "plane", "simulate"):
+                self.problem(e.line, f"{e.key}: applies to the seed's RPR only (this lesson is "
+                                     f"on the arm {self.arm_name!r})")
+            elif e.key == "params":
                 params.update(self.params(e))
             elif e.key == "plane":
                 plane = self.plane(e)
@@ -560,9 +612,13 @@ class _Parser:
             self.problem(e.line, f"{e.key} must be an expression on one line")
             return None
         try:
-            expr = compile_expression(e.value, NAMES)
+            expr = compile_expression(e.value, self.names() | frozenset(NAMES))
         except ExpressionError as err:
             self.problem(e.line, f"{e.key}: {err} in {e.value!r}")
+            return None
+        foreign = sorted(expr.names - self.names())
+        if foreign:
+            self.problem(e.line, self.unknown_name(foreign[0], e.key))
             return None
         if expr.kind != kind:
             want = ("a condition (true/false), e.g. abs(d12) < 1e-3" if kind == CONDITION
@@ -595,11 +651,9 @@ class _Parser:
         if not isinstance(v, list) or not v or not all(isinstance(x, str) for x in v):
             self.problem(e.line, "hide must be a list of live quantities, like [d12, d13]")
             return None
-        bad = [x for x in v if x not in NAMES]
+        bad = [x for x in v if x not in self.names()]
         if bad:
-            close = difflib.get_close_matches(bad[0], NAMES, n=1)
-            hint = f" (did you mean {close[0]}?)" if close else ""
-            self.problem(e.line, f"hide: unknown quantity {bad[0]!r}{hint}")
+            self.problem(e.line, self.unknown_name(bad[0], "hide"))
             return None
         return tuple(v)
 
@@ -607,6 +661,8 @@ class _Parser:
         v = [e.value] if isinstance(e.value, str) else e.value
         if kind != "answer":
             self.problem(e.line, "vary: applies to answer: tasks only")
+        elif self.arm is not None:
+            self.problem(e.line, "vary: applies to lessons on the seed's RPR only")
         elif not isinstance(v, list) or not v or not all(x in VARY_KEYS for x in v):
             self.problem(e.line, f"vary must be a list from {', '.join(VARY_KEYS)}")
         else:
@@ -709,7 +765,8 @@ class _Parser:
         if "solution" in by:
             s = by["solution"]
             try:
-                sol = compile_expression(str(s.value), FORMULA_NAMES)
+                sol = compile_expression(str(s.value), FORMULA_NAMES if self.arm is None
+                                         else arm_formula_names(self.arm))
                 if sol.kind != NUMBER:
                     raise ExpressionError("the solution of a formula: task is a number "
                                           "expression")

@@ -49,12 +49,14 @@ from lessons import (
     solution_scene,
     task_scene,
 )
+from lessons.arm_names import arm_live
 from lessons.check import evaluate_scene, judge_formula, option_order
 from lessons.expr import to_latex
 from lessons.quantities import VIEW_SHOWS, SimValues, live_view
 from lessons.render import MathError, to_html, to_mathml
 from rpr_core import RPRParams
 from rpr_core._excerpt import EXCERPT_CHARS, excerpt
+from rpr_core.arm import seed_arm
 from rpr_core.quantities import quantities_at
 
 if TYPE_CHECKING:
@@ -226,10 +228,12 @@ def data_keys(name: str) -> tuple[str, ...]:
 
 
 def hide_style(names: frozenset[str] | set[str]) -> str:
-    """One ``<style>`` element that hides the panels' numbers of ``names`` (empty: none)."""
+    """One ``<style>`` element that hides the panels' numbers of ``names`` (empty: none), and
+    for another arm than the seed's the derived formulas of those entries (``data-derived``)."""
     if not names:
         return ""
-    sel = ",".join(f'[data-k="{html.escape(k)}"]' for n in sorted(names) for k in data_keys(n))
+    sel = ",".join([f'[data-k="{html.escape(k)}"]' for n in sorted(names) for k in data_keys(n)]
+                   + [f'[data-derived="{html.escape(n)}"]' for n in sorted(names)])
     return (f'<style data-lesson-hide="{html.escape(" ".join(sorted(names)))}">{sel}'
             "{visibility:hidden!important;color:transparent!important}</style>")
 
@@ -454,7 +458,7 @@ class LessonsPanel:
         s = self.session
         try:
             s.reset_simulation()
-            s.set_params(RPRParams().replace(**scene.params))
+            self._apply_arm(scene)
             s.set_state(q=scene.q, qd=scene.qd, qdd=scene.qdd)
             if scene.view:
                 s.set_view(**scene.view)
@@ -464,7 +468,29 @@ class LessonsPanel:
         except (ValueError, RuntimeError) as e:  # a lesson the checker would have refused
             s.notify("Lesson set-up failed", str(e), color="red")
 
+    def _apply_arm(self, scene: Any) -> None:
+        """Put the tab on the scene's arm: a lesson's ``arm:`` preset (``set_arm``), or the
+        seed's RPR with the scene's parameters (back from another arm first)."""
+        s = self.session
+        if scene.seed_arm:
+            params = RPRParams().replace(**scene.params)
+            if s.state.arm.rpr is None:
+                s.set_arm(seed_arm(params))
+            else:
+                s.set_params(params)
+            return
+        arm = scene.dh_arm()
+        if s.state.arm != arm:
+            s.set_arm(arm)
+
     def close_lesson(self) -> None:
+        with self.lock:
+            leaving = self.lesson
+        if leaving is not None and not scene_at(leaving, 0).seed_arm:
+            try:  # a lesson on another arm hands the tab back on the seed's RPR
+                self.session.set_arm(seed_arm(RPRParams()))
+            except (ValueError, RuntimeError) as e:
+                self.session.notify("Lesson", str(e), color="red")
         with self.lock:
             self.lesson = None
             self.progress.current = None
@@ -643,6 +669,8 @@ class LessonsPanel:
         if info is not None and info.active:
             sim = SimValues(t=info.t, work=info.work, E0=info.energy0, lost=info.energy_lost,
                             events=info.events)
+        if state.arm.rpr is None:  # another arm: its own names (lessons.arm_names)
+            return arm_live(state.arm, state.q, state.qd, state.qdd)
         if snap is not None and snap.state is state:  # the display's quantities: drawn now
             return live_view(snap, sim)
         return live_view(quantities_at(state.q, state.qd, state.qdd, state.params), sim)

@@ -256,3 +256,67 @@ def test_hidden_numbers_are_hidden_in_the_browser_until_the_answer(lab_page: Any
     wait_status(lp, "pass")
     lp.wait_for(lambda: set(lp.page.evaluate(shown)) == {"visible"}, 60, "d13 revealed")
     assert lp.errors == []
+
+
+def test_a_lesson_on_the_planar_elbow_switches_the_arm(lab_page: Any) -> None:
+    """Lesson 15 (``arm: planar-rr``) picked from the list: the tab goes to the elbow (two joint
+    sliders in the State panel, the live D the elbow's), the worked d22 formula typed is
+    accepted; lesson 03 picked next puts the seed's RPR back."""
+    from app.panels.state import joint_label
+    from rpr_core import Arm
+
+    lp = lab_page
+    page = lp.page
+    session = lp.session
+    panel = session.registry.get(LESSONS)
+    lp.wait_for(lambda: panel.lesson is not None, 60, "--lesson restored")
+    picker = page.locator(f'[id="{label_uid(lp, "Lesson")}"]').first
+    picker.scroll_into_view_if_needed()
+    picker.click()
+    elbow = Arm.preset("planar-rr")
+    title = next(x for x in panel.lessons if x.arm == "planar-rr").title
+    page.get_by_role("option", name=f"15 · {title}").click()
+    page.locator('[data-lesson="15-planar-elbow"]').first.wait_for(state="attached",
+                                                                   timeout=60_000)
+    lp.wait_for(lambda: session.state.arm == elbow, 60, "the planar elbow")
+    assert tuple(session.state.q) == (0.4, 0.9)
+
+    def sliders() -> list[str]:
+        return [f"{a} [{u}]" for a, u in (joint_label("q", i, t) for i, t in
+                                          enumerate(session.state.arm.types))]
+
+    label = "() => [...document.querySelectorAll('label')].map(x => x.textContent.trim())"
+    lp.wait_for(lambda: sum(x in sliders() for x in page.evaluate(label)) == 2, 60,
+                "two joint sliders")
+    step_shown(lp, 1)
+    wait_status(lp, "open")
+    type_into(lp, "Your answer", "m2*lc2**2 + I2")
+    wait_status(lp, "pass")
+    picker.scroll_into_view_if_needed()
+    picker.click()
+    page.get_by_role("option", name="03 · The inertia matrix D(q)").click()
+    lp.wait_for(lambda: session.state.arm.rpr is not None, 60, "the seed's RPR back")
+    assert len(session.state.q) == 3
+    assert lp.errors == []
+    page.evaluate("window.localStorage.clear()")
+
+
+def test_the_elbow_lesson_hides_the_derived_formula_until_the_answer(lab_page: Any) -> None:
+    """On another arm the Euler-Lagrange panel shows derived formulas: a hidden entry's formula
+    is hidden too (else it would give the formula answer away), and shown once answered."""
+    from lessons import find_lesson
+
+    lp = lab_page
+    panel = lp.session.registry.get(LESSONS)
+    lp.wait_for(lambda: panel.lesson is not None, 60, "--lesson restored")
+    panel.open(find_lesson("15-planar-elbow", panel.lessons), 0)
+    step_shown(lp, 1)
+    shown = ("() => [...document.querySelectorAll('[data-derived=\"d22\"]')]"
+             ".map(e => getComputedStyle(e).visibility)")
+    lp.wait_for(lambda: lp.page.evaluate(shown), 120, "the derived d22 formula")
+    assert set(lp.page.evaluate(shown)) == {"hidden"}
+    type_into(lp, "Your answer", "m2*lc2**2 + I2")
+    wait_status(lp, "pass")
+    lp.wait_for(lambda: set(lp.page.evaluate(shown)) == {"visible"}, 60, "d22 revealed")
+    assert lp.errors == []
+    lp.page.evaluate("window.localStorage.clear()")
