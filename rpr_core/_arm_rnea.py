@@ -20,6 +20,9 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+# the seed's 3-vector algebra (rpr_core.newton_euler), over floats and traced values alike
+from rpr_core.newton_euler import _add, _cross, _dot, _mat_vec, _scale
+
 __all__ = ["DHModel", "JointModel", "LinkModel", "Recursion", "frames", "rnea", "snapped_cos_sin"]
 
 Vec = tuple[Any, Any, Any]
@@ -68,26 +71,6 @@ class DHModel:
     joints: tuple[JointModel, ...]
     links: tuple[LinkModel, ...]
     gravity: Vec
-
-
-def _add(*vs: Vec) -> Vec:
-    return (sum(v[0] for v in vs), sum(v[1] for v in vs), sum(v[2] for v in vs))
-
-
-def _scale(k: Any, v: Vec) -> Vec:
-    return (k * v[0], k * v[1], k * v[2])
-
-
-def _cross(a: Vec, b: Vec) -> Vec:
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-def _dot(a: Vec, b: Vec) -> Any:
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-def _mat_vec(M: tuple[Vec, Vec, Vec], v: Vec) -> Vec:
-    return (_dot(M[0], v), _dot(M[1], v), _dot(M[2], v))
 
 
 @dataclass(frozen=True)
