@@ -433,22 +433,29 @@ def _draw_chain_frames(sh: _ChainSheet, show_dh: bool) -> None:
                points=sh.pts, normal_at=0.4 * L * side, placer=sh.placer)
 
 
+def _labelled_force(sh: Any, i: int, at: np.ndarray, vec: np.ndarray, color: str) -> None:
+    """Force f_{i+1} as an arrow from ``at`` along ``vec`` (page coordinates), its label in the
+    link's ``color`` at the first free place near the tip (a ``_Sheet`` or ``_ChainSheet``)."""
+    reach = sh.reach
+    _arrow(sh.ax, at, vec, _FORCE, lw=2.2, gid=f"force-f{i + 1}")
+    unit = vec / np.hypot(*vec)
+    side = np.array([-unit[1], unit[0]])
+    near = [at + vec + 0.07 * reach * (a * unit + b * side)
+            for a, b in ((0, 1), (0, -1), (1, 1), (1, -1), (2, 0), (-1, 1), (-1, -1))]
+    lab = _label(sh.ax, at + vec + 0.07 * reach * unit, f"$f_{{{i + 1}}}$", color,
+                 size=14, placer=sh.placer, movable=True, candidates=near)
+    sh.pts.extend([at + vec, lab])
+
+
 def _draw_chain_forces(sh: _ChainSheet) -> None:
     """The Newton-Euler forces f_i (on link i by link i−1) at the joints, as seen."""
-    f, reach = sh.d.forces, sh.reach
+    f = sh.d.forces
     mags = f.magnitude
     for i in range(sh.n):
         at, vec = sh.p(f.tail[i]), sh.vec(f.vector[i])
         if mags[i] <= 1e-9 * max(1.0, float(mags.max())) or float(np.hypot(*vec)) < 1e-9:
             continue
-        _arrow(sh.ax, at, vec, _FORCE, lw=2.2, gid=f"force-f{i + 1}")
-        unit = vec / np.hypot(*vec)
-        side = np.array([-unit[1], unit[0]])
-        near = [at + vec + 0.07 * reach * (a * unit + b * side)
-                for a, b in ((0, 1), (0, -1), (1, 1), (1, -1), (2, 0), (-1, 1), (-1, -1))]
-        lab = _label(sh.ax, at + vec + 0.07 * reach * unit, f"$f_{{{i + 1}}}$", _ARM_LINKS[i],
-                     size=14, placer=sh.placer, movable=True, candidates=near)
-        sh.pts.extend([at + vec, lab])
+        _labelled_force(sh, i, at, vec, _ARM_LINKS[i])
     sh.legend_line(_FORCE, 2.2, f"forces $f_i$: 1 m of arrow = {_fmt_scale(f.scale)} N")
 
 
@@ -580,21 +587,14 @@ def _draw_frames(sh: _Sheet, show_dh: bool) -> None:
 
 def _draw_forces(sh: _Sheet) -> None:
     """The Newton-Euler forces f_i (on link i by link i-1), at joints 1, 2, 3."""
-    f, reach = sh.d.forces, sh.reach
+    f = sh.d.forces
     tails, vectors = f.tail[:, :2], f.vector[:, :2]
     mags = np.hypot(f.value[:, 0], f.value[:, 1])
     for i in range(3):
         at, vec = tails[i], vectors[i]
         if mags[i] <= 1e-9 * max(1.0, float(mags.max())):
             continue
-        _arrow(sh.ax, at, vec, _FORCE, lw=2.2, gid=f"force-f{i + 1}")
-        unit = vec / np.hypot(*vec)
-        side = np.array([-unit[1], unit[0]])
-        near = [at + vec + 0.07 * reach * (a * unit + b * side)
-                for a, b in ((0, 1), (0, -1), (1, 1), (1, -1), (2, 0), (-1, 1), (-1, -1))]
-        lab = _label(sh.ax, at + vec + 0.07 * reach * unit, f"$f_{{{i + 1}}}$", _LINKS[i],
-                     size=14, placer=sh.placer, movable=True, candidates=near)
-        sh.pts.extend([at + vec, lab])
+        _labelled_force(sh, i, at, vec, _LINKS[i])
     sh.legend_line(_FORCE, 2.2, f"forces $f_i$: 1 m of arrow = {_fmt_scale(f.scale)} N")
 
 
