@@ -774,8 +774,11 @@ class ArmScene:
                 self._cyl.hide(i)
             for i in range(N_ARROWS):
                 self._cone.hide(i)
+            for i in range(N_TUBES):  # arrow shafts, moment arcs, the stroke's dimension line
+                self._tube.hide(i)
             self._cyl.commit(self._c, self.cylinders)
             self._cone.commit(self._c, self.cones)
+            self._tube.commit(self._c, self.tubes)
             for lab in self._seed_labels():
                 self._c.set(lab, "visible", False)
         self._chain = ChainLayer(self.scene, arm, cache=self._c, material=_MATERIAL,

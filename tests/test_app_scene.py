@@ -484,3 +484,26 @@ def test_a_reset_view_survives_any_aspect_a_client_reports(aspect):
     sc.reset_camera()
     position, look_at = np.array(client.camera.position), np.array(client.camera.look_at)
     assert np.isfinite(position).all() and np.linalg.norm(position - look_at) > 0.1
+
+
+@pytest.mark.parametrize("name", ["planar-rr", "scara"])
+def test_another_arm_hides_every_part_of_the_seeds_drawing(name):
+    """The seed's parts (links, arrow heads, and the tubes: shafts, moment arcs, the stroke's
+    dimension line) are out of sight while another arm is drawn, and back when it goes."""
+    from app.scene import HIDDEN_AT
+    from app.snapshot import compute_snapshot
+    from rpr_core.lab_state import LabState
+
+    holder = [LabState(q=(0.5, 0.2, -0.4), qd=(0.3, -0.5, 0.8), qdd=(2.0, 0.0, -3.0))]
+    client, sc = _scene(holder)
+    sc.update(compute_snapshot(holder[0]), frozenset())
+    shown = ~np.all(np.isclose(sc._tube.positions, HIDDEN_AT), axis=1)
+    assert shown.any()
+    holder[0] = _moving(Arm.preset(name))
+    sc.update(compute_snapshot(holder[0]), frozenset())
+    for batch in (sc._tube, sc._cyl, sc._cone):
+        assert np.isclose(batch.positions, HIDDEN_AT).all()
+    holder[0] = LabState(q=(0.5, 0.2, -0.4), qd=(0.3, -0.5, 0.8), qdd=(2.0, 0.0, -3.0))
+    sc.update(compute_snapshot(holder[0]), frozenset())
+    back = ~np.all(np.isclose(sc._tube.positions, HIDDEN_AT), axis=1)
+    np.testing.assert_array_equal(back, shown)
