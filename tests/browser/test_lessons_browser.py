@@ -314,7 +314,9 @@ def test_the_elbow_lesson_hides_the_derived_formula_until_the_answer(lab_page: A
     shown = ("() => [...document.querySelectorAll('[data-derived=\"d22\"]')]"
              ".map(e => getComputedStyle(e).visibility)")
     lp.wait_for(lambda: lp.page.evaluate(shown), 120, "the derived d22 formula")
-    assert set(lp.page.evaluate(shown)) == {"hidden"}
+    # The formula may arrive (derived, or cached by an earlier test) a moment before the
+    # step's hiding style: what is checked is that it is hidden while the task is open.
+    lp.wait_for(lambda: set(lp.page.evaluate(shown)) == {"hidden"}, 30, "d22 hidden")
     type_into(lp, "Your answer", "m2*lc2**2 + I2")
     wait_status(lp, "pass")
     lp.wait_for(lambda: set(lp.page.evaluate(shown)) == {"visible"}, 60, "d22 revealed")
