@@ -48,6 +48,7 @@ from app.geometry import (
     view_basis,
     workspace_points,
 )
+from app.legend import Line, legend_band, legend_html, legend_lines
 from app.scene_chain import ChainLayer
 from app.snapshot import Snapshot
 from app.style import ARM_LINK_COLOR_NAMES, LINK_COLOR_NAMES, LINK_COLORS, VECTOR_COLORS
@@ -102,6 +103,7 @@ PANEL_GAP = 10  # [CSS px] kept clear left of the panel
 ASSUMED_VIEW = (1366, 768)  # [CSS px] until the browser says otherwise: a laptop
 FOV_DEG = 75.0  # viser's vertical field of view
 FILL = 0.9  # share of the free view's width or height that the framed content fills
+CENTRE_STEP = 0.6  # chain_camera's damping of each step toward the free view's centre
 
 
 def gravity_anchor(params: RPRParams | Arm) -> np.ndarray:
@@ -114,26 +116,15 @@ def gravity_anchor(params: RPRParams | Arm) -> np.ndarray:
     return np.array([-0.42 * r, 0.4 * r, 0.0])
 
 
-def legend_anchor(params: RPRParams | Arm) -> np.ndarray:
-    """Bottom-left corner of the arrow scales' legend, below the base [m] (below and left of
-    the whole workspace for an arm other than the seed's)."""
-    r = arm_reach(params)
-    if _is_chain(params):
-        right, up, _ = view_basis(params)  # type: ignore[arg-type]
-        if _is_spatial(params):
-            return -0.8 * r * right - 0.35 * r * up
-        return -1.05 * r * right - 1.0 * r * up
-    return np.array([-0.45 * r, -0.45 * r, 0.0])
-
-
 def content_box(params: RPRParams | Arm) -> tuple[float, float, float, float]:
     """What the default camera shows, in frame 0 [m]: (x_min, y_min, x_max, y_max).
 
-    The arm stretched out along x0 (q = 0, as in the book's figure) with its force arrows and
-    moment arcs, the gravity arrow and the legend left of the base.
+    The arm stretched out along x0 (q = 0, as in the book's figure) with its force arrows,
+    moment arcs and their labels, and the gravity arrow left of the base (the legend has its own
+    band below, ``free_view``).
     """
     r = arm_reach(params)
-    return (-0.5 * r, -0.48 * r, 1.02 * r, 0.45 * r)
+    return (-0.5 * r, -0.36 * r, 1.02 * r, 0.45 * r)
 
 
 def _is_chain(params: RPRParams | Arm) -> bool:
@@ -148,17 +139,21 @@ def _is_spatial(params: RPRParams | Arm) -> bool:
 
 def free_view(width: float, height: float, *, presentation: bool = False
               ) -> tuple[float, float, float, float]:
-    """The part of a ``width`` × ``height`` view [CSS px] that viser's control panel leaves
-    free: (left, top, right, bottom) [CSS px], y down.
+    """The part of a ``width`` × ``height`` view [CSS px] that viser's control panel and the
+    legend leave free: (left, top, right, bottom) [CSS px], y down.
 
     On a narrow screen the panel is a bottom sheet across the view, at most
     ``SHEET_MAX_HEIGHT`` of it: the top is free. Elsewhere it floats at the right, full height.
+    The legend (``app.legend``) takes a band at the bottom of what is left.
     """
-    if width <= MOBILE_MAX_WIDTH:
-        return (0.0, 0.0, float(width), float(height) * (1.0 - SHEET_MAX_HEIGHT))
+    sheet = width <= MOBILE_MAX_WIDTH
+    band = legend_band(presentation=presentation, sheet=sheet)
+    if sheet:
+        bottom = float(height) * (1.0 - SHEET_MAX_HEIGHT)
+        return (0.0, 0.0, float(width), max(bottom - band, 0.5 * bottom))
     panel = PRESENTATION_PANEL_WIDTH if presentation else PANEL_WIDTH
     right = max(width - PANEL_MARGIN - panel - PANEL_GAP, 0.3 * width)
-    return (0.0, 0.0, float(right), float(height))
+    return (0.0, 0.0, float(right), max(float(height) - band, 0.5 * float(height)))
 
 
 def default_camera(params: RPRParams | Arm, aspect: float | None = None,
@@ -213,27 +208,30 @@ def chain_camera(arm: Arm, aspect: float, free: tuple[float, float, float, float
     3D for one that leaves the plane), framing every pose.
 
     What is framed: ``app.geometry.workspace_points`` (every frame origin and COM over the
-    joints' ranges), the gravity arrow and the legend. The camera's distance and centre are
-    refined a few times through ``project`` (perspective makes near points larger) until the
-    content fills ``FILL`` of the free part of the view (fractions ``free``), centred in it.
+    joints' ranges) and the gravity arrow (the legend has its own band, ``free_view``). The
+    camera's distance and centre are refined a few times through ``project`` (perspective makes
+    near points larger) until the content fills ``FILL`` of the free part of the view (fractions
+    ``free``), centred in it.
     """
     right, up, toward = view_basis(arm)
     r = arm_reach(arm)
-    g_at, leg = gravity_anchor(arm), legend_anchor(arm)
-    pts = np.concatenate([workspace_points(arm), [g_at, g_at - 0.25 * up, leg,
-                                                  leg + 0.6 * r * right + 0.25 * r * up]])
+    g_at = gravity_anchor(arm)
+    pts = np.concatenate([workspace_points(arm), [g_at, g_at - 0.25 * up]])
     fl, ft, fr, fb = free
     t = math.tan(math.radians(FOV_DEG) / 2)
     screen_up = np.cross(right, -toward)
     look = pts.mean(axis=0)
     dist = 3.0 * r
-    for _ in range(40):  # converges to round-off in about 20 steps
+    for _ in range(60):  # converges to round-off in about 30 steps
         cam = _camera(look + dist * toward, look, up)
         uv = project(cam, pts, aspect)
         lo, hi = uv.min(axis=0), uv.max(axis=0)
         share = max((hi[0] - lo[0]) / (fr - fl), (hi[1] - lo[1]) / (fb - ft))
         du = (lo + hi) / 2 - [(fl + fr) / 2, (ft + fb) / 2]
-        look = look + (2 * t * dist) * (du[0] * aspect * right - du[1] * screen_up)
+        # A damped step: points nearer than the look-at point move more than the step (a
+        # spatial arm seen from close up in a wide, low view overshot and swung for ever).
+        look = look + (CENTRE_STEP * 2 * t * dist) * (du[0] * aspect * right
+                                                      - du[1] * screen_up)
         dist *= share / FILL
     return _camera(look + dist * toward, look, up)
 
@@ -531,10 +529,11 @@ class ArmScene:
             thickness=0.004,
             visible=False,
         )
-        self.legend = s.add_label("/legend", "", anchor="bottom-left", font_screen_scale=0.85)
         # The browser's viewport size, for the camera (a hidden input and the page script that
         # fills it; see VIEW_REPORT_HTML).
         gui = self.client.gui
+        self.legend = gui.add_html("", order=-1e9)  # the page's legend (app.legend)
+        self.legend_lines: list[Line] = []
         self.view_report = gui.add_text(VIEW_REPORT_LABEL, "", order=-1e9)
         gui.add_html(VIEW_REPORT_HTML, order=-1e9)
         self.view_report.on_update(lambda _: self._on_view_report())
@@ -718,7 +717,7 @@ class ArmScene:
         self._c.set(self.grid, "colors", self._grid_colors(theme))
         sizes = [(lab, 1.15) for lab in self.force_labels + self.moment_labels]
         sizes += [(lab, 0.9) for lab in self.com_labels + self.dh_labels + [self.stroke_label]]
-        sizes += [(lab, 1.05) for lab in self.frame0_labels + [self.gravity_label, self.legend]]
+        sizes += [(lab, 1.05) for lab in self.frame0_labels + [self.gravity_label]]
         sizes += self._chain.label_sizes() if self._chain is not None else []
         for lab, base in sizes:
             scale = max(base * 1.45, PRESENTATION_LABEL_PX / LABEL_EM_PX) if presentation else base
@@ -960,22 +959,11 @@ class ArmScene:
             self._c.set(self.trace, "points", np.stack([pts[:-1], pts[1:]], axis=1))
 
     def _draw_legend(self, d: ArmDrawing, view: Mapping[str, Any]) -> None:
-        """The scales of every arrow layer shown; the links named by colour first (colour is
-        never the only way to tell them apart)."""
-        s = d.scales
+        """The legend over the view (``app.legend``): the links by colour, the arrows' scales."""
         names = LINK_COLOR_NAMES if d.seed else ARM_LINK_COLOR_NAMES[:d.x.arm.n]
-        parts = ["links: " + ", ".join(f"{i + 1} {name}" for i, name in enumerate(names))]
-        if view["show_forces"]:
-            parts.append(f"forces f (red): 1 m of arrow = {s.force:g} N")
-        if view["show_moments"]:
-            parts.append(f"moments τ (purple arcs): quarter turn = {s.moment:g} N·m")
-        if view["show_velocities"]:
-            parts.append(f"COM velocity (cyan): 1 m = {s.velocity:g} m/s")
-        if view["show_accelerations"]:
-            parts.append(f"COM acceleration (pink): 1 m = {s.acceleration:g} m/s²")
-        self._c.set(self.legend, "visible", bool(parts))
-        self._c.set(self.legend, "text", "\n".join(parts))
-        self._c.set(self.legend, "position", legend_anchor(d.x.params if d.seed else d.x.arm))
+        self.legend_lines = legend_lines(d.scales, view, names)
+        self._c.set(self.legend, "content",
+                    legend_html(self.legend_lines, presentation=self._presentation))
 
 
 def _at_front(arrows: Arrows) -> np.ndarray:

@@ -3,6 +3,7 @@ viewport report, and the batched meshes' unit shapes (app/geometry.py)."""
 
 from __future__ import annotations
 
+import html
 import math
 
 import numpy as np
@@ -47,12 +48,21 @@ def _fractions(w: float, h: float, presentation: bool = False
 
 
 def test_free_view_follows_vipers_layout():
-    # Phone: the bottom sheet spans the width and takes at most 60 % of the height.
-    assert free_view(390, 664) == (0.0, 0.0, 390.0, pytest.approx(664 * 0.4))
+    from app.legend import LEGEND_PX, PRESENTATION_LEGEND_PX, ROWS_KEPT, legend_band
+
+    # The legend's band at the bottom: its rows, and room around them.
+    band = legend_band(presentation=False)
+    assert ROWS_KEPT * LEGEND_PX * 1.2 < band < ROWS_KEPT * LEGEND_PX * 1.5 + 30
+    assert legend_band(presentation=True) > ROWS_KEPT * PRESENTATION_LEGEND_PX
+    # Phone: the bottom sheet spans the width and takes at most 60 % of the height; the legend
+    # sits on its top edge.
+    assert free_view(390, 664) == (0.0, 0.0, 390.0, pytest.approx(
+        664 * 0.4 - legend_band(presentation=False, sheet=True)))
+    assert free_view(390, 664, presentation=True) == free_view(390, 664)  # no projector
     assert free_view(MOBILE_MAX_WIDTH, 700)[2] == MOBILE_MAX_WIDTH
     # Elsewhere the panel floats at the right, full height; wider in presentation mode.
     left, top, right, bottom = free_view(1366, 768)
-    assert (left, top, bottom) == (0.0, 0.0, 768.0)
+    assert (left, top, bottom) == (0.0, 0.0, 768.0 - band)
     assert right == 1366 - PANEL_MARGIN - PANEL_WIDTH - 10
     assert free_view(1920, 1080, presentation=True)[2] == pytest.approx(
         1920 - PANEL_MARGIN - PRESENTATION_PANEL_WIDTH - 10)
@@ -249,7 +259,9 @@ def test_the_scene_draws_the_drawing_models_forces_and_legend():
         np.testing.assert_allclose(tip, d.forces.tip[j] + front, atol=1e-5)
         mag = float(np.linalg.norm(snap.ne.f_world[j]))
         assert sc.force_labels[j].text.endswith(f" {mag:.3g} N")
-    assert f"1 m of arrow = {d.scales.force:g} N" in sc.legend.text
+    texts = [text for text, _ in sc.legend_lines]
+    assert f"forces f (red): 1 m of arrow = {d.scales.force:g} N" in texts
+    assert html.escape(texts[1]) in sc.legend.content  # the page's legend shows the lines
 
 
 def test_the_open_tube_is_a_prism_that_faces_outward():
@@ -409,7 +421,7 @@ def test_the_scene_draws_any_arm_from_the_drawing_model(name):
             np.testing.assert_allclose(positions[layer.part0 + k], part.a, atol=1e-6)
     assert len(layer.moment_labels) == len(layer.com_labels) == arm.n
     assert len(layer.stroke_labels) == arm.types.count("P")
-    assert sc.legend.text.startswith("links: " + ", ".join(
+    assert sc.legend_lines[0][0] == ("links: " + ", ".join(
         f"{i + 1} {c}" for i, c in enumerate(ARM_LINK_COLOR_NAMES[:arm.n])))
     # The seed's own parts are out of sight meanwhile.
     assert (sc.cylinders.batched_scales <= 1e-5).all()

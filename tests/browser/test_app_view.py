@@ -75,3 +75,52 @@ def test_arrow_keys_on_a_slider_do_not_orbit_the_camera(shared_lab_page):
                 what="camera orbits on ArrowRight over the 3D view")
     lp.session.scene.reset_camera()
     assert lp.errors == []
+
+
+# The legend over the 3D view (app.legend): its rows, its box, what is under its centre.
+_LEGEND = """() => { const o = document.getElementById('rpr-legend');
+  if (!o || o.hidden) return null;
+  const r = o.getBoundingClientRect(), cs = getComputedStyle(o);
+  const under = document.elementFromPoint((r.left + r.right) / 2, (r.top + r.bottom) / 2);
+  return {rows: Array.from(o.children, (d) => d.textContent),
+          swatches: Array.from(o.querySelectorAll('.rpr-swatch'), (s) => s.style.background),
+          box: [r.left, r.top, r.right, r.bottom], size: parseFloat(cs.fontSize),
+          background: cs.backgroundColor, color: cs.color, role: o.getAttribute('role'),
+          under: under ? under.tagName : null}; }"""
+
+
+def test_the_legend_is_page_text_that_follows_the_view_toggles(shared_lab_page):
+    """The legend names the links by colour and gives each arrow layer's scale; a toggle in
+    "Show in 3D" adds or removes its row; it lets pointer events through to the 3D view; dark
+    theme and presentation mode restyle it."""
+    from app.style import LINK_COLORS, VECTOR_COLORS
+
+    lp = shared_lab_page
+    page = lp.page
+    lp.wait_for(lambda: page.evaluate(_LEGEND) is not None, what="the legend")
+    leg = page.evaluate(_LEGEND)
+    assert leg["rows"][0] == "links: 1 blue, 2 orange, 3 green"
+    assert [r.split(" (")[0] for r in leg["rows"][1:]] == ["forces f", "moments τ"]
+    rgb = [f"rgb({r}, {g}, {b})" for r, g, b in
+           (*LINK_COLORS, VECTOR_COLORS["force"], VECTOR_COLORS["moment"])]
+    assert leg["swatches"] == rgb
+    assert leg["role"] == "note" and leg["under"] == "CANVAS"  # a drag there orbits the camera
+    view = page.viewport_size
+    assert leg["size"] >= 12 and leg["box"][0] >= 0 and leg["box"][3] <= view["height"]
+    # "COM velocities" on: a row with its scale; "Forces f_i" off: the forces' row goes.
+    lp.open_folder("Show in 3D")
+    page.get_by_label("COM velocities", exact=True).check()
+    page.get_by_label("Forces f_i", exact=True).uncheck()
+    lp.wait_for(lambda: [r.split(" (")[0] for r in page.evaluate(_LEGEND)["rows"][1:]]
+                == ["moments τ", "COM velocity"], what="the legend's rows follow the toggles")
+    scale = lp.session.scene.legend_lines[-1][0]
+    assert page.evaluate(_LEGEND)["rows"][-1] == scale and "1 m = " in scale
+    # Dark theme: light text on a dark box; presentation mode: at least 18 px.
+    lp.session.set_view(theme="dark", presentation=True)
+    lp.wait_for(lambda: page.evaluate(_LEGEND)["size"] >= 18, what="presentation size")
+    dark = page.evaluate(_LEGEND)
+    assert dark["color"] == "rgb(242, 242, 242)" or sum(
+        int(x) for x in dark["color"][4:-1].split(",")) > 600, dark
+    assert sum(int(x) for x in dark["background"][4:-1].split(",")[:3]) < 200, dark
+    lp.session.set_view(theme="light", presentation=False)
+    assert lp.errors == []

@@ -4,9 +4,10 @@ device pixel ratio, touch), a laptop, and a projector in presentation mode.
 For each: the arm, projected to the screen through the camera the browser uses, lies in the part
 of the 3D view that viser's control panel leaves free (measured from the page), spanning at
 least a third of its width; that free part is at least what ``app.scene.free_view`` (which the
-camera is framed for) assumes; a screenshot goes to ``test-artifacts/``. The phone also folds
-and unfolds the panel with one tap and moves a slider with a finger tap; the projector has no
-text under 18 px, in the panel or in the 3D view.
+camera is framed for) assumes; the legend lies there too, below the arm; a screenshot goes to
+``test-artifacts/``. The phone also folds and unfolds the panel with one tap and moves a slider
+with a finger tap; the projector has no text under 18 px, in the panel, the legend or the 3D
+view.
 """
 
 from __future__ import annotations
@@ -68,6 +69,11 @@ _TEXT_SIZES = """() => { const out = [], W = innerWidth, H = innerHeight;
       continue;
     out.push([parseFloat(getComputedStyle(el).fontSize), s.slice(0, 40)]); }
   return out; }"""
+
+# The legend's box [CSS px] (left, top, right, bottom), or null when it is not shown.
+_LEGEND_BOX = """() => { const o = document.getElementById('rpr-legend');
+  if (!o || o.hidden) return null; const r = o.getBoundingClientRect();
+  return [r.left, r.top, r.right, r.bottom]; }"""
 
 # MathML wider than the panel must sit in a box that scrolls it (or be scaled to fit).
 _MATH_OVERFLOW = """([right]) => { const bad = [];
@@ -174,9 +180,15 @@ def _check_framing(name: str, page: Any, session: Any, artifacts_dir: Any) -> fl
     x1, y1 = xy.max(axis=0)
     assert free[0] <= x0 and x1 <= free[2] and free[1] <= y0 and y1 <= free[3], (
         name, (x0, y0, x1, y1), free)
+    # The legend (page text, app.legend) lies in the view's free part, below the arm.
+    legend = page.evaluate(_LEGEND_BOX)
+    assert legend is not None, "no legend"
+    assert (free[0] <= legend[0] and legend[2] <= free[2] + 1 and y1 <= legend[1]
+            and legend[3] <= free[3] + 1), (name, legend, free, (x0, y0, x1, y1))
     share = (x1 - x0) / (free[2] - free[0])
     print(f"{name}: view {w}x{h}, free {free[2] - free[0]:.0f}x{free[3] - free[1]:.0f} px, "
-          f"arm {x1 - x0:.0f}x{y1 - y0:.0f} px = {share:.2f} of the free width")
+          f"arm {x1 - x0:.0f}x{y1 - y0:.0f} px = {share:.2f} of the free width, legend "
+          f"{legend[2] - legend[0]:.0f}x{legend[3] - legend[1]:.0f} px below it")
     assert share >= 1 / 3, (name, share)
     # Wide equations scroll inside their box instead of running out of the panel.
     assert page.evaluate(_MATH_OVERFLOW, [panel[2]]) == []
@@ -264,7 +276,7 @@ def test_projector_in_presentation_mode(browser, lab_server, artifacts_dir):
         assert small == [], sorted(set(small))[:20]
         # 3D labels: viser draws a label's em at 12 CSS px × font_screen_scale at any zoom.
         sc = session.scene
-        labels = [sc.gravity_label, sc.legend, sc.stroke_label, *sc.force_labels,
+        labels = [sc.gravity_label, sc.stroke_label, *sc.force_labels,
                   *sc.moment_labels, *sc.com_labels, *sc.dh_labels, *sc.frame0_labels]
         label_px = min(LABEL_EM_PX * lab.font_screen_scale for lab in labels if lab.visible)
         print(f"projector: smallest 3D label {label_px:.1f} px")
