@@ -25,7 +25,8 @@ draw weighs, and the smaller the ratio. One frame is timed from
 three.js's ``scene.onBeforeRender`` to ``scene.onAfterRender`` followed by a one-pixel
 ``readPixels``, which waits until the GPU process (SwiftShader here: software rendering, the
 stand-in for a weak GPU) has drawn everything; frames are requested one at a time
-(``requestRender``), in rounds alternating between the two pages; medians are compared.
+(``requestRender``), in short rounds alternating between the two pages (30 rounds of 4
+frames each); medians are compared, and so is each round's own ratio (the median of those).
 Each page is timed once the other's frames have stopped (``SETTLE_S``). Goal: ratio <= 1.5.
 ``--frames --parts`` also prints what each layer of the lab's scene costs: frames timed in pairs,
 with the layer and without it (``_PAIRED``), the median difference.
@@ -212,7 +213,7 @@ PARTS: dict[str, list[str]] = {
 }
 
 
-def frames_main(n: int = 10, rounds: int = 10, parts: bool = False, dpr: float = 0.5) -> None:
+def frames_main(n: int = 4, rounds: int = 30, parts: bool = False, dpr: float = 0.5) -> None:
     """Print the median WebGL frame time of the lab against the bare app (``--frames``)."""
     from playwright.sync_api import sync_playwright
 
@@ -236,18 +237,23 @@ def frames_main(n: int = 10, rounds: int = 10, parts: bool = False, dpr: float =
                 p.evaluate(_FRAMES, 5)
             lab_t: list[float] = []
             bare_t: list[float] = []
+            round_ratios: list[float] = []  # each round's lab median / bare median
             for _ in range(rounds):
+                got = []
                 for page, out in ((lab_page, lab_t), (bare_page, bare_t)):
                     page.bring_to_front()
                     page.wait_for_timeout(SETTLE_S * 1000)
-                    out.extend(page.evaluate(_FRAMES, n))
+                    got.append(page.evaluate(_FRAMES, n))
+                    out.extend(got[-1])
+                if got[0] and got[1]:
+                    round_ratios.append(statistics.median(got[0]) / statistics.median(got[1]))
             lab_med, bare_med = statistics.median(lab_t), statistics.median(bare_t)
             saved: list[tuple[str, float]] = []
             if parts:
                 lab_page.bring_to_front()
                 lab_page.wait_for_timeout(SETTLE_S * 1000)
                 for name, prefixes in PARTS.items():
-                    saved.append((name, lab_page.evaluate(_PAIRED, [prefixes, n * 4])[1]))
+                    saved.append((name, lab_page.evaluate(_PAIRED, [prefixes, 40])[1]))
             for c in ctxs:
                 c.close()
     finally:
@@ -263,9 +269,12 @@ def frames_main(n: int = 10, rounds: int = 10, parts: bool = False, dpr: float =
           f"min {min(lab_t):.1f}, max {max(lab_t):.1f})")
     print(f"  bare viser:  {bare_med:6.1f} ms   (10th percentile {p10(bare_t):.1f}, "
           f"min {min(bare_t):.1f}, max {max(bare_t):.1f})")
+    paired = statistics.median(round_ratios)
     print(f"  ratio lab / bare: {ratio:.2f} (median), {p10(lab_t) / p10(bare_t):.2f} (10th "
           f"percentile: less of the noise of a busy machine)   goal <= {FRAME_GOAL}: "
           f"{'met' if ratio <= FRAME_GOAL else 'NOT met'}")
+    print(f"  median of the {len(round_ratios)} rounds' own ratios: {paired:.2f} (each round "
+          f"times both pages within about a second: the drifts of a shared machine cancel)")
     for name, dt in saved:
         print(f"    hiding {name:<11} saves {dt:5.1f} ms")
 
@@ -333,6 +342,6 @@ if __name__ == "__main__":
         argv = argv[:k] + argv[k + 2:]
     args = [a for a in argv if a not in flags]
     if "--frames" in argv:
-        frames_main(int(args[0]) if args else 10, parts="--parts" in argv, dpr=dpr)
+        frames_main(int(args[0]) if args else 4, parts="--parts" in argv, dpr=dpr)
     else:
         main(int(args[0]) if args else 15, key_guard="--bare-key-guard" in sys.argv[1:])

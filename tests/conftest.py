@@ -27,3 +27,18 @@ def seed():  # type: ignore[no-untyped-def]
     from seed_equations import seed as typed
 
     return typed()
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Two queues for pytest-xdist's two workers (``-n 2 --dist loadgroup``, pyproject.toml).
+
+    The browser and protocol tests start servers and Chromium processes, share their module
+    fixtures and measure latencies: they run one after another in one group. The click-through
+    (tests/browser/test_click_through.py, a third of the suite's time) is a group of its own, so
+    that the worker that runs the fast tests goes on with it."""
+    for item in items:
+        parts = item.path.parts
+        if item.path.name == "test_click_through.py":
+            item.add_marker(pytest.mark.xdist_group("click-through"))
+        elif "browser" in parts or "protocol" in parts:
+            item.add_marker(pytest.mark.xdist_group("servers"))
