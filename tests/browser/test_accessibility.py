@@ -1,8 +1,9 @@
 """WCAG 2.1 AA in the browser: axe-core, the keyboard, the arm in words.
 
 - axe-core's WCAG 2.0/2.1 A and AA rules find no serious or critical violation with every panel
-  expanded, in the light and the dark theme, with a lesson open, and in presentation mode. Each
-  run's violations go to ``test-artifacts/axe-<state>.json``.
+  expanded, in the light and the dark theme, with a lesson open, in presentation mode, and on
+  another arm than the seed's (the SCARA, its formulas derived). Each run's violations go to
+  ``test-artifacts/axe-<state>.json``.
 - Tab alone reaches every control of the page in panel order (a collapsed folder is opened with
   Enter on its header, as a keyboard user would); arrow keys on a focused scrolling equation
   scroll it and leave the camera alone, as on a slider (tests/browser/test_app_view.py).
@@ -206,6 +207,24 @@ def test_no_serious_axe_violation_with_a_lesson_open(shared_lab_page, artifacts_
         assert not bad, _summary(bad)
     finally:
         panel.close_lesson()
+    assert lp.errors == []
+
+
+def test_no_serious_axe_violation_on_another_arm(shared_lab_page, artifacts_dir):
+    """The SCARA (4 joints, a prismatic one, its formulas derived): every panel expanded, the
+    DH table, the derived MathML and the n-joint sliders included."""
+    from rpr_core import Arm
+
+    lp = shared_lab_page
+    lp.session.set_arm(Arm.preset("scara"))
+    try:
+        lp.page.locator('[data-derived]:not([data-derived="pending"])').first.wait_for(
+            state="attached", timeout=90_000)
+        lp.session.wait_idle()
+        bad = _axe(lp, "scara", artifacts_dir)
+        assert not bad, _summary(bad)
+    finally:
+        lp.session.set_arm(Arm.preset("rpr"))
     assert lp.errors == []
 
 
