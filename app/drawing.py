@@ -52,6 +52,7 @@ __all__ = [
     "ArcLayout",
     "Arcs",
     "ArmDrawing",
+    "arc_sweep",
     "Arrows",
     "SpatialArcs",
     "Scales",
@@ -133,6 +134,14 @@ class Arrows:
         return np.linalg.norm(self.value, axis=1)
 
 
+def arc_sweep(value: np.ndarray, scale: float) -> np.ndarray:
+    """The signed sweep [rad] of a moment arc for ``value`` [N·m] at ``scale`` [N·m] per
+    quarter turn, at most ``MAX_SWEEP`` either way (a huge moment overflows to ±inf on its way
+    there, which the clip takes back)."""
+    with np.errstate(over="ignore"):
+        return np.clip(np.asarray(value) / scale * (math.pi / 2), -MAX_SWEEP, MAX_SWEEP)
+
+
 @dataclass(frozen=True, eq=False)
 class Arcs:
     """Moment arcs about z0: centre (3, 3) [m], radius (3,) [m], start angle (3,) [rad], the
@@ -148,7 +157,7 @@ class Arcs:
     @lazy
     def sweep(self) -> np.ndarray:
         """Signed sweep of each arc [rad], at most ``MAX_SWEEP`` either way."""
-        return np.clip(self.value / self.scale * (math.pi / 2), -MAX_SWEEP, MAX_SWEEP)
+        return arc_sweep(self.value, self.scale)
 
     @property
     def end_angle(self) -> np.ndarray:
@@ -176,7 +185,7 @@ class SpatialArcs:
     @lazy
     def sweep(self) -> np.ndarray:
         """Signed sweep of each arc [rad], at most ``MAX_SWEEP`` either way."""
-        return np.clip(self.value / self.scale * (math.pi / 2), -MAX_SWEEP, MAX_SWEEP)
+        return arc_sweep(self.value, self.scale)
 
     def points(self, i: int, n: int = 24) -> np.ndarray:
         """The ``n`` points of arc ``i`` from its start to its end, shape (n, 3) [m]."""

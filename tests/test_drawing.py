@@ -267,3 +267,16 @@ def test_the_seeds_drawing_has_its_chain_too_and_other_arms_no_seed_picture() ->
         other.geo  # noqa: B018
     with pytest.raises(ValueError, match="not the seed's RPR"):
         other.moments  # noqa: B018
+
+
+def test_a_huge_moment_sweeps_the_largest_arc_without_an_overflow_warning():
+    import warnings
+
+    from app.drawing import MAX_SWEEP, arc_sweep
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy's overflow warning would fail the test
+        sweep = arc_sweep(np.array([1e308, -1e308, 0.5, 0.0]), 1e-3)
+        np.testing.assert_allclose(sweep, [MAX_SWEEP, -MAX_SWEEP, MAX_SWEEP, 0.0])
+        # a quarter turn per scale, as the legend says
+        assert arc_sweep(np.array([2.0]), 4.0)[0] == math.pi / 4
