@@ -145,3 +145,25 @@ def test_the_panel_switches_the_arm_and_back() -> None:
     panel.open(elbow)
     panel.close_lesson()
     assert session.state.arm.rpr is not None
+
+
+def test_the_hiding_style_is_on_before_the_lessons_arm_draws() -> None:
+    """Lesson 15 hides the formula of d22 until it is answered. Its arm's panels may draw at
+    once (a cached derivation): the hiding style is on before the panel switches the arm."""
+    from app.panels.lessons import LessonsPanel, shipped_lessons
+
+    seen: list[str] = []
+
+    class _Watching(_ArmSession):
+        def set_arm(self, arm: Arm, *, keep_state: bool = False) -> None:
+            seen.append(panel.hide_html.content)
+            super().set_arm(arm, keep_state=keep_state)
+
+    session = _Watching(_Storage())
+    lessons = shipped_lessons()
+    panel: Any = LessonsPanel(session, lessons)  # type: ignore[arg-type]
+    elbow = next(x for x in lessons if x.arm == "planar-rr")
+    task = next(s.task for s in elbow.steps if s.task is not None and s.task.hide)
+    panel.open(elbow, next(k for k, s in enumerate(elbow.steps) if s.task is task))
+    assert seen, "the arm was not switched"
+    assert all(f'data-lesson-hide="{" ".join(sorted(task.hide))}"' in c for c in seen), seen

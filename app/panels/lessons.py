@@ -370,6 +370,7 @@ class LessonsPanel:
             if self.pick.value != label:
                 self.pick.value = label  # type: ignore[misc]
         try:
+            self.hide_html.content = hide_style(self.hidden_for_step())  # before the scene
             if apply:
                 self.apply_scene(full=True)
             self.show_step()
@@ -394,6 +395,7 @@ class LessonsPanel:
             self.progress.steps[self.lesson.name] = new
             has_setup = self.lesson.steps[new].setup is not None
         try:
+            self.hide_html.content = hide_style(self.hidden_for_step())  # before the scene
             if has_setup:
                 self.apply_scene()
             self.show_step()
@@ -514,9 +516,7 @@ class LessonsPanel:
         task = lesson.steps[k].task
         self.body.content = self._step_html(lesson, k)
         self.answer.value = ""  # type: ignore[misc]
-        committed = k in self.progress.committed.get(lesson.name, set())
-        self.set_hidden(frozenset(task.hide) if task is not None and not committed
-                        else frozenset())
+        self.set_hidden(self.hidden_for_step())
         if task is not None:
             self.task_html.content = self._task_html(lesson, task)
             if task.kind == "choice":
@@ -529,6 +529,19 @@ class LessonsPanel:
         self.next_button.disabled = k == len(lesson.steps) - 1
         self.update_header()
         self.recheck()
+
+    def hidden_for_step(self) -> frozenset[str]:
+        """What the current step's task asks about, hidden until its answer is committed.
+
+        Opening a lesson or a step sets the panels' hiding style to it before the step's scene
+        is applied, and ``show_step`` then hides it everywhere (``set_hidden``): a new arm's
+        panels may draw at once (a cached derivation), and a hidden formula must not flash."""
+        with self.lock:
+            lesson, k = self.lesson, self.index
+        task = lesson.steps[k].task if lesson is not None else None
+        committed = (lesson is not None
+                     and k in self.progress.committed.get(lesson.name, set()))
+        return frozenset(task.hide) if task is not None and not committed else frozenset()
 
     def _show_no_lesson(self) -> None:
         """The list of lessons, and none of a step's controls."""
