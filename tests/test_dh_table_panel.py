@@ -10,6 +10,7 @@ from types import SimpleNamespace
 from typing import Any
 
 import pytest
+from fake_gui import FakeGui
 from hostile_text import PAYLOADS, assert_inert
 
 from app.panels import dh_table
@@ -54,72 +55,9 @@ def test_a_bad_row_is_a_value_error_naming_its_field(change, says):
     assert says in str(e.value)
 
 
-class _Handle:
-    def __init__(self, value: Any = None, **kw: Any) -> None:
-        self.value = value
-        self.content = kw.get("content", "")
-        self.visible = kw.get("visible", True)
-        self.callbacks: list[Any] = []
-
-    def on_update(self, cb: Any) -> Any:
-        self.callbacks.append(cb)
-        return cb
-
-    on_click = on_update
-
-    def fire(self, value: Any = None) -> None:
-        if value is not None:
-            self.value = value
-        event = SimpleNamespace(client=object())
-        for cb in self.callbacks:
-            cb(event)
-
-    def __enter__(self) -> _Handle:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        return None
-
-
-class _Gui:
-    def __init__(self) -> None:
-        self.by_label: dict[str, _Handle] = {}
-        self.html: list[_Handle] = []
-        self.folders: dict[str, _Handle] = {}
-
-    def add_folder(self, label: str, **kw: Any) -> _Handle:
-        self.folders[label] = h = _Handle(**kw)
-        return h
-
-    def add_html(self, content: str, **kw: Any) -> _Handle:
-        h = _Handle(content=content, **kw)
-        self.html.append(h)
-        return h
-
-    def _add(self, label: str, value: Any = None, **kw: Any) -> _Handle:
-        assert label not in self.by_label, label
-        self.by_label[label] = h = _Handle(value, **kw)
-        return h
-
-    def add_number(self, label: str, initial: float, **kw: Any) -> _Handle:
-        return self._add(label, initial)
-
-    def add_text(self, label: str, initial: str, **kw: Any) -> _Handle:
-        return self._add(label, initial)
-
-    def add_dropdown(self, label: str, options: Any, *, initial_value: str, **kw: Any) -> _Handle:
-        return self._add(label, initial_value)
-
-    def add_button(self, label: str, **kw: Any) -> _Handle:
-        return self._add(label)
-
-    def add_button_group(self, label: str, options: Any, **kw: Any) -> _Handle:
-        return self._add(label, options[0])
-
-
 class _Session:
     def __init__(self, arm: Arm) -> None:
-        self.client = SimpleNamespace(gui=_Gui(), downloads=[])
+        self.client = SimpleNamespace(gui=FakeGui(unique=True), downloads=[])
         self.client.send_file_download = (
             lambda name, data, **kw: self.client.downloads.append((name, data)))
         self.state = LabState(arm=arm)

@@ -6,6 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 import pytest
+from fake_gui import FakeGui
 from hostile_text import PAYLOADS, assert_inert
 
 from app.panels.lessons import Progress, render
@@ -47,65 +48,6 @@ def test_render_inline_drops_the_paragraph() -> None:
 
 
 # --- the panel's logic against a stand-in session (no browser) ------------------------------
-class _Handle:
-    def __init__(self, value: object = None, **props: object) -> None:
-        self.value = value
-        self.content = props.pop("content", "")
-        self.visible = props.pop("visible", True)
-        self.disabled = False
-        self.options: tuple[str, ...] = tuple(props.pop("options", ()))  # type: ignore[arg-type]
-        self.callbacks: list[object] = []
-
-    def on_update(self, cb: object) -> None:
-        self.callbacks.append(cb)
-
-    on_click = on_update
-
-    def fire(self, value: object = None) -> None:
-        if value is not None:
-            self.value = value
-        event = type("Event", (), {"client": object()})()
-        for cb in self.callbacks:
-            cb(event)  # type: ignore[operator]
-
-    def __enter__(self) -> _Handle:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        return None
-
-
-class _Gui:
-    def __init__(self) -> None:
-        self.by_label: dict[str, _Handle] = {}
-        self.html: list[_Handle] = []
-
-    def add_folder(self, label: str, **kw: object) -> _Handle:
-        return _Handle()
-
-    def add_dropdown(self, label: str, options: tuple[str, ...], initial_value: str,
-                     **kw: object) -> _Handle:
-        self.by_label[label] = h = _Handle(initial_value, options=options)
-        return h
-
-    def add_html(self, content: str, **kw: object) -> _Handle:
-        h = _Handle(content=content, **kw)
-        self.html.append(h)
-        return h
-
-    def add_text(self, label: str, initial: str, **kw: object) -> _Handle:
-        self.by_label[label] = h = _Handle(initial, visible=kw.get("visible", True))
-        return h
-
-    def add_button(self, label: str, **kw: object) -> _Handle:
-        self.by_label[label] = h = _Handle(visible=kw.get("visible", True))
-        return h
-
-    def add_button_group(self, label: str, options: tuple[str, ...], **kw: object) -> _Handle:
-        self.by_label[label] = h = _Handle(options=options, visible=kw.get("visible", True))
-        return h
-
-
 class _Storage:
     def __init__(self) -> None:
         self.items: dict[str, str] = {}
@@ -123,7 +65,7 @@ class _Session:
     def __init__(self, storage: _Storage) -> None:
         from rpr_core.lab_state import LabState
 
-        self.client = type("Client", (), {"gui": _Gui(), "local_storage": storage})()
+        self.client = type("Client", (), {"gui": FakeGui(), "local_storage": storage})()
         self.server = type("Server", (), {"config": type("Config", (), {"lesson": None})()})()
         self.state = LabState()
         self.last_snapshot = None

@@ -6,6 +6,7 @@ import html
 from typing import Any
 
 import pytest
+from fake_gui import FakeGui
 from hostile_text import PAYLOADS, assert_inert
 
 from app.panels.state import build, parse_triple
@@ -13,70 +14,9 @@ from rpr_core._excerpt import excerpt
 from rpr_core.lab_state import LabState
 
 
-class _Handle:
-    def __init__(self, value: Any = None, **kw: Any) -> None:
-        self.value = value
-        self.content = kw.get("content", "")
-        self.min, self.max = kw.get("min"), kw.get("max")
-        self.callbacks: list[Any] = []
-
-    def on_update(self, cb: Any) -> Any:
-        self.callbacks.append(cb)
-        return cb
-
-    on_click = on_update
-
-    def fire(self, value: Any = None) -> None:
-        """What a browser edit does: set the value, run the callbacks with a client."""
-        if value is not None:
-            self.value = value
-        event = type("Event", (), {"client": object()})()
-        for cb in self.callbacks:
-            cb(event)
-
-    def __enter__(self) -> _Handle:
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        return None
-
-
-class _Gui:
-    def __init__(self) -> None:
-        self.by_label: dict[str, _Handle] = {}
-        self.html: list[_Handle] = []
-
-    def add_folder(self, label: str, **kw: Any) -> _Handle:
-        return _Handle()
-
-    def add_html(self, content: str, **kw: Any) -> _Handle:
-        h = _Handle(content=content)
-        self.html.append(h)
-        return h
-
-    def _add(self, label: str, value: Any = None, **kw: Any) -> _Handle:
-        self.by_label[label] = h = _Handle(value, **kw)
-        return h
-
-    def add_slider(self, label: str, *, initial_value: float, **kw: Any) -> _Handle:
-        return self._add(label, initial_value, **kw)
-
-    def add_text(self, label: str, initial: str, **kw: Any) -> _Handle:
-        return self._add(label, initial)
-
-    def add_button(self, label: str, **kw: Any) -> _Handle:
-        return self._add(label)
-
-    def add_checkbox(self, label: str, initial: bool, **kw: Any) -> _Handle:
-        return self._add(label, initial)
-
-    def add_dropdown(self, label: str, options: Any, *, initial_value: str, **kw: Any) -> _Handle:
-        return self._add(label, initial_value)
-
-
 class _Session:
     def __init__(self) -> None:
-        self.client = type("Client", (), {"gui": _Gui()})()
+        self.client = type("Client", (), {"gui": FakeGui()})()
         self.state = LabState()
         self.scene = None
         self.component_error = ""

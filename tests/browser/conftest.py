@@ -235,6 +235,30 @@ class LabPage:
     def button(self, name: str) -> Any:
         return self.page.get_by_role("button", name=name, exact=True).first
 
+    def pick(self, select: Any, option: str) -> None:
+        """Choose ``option`` in the Mantine Select ``select`` (a locator of its input) as a
+        student does: open it and click the option (a click can land before it opens: up to
+        five tries)."""
+        select.scroll_into_view_if_needed()
+        for _ in range(5):
+            if select.get_attribute("aria-expanded") != "true":
+                select.click()
+            try:
+                self.wait_for(lambda: select.get_attribute("aria-expanded") == "true"
+                              and select.get_attribute("aria-controls"), 5, "the listbox")
+            except AssertionError:
+                continue
+            listbox = self.page.locator(f'[id="{select.get_attribute("aria-controls")}"]')
+            choice = listbox.get_by_role("option", name=option, exact=True).first
+            try:
+                choice.wait_for(state="visible", timeout=5_000)
+            except Exception:
+                continue
+            choice.click()
+            self.page.wait_for_timeout(200)
+            return
+        raise AssertionError(f"could not choose {option!r}")
+
     # --- reading what the page shows ----------------------------------------------------
     def read_text(self, key: str) -> str:
         """The text shown for the live value ``key`` (elements with ``data-k=key``)."""

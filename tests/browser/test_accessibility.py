@@ -238,7 +238,7 @@ def test_vector_inputs_revealed_later_are_named_entry_by_entry(shared_lab_page, 
     lp.open_folder("Simulation", probe='button:has-text("Play")')
     select = lp.input_for("Torque source")
     try:
-        _pick(lp, select, SOURCE_LABELS["pd"])
+        lp.pick(select, SOURCE_LABELS["pd"])
         label = "q_ref [rad, m, rad]"
         first = page.locator(f'input[aria-label="{label}, entry 1 of 3"]')
         first.wait_for(state="visible", timeout=15_000)
@@ -247,28 +247,5 @@ def test_vector_inputs_revealed_later_are_named_entry_by_entry(shared_lab_page, 
         bad = _axe(lp, "pd-source", artifacts_dir)
         assert not bad, _summary(bad)
     finally:
-        _pick(lp, select, SOURCE_LABELS["free"])
+        lp.pick(select, SOURCE_LABELS["free"])
     assert lp.errors == []
-
-
-def _pick(lp: Any, select: Any, option: str) -> None:
-    """Choose ``option`` in the Mantine Select ``select`` (a click can land before it opens)."""
-    select.scroll_into_view_if_needed()
-    for _ in range(5):
-        if select.get_attribute("aria-expanded") != "true":
-            select.click()
-        try:
-            lp.wait_for(lambda: select.get_attribute("aria-expanded") == "true"
-                        and select.get_attribute("aria-controls"), 5, "the listbox")
-        except AssertionError:
-            continue
-        listbox = lp.page.locator(f'[id="{select.get_attribute("aria-controls")}"]')
-        choice = listbox.get_by_role("option", name=option, exact=True).first
-        try:
-            choice.wait_for(state="visible", timeout=5_000)
-        except Exception:
-            continue
-        choice.click()
-        lp.page.wait_for_timeout(200)
-        return
-    raise AssertionError(f"could not choose {option!r}")

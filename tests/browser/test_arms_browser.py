@@ -48,25 +48,7 @@ def device_page(request: Any, new_lab_page: Callable[..., Any], browser_pool: An
 
 def _choose(lp: Any, label: str, option: str) -> None:
     """Choose ``option`` in the dropdown ``label`` (a Mantine Select) as a student does."""
-    select = lp.page.locator(f'input[id="{lp.label_for(label)}"]')
-    select.scroll_into_view_if_needed()
-    for _ in range(5):
-        if select.get_attribute("aria-expanded") != "true":
-            select.click()
-        try:
-            lp.wait_for(lambda: select.get_attribute("aria-expanded") == "true"
-                        and select.get_attribute("aria-controls"), 5, "the listbox")
-        except AssertionError:
-            continue
-        listbox = lp.page.locator(f'[id="{select.get_attribute("aria-controls")}"]')
-        choice = listbox.get_by_role("option", name=option, exact=True).first
-        try:
-            choice.wait_for(state="visible", timeout=5_000)
-        except Exception:
-            continue
-        choice.click()
-        return
-    raise AssertionError(f"could not choose {option!r} in {label!r}")
+    lp.pick(lp.page.locator(f'input[id="{lp.label_for(label)}"]'), option)
 
 
 def _slider_label(arm: Arm, i: int) -> str:
