@@ -8,6 +8,7 @@ import json
 import urllib.parse
 import zipfile
 from collections.abc import Iterator
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -56,6 +57,9 @@ class FakeSession:
         self.history = SimHistory()
         self.panels: dict[str, Any] = {}
         self.notes: list[tuple[str, str]] = []
+        # The 3D view's legend as the tab's scene shows it (app.legend.legend_lines).
+        self.scene = SimpleNamespace(legend_lines=[("forces f (red): 1 m of arrow = 200 N",
+                                                    ((214, 39, 40),))])
 
     def register_panel(self, name: str, folder: Any) -> None:
         self.panels[name] = folder
@@ -112,6 +116,8 @@ def test_screenshot_at_the_chosen_size_on_white(panel: ExportPanel) -> None:
     assert img.size == (3840, 2160) and img.mode == "RGB"
     assert img.getpixel((0, 0)) == (255, 255, 255)  # transparent → white
     assert img.getpixel((1200, 700)) == (31, 119, 180)
+    corner = np.asarray(img.crop((0, 2160 - 200, 1200, 2160))).reshape(-1, 3)
+    assert (corner == (214, 39, 40)).all(axis=1).any()  # the legend's swatch: it is drawn in
 
 
 def test_latex_state_and_link(panel: ExportPanel) -> None:
@@ -202,6 +208,33 @@ def test_screenshot_png_transparent_and_errors() -> None:
         screenshot_png(img, background="pink")
     with pytest.raises(ValueError, match="uint8"):
         screenshot_png(img.astype(float))
+
+
+@pytest.mark.parametrize("background", ["white", "transparent"])
+def test_a_screenshot_carries_the_legend_the_page_shows(background: str) -> None:
+    """The render holds the 3D view alone (the legend is page text, app.legend): the screenshot
+    draws the legend's lines into its bottom-left corner, each colour as a swatch."""
+    from app.drawing import Scales
+    from app.legend import legend_lines
+    from app.style import LINK_COLORS, VECTOR_COLORS
+
+    lines = legend_lines(Scales(force=200.0, moment=50.0, velocity=2.0, acceleration=5.0),
+                         {"show_forces": True, "show_moments": True, "show_velocities": False,
+                          "show_accelerations": False}, ("blue", "orange", "green"))
+    img = np.zeros((720, 1280, 4), np.uint8)
+    plain = np.asarray(Image.open(io.BytesIO(screenshot_png(img, background=background))))
+    out = np.asarray(Image.open(io.BytesIO(screenshot_png(img, background=background,
+                                                          legend=lines))))
+    changed = np.argwhere((out != plain).any(axis=2))
+    (top, left), (bottom, right) = changed.min(axis=0), changed.max(axis=0)
+    assert left < 30 and bottom > 720 - 30 and top > 720 / 2 and right < 1280 / 2  # the corner
+    rgb = {tuple(int(v) for v in px[:3]) for px in out[top:bottom + 1, left:right + 1]
+           .reshape(-1, out.shape[2])}
+    for color in (*LINK_COLORS, VECTOR_COLORS["force"], VECTOR_COLORS["moment"]):
+        assert color in rgb, color
+    assert (0, 0, 0) in rgb  # the text
+    if background == "transparent":  # opaque, readable on any page
+        assert (out[top + 5:bottom - 5, left + 5:right - 5, 3] == 255).all()
 
 
 def _png_header(width: int, height: int) -> bytes:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import io
 import zipfile
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 from urllib.parse import urlsplit
 
@@ -19,6 +19,7 @@ from PIL import Image, UnidentifiedImageError
 
 from app.export import figures
 from app.export.latex import dynamics_latex
+from app.legend import LEGEND_PX, Line
 from app.style import SIG_DIGITS
 from rpr_core.lab_state import LabState
 from rpr_core.simulation import simulate
@@ -27,6 +28,7 @@ __all__ = [
     "BACKGROUNDS",
     "DEFAULT_DURATION",
     "decode_render",
+    "draw_legend",
     "export_files",
     "history_plot",
     "screenshot_png",
@@ -165,7 +167,8 @@ def decode_render(png: bytes, *, width: int, height: int) -> Any:
     return rgba
 
 
-def screenshot_png(rgba: Any, *, background: str = "white") -> bytes:
+def screenshot_png(rgba: Any, *, background: str = "white",
+                   legend: Sequence[Line] = ()) -> bytes:
     """A rendered frame (``decode_render``) as PNG bytes.
 
     Parameters
@@ -175,6 +178,9 @@ def screenshot_png(rgba: Any, *, background: str = "white") -> bytes:
     background : {"white", "transparent"}
         ``"white"`` composites the image onto white (an opaque RGB PNG, for print);
         ``"transparent"`` keeps the alpha channel.
+    legend : the lines of the 3D view's legend (``app.legend.legend_lines``)
+        Drawn in the bottom-left corner as the page shows them over the view: the render
+        holds the 3D view alone, and the legend is page text.
     """
     if background not in BACKGROUNDS:
         raise ValueError(f"background must be one of {BACKGROUNDS} (got {background!r})")
@@ -192,9 +198,41 @@ def screenshot_png(rgba: Any, *, background: str = "white") -> bytes:
         rgb += 255 * (255 - alpha) + 127
         rgb //= 255
         out = Image.fromarray(rgb.astype(np.uint8), "RGB")
+    if legend:
+        draw_legend(out, legend)
     buf = io.BytesIO()
     out.save(buf, format="PNG", optimize=False)
     return buf.getvalue()
+
+
+def draw_legend(img: Image.Image, lines: Sequence[Line]) -> None:
+    """Draw the legend's ``lines`` in the bottom-left corner of ``img``, sized for its height
+    as the page's legend is for a laptop's view (``app.legend.LEGEND_PX`` per 768 px): a white
+    box, a swatch per colour, the text in DejaVu Sans (matplotlib's own font, offline)."""
+    from matplotlib import font_manager
+    from PIL import ImageDraw, ImageFont
+
+    k = img.height / 768
+    px = max(11, round(LEGEND_PX * k))
+    font = ImageFont.truetype(font_manager.findfont("DejaVu Sans"), px)
+    line, pad, margin, sw = round(1.45 * px), round(6 * k), round(12 * k), round(0.8 * px)
+    draw = ImageDraw.Draw(img)
+    widths = [len(colors) * (sw + round(0.2 * px)) + round(0.25 * px) + draw.textlength(text, font)
+              for text, colors in lines]
+    box_w, box_h = round(max(widths)) + 2 * round(9 * k), len(lines) * line + 2 * pad
+    x0, y1 = margin, img.height - margin
+    fill = (255, 255, 255, 255) if img.mode == "RGBA" else (255, 255, 255)
+    draw.rounded_rectangle((x0, y1 - box_h, x0 + box_w, y1), radius=round(6 * k), fill=fill,
+                           outline=(200, 200, 200))
+    for row, (text, colors) in enumerate(lines):
+        x, y = x0 + round(9 * k), y1 - box_h + pad + row * line
+        for c in colors:
+            top = y + (line - sw) // 2
+            draw.rounded_rectangle((x, top, x + sw, top + sw), radius=max(1, round(2 * k)),
+                                   fill=tuple(c))
+            x += sw + round(0.2 * px)
+        draw.text((x + round(0.25 * px), y + line / 2), text, font=font, fill=(0, 0, 0),
+                  anchor="lm")
 
 
 def state_link(base_url: str, state: LabState) -> str:

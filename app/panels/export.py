@@ -192,7 +192,10 @@ class ExportPanel:
         rgba = pack.decode_render(png, width=width, height=height)
         del png
         background = self.background.value
-        return pack.screenshot_png(rgba, background=background), f"{width}x{height}"
+        scene = self.session.scene
+        legend = scene.legend_lines if scene is not None else ()  # the page's, as shown
+        return (pack.screenshot_png(rgba, background=background, legend=legend),
+                f"{width}x{height}")
 
     def _history_figure(self) -> Any:
         h = self.session.history.arrays()

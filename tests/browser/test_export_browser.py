@@ -112,11 +112,16 @@ def test_screenshot_is_a_png_of_the_requested_size(
     assert not _blank(img)  # ...and the arm drawn on it
     # The link colours are in the picture (link 1 blue, link 2 orange, link 3 green).
     rgb = np.asarray(img.convert("RGB"), dtype=int)
-    from app.style import LINK_COLORS
+    from app.style import LINK_COLORS, VECTOR_COLORS
 
     for colour in LINK_COLORS:
         near = (np.abs(rgb - np.array(colour)).sum(axis=2) < 90).sum()
         assert near > 20, colour
+    # The legend the page shows over the view is in the picture too: its swatches, exactly, in
+    # the bottom-left corner.
+    corner = rgb[-size[1] // 4:, :size[0] // 2].reshape(-1, 3)
+    for colour in (*LINK_COLORS, VECTOR_COLORS["force"], VECTOR_COLORS["moment"]):
+        assert (corner == colour).all(axis=1).sum() > 20, colour
     img.save(artifacts_dir / f"export-screenshot-{size[0]}x{size[1]}-{background}.png")
     assert lp.errors == []
 
