@@ -104,6 +104,9 @@ ASSUMED_VIEW = (1366, 768)  # [CSS px] until the browser says otherwise: a lapto
 FOV_DEG = 75.0  # viser's vertical field of view
 FILL = 0.9  # share of the free view's width or height that the framed content fills
 CENTRE_STEP = 0.6  # chain_camera's damping of each step toward the free view's centre
+# The camera stays at least this far from what it looks at [m]: an arm a few ulps long (a
+# client may type 5e-324 m) would otherwise put it on its look-at point, which viser refuses.
+MIN_DISTANCE = 1e-6
 
 
 def gravity_anchor(params: RPRParams | Arm) -> np.ndarray:
@@ -179,7 +182,7 @@ def default_camera(params: RPRParams | Arm, aspect: float | None = None,
     t = math.tan(math.radians(FOV_DEG) / 2)
     # World height seen across the whole view: the content must fit the free part both ways.
     seen = max((x1 - x0) / (FILL * (fr - fl) * aspect), (y1 - y0) / (FILL * (fb - ft)))
-    dist = seen / (2 * t)
+    dist = max(seen / (2 * t), MIN_DISTANCE)
     cx = (x0 + x1) / 2 - ((fl + fr) / 2 - 0.5) * aspect * seen
     cy = (y0 + y1) / 2 + ((ft + fb) / 2 - 0.5) * seen
     return Camera(position=(cx, cy, dist), look_at=(cx, cy, 0.0), up=(0.0, 1.0, 0.0))
@@ -232,7 +235,7 @@ def chain_camera(arm: Arm, aspect: float, free: tuple[float, float, float, float
         # spatial arm seen from close up in a wide, low view overshot and swung for ever).
         look = look + (CENTRE_STEP * 2 * t * dist) * (du[0] * aspect * right
                                                       - du[1] * screen_up)
-        dist *= share / FILL
+        dist = max(dist * share / FILL, MIN_DISTANCE)
     return _camera(look + dist * toward, look, up)
 
 

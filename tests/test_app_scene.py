@@ -519,3 +519,15 @@ def test_another_arm_hides_every_part_of_the_seeds_drawing(name):
     sc.update(compute_snapshot(holder[0]), frozenset())
     back = ~np.all(np.isclose(sc._tube.positions, HIDDEN_AT), axis=1)
     np.testing.assert_array_equal(back, shown)
+
+
+def test_an_arm_a_few_ulps_long_keeps_the_camera_off_its_look_at_point():
+    """A client may type lengths of 5e-324 m (the fuzz test does): the framing distance would
+    underflow to 0, and viser refuses a camera on the point it looks at."""
+    from app.scene import MIN_DISTANCE
+
+    tiny = RPRParams().replace(l1=5e-324, l3=5e-324, lc1=5e-324, lc3=5e-324, q2_max=5e-324)
+    for w, h in DEVICES.values():
+        cam = default_camera(tiny, w / h, _fractions(w, h))
+        gap = np.subtract(cam.position, cam.look_at)
+        assert np.isfinite(gap).all() and np.linalg.norm(gap) >= MIN_DISTANCE

@@ -15,7 +15,7 @@ from typing import Any
 from urllib.parse import urlsplit
 
 import numpy as np
-from PIL import Image, UnidentifiedImageError
+from PIL import Image, ImageDraw, ImageFont, UnidentifiedImageError
 
 from app.export import figures
 from app.export.latex import dynamics_latex
@@ -210,7 +210,6 @@ def draw_legend(img: Image.Image, lines: Sequence[Line]) -> None:
     as the page's legend is for a laptop's view (``app.legend.LEGEND_PX`` per 768 px): a white
     box, a swatch per colour, the text in DejaVu Sans (matplotlib's own font, offline)."""
     from matplotlib import font_manager
-    from PIL import ImageDraw, ImageFont
 
     k = img.height / 768
     px = max(11, round(LEGEND_PX * k))

@@ -309,6 +309,10 @@ def test_the_elbow_lesson_hides_the_derived_formula_until_the_answer(lab_page: A
     lp = lab_page
     panel = lp.session.registry.get(LESSONS)
     lp.wait_for(lambda: panel.lesson is not None, 60, "--lesson restored")
+    # A student who has not answered it yet: the previous test's answer can reach this
+    # browser's localStorage after that test's clear() (the save is sent on to the page).
+    with panel.lock:
+        panel.progress.committed.pop("15-planar-elbow", None)
     panel.open(find_lesson("15-planar-elbow", panel.lessons), 0)
     step_shown(lp, 1)
     shown = ("() => [...document.querySelectorAll('[data-derived=\"d22\"]')]"
