@@ -35,8 +35,8 @@ from typing import Any
 
 from app.style import ARM_LINK_COLORS, VECTOR_COLORS, hex_color
 
-__all__ = ["LEGEND_ID", "LEGEND_PX", "PRESENTATION_LEGEND_PX", "legend_band", "legend_html",
-           "legend_lines"]
+__all__ = ["BOX", "LEGEND_ID", "LEGEND_PX", "PRESENTATION_LEGEND_PX", "legend_band",
+           "legend_html", "legend_lines"]
 
 LEGEND_ID = "rpr-legend"  # the page element's id
 LEGEND_PX = 13.0  # its text [CSS px]
@@ -44,7 +44,7 @@ PHONE_LEGEND_PX = 12.0  # on a phone (the bottom-sheet layout), tighter
 PRESENTATION_LEGEND_PX = 19.5  # in presentation mode (1.5 ×; no text under 18 px on a projector)
 # (text [px], line height [× text], padding above and below [px], margin from the view's edge or
 # the sheet's top [px]) without and with the bottom sheet
-_BOX = {False: (LEGEND_PX, 1.45, 6, 12), True: (PHONE_LEGEND_PX, 1.35, 4, 6)}
+BOX = {False: (LEGEND_PX, 1.45, 6, 12), True: (PHONE_LEGEND_PX, 1.35, 4, 6)}
 # One line of the legend: its text and the colours it names (a swatch each, before the text).
 Line = tuple[str, tuple[tuple[int, int, int], ...]]
 ROWS_KEPT = 3  # the framing keeps room for this many rows: the links, forces and moments of
@@ -54,7 +54,7 @@ ROWS_KEPT = 3  # the framing keeps room for this many rows: the links, forces an
 def legend_band(*, presentation: bool, sheet: bool = False) -> float:
     """Height of the band at the bottom of the free view that the legend takes [CSS px]
     (``sheet``: on a phone, above viser's bottom sheet)."""
-    px, line, pad, margin = _BOX[sheet]
+    px, line, pad, margin = BOX[sheet]
     if presentation and not sheet:  # a phone is no projector: its legend stays as it is
         px = PRESENTATION_LEGEND_PX
     return ROWS_KEPT * px * line + 2 * pad + margin
@@ -80,8 +80,8 @@ def legend_lines(scales: Any, view: Mapping[str, Any], link_names: Sequence[str]
 # Installs ``window.__rprLegend`` once per page, then runs it for the element that holds it
 # (``this``, the image): the next sibling's rows become the legend's rows, their text set as
 # text and their colours checked to be "#rrggbb".
-_PX, _LINE, _PAD, _MARGIN = _BOX[False]
-_SHEET_PX, _SHEET_LINE, _SHEET_PAD, _SHEET_MARGIN = _BOX[True]
+_PX, _LINE, _PAD, _MARGIN = BOX[False]
+_SHEET_PX, _SHEET_LINE, _SHEET_PAD, _SHEET_MARGIN = BOX[True]
 _CSS = (
     f"#{LEGEND_ID}{{position:fixed;left:{_MARGIN}px;bottom:{_MARGIN}px;z-index:5;"
     f"pointer-events:none;max-width:calc(100vw - 440px);padding:{_PAD}px 9px;"

@@ -19,7 +19,7 @@ from PIL import Image, ImageDraw, ImageFont, UnidentifiedImageError
 
 from app.export import figures
 from app.export.latex import dynamics_latex
-from app.legend import LEGEND_PX, Line
+from app.legend import BOX, Line
 from app.style import SIG_DIGITS
 from rpr_core.lab_state import LabState
 from rpr_core.simulation import simulate
@@ -207,14 +207,16 @@ def screenshot_png(rgba: Any, *, background: str = "white",
 
 def draw_legend(img: Image.Image, lines: Sequence[Line]) -> None:
     """Draw the legend's ``lines`` in the bottom-left corner of ``img``, sized for its height
-    as the page's legend is for a laptop's view (``app.legend.LEGEND_PX`` per 768 px): a white
-    box, a swatch per colour, the text in DejaVu Sans (matplotlib's own font, offline)."""
+    as the page's legend is for a laptop's view (``app.legend.BOX`` per 768 px): a white box,
+    a swatch per colour, the text in DejaVu Sans (matplotlib's own font, offline)."""
     from matplotlib import font_manager
 
     k = img.height / 768
-    px = max(11, round(LEGEND_PX * k))
+    text_px, line_k, pad_px, margin_px = BOX[False]
+    px = max(11, round(text_px * k))
     font = ImageFont.truetype(font_manager.findfont("DejaVu Sans"), px)
-    line, pad, margin, sw = round(1.45 * px), round(6 * k), round(12 * k), round(0.8 * px)
+    line, pad, margin = round(line_k * px), round(pad_px * k), round(margin_px * k)
+    sw = round(0.8 * px)
     draw = ImageDraw.Draw(img)
     widths = [len(colors) * (sw + round(0.2 * px)) + round(0.25 * px) + draw.textlength(text, font)
               for text, colors in lines]
