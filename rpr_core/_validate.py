@@ -16,7 +16,7 @@ from rpr_core._excerpt import excerpt
 from rpr_core.params import RPRParams
 
 __all__ = ["all_finite", "as_batch", "as_state", "as_vector", "as_vectors", "check_params",
-           "finite_float", "single_state", "strict_floats", "vec3"]
+           "finite_float", "single_state", "strict_floats", "vec3", "vector"]
 
 Vec3 = tuple[float, float, float]
 
@@ -64,18 +64,23 @@ def vec3(name: str, value: Any, *, strict: bool = False, scalar: bool = False,
     ...
     ValueError: q must hold 3 finite numbers (got [0, True, 0])
     """
-    floats = _strict3(name, value) if strict else _array3(name, value, scalar)
+    f = vector(name, value, 3, strict=strict, scalar=scalar, non_negative=non_negative,
+               maximum=maximum)
+    return (f[0], f[1], f[2])
+
+
+def vector(name: str, value: Any, n: int, *, strict: bool = False, scalar: bool = False,
+           non_negative: bool = False, maximum: float | None = None) -> tuple[float, ...]:
+    """``value`` as n finite floats (an arm of n joints); a ``ValueError`` naming ``name``
+    otherwise. The options and messages are ``vec3``'s, which is this for n = 3."""
+    floats = strict_floats(name, value, n) if strict else _array_floats(name, value, n, scalar)
     for v in floats:
         if non_negative and v < 0.0:
             raise ValueError(f"{name} must be >= 0 (got {excerpt(value)})")
         if maximum is not None and abs(v) > maximum:
             bound = f"<= {maximum:g}" if non_negative else f"within ±{maximum:g}"
             raise ValueError(f"{name} must be {bound} (got {excerpt(value)})")
-    return (floats[0], floats[1], floats[2])
-
-
-def _strict3(name: str, value: Any) -> list[float]:
-    return strict_floats(name, value, 3)
+    return tuple(floats)
 
 
 def strict_floats(name: str, value: Any, n: int) -> list[float]:
@@ -100,15 +105,15 @@ def strict_floats(name: str, value: Any, n: int) -> list[float]:
     return floats  # type: ignore[return-value]
 
 
-def _array3(name: str, value: Any, scalar: bool) -> list[float]:
-    what = "a number or 3 numbers" if scalar else "3 numbers"
+def _array_floats(name: str, value: Any, n: int, scalar: bool) -> list[float]:
+    what = f"a number or {n} numbers" if scalar else f"{n} numbers"
     try:
         a = np.asarray(value, dtype=float)
     except (TypeError, ValueError, OverflowError):  # OverflowError: an int beyond a float
         raise ValueError(f"{name} must be {what} (got {excerpt(value)})") from None
     if a.ndim == 0 and scalar:
-        a = np.full(3, float(a))
-    if a.shape != (3,):
+        a = np.full(n, float(a))
+    if a.shape != (n,):
         raise ValueError(f"{name} must be {what} (got {excerpt(value)}, of shape {a.shape})")
     floats: list[float] = a.tolist()
     if not all_finite(floats):

@@ -36,7 +36,7 @@ import numpy as np
 
 from rpr_core import _generated
 from rpr_core._excerpt import excerpt
-from rpr_core._validate import all_finite, finite_float, vec3
+from rpr_core._validate import finite_float, vector
 from rpr_core.arm import Arm
 from rpr_core.params import RPRParams
 
@@ -69,40 +69,10 @@ _k: Any = _generated
 
 def _vector(name: str, value: Any, n: int, *, strict: bool = False, scalar: bool = False,
             non_negative: bool = False, maximum: Optional[float] = None) -> Vec:
-    """``value`` as n finite floats, a ``ValueError`` naming ``name`` otherwise.
-
-    For n = 3 this is ``rpr_core._validate.vec3`` (the same messages); see it for the options.
-    """
-    if n == 3:
-        return vec3(name, value, strict=strict, scalar=scalar, non_negative=non_negative,
-                    maximum=maximum)
-    what = f"a number or {n} numbers" if scalar else f"{n} numbers"
-    if strict:
-        if not isinstance(value, (list, tuple)) or len(value) != n:
-            raise ValueError(f"{name} must be a list of {n} numbers (got {excerpt(value)})")
-        got = [finite_float(v) for v in value]
-        if None in got:
-            raise ValueError(f"{name} must hold {n} finite numbers (got {excerpt(value)})")
-        floats: list[float] = got  # type: ignore[assignment]
-    else:
-        try:
-            a = np.asarray(value, dtype=float)
-        except (TypeError, ValueError, OverflowError):
-            raise ValueError(f"{name} must be {what} (got {excerpt(value)})") from None
-        if a.ndim == 0 and scalar:
-            a = np.full(n, float(a))
-        if a.shape != (n,):
-            raise ValueError(f"{name} must be {what} (got {excerpt(value)}, of shape {a.shape})")
-        floats = a.tolist()
-        if not all_finite(floats):
-            raise ValueError(f"{name} must be finite (got {excerpt(value)})")
-    for v in floats:
-        if non_negative and v < 0.0:
-            raise ValueError(f"{name} must be >= 0 (got {excerpt(value)})")
-        if maximum is not None and abs(v) > maximum:
-            bound = f"<= {maximum:g}" if non_negative else f"within ±{maximum:g}"
-            raise ValueError(f"{name} must be {bound} (got {excerpt(value)})")
-    return tuple(floats)
+    """``value`` as n finite floats, a ``ValueError`` naming ``name`` otherwise
+    (``rpr_core._validate.vector``; see ``vec3`` for the options)."""
+    return vector(name, value, n, strict=strict, scalar=scalar, non_negative=non_negative,
+                  maximum=maximum)
 
 
 def _length(**values: Any) -> int:
