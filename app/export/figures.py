@@ -27,7 +27,7 @@ from __future__ import annotations
 import io
 import math
 import threading
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import TYPE_CHECKING, Any
 
@@ -252,18 +252,14 @@ def arm_figure(state: LabState, *, size: tuple[float, float] = (7.0, 6.0),
         fig = Figure(figsize=size, layout="constrained")
         if not d.seed:
             chain = _ChainSheet(fig.add_subplot(), d)
-            _draw_chain(chain, state)
+            _draw_layers(chain, state, arm=_draw_chain_arm, frames=_draw_chain_frames,
+                         forces=_draw_chain_forces, moments=_draw_chain_moments)
             _finish(fig, chain, state, box=_chain_margins(chain, state), width=size[0],
                     title=title)
             return fig
         sheet = _Sheet(fig.add_subplot(), d)
-        _draw_arm(sheet)
-        _draw_frames(sheet, bool(state.view["show_frames"]))
-        if state.view["show_forces"]:
-            _draw_forces(sheet)
-        if state.view["show_moments"]:
-            _draw_moments(sheet)
-        _draw_com_vectors(sheet, state.view)
+        _draw_layers(sheet, state, arm=_draw_arm, frames=_draw_frames, forces=_draw_forces,
+                     moments=_draw_moments)
         box = _draw_margins(sheet, state)
         _finish(fig, sheet, state, box=box, width=size[0], title=title)
         return fig
@@ -353,14 +349,17 @@ class _ChainSheet:
         self.legend.append(Line2D([], [], color=color, lw=lw, label=label))
 
 
-def _draw_chain(sh: _ChainSheet, state: LabState) -> None:
-    """Every layer of an arm other than the seed's, as ``state.view`` asks."""
-    _draw_chain_arm(sh)
-    _draw_chain_frames(sh, bool(state.view["show_frames"]))
+def _draw_layers(sh: Any, state: LabState, *, arm: Callable[[Any], None],
+                 frames: Callable[[Any, bool], None], forces: Callable[[Any], None],
+                 moments: Callable[[Any], None]) -> None:
+    """Every layer of a sheet, the seed's or another arm's (each kind its own drawing
+    functions), as ``state.view`` asks: the arm, its frames, forces, moments, COM vectors."""
+    arm(sh)
+    frames(sh, bool(state.view["show_frames"]))
     if state.view["show_forces"]:
-        _draw_chain_forces(sh)
+        forces(sh)
     if state.view["show_moments"]:
-        _draw_chain_moments(sh)
+        moments(sh)
     _draw_com_vectors(sh, state.view)
 
 
