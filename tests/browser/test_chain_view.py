@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from test_devices import _PROJECT, _free_rect, _wait, browser  # noqa: F401  (a fixture)
+from test_devices import _PROJECT, _framed, _free_rect, _wait, browser  # noqa: F401  (a fixture)
 
 from app.geometry import chain_geometry
 from rpr_core import Arm
@@ -54,15 +54,7 @@ def _open(chromium: Any, lab_server: Any, state: LabState) -> tuple[Any, Any, An
     session = next(s for s in lab_server.sessions if s.client_id not in before)
     # The export panel's page script hands the link to the session once the page is up.
     _wait(lambda: session.state.arm == state.arm, 60, "the state link's arm")
-    scene = session.scene
-    _wait(lambda: scene.framed_for == ((LAPTOP["width"], LAPTOP["height"]), False), 60,
-          "the camera framed for the page's size")
-    _wait(lambda: scene._framed is not None and np.allclose(
-        session.client.camera.position, scene._framed.position, atol=1e-4), 30,
-        "the camera framed for the free view")
-    close = page.locator(".mantine-Notification-root button")
-    if close.count():
-        close.first.click()
+    _framed(page, session, timeout=60)
     page.wait_for_timeout(1500)
     assert errors == [], errors
     return ctx, page, session

@@ -132,19 +132,25 @@ def _open(browser: Any, lab_server: Any, name: str) -> tuple[Any, Any, Any]:
     page.locator('[data-k="tau1"]').first.wait_for(state="attached")
     if presentation:
         session.set_view(presentation=True)
+    _framed(page, session, presentation)
+    page.wait_for_timeout(1200)  # the camera's move and a few frames
+    return ctx, page, session
+
+
+def _framed(page: Any, session: Any, presentation: bool = False, timeout: float = 30) -> None:
+    """Wait until the tab's camera is framed for the page's size and the browser shows it;
+    then close the software-rendering toast of this test machine (a student's GPU shows
+    none)."""
     w, h = page.viewport_size["width"], page.viewport_size["height"]
     scene = session.scene
-    _wait(lambda: scene.framed_for == ((w, h), presentation), 30,
+    _wait(lambda: scene.framed_for == ((w, h), presentation), timeout,
           "the camera framed for the page's size")
     _wait(lambda: scene._framed is not None and np.allclose(
         session.client.camera.position, scene._framed.position, atol=1e-4), 30,
         "the camera framed for the free view")
-    # The software-rendering toast of this test machine (a student's GPU shows none).
     close = page.locator(".mantine-Notification-root button")
     if close.count():
         close.first.click()
-    page.wait_for_timeout(1200)  # the camera's move and a few frames
-    return ctx, page, session
 
 
 def _arm_points(session: Any) -> np.ndarray:
