@@ -13,11 +13,13 @@ Cheap to draw without a GPU (bench/bench_latency.py --frames): few objects, few 
 small triangles. The arm's parts (joint axes, the three links, the discs of the COMs and of the
 tool) are instances of one batched cylinder; the thin tubes (arrow shafts, the segments of the
 moment arcs and of the stroke's dimension line) of one batched open prism; the arrow heads of a
-batched cone; the grid is one object of 50 cm hairlines. With software rendering (SwiftShader,
-measured) every instance drawn costs about 25 µs a frame whatever its size, a glyph of a 3D label
-as much as a tube (viser draws each glyph as an instance), and a triangle about 1 µs: hence open
-tubes of 12 triangles, arcs of as few segments as their sweep needs, and hidden labels without
-text.
+batched cone; the graph paper, shown on request (``show_grid``), is one object of 50 cm
+hairlines. With software rendering (SwiftShader, measured) every instance drawn costs about 25 µs
+a frame whatever its size, a glyph of a 3D label as much as a tube (viser draws each glyph as an
+instance), and a triangle about 1 µs: hence open tubes of 12 triangles, arcs of as few segments
+as their sweep needs, and hidden labels without text. A line as tall as the view costs far more
+(every row it crosses): the graph paper's dozen such lines cost about 1.5 ms a frame, a sixth of
+a bare viser app's frame, so it is off by default.
 
 The camera frames the arm for the part of the view that viser's control panel leaves free
 (``free_view``): the browser reports its viewport size once it is shown and on every resize
@@ -542,7 +544,7 @@ class ArmScene:
         self.view_report.on_update(lambda _: self._on_view_report())
 
     def _build_stage(self) -> None:
-        """Lights and the graph paper behind the plane of motion."""
+        """Lights and the graph paper behind the plane of motion (hidden until asked for)."""
         s = self.scene
         s.set_up_direction("+y")
         s.configure_default_lights(enabled=True, cast_shadow=False)  # shadows cost a lot in
@@ -559,7 +561,7 @@ class ArmScene:
         self._grid_points = sections
         self.grid = s.add_line_segments("/grid", points=self._grid_points,
                                         colors=self._grid_colors("light"), thickness=1.0,
-                                        thickness_units="screen")
+                                        thickness_units="screen", visible=False)
 
     def _build_meshes(self) -> None:
         """The arm's cylinders (ARM_CYLINDERS), the thin tubes (see N_TUBES) and every arrow
@@ -731,8 +733,10 @@ class ArmScene:
 
     # --- update: the drawing model (app.drawing) as instances and labels ----------------
     def update(self, snap: Snapshot, pushed: frozenset[str]) -> None:
-        """Show ``snap``: the arm, its frames, forces, moments, COM vectors, trace and legend."""
+        """Show ``snap``: the arm, its frames, forces, moments, COM vectors, trace, legend and
+        the graph paper if asked for."""
         view = snap.state.view
+        self._c.set(self.grid, "visible", bool(view["show_grid"]))
         if snap.arm.rpr is None:  # any other arm: its DH chain (app.scene_chain)
             self._update_chain(snap)
             return

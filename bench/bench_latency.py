@@ -29,11 +29,13 @@ stand-in for a weak GPU) has drawn everything; frames are requested one at a tim
 frames each); medians are compared, and so is each round's own ratio (the median of those).
 Each page is timed once the other's frames have stopped (``SETTLE_S``). Goal: ratio <= 1.5.
 ``--frames --parts`` also prints what each layer of the lab's scene costs: frames timed in pairs,
-with the layer and without it (``_PAIRED``), the median difference.
+with the layer and without it (``_PAIRED``), the median difference. The lab is timed as a fresh
+tab shows it; ``--grid`` opens it with its graph paper on (a "Show in 3D" option, off by
+default), which ``--parts`` then prices too.
 
 Run: ``python3 bench/bench_latency.py [presses] [--bare-key-guard]`` or
-``python3 bench/bench_latency.py --frames [frames per round] [--dpr X] [--parts]`` (from the
-repository root). Needs Playwright and /usr/bin/chromium.
+``python3 bench/bench_latency.py --frames [frames per round] [--dpr X] [--parts] [--grid]``
+(from the repository root). Needs Playwright and /usr/bin/chromium.
 """
 
 from __future__ import annotations
@@ -203,9 +205,8 @@ _PAIRED = """async ([prefixes, k]) => {
 SETTLE_S = 0.3
 
 # Scene layers of the lab that ``--parts`` hides one at a time (scene node prefixes; none: the
-# 3D labels).
+# 3D labels); the graph paper with ``--grid``.
 PARTS: dict[str, list[str]] = {
-    "grid": ["/grid"],
     "cylinders": ["/arm/cylinders"],
     "tubes": ["/arm/tubes"],
     "arrow heads": ["/arm/arrow_heads"],
@@ -213,12 +214,17 @@ PARTS: dict[str, list[str]] = {
 }
 
 
-def frames_main(n: int = 4, rounds: int = 30, parts: bool = False, dpr: float = 0.5) -> None:
+def frames_main(n: int = 4, rounds: int = 30, parts: bool = False, dpr: float = 0.5,
+                grid: bool = False) -> None:
     """Print the median WebGL frame time of the lab against the bare app (``--frames``)."""
     from playwright.sync_api import sync_playwright
 
     from app.config import ServerConfig
     from app.server import LabServer
+    from rpr_core.lab_state import LabState
+
+    link = "&" + LabState(view={"show_grid": True}).to_query() if grid else ""
+    layers = {**PARTS, "graph paper": ["/grid"]} if grid else PARTS
 
     lab = LabServer(ServerConfig(port=0)).start()
     bare = bare_server()
@@ -228,7 +234,7 @@ def frames_main(n: int = 4, rounds: int = 30, parts: bool = False, dpr: float = 
                 tempfile.mkdtemp(prefix="bench-frames-"), executable_path=CHROMIUM,
                 headless=True, args=ARGS, viewport=VIEWPORT) for _ in range(2)]
             lab_page, bare_page = ctxs[0].new_page(), ctxs[1].new_page()
-            lab_page.goto(f"{lab.url}?fixedDpr={dpr:g}")
+            lab_page.goto(f"{lab.url}?fixedDpr={dpr:g}{link}")
             bare_page.goto(f"http://127.0.0.1:{bare.get_port()}/?fixedDpr={dpr:g}")
             lab_page.locator('[data-k="g2"]').first.wait_for(state="attached", timeout=90_000)
             bare_page.get_by_text("x = 0.000").first.wait_for(state="attached", timeout=90_000)
@@ -252,7 +258,7 @@ def frames_main(n: int = 4, rounds: int = 30, parts: bool = False, dpr: float = 
             if parts:
                 lab_page.bring_to_front()
                 lab_page.wait_for_timeout(SETTLE_S * 1000)
-                for name, prefixes in PARTS.items():
+                for name, prefixes in layers.items():
                     saved.append((name, lab_page.evaluate(_PAIRED, [prefixes, 40])[1]))
             for c in ctxs:
                 c.close()
@@ -261,7 +267,8 @@ def frames_main(n: int = 4, rounds: int = 30, parts: bool = False, dpr: float = 
         bare.stop()
     ratio = lab_med / bare_med
     print(f"WebGL frame time, median of {len(lab_t)} frames per page ({rounds} alternating "
-          f"rounds), viewport {VIEWPORT['width']}x{VIEWPORT['height']}, fixedDpr={dpr:g}")
+          f"rounds), viewport {VIEWPORT['width']}x{VIEWPORT['height']}, fixedDpr={dpr:g}, "
+          f"graph paper {'on' if grid else 'off (the default)'}")
     def p10(xs: list[float]) -> float:
         return sorted(xs)[len(xs) // 10]
 
@@ -276,7 +283,7 @@ def frames_main(n: int = 4, rounds: int = 30, parts: bool = False, dpr: float = 
     print(f"  median of the {len(round_ratios)} rounds' own ratios: {paired:.2f} (each round "
           f"times both pages within about a second: the drifts of a shared machine cancel)")
     for name, dt in saved:
-        print(f"    hiding {name:<11} saves {dt:5.1f} ms")
+        print(f"    hiding {name:<12} saves {dt:5.1f} ms")
 
 
 def main(presses: int = 15, key_guard: bool = False) -> None:
@@ -333,7 +340,7 @@ def main(presses: int = 15, key_guard: bool = False) -> None:
 
 
 if __name__ == "__main__":
-    flags = {"--bare-key-guard", "--frames", "--parts"}
+    flags = {"--bare-key-guard", "--frames", "--parts", "--grid"}
     argv = sys.argv[1:]
     dpr = 0.5
     if "--dpr" in argv:
@@ -342,6 +349,7 @@ if __name__ == "__main__":
         argv = argv[:k] + argv[k + 2:]
     args = [a for a in argv if a not in flags]
     if "--frames" in argv:
-        frames_main(int(args[0]) if args else 4, parts="--parts" in argv, dpr=dpr)
+        frames_main(int(args[0]) if args else 4, parts="--parts" in argv, dpr=dpr,
+                    grid="--grid" in argv)
     else:
         main(int(args[0]) if args else 15, key_guard="--bare-key-guard" in sys.argv[1:])

@@ -34,6 +34,9 @@ VIEW_DEFAULTS: dict[str, Any] = {
     "show_accelerations": False,  # COM accelerations
     "show_gravity": True,
     "show_trace": True,  # end-effector trace during simulation
+    # Graph paper behind the plane of motion (50 cm squares). Off unless asked for: its lines,
+    # each as tall as the view, are the dearest thing in the scene for a software rasterizer.
+    "show_grid": False,
     "presentation": False,  # larger text and arrows for a projector
     "theme": "light",  # "light" or "dark"
 }

@@ -353,6 +353,24 @@ def test_hidden_layers_leave_their_labels_without_text():
     sc, _ = _scene_at(LabState(q=(0.5, 0.2, -0.4)))
     assert [lab.text for lab in sc.dh_labels] == ["1", "2", "3"]
     assert all(lab.visible and lab.text for lab in sc.force_labels + sc.moment_labels)
+def test_the_graph_paper_is_shown_only_when_asked_for_on_any_arm():
+    """The graph paper (50 cm hairlines behind the plane) is off by default and follows
+    ``show_grid``, for the seed's arm and for any other."""
+    from app.scene import GRID_HALF
+    from rpr_core.lab_state import LabState
+
+    sc, _ = _scene_at(LabState())
+    assert sc.grid.visible is False
+    for arm in (None, Arm.preset("scara")):
+        state = LabState(view={"show_grid": True}) if arm is None else LabState(
+            arm=arm, view={"show_grid": True})
+        sc, _ = _scene_at(state)
+        assert sc.grid.visible is True
+        pts = np.asarray(sc.grid.points)
+        assert np.abs(pts[..., :2]).max() == pytest.approx(GRID_HALF)
+        assert len(pts) == 2 * (2 * round(GRID_HALF / 0.5) + 1)  # 50 cm squares
+
+
 class _NoHistory:
     def __len__(self) -> int:
         return 0

@@ -78,6 +78,7 @@ VIEW_TOGGLES = (
     ("show_velocities", "COM velocities"),
     ("show_accelerations", "COM accelerations"),
     ("show_trace", "End-effector trace"),
+    ("show_grid", "Graph paper (50 cm)"),
 )
 
 

@@ -124,3 +124,43 @@ def test_the_legend_is_page_text_that_follows_the_view_toggles(shared_lab_page):
     assert sum(int(x) for x in dark["background"][4:-1].split(",")[:3]) < 200, dark
     lp.session.set_view(theme="light", presentation=False)
     assert lp.errors == []
+
+
+# Whether the browser draws the graph paper's node (it and every ancestor visible).
+_GRID_SEEN = """() => { const m = window.__viserMutable;
+  let o = m.nodeRefFromName['/grid'], shown = !!o;
+  for (; o; o = o.parent) shown = shown && o.visible;
+  return shown; }"""
+
+
+def _grid_pixels(page) -> int:
+    import io
+
+    from PIL import Image
+
+    img = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("RGB")).astype(int)
+    # Light neutral grey: the hairlines' (200, 200, 200), lighter where they are smoothed.
+    grey = (img.max(axis=2) - img.min(axis=2) <= 2) & (img.min(axis=2) >= 195) & (
+        img.max(axis=2) <= 250)
+    return int(grey.sum())
+
+
+def test_graph_paper_is_off_until_its_checkbox_is_ticked(shared_lab_page):
+    """"Graph paper (50 cm)" in "Show in 3D" draws the grid behind the arm and takes it away
+    again; it is off on a fresh page (it costs a weak GPU more than any other layer)."""
+    lp = shared_lab_page
+    page = lp.page
+    assert page.evaluate(_GRID_SEEN) is False and lp.session.state.view["show_grid"] is False
+    before = _grid_pixels(page)
+    lp.open_folder("Show in 3D")
+    box = page.get_by_label("Graph paper (50 cm)", exact=True)
+    box.check()
+    lp.wait_for(lambda: page.evaluate(_GRID_SEEN), what="the graph paper drawn")
+    assert lp.session.state.view["show_grid"] is True
+    page.wait_for_timeout(500)
+    view = page.viewport_size
+    assert _grid_pixels(page) - before > view["height"]  # at least a line across the view
+    box.uncheck()
+    lp.wait_for(lambda: not page.evaluate(_GRID_SEEN), what="the graph paper gone")
+    assert lp.session.state.view["show_grid"] is False
+    assert lp.errors == []
