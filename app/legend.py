@@ -18,7 +18,8 @@ Examples
 >>> from app.drawing import Scales
 >>> lines = legend_lines(Scales(force=50.0, moment=10.0, velocity=2.0, acceleration=5.0),
 ...                      {"show_forces": True, "show_moments": False,
-...                       "show_velocities": False, "show_accelerations": False},
+...                       "show_velocities": False, "show_accelerations": False,
+...                       "show_grid": False},
 ...                      ("blue", "orange", "green"))
 >>> [text for text, _ in lines]
 ['links: 1 blue, 2 orange, 3 green', 'forces f (red): 1 m of arrow = 50 N']
@@ -33,7 +34,7 @@ import json
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-from app.style import ARM_LINK_COLORS, VECTOR_COLORS, hex_color
+from app.style import ARM_LINK_COLORS, GRID_CELL, VECTOR_COLORS, hex_color
 
 __all__ = ["BOX", "LEGEND_ID", "LEGEND_PX", "PRESENTATION_LEGEND_PX", "legend_band",
            "legend_html", "legend_lines"]
@@ -62,7 +63,8 @@ def legend_band(*, presentation: bool, sheet: bool = False) -> float:
 
 def legend_lines(scales: Any, view: Mapping[str, Any], link_names: Sequence[str]) -> list[Line]:
     """The links named by colour (colour is never the only way to tell them apart), then the
-    scale of every arrow layer shown (``scales``: an ``app.drawing.Scales``)."""
+    scale of every arrow layer shown (``scales``: an ``app.drawing.Scales``), then the graph
+    paper's squares if it is shown."""
     links = ", ".join(f"{i + 1} {name}" for i, name in enumerate(link_names))
     lines: list[Line] = [(f"links: {links}", ARM_LINK_COLORS[:len(link_names)])]
     layers = (
@@ -74,6 +76,8 @@ def legend_lines(scales: Any, view: Mapping[str, Any], link_names: Sequence[str]
          f"COM acceleration (pink): 1 m = {scales.acceleration:g} m/s²"),
     )
     lines += [(text, (VECTOR_COLORS[kind],)) for key, kind, text in layers if view[key]]
+    if view["show_grid"]:
+        lines.append((f"graph paper: {GRID_CELL * 100:g} cm squares", ()))
     return lines
 
 

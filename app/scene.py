@@ -53,7 +53,13 @@ from app.geometry import (
 from app.legend import Line, legend_band, legend_html, legend_lines
 from app.scene_chain import ChainLayer
 from app.snapshot import Snapshot
-from app.style import ARM_LINK_COLOR_NAMES, LINK_COLOR_NAMES, LINK_COLORS, VECTOR_COLORS
+from app.style import (
+    ARM_LINK_COLOR_NAMES,
+    GRID_CELL,
+    LINK_COLOR_NAMES,
+    LINK_COLORS,
+    VECTOR_COLORS,
+)
 from rpr_core import Arm, RPRParams
 from rpr_core.lab_state import Camera, LabState
 
@@ -557,7 +563,7 @@ class ArmScene:
         # Graph paper: one object of 50 cm hairlines in screen units (a shader grid covers every
         # pixel, and 25 cm cells doubled the grid's cost in software rendering), only as far as
         # a face-on view of the arm can show.
-        _, sections = _grid_segments(half=GRID_HALF, cell=0.5, every=1, z=-0.08)
+        _, sections = _grid_segments(half=GRID_HALF, cell=GRID_CELL, every=1, z=-0.08)
         self._grid_points = sections
         self.grid = s.add_line_segments("/grid", points=self._grid_points,
                                         colors=self._grid_colors("light"), thickness=1.0,

@@ -40,6 +40,9 @@ VECTOR_COLORS: dict[str, tuple[int, int, int]] = {
     "acceleration": (227, 119, 194),  # pink
 }
 
+# The squares of the 3D view's graph paper (the "Show in 3D" option) [m].
+GRID_CELL = 0.5
+
 # Significant digits of every number shown.
 SIG_DIGITS = 4
 

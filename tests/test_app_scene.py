@@ -361,6 +361,7 @@ def test_the_graph_paper_is_shown_only_when_asked_for_on_any_arm():
 
     sc, _ = _scene_at(LabState())
     assert sc.grid.visible is False
+    assert not any("graph paper" in text for text, _ in sc.legend_lines)
     for arm in (None, Arm.preset("scara")):
         state = LabState(view={"show_grid": True}) if arm is None else LabState(
             arm=arm, view={"show_grid": True})
@@ -369,6 +370,7 @@ def test_the_graph_paper_is_shown_only_when_asked_for_on_any_arm():
         pts = np.asarray(sc.grid.points)
         assert np.abs(pts[..., :2]).max() == pytest.approx(GRID_HALF)
         assert len(pts) == 2 * (2 * round(GRID_HALF / 0.5) + 1)  # 50 cm squares
+        assert sc.legend_lines[-1] == ("graph paper: 50 cm squares", ())
 
 
 class _NoHistory:

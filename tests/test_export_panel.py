@@ -220,7 +220,8 @@ def test_a_screenshot_carries_the_legend_the_page_shows(background: str) -> None
 
     lines = legend_lines(Scales(force=200.0, moment=50.0, velocity=2.0, acceleration=5.0),
                          {"show_forces": True, "show_moments": True, "show_velocities": False,
-                          "show_accelerations": False}, ("blue", "orange", "green"))
+                          "show_accelerations": False, "show_grid": False},
+                         ("blue", "orange", "green"))
     img = np.zeros((720, 1280, 4), np.uint8)
     plain = np.asarray(Image.open(io.BytesIO(screenshot_png(img, background=background))))
     out = np.asarray(Image.open(io.BytesIO(screenshot_png(img, background=background,

@@ -14,6 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from app.format import parse_number
 from app.snapshot import Snapshot
+from app.style import GRID_CELL
 from app.viser_compat import set_slider_marks
 from rpr_core.lab_state import LabState
 
@@ -78,7 +79,7 @@ VIEW_TOGGLES = (
     ("show_velocities", "COM velocities"),
     ("show_accelerations", "COM accelerations"),
     ("show_trace", "End-effector trace"),
-    ("show_grid", "Graph paper (50 cm)"),
+    ("show_grid", f"Graph paper ({GRID_CELL * 100:g} cm)"),
 )
 
 

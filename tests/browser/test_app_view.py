@@ -152,15 +152,18 @@ def test_graph_paper_is_off_until_its_checkbox_is_ticked(shared_lab_page):
     page = lp.page
     assert page.evaluate(_GRID_SEEN) is False and lp.session.state.view["show_grid"] is False
     before = _grid_pixels(page)
-    lp.open_folder("Show in 3D")
+    lp.open_folder("Show in 3D", probe="text=Graph paper (50 cm)")  # open, or left open
     box = page.get_by_label("Graph paper (50 cm)", exact=True)
     box.check()
     lp.wait_for(lambda: page.evaluate(_GRID_SEEN), what="the graph paper drawn")
     assert lp.session.state.view["show_grid"] is True
+    lp.wait_for(lambda: page.evaluate(_LEGEND)["rows"][-1] == "graph paper: 50 cm squares",
+                what="the legend names the squares")
     page.wait_for_timeout(500)
     view = page.viewport_size
     assert _grid_pixels(page) - before > view["height"]  # at least a line across the view
     box.uncheck()
     lp.wait_for(lambda: not page.evaluate(_GRID_SEEN), what="the graph paper gone")
+    assert "graph paper" not in page.evaluate(_LEGEND)["rows"][-1]
     assert lp.session.state.view["show_grid"] is False
     assert lp.errors == []
