@@ -60,6 +60,24 @@ _GUARD_JS = (
 )
 KEY_GUARD = f'<img alt="" src="data:," style="display:none" onerror="{html.escape(_GUARD_JS)}">'
 
+# viser's notice of software WebGL (``#webgl-software-rendering``, shown until closed) on a small
+# view, a phone in portrait or landscape: one line (``DEVICE_CSS``) that closes itself after
+# NOTICE_SECONDS, as it lies over the top of the arm's view. Elsewhere it stays as viser shows it.
+NOTICE_SECONDS = 10
+SMALL_VIEW = "(max-width:36em),(max-height:36em)"
+_NOTICE_JS = (
+    "(function(){if(window.__rprNotice){return;}window.__rprNotice=1;"
+    "var o=new MutationObserver(brief);"
+    "function brief(){var n=document.getElementById('webgl-software-rendering');if(!n){return;}"
+    f"o.disconnect();if(!window.matchMedia('{SMALL_VIEW}').matches){{return;}}"
+    "setTimeout(function(){var b=n.isConnected&&"
+    "n.querySelector('.mantine-Notification-closeButton');if(b){b.click();}},"
+    f"{NOTICE_SECONDS * 1000});}}"
+    "o.observe(document.body,{childList:true,subtree:true});brief();})()"
+)
+BRIEF_NOTICE = (f'<img alt="" src="data:," style="display:none" '
+                f'onerror="{html.escape(_NOTICE_JS)}">')
+
 # WCAG 2.1 AA fixes that viser's components need from the page (viser 1.1.1 renders them):
 # - a slider thumb ([role=slider]) and the inputs of number, text and vector fields carry no
 #   name: viser's <label for=UUID> points at the slider's root or at nothing. Each gets
@@ -156,6 +174,9 @@ A11Y_SCRIPT = f'<img alt="" src="data:," style="display:none" onerror="{html.esc
 # - on a narrow screen (``max-width: 36em``) viser's control panel is a bottom sheet 20 em wide
 #   at the right; it spans the whole width instead, so the view above it is free and the panel's
 #   equations get the width of the phone;
+# - on a small view (a phone, portrait or landscape) viser's notice of software WebGL is its
+#   title line and close button only, not a box over the arm, and it closes itself
+#   (``BRIEF_NOTICE``); its message is still there for a screen reader (visually hidden);
 # - with a finger (``pointer: coarse``) a slider's thumb is a 24 px target (WCAG 2.5.8);
 # - presentation mode: the root font size, which Mantine's rem units and the panels' HTML
 #   follow, is 1.5 × (a slider's marks, 0.6 rem in viser, get 0.75 rem: 18 px), and the panel
@@ -164,6 +185,9 @@ _SHEET = '.mantine-Paper-root[style*="position: fixed"][style*="width: 20em"]'
 DEVICE_CSS = (
     f"@media (max-width:36em){{{_SHEET},{_SHEET} [style*=\"width: 20em\"]"
     "{width:100% !important;max-width:100vw}}"
+    f"@media {SMALL_VIEW}{{#webgl-software-rendering "
+    ".mantine-Notification-description{position:absolute;width:1px;height:1px;margin:-1px;"
+    "overflow:hidden;clip:rect(0,0,0,0);white-space:nowrap}}"
     "@media (pointer:coarse){.mantine-Slider-thumb{width:24px !important;"
     "height:24px !important}}"
 )
@@ -275,7 +299,7 @@ def _viser_contrast(theme: str) -> str:
 
 class TabTheme:
     """One tab's theme: viser's, and the panels' stylesheet (one ``<style>`` element, added once
-    with the page scripts ``KEY_GUARD`` and ``A11Y_SCRIPT``)."""
+    with the page scripts ``KEY_GUARD``, ``A11Y_SCRIPT`` and ``BRIEF_NOTICE``)."""
 
     def __init__(self, gui: viser.GuiApi) -> None:
         self._gui = gui
@@ -298,6 +322,6 @@ class TabTheme:
         content = css(theme, presentation)
         if self._style is None:
             self._style = gui.add_html(content, order=-1e9)
-            self._key_guard = gui.add_html(KEY_GUARD + A11Y_SCRIPT, order=-1e9)
+            self._key_guard = gui.add_html(KEY_GUARD + A11Y_SCRIPT + BRIEF_NOTICE, order=-1e9)
         elif self._style.content != content:
             self._style.content = content

@@ -290,3 +290,39 @@ def test_projector_in_presentation_mode(browser, lab_server, artifacts_dir):
     finally:
         session.set_view(presentation=False)
         ctx.close()
+
+
+def test_the_software_webgl_notice_is_one_line_that_closes_itself_on_a_phone(browser,
+                                                                              lab_server):
+    """viser's notice of software WebGL (this machine has no GPU) stays until it is closed, and
+    on a phone it lay over the top of the arm's view: there it is one line, its message kept for
+    a screen reader, and it closes itself after ``app.theme.NOTICE_SECONDS``. On a laptop it is
+    as viser shows it, and stays."""
+    from app.theme import NOTICE_SECONDS
+
+    def lean_open(name: str) -> tuple[Any, Any]:
+        device, viewport, _ = DEVICES[name]
+        opts = ({k: v for k, v in browser.devices[device].items()
+                 if k != "default_browser_type"} if device else {"viewport": viewport})
+        ctx = browser.new_context(**opts)
+        page = ctx.new_page()
+        page.goto(f"{lab_server.url}?fixedDpr=0.5")
+        _wait(lambda: page.evaluate("() => window.__rprNotice === 1"), 60, "the page scripts")
+        return ctx, page
+
+    def box(page: Any) -> Any:
+        return page.locator("#webgl-software-rendering").bounding_box()
+
+    opened = [lean_open("laptop"), lean_open("iphone13")]
+    (_, laptop), (_, phone) = opened
+    try:
+        _wait(lambda: box(phone)["height"] <= 48, 10, "the phone's notice on one line")
+        assert "not on your GPU" in phone.locator("#webgl-software-rendering").text_content()
+        _wait(lambda: phone.locator("#webgl-software-rendering").count() == 0,
+              NOTICE_SECONDS + 5, "the phone's notice closed")
+        notice = laptop.locator("#webgl-software-rendering")
+        assert notice.is_visible() and box(laptop)["height"] > 80  # the laptop's, whole
+        assert laptop.get_by_text("not on your GPU", exact=False).first.is_visible()
+    finally:
+        for ctx, _ in opened:
+            ctx.close()
