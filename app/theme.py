@@ -73,7 +73,8 @@ _NOTICE_JS = (
     "setTimeout(function(){var b=n.isConnected&&"
     "n.querySelector('.mantine-Notification-closeButton');if(b){b.click();}},"
     f"{NOTICE_SECONDS * 1000});}}"
-    "o.observe(document.body,{childList:true,subtree:true});brief();})()"
+    "o.observe(document.body,{childList:true,subtree:true});brief();"
+    "setTimeout(function(){o.disconnect();},60000);})()"  # viser shows it at start-up or never
 )
 BRIEF_NOTICE = (f'<img alt="" src="data:," style="display:none" '
                 f'onerror="{html.escape(_NOTICE_JS)}">')
