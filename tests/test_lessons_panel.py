@@ -222,7 +222,8 @@ def test_build_reads_progress_and_opens_the_saved_lesson() -> None:
     build(session)  # type: ignore[arg-type]
     panel: Any = session.registry.get(LESSONS)
     deadline = time.monotonic() + 10
-    while panel.lesson is None and time.monotonic() < deadline:
+    # The restore runs in the background: done once the lesson is open and its set-up applied.
+    while (panel.lesson is None or panel.applying) and time.monotonic() < deadline:
         time.sleep(0.01)
     assert panel.lesson.name == "06-gravity" and panel.index == 2
     assert session.state.q == (0.7, 0.1, 0.4)  # the state that lesson's step 3 builds
