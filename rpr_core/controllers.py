@@ -67,14 +67,6 @@ _k: Any = _generated
 # --------------------------------------------------------------------------------------------
 
 
-def _vector(name: str, value: Any, n: int, *, strict: bool = False, scalar: bool = False,
-            non_negative: bool = False, maximum: Optional[float] = None) -> Vec:
-    """``value`` as n finite floats, a ``ValueError`` naming ``name`` otherwise
-    (``rpr_core._validate.vector``; see ``vec3`` for the options)."""
-    return vector(name, value, n, strict=strict, scalar=scalar, non_negative=non_negative,
-                  maximum=maximum)
-
-
 def _length(**values: Any) -> int:
     """The number of joints the first vector among ``values`` gives (3 if all are scalars); a
     ``ValueError`` naming a vector of no joints or more than ``MAX_JOINTS``."""
@@ -203,8 +195,8 @@ class QuinticReference(Reference):
         if np.ndim(self.q_goal) == 1 and _length(q_goal=self.q_goal) != n:
             raise ValueError(f"q_start and q_goal must have the same length, one entry per "
                              f"joint (got {excerpt(self.q_start)} and {excerpt(self.q_goal)})")
-        object.__setattr__(self, "q_start", _vector("q_start", self.q_start, n))
-        object.__setattr__(self, "q_goal", _vector("q_goal", self.q_goal, n))
+        object.__setattr__(self, "q_start", vector("q_start", self.q_start, n))
+        object.__setattr__(self, "q_goal", vector("q_goal", self.q_goal, n))
         for name in ("duration", "t_start"):
             v = getattr(self, name)
             f = finite_float(v)
@@ -269,7 +261,7 @@ class SinusoidReference(Reference):
         n = _length(center=self.center, amplitude=self.amplitude, frequency=self.frequency,
                     phase=self.phase)
         for name in ("center", "amplitude", "frequency", "phase"):
-            object.__setattr__(self, name, _vector(name, getattr(self, name), n, scalar=True,
+            object.__setattr__(self, name, vector(name, getattr(self, name), n, scalar=True,
                                                    non_negative=name == "frequency"))
 
     @property
@@ -411,10 +403,10 @@ class PDControl(Controller):
 
     def __post_init__(self) -> None:
         n = _length(q_ref=self.q_ref)
-        object.__setattr__(self, "q_ref", _vector("q_ref", self.q_ref, n))
-        object.__setattr__(self, "Kp", _vector("Kp", self.Kp, n, scalar=True,
+        object.__setattr__(self, "q_ref", vector("q_ref", self.q_ref, n))
+        object.__setattr__(self, "Kp", vector("Kp", self.Kp, n, scalar=True,
                                                non_negative=True))
-        object.__setattr__(self, "Kd", _vector("Kd", self.Kd, n, scalar=True,
+        object.__setattr__(self, "Kd", vector("Kd", self.Kd, n, scalar=True,
                                                non_negative=True))
 
     @property
@@ -498,9 +490,9 @@ class ComputedTorque(Controller):
                 f"reference must be a Reference (e.g. QuinticReference), "
                 f"got {type(self.reference).__name__}")
         n = self.reference.n or _length(Kp=self.Kp, Kd=self.Kd)
-        object.__setattr__(self, "Kp", _vector("Kp", self.Kp, n, scalar=True,
+        object.__setattr__(self, "Kp", vector("Kp", self.Kp, n, scalar=True,
                                                non_negative=True))
-        object.__setattr__(self, "Kd", _vector("Kd", self.Kd, n, scalar=True,
+        object.__setattr__(self, "Kd", vector("Kd", self.Kd, n, scalar=True,
                                                non_negative=True))
         _check_model(self.model)
         _check_joints("model", self.model, n)

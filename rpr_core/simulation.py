@@ -50,8 +50,9 @@ from typing import Any, Callable, Optional, Union
 import numpy as np
 
 from rpr_core import _generated
+from rpr_core._validate import vector
 from rpr_core.arm import Arm
-from rpr_core.controllers import Controller, _joints, _vector
+from rpr_core.controllers import Controller, _joints
 from rpr_core.dynamics import energy, forward_dynamics
 from rpr_core.params import RPRParams
 from rpr_core.trajectory import SimulationResult, StrokeEvent
@@ -141,7 +142,7 @@ def _start(q0: Any, qd0: Any, params: Any, rtol: Any, atol: Any
            ) -> tuple[Vec, Vec, _Plant, float, float]:
     """The checked initial state, arm and tolerances of a simulation."""
     plant = _Plant(params)
-    q0_, qd0_ = _vector("q0", q0, plant.n), _vector("qd0", qd0, plant.n)
+    q0_, qd0_ = vector("q0", q0, plant.n), vector("qd0", qd0, plant.n)
     _check_stroke("q0", q0_, plant)
     return q0_, qd0_, plant, _positive("rtol", rtol), _positive("atol", atol)
 
@@ -435,7 +436,7 @@ def _torque_call(torque: TorqueSource, plant: _Plant) -> Optional[Callable[..., 
         def plain(t: float, q: Vec, qd: Vec) -> Any:
             return torque(t, np.array(q), np.array(qd))
         return plain
-    const = _vector("torque", torque, plant.n)
+    const = vector("torque", torque, plant.n)
     if not any(const):
         return None
     return lambda t, q, qd: const
@@ -1524,8 +1525,8 @@ class LiveSimulator:
         """
         with self._changing():
             n = self._plant.n
-            q0_ = self._q0 if q0 is None else _vector("q0", q0, n)
-            qd0_ = self._qd0 if qd0 is None else _vector("qd0", qd0, n)
+            q0_ = self._q0 if q0 is None else vector("q0", q0, n)
+            qd0_ = self._qd0 if qd0 is None else vector("qd0", qd0, n)
             _check_stroke("q0", q0_, self._plant)
             self._restart(self._plant, self._torque, 0.0, q0_ + qd0_ + (0.0,), 0.0, [])
             self._q0, self._qd0 = q0_, qd0_
@@ -1570,8 +1571,8 @@ class LiveSimulator:
         """
         with self._changing():
             n = self._plant.n
-            q_ = tuple(self._full[:n]) if q is None else _vector("q", q, n)
-            qd_ = tuple(self._full[n:2 * n]) if qd is None else _vector("qd", qd, n)
+            q_ = tuple(self._full[:n]) if q is None else vector("q", q, n)
+            qd_ = tuple(self._full[n:2 * n]) if qd is None else vector("qd", qd, n)
             _check_stroke("q", q_, self._plant)
             full = q_ + qd_ + (self._full[2 * n],)
             self._rebase(lambda: self._restart(self._plant, self._torque, self._t, full,

@@ -33,8 +33,8 @@ import numpy as np
 
 from rpr_core import controllers
 from rpr_core._excerpt import excerpt, excerpt_names
-from rpr_core._validate import finite_float
-from rpr_core.controllers import _joints, _vector
+from rpr_core._validate import finite_float, vector
+from rpr_core.controllers import _joints
 from rpr_core.params import RPRParams
 
 __all__ = ["LIMITS", "MODEL_FIELDS", "SOURCES", "torque_from_spec", "validate_spec"]
@@ -92,11 +92,11 @@ def _number(where: str, value: Any, *, positive: bool = False, minimum: float | 
 
 
 def _gain(name: str, value: Any, n: int) -> list[float]:
-    return list(_vector(name, value, n, strict=True, non_negative=True, maximum=LIMITS[name]))
+    return list(vector(name, value, n, strict=True, non_negative=True, maximum=LIMITS[name]))
 
 
 def _ref(where: str, value: Any, n: int) -> list[float]:
-    return list(_vector(where, value, n, strict=True, maximum=LIMITS["reference"]))
+    return list(vector(where, value, n, strict=True, maximum=LIMITS["reference"]))
 
 
 def _rpr_of(arm: Any) -> RPRParams | None:
@@ -193,7 +193,7 @@ def validate_spec(spec: Any, *, arm: Any = None) -> dict[str, Any]:
                 _OPTIONAL_KEYS.get(source, set()))
     out: dict[str, Any] = {"source": source}
     if source == "constant":
-        out["tau"] = list(_vector("tau", spec["tau"], n, strict=True, maximum=LIMITS["tau"]))
+        out["tau"] = list(vector("tau", spec["tau"], n, strict=True, maximum=LIMITS["tau"]))
     elif source in ("pd_plain", "pd"):
         out["q_ref"] = _ref("q_ref", spec["q_ref"], n)
         out["Kp"] = _gain("Kp", spec["Kp"], n)
@@ -260,7 +260,7 @@ def torque_from_spec(spec: Any, *, q_start: Any = None, t_start: float = 0.0,
         start = ref.get("q_start", q_start)
         if start is None:
             raise ValueError("a quintic reference needs q_start (or the current q)")
-        q0 = _vector("q_start", [float(v) for v in start], n, strict=True)
+        q0 = vector("q_start", [float(v) for v in start], n, strict=True)
         reference: Any = controllers.QuinticReference(q0, ref["q_goal"], ref["duration"],
                                                       t_start=t_start)
     else:
