@@ -262,7 +262,7 @@ class SinusoidReference(Reference):
                     phase=self.phase)
         for name in ("center", "amplitude", "frequency", "phase"):
             object.__setattr__(self, name, vector(name, getattr(self, name), n, scalar=True,
-                                                   non_negative=name == "frequency"))
+                                                  non_negative=name == "frequency"))
 
     @property
     def n(self) -> int:
@@ -405,9 +405,9 @@ class PDControl(Controller):
         n = _length(q_ref=self.q_ref)
         object.__setattr__(self, "q_ref", vector("q_ref", self.q_ref, n))
         object.__setattr__(self, "Kp", vector("Kp", self.Kp, n, scalar=True,
-                                               non_negative=True))
+                                              non_negative=True))
         object.__setattr__(self, "Kd", vector("Kd", self.Kd, n, scalar=True,
-                                               non_negative=True))
+                                              non_negative=True))
 
     @property
     def n(self) -> int:
@@ -491,9 +491,9 @@ class ComputedTorque(Controller):
                 f"got {type(self.reference).__name__}")
         n = self.reference.n or _length(Kp=self.Kp, Kd=self.Kd)
         object.__setattr__(self, "Kp", vector("Kp", self.Kp, n, scalar=True,
-                                               non_negative=True))
+                                              non_negative=True))
         object.__setattr__(self, "Kd", vector("Kd", self.Kd, n, scalar=True,
-                                               non_negative=True))
+                                              non_negative=True))
         _check_model(self.model)
         _check_joints("model", self.model, n)
 
