@@ -115,13 +115,20 @@ def _wait(predicate: Any, timeout: float, what: str) -> None:
     raise AssertionError(f"timed out waiting for {what}")
 
 
-def _open(browser: Any, lab_server: Any, name: str) -> tuple[Any, Any, Any]:
-    device, viewport, presentation = DEVICES[name]
+def _context(browser: Any, name: str) -> Any:
+    """A browser context for device ``name`` of DEVICES: Playwright's emulation or a
+    viewport."""
+    device, viewport, _ = DEVICES[name]
     if device is not None:
         opts = {k: v for k, v in browser.devices[device].items() if k != "default_browser_type"}
     else:
         opts = {"viewport": viewport}
-    ctx = browser.new_context(**opts)
+    return browser.new_context(**opts)
+
+
+def _open(browser: Any, lab_server: Any, name: str) -> tuple[Any, Any, Any]:
+    presentation = DEVICES[name][2]
+    ctx = _context(browser, name)
     before = {s.client_id for s in lab_server.sessions}
     page = ctx.new_page()
     page.set_default_timeout(90_000)
@@ -301,10 +308,7 @@ def test_the_software_webgl_notice_is_one_line_that_closes_itself_on_a_phone(bro
     from app.theme import NOTICE_SECONDS
 
     def lean_open(name: str) -> tuple[Any, Any]:
-        device, viewport, _ = DEVICES[name]
-        opts = ({k: v for k, v in browser.devices[device].items()
-                 if k != "default_browser_type"} if device else {"viewport": viewport})
-        ctx = browser.new_context(**opts)
+        ctx = _context(browser, name)
         page = ctx.new_page()
         page.goto(f"{lab_server.url}?fixedDpr=0.5")
         _wait(lambda: page.evaluate("() => window.__rprNotice === 1"), 60, "the page scripts")
