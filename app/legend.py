@@ -36,8 +36,8 @@ from typing import Any
 
 from app.style import ARM_LINK_COLORS, GRID_CELL, VECTOR_COLORS, hex_color
 
-__all__ = ["BOX", "LEGEND_ID", "LEGEND_PX", "PRESENTATION_LEGEND_PX", "legend_band",
-           "legend_html", "legend_lines"]
+__all__ = ["BOX", "LEGEND_ID", "LEGEND_PX", "PAD_X", "PRESENTATION_LEGEND_PX", "RADIUS",
+           "legend_band", "legend_html", "legend_lines"]
 
 LEGEND_ID = "rpr-legend"  # the page element's id
 LEGEND_PX = 13.0  # its text [CSS px]
@@ -46,6 +46,7 @@ PRESENTATION_LEGEND_PX = 19.5  # in presentation mode (1.5 ×; no text under 18 
 # (text [px], line height [× text], padding above and below [px], margin from the view's edge or
 # the sheet's top [px]) without and with the bottom sheet
 BOX = {False: (LEGEND_PX, 1.45, 6, 12), True: (PHONE_LEGEND_PX, 1.35, 4, 6)}
+PAD_X, RADIUS = 9, 6  # the box's padding left and right, its corners' radius [px]
 # One line of the legend: its text and the colours it names (a swatch each, before the text).
 Line = tuple[str, tuple[tuple[int, int, int], ...]]
 ROWS_KEPT = 3  # the framing keeps room for this many rows: the links, forces and moments of
@@ -88,8 +89,8 @@ _PX, _LINE, _PAD, _MARGIN = BOX[False]
 _SHEET_PX, _SHEET_LINE, _SHEET_PAD, _SHEET_MARGIN = BOX[True]
 _CSS = (
     f"#{LEGEND_ID}{{position:fixed;left:{_MARGIN}px;bottom:{_MARGIN}px;z-index:5;"
-    f"pointer-events:none;max-width:calc(100vw - 440px);padding:{_PAD}px 9px;"
-    "border-radius:6px;background:var(--mantine-color-body,#fff);"
+    f"pointer-events:none;max-width:calc(100vw - 440px);padding:{_PAD}px {PAD_X}px;"
+    f"border-radius:{RADIUS}px;background:var(--mantine-color-body,#fff);"
     "color:var(--mantine-color-text,#000);font-family:var(--mantine-font-family,sans-serif);"
     f"font-size:{_PX:g}px;line-height:{_LINE:g};box-shadow:0 1px 3px rgba(0,0,0,.25)}}"
     f"#{LEGEND_ID} .rpr-swatch{{display:inline-block;width:.8em;height:.8em;margin-right:.2em;"

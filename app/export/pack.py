@@ -19,7 +19,7 @@ from PIL import Image, ImageDraw, ImageFont, UnidentifiedImageError
 
 from app.export import figures
 from app.export.latex import dynamics_latex
-from app.legend import BOX, Line
+from app.legend import BOX, PAD_X, RADIUS, Line
 from app.style import SIG_DIGITS
 from rpr_core.lab_state import LabState
 from rpr_core.simulation import simulate
@@ -220,13 +220,13 @@ def draw_legend(img: Image.Image, lines: Sequence[Line]) -> None:
     draw = ImageDraw.Draw(img)
     widths = [len(colors) * (sw + round(0.2 * px)) + round(0.25 * px) + draw.textlength(text, font)
               for text, colors in lines]
-    box_w, box_h = round(max(widths)) + 2 * round(9 * k), len(lines) * line + 2 * pad
+    box_w, box_h = round(max(widths)) + 2 * round(PAD_X * k), len(lines) * line + 2 * pad
     x0, y1 = margin, img.height - margin
     fill = (255, 255, 255, 255) if img.mode == "RGBA" else (255, 255, 255)
-    draw.rounded_rectangle((x0, y1 - box_h, x0 + box_w, y1), radius=round(6 * k), fill=fill,
+    draw.rounded_rectangle((x0, y1 - box_h, x0 + box_w, y1), radius=round(RADIUS * k), fill=fill,
                            outline=(200, 200, 200))
     for row, (text, colors) in enumerate(lines):
-        x, y = x0 + round(9 * k), y1 - box_h + pad + row * line
+        x, y = x0 + round(PAD_X * k), y1 - box_h + pad + row * line
         for c in colors:
             top = y + (line - sw) // 2
             draw.rounded_rectangle((x, top, x + sw, top + sw), radius=max(1, round(2 * k)),
