@@ -616,11 +616,43 @@ def test_push_and_edit_race_never_loses_the_edit(hub: ClassroomHub) -> None:
             stu.render()
             time.sleep(0.01)
             stu.render()
-            assert stu.state.q[2] == 2.0 + n * 0.01 and not hub.attached(stu), n
+            # The detach can be the job of a push under way (it settles on its own thread).
+            assert wait_until(lambda: not hub.attached(stu), 5), n
+            assert stu.state.q[2] == 2.0 + n * 0.01, n
             hub.unregister(stu)
     finally:
         stop.set()
         th.join(10)
+
+
+def test_an_edit_made_while_the_first_push_settles_detaches_the_student(
+        hub: ClassroomHub, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The student edits after the first push has set their state but before it has recorded
+    what it set: the check their update makes must be redone after that push."""
+    lec = lecturer_of(hub)
+    lec.set_state(q=(0.5, 0.0, 0.0))
+    hub.start_broadcast(lec)
+    stu = FakeSession()
+    hub.register(stu)  # joins during the broadcast: no push has reached it yet
+    set_done, go = threading.Event(), threading.Event()
+    settle = hub._settle
+
+    def paused_settle(*args: Any) -> Any:
+        set_done.set()
+        assert go.wait(10)
+        return settle(*args)
+
+    monkeypatch.setattr(hub, "_settle", paused_settle)
+    th = threading.Thread(target=hub.push, kwargs={"only": stu})
+    th.start()
+    assert set_done.wait(10) and stu.state.q[0] == 0.5
+    stu.set_state(q=(0.0, 0.0, 2.0))
+    stu.render()
+    go.set()
+    th.join(10)
+    assert stu.state.q == (0.0, 0.0, 2.0)
+    assert not hub.attached(stu)
+    assert "Exploring on your own" in stu.notes
 
 
 # --- sign-in across reconnects, resume, the token ----------------------------------------
