@@ -372,12 +372,10 @@ class ClassroomHub:
             if m is self._broadcaster:
                 self._wake.set()
                 return
-            if not (m.role == STUDENT and m.attached and self._broadcaster is not None):
-                return
-            if m.pushing:  # even the first push, which has no expected state yet
+            following = m.role == STUDENT and m.attached and self._broadcaster is not None
+            if following and m.pushing:  # even the first push, with no expected state yet
                 m.recheck = True
-                return
-            if m.expected is None:
+            if not following or m.pushing or m.expected is None:
                 return
             expected, version = m.expected, m.version
         if _key(session.state) == expected:
