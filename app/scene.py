@@ -24,7 +24,9 @@ a bare viser app's frame, so it is off by default.
 The camera frames the arm for the part of the view that viser's control panel leaves free
 (``free_view``): the browser reports its viewport size once it is shown and on every resize
 (``VIEW_REPORT_HTML``), so a phone, a tablet, a laptop and a projector each get the arm large
-and clear of the panel.
+and clear of the panel. The labels keep their size in pixels, so on a small view they would
+cover each other: the values of the arrows move up or down the screen until they are clear
+(``app.label_layout``), for the tab's camera at each update and after the student turns it.
 """
 
 from __future__ import annotations
@@ -50,6 +52,7 @@ from app.geometry import (
     view_basis,
     workspace_points,
 )
+from app.label_layout import Label, label_box, lay_out
 from app.legend import Line, legend_band, legend_html, legend_lines
 from app.scene_chain import ChainLayer
 from app.snapshot import Snapshot
@@ -196,16 +199,20 @@ def default_camera(params: RPRParams | Arm, aspect: float | None = None,
     return Camera(position=(cx, cy, dist), look_at=(cx, cy, 0.0), up=(0.0, 1.0, 0.0))
 
 
+def view_axes(cam: Camera) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(right, up, forward): the unit vectors of the screen of ``cam`` in frame 0."""
+    pos, at = np.asarray(cam.position, dtype=float), np.asarray(cam.look_at, dtype=float)
+    fwd = (at - pos) / np.linalg.norm(at - pos)
+    right = np.cross(fwd, np.asarray(cam.up, dtype=float))
+    right /= np.linalg.norm(right)
+    return right, np.cross(right, fwd), fwd
+
+
 def project(cam: Camera, points: Any, aspect: float) -> np.ndarray:
     """Where ``points`` (shape (N, 3), frame 0 [m]) appear in a view seen by ``cam`` (viser's
     75° vertical field of view): fractions of the view's width and height, (N, 2), y down."""
-    pos, at = np.asarray(cam.position, dtype=float), np.asarray(cam.look_at, dtype=float)
-    up0 = np.asarray(cam.up, dtype=float)
-    fwd = (at - pos) / np.linalg.norm(at - pos)
-    right = np.cross(fwd, up0)
-    right /= np.linalg.norm(right)
-    up = np.cross(right, fwd)
-    rel = np.asarray(points, dtype=float).reshape(-1, 3) - pos
+    right, up, fwd = view_axes(cam)
+    rel = np.asarray(points, dtype=float).reshape(-1, 3) - np.asarray(cam.position, dtype=float)
     depth = rel @ fwd
     t = math.tan(math.radians(FOV_DEG) / 2)
     x = (rel @ right) / (depth * t * aspect)
@@ -514,8 +521,14 @@ class ArmScene:
         self._framing = threading.RLock()
         self._build()
         self._seen_camera = False
+        # The labels' layout (app.label_layout): where each movable label is drawn from [m], the
+        # camera it was last laid out for, the links' placements at the last update.
+        self._free_at: dict[int, np.ndarray] = {}
+        self._laid_for: tuple[Camera, float, float] | None = None
+        self._placements: list[tuple[np.ndarray, float]] = []
         try:
             client.camera.on_update(self._on_first_camera)
+            client.camera.on_update(self._on_camera)
         except AttributeError:  # a client without a camera (tests)
             self._seen_camera = True
         view = state().view
@@ -706,6 +719,12 @@ class ArmScene:
             if self._camera_untouched():
                 self._reset_camera()
 
+    def _on_camera(self, camera: Any) -> None:
+        """The student turned or zoomed the view: a display update lays the labels out again
+        (on the tab's update thread, the one owner of the scene)."""
+        if self._chain is None and self._free_at and self._camera_key() != self._laid_for:
+            self._refresh()
+
     def _on_first_camera(self, camera: Any) -> None:
         """The browser's first camera report: frame the view (for its shape, until the page
         reports its size)."""
@@ -720,6 +739,7 @@ class ArmScene:
             return
         self.viewport = size
         self._reframe()  # a phone turned from portrait to landscape gets its framing again
+        self._refresh()  # and its labels laid out for the new size
 
     def set_theme(self, theme: str, presentation: bool) -> None:
         changed = presentation != self._presentation
@@ -761,8 +781,95 @@ class ArmScene:
         self._cyl.commit(self._c, self.cylinders)
         self._tube.commit(self._c, self.tubes)
         self._cone.commit(self._c, self.cones)
+        self._lay_out_labels(d)
         self._draw_trace(snap, bool(view["show_trace"]))
         self._draw_legend(d, view)
+
+    # --- labels clear of each other (app.label_layout) ----------------------------------
+    def _camera_key(self) -> tuple[Camera, float, float] | None:
+        """The tab's camera and view size [CSS px]; None until both are known and sane."""
+        if self.viewport is None or not self._seen_camera:
+            return None
+        try:
+            c = self.client.camera
+            vecs = [tuple(float(v) for v in np.asarray(x, float).reshape(3))
+                    for x in (c.position, c.look_at, c.up_direction)]
+            w, h = (float(v) for v in self.viewport)
+        except (AssertionError, AttributeError, TypeError, ValueError):
+            return None
+        if not all(math.isfinite(v) for vec in vecs for v in vec) or min(w, h) <= 0:
+            return None
+        return Camera(position=vecs[0], look_at=vecs[1], up=vecs[2]), w, h  # type: ignore[arg-type]
+
+    def _lay_out_labels(self, d: ArmDrawing) -> None:
+        """Put the arrows' labels where they clear the labels fixed in the links and each other,
+        for this tab's camera (where they are drawn from while the camera is not known)."""
+        self._placements = _link_placements(d.x.q, d.x.params)
+        free = self._movable_labels()
+        at = np.array([self._free_at[id(lab)] for lab in free])
+        key = self._laid_for = self._camera_key()
+        if key is not None:
+            handles, points = self._label_points(at)
+            labels, shift = self._on_screen(handles, points, key)
+            moves = lay_out(labels, free_view(key[1], key[2], presentation=self._presentation))
+            moved = points + shift(np.array(moves))
+            ok = np.isfinite(moved).all(axis=1)
+            at = np.where(ok[:, None], moved, points)[-len(free):]
+        for lab, p in zip(free, at):
+            self._c.set(lab, "position", p)
+
+    def label_boxes(self) -> list[tuple[str, np.ndarray]]:
+        """(text, (left, top, right, bottom) [CSS px, y down]) of every seed label shown, where
+        this tab's camera shows it (empty until the camera and the view's size are known)."""
+        key = self._camera_key()
+        if key is None or self._chain is not None or not self._free_at:
+            return []
+        free = self._movable_labels()
+        handles, points = self._label_points(np.array([lab.position for lab in free]))
+        labels, _ = self._on_screen(handles, points, key)
+        return [(lab.text, label_box(lab)) for lab in labels if lab.text]
+
+    def _movable_labels(self) -> list[Any]:
+        return [*self.force_labels, self.gravity_label, *self.moment_labels]
+
+    def _label_points(self, at: np.ndarray) -> tuple[list[Any], np.ndarray]:
+        """Every seed label (the fixed ones, then the movable ones at ``at``) and where it is in
+        frame 0 [m]: a label fixed in a link through that link's placement."""
+        fixed = [(lab, o + _turn_z(a, np.asarray(lab.position, float)))
+                 for (o, a), link in zip(self._placements, (1, 2, 3))
+                 for lab in self._fixed_in(link)]
+        fixed += [(lab, np.asarray(lab.position, float)) for lab in self.frame0_labels]
+        handles = [lab for lab, _ in fixed] + self._movable_labels()
+        return handles, np.concatenate([np.array([p for _, p in fixed]), at])
+
+    def _on_screen(self, handles: list[Any], points: np.ndarray,
+                   key: tuple[Camera, float, float]
+                   ) -> tuple[list[Label], Callable[[np.ndarray], np.ndarray]]:
+        """The labels ``handles`` at ``points`` as ``lay_out`` sees them on this tab's screen,
+        and what turns moves on the screen (n, 2) [CSS px, y down] into moves in frame 0 [m]."""
+        cam, w, h = key
+        movable = set(map(id, self._movable_labels()))
+        with np.errstate(all="ignore"):  # a client may report any camera
+            right, up, fwd = view_axes(cam)
+            depth = (points - np.asarray(cam.position)) @ fwd
+            xy = project(cam, points, w / h) * (w, h)
+        labels = [Label((float(x), float(y)), str(lab.anchor),
+                        str(lab.text) if lab.visible and dep > 0 else "",
+                        float(lab.font_screen_scale) * LABEL_EM_PX, movable=id(lab) in movable)
+                  for lab, (x, y), dep in zip(handles, xy, depth)]
+        m_per_px = 2.0 * depth * math.tan(math.radians(FOV_DEG) / 2) / h
+
+        def shift(moves: np.ndarray) -> np.ndarray:
+            with np.errstate(all="ignore"):
+                step = np.outer(moves[:, 0], right) - np.outer(moves[:, 1], up)  # y down
+                return step * m_per_px[:, None]
+
+        return labels, shift
+
+    def _fixed_in(self, link: int) -> list[Any]:
+        """The labels that are children of link ``link``'s frame."""
+        return [self.com_labels[link - 1], self.dh_labels[link - 1],
+                *([self.stroke_label] if link == 1 else [])]
 
     def _update_chain(self, snap: Snapshot) -> None:
         """Show an arm other than the seed's through its ``ChainLayer`` (built for the arm when
@@ -898,7 +1005,7 @@ class ArmScene:
         self._arrows("gravity", np.array([[g_at, g_at - np.array([0.0, 0.25, 0.0])]])
                      if show and not p.horizontal else None)
         c.set(self.gravity_label, "visible", show)
-        c.set(self.gravity_label, "position", g_at + np.array([0.03, -0.12, 0.0]))
+        self._free_at[id(self.gravity_label)] = g_at + np.array([0.03, -0.12, 0.0])
         c.set(self.gravity_label, "text", "" if not show else
               "gravity off (horizontal plane)" if p.horizontal else f"g = {p.g:.3g} m/s²")
 
@@ -910,7 +1017,7 @@ class ArmScene:
         self._arrows("force", np.stack([starts, ends], axis=1) if show else None)
         for i, mag in enumerate(f.magnitude):
             c.set(self.force_labels[i], "visible", show)
-            c.set(self.force_labels[i], "position", ends[i] + np.array([0.035, 0.0, 0.0]))
+            self._free_at[id(self.force_labels[i])] = ends[i] + np.array([0.035, 0.0, 0.0])
             c.set(self.force_labels[i], "text",
                   f"f{i + 1}".translate(SUBSCRIPT) + f" {float(mag):.3g} N" if show else "")
 
@@ -943,7 +1050,7 @@ class ArmScene:
             # Outside the arc, on the ray through its end: clear of the joint and the base; on
             # a ray near the vertical the text goes left, as the force labels go right.
             out = np.array([math.cos(ang), math.sin(ang), 0.0])
-            c.set(lab, "position", end + LABEL_OUT * out)
+            self._free_at[id(lab)] = end + LABEL_OUT * out
             c.set(lab, "anchor", "center-left" if out[0] > 0.3 else "center-right")
             c.set(lab, "text",
                   f"τ{i + 1}".translate(SUBSCRIPT) + f" {m.value[i]:+.3g} N·m" if show else "")
@@ -977,6 +1084,21 @@ class ArmScene:
         self.legend_lines = legend_lines(d.scales, view, names)
         self._c.set(self.legend, "content",
                     legend_html(self.legend_lines, presentation=self._presentation))
+
+
+def _turn_z(angle: float, v: np.ndarray) -> np.ndarray:
+    c, s = math.cos(angle), math.sin(angle)
+    return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
+
+
+def _link_placements(q: Any, params: RPRParams) -> list[tuple[np.ndarray, float]]:
+    """(origin in frame 0 [m], turn about z0 [rad]) of each link frame of ``link_poses``."""
+    out, origin, angle = [], np.zeros(3), 0.0
+    for position, wxyz in link_poses(q, params):
+        origin = origin + _turn_z(angle, position)
+        angle += 2.0 * math.atan2(float(wxyz[3]), float(wxyz[0]))
+        out.append((origin, angle))
+    return out
 
 
 def _at_front(arrows: Arrows) -> np.ndarray:
