@@ -193,6 +193,7 @@ class _Handle:
     """A scene node or GUI element of the fake client: keeps what is assigned to it."""
 
     def __init__(self, **props: object) -> None:
+        self.visible = True  # viser's default
         self.__dict__.update(props)
 
     def on_update(self, callback: object) -> None:
@@ -210,6 +211,8 @@ class _Nodes:
 
     def __getattr__(self, name: str):
         def add(path: str = name, *args: object, **props: object) -> _Handle:
+            if name == "add_label" and args:  # viser: add_label(name, text, ...)
+                props.setdefault("text", args[0])
             self.added[path] = _Handle(**props)
             return self.added[path]
 
@@ -551,3 +554,98 @@ def test_an_arm_a_few_ulps_long_keeps_the_camera_off_its_look_at_point():
         cam = default_camera(tiny, w / h, _fractions(w, h))
         gap = np.subtract(cam.position, cam.look_at)
         assert np.isfinite(gap).all() and np.linalg.norm(gap) >= MIN_DISTANCE
+
+
+class _Camera(_Handle):
+    """The tab's camera: what the scene sets, and the callbacks a camera report calls."""
+
+    def __init__(self, **props: object) -> None:
+        super().__init__(**props)
+        self.callbacks: list = []
+
+    def on_update(self, callback: object) -> None:
+        self.callbacks.append(callback)
+
+    def report(self) -> None:
+        for cb in self.callbacks:
+            cb(self)
+
+
+def _tab_on(device, state):
+    """A scene as a browser of ``device``'s size sees it: its camera reported, its view's size
+    reported, then one display update of ``state``."""
+    from app.scene import ArmScene
+    from app.snapshot import compute_snapshot
+
+    w, h = DEVICES[device]
+    client, history, refreshed = _Client(), _NoHistory(), []
+    client.camera = _Camera(aspect=w / h, position=(0.0, 0.0, 3.0), look_at=(0.0, 0.0, 0.0),
+                            up_direction=(0.0, 1.0, 0.0))
+    sc = ArmScene(client, state=lambda: state, refresh=lambda: refreshed.append(True),
+                  shown_history=lambda: history, own_history=lambda: history)
+    client.camera.report()  # the first report frames the view ...
+    sc.view_report.value = f"{w} {h}"
+    sc._on_view_report()  # ... and the page's size report frames it for the free view
+    sc.update(compute_snapshot(state), frozenset())
+    return client, sc, refreshed
+
+
+def _overlapping(boxes, movable):
+    """The pairs of ``boxes`` (text, box) that overlap, of which one is in ``movable``."""
+    return [(a, b) for i, (a, ba) in enumerate(boxes) for b, bb in boxes[i + 1:]
+            if (a in movable or b in movable)
+            and ba[0] < bb[2] and bb[0] < ba[2] and ba[1] < bb[3] and bb[1] < ba[3]]
+
+
+@pytest.mark.parametrize("device", DEVICES)
+@pytest.mark.parametrize("q", [(0.0, 0.0, 0.0), (0.5, 0.2, -0.4), (-0.3, 0.35, 1.2)])
+def test_no_label_covers_another_on_any_device(device, q):
+    """On every device the values of the arrows end clear of every other label, moved only in
+    the plane of the screen (their depth kept) and inside the free view. At rest on an iPhone 13
+    they overlapped before the layout ("f₁ 44.1 N" on "τ₃ +1.96 N·m"). (Labels fixed in the
+    links stay where they are, "y₀" near "z₀" say.)"""
+    from app.scene import free_view, view_axes
+    from rpr_core.lab_state import Camera, LabState
+
+    client, sc, _ = _tab_on(device, LabState(q=q))
+    boxes = sc.label_boxes()
+    assert len(boxes) >= 15  # every label of the default view
+    movable_texts = {lab.text for lab in sc._movable_labels()}
+    assert _overlapping(boxes, movable_texts) == []
+    left, top, right, bottom = free_view(*DEVICES[device])
+    moved = [lab for lab in sc._movable_labels()
+             if not np.allclose(lab.position, sc._free_at[id(lab)])]
+    for text, (x0, y0, x1, y1) in boxes:
+        if text in {lab.text for lab in moved}:
+            assert left <= x0 and x1 <= right and top <= y0 and y1 <= bottom, text
+    cam = client.camera
+    _, _, fwd = view_axes(Camera(position=tuple(cam.position), look_at=tuple(cam.look_at),
+                                 up=tuple(cam.up_direction)))
+    for lab in moved:
+        assert abs((np.asarray(lab.position) - sc._free_at[id(lab)]) @ fwd) < 1e-9
+    if device == "iPhone 13" and q == (0.0, 0.0, 0.0):
+        assert moved  # the layout had work to do
+        assert {"f₁ 44.1 N", "τ₃ +1.96 N·m"} <= movable_texts
+
+
+def test_turning_the_camera_lays_the_labels_out_again():
+    """A camera report that the last layout did not see asks for a display update (on the tab's
+    update thread); a report of the same camera does not."""
+    from rpr_core.lab_state import LabState
+
+    client, sc, refreshed = _tab_on("iPhone 13", LabState())
+    n = len(refreshed)
+    client.camera.report()  # the camera the layout was made for
+    assert len(refreshed) == n
+    client.camera.position = (0.4, 0.3, 2.5)  # the student orbits
+    client.camera.report()
+    assert len(refreshed) == n + 1
+
+
+def test_without_a_known_camera_the_labels_stay_where_the_drawing_puts_them():
+    from rpr_core.lab_state import LabState
+
+    sc, _ = _scene_at(LabState())  # a client whose camera has no pose yet
+    assert sc.label_boxes() == []
+    for lab in sc._movable_labels():
+        np.testing.assert_array_equal(lab.position, sc._free_at[id(lab)])

@@ -47,6 +47,20 @@ _PROJECT = """(pts) => { const m = window.__viserMutable, root = m.nodeRefFromNa
     return [c.left + (v[0] / v[3] + 1) / 2 * c.width, c.top + (1 - v[1] / v[3]) / 2 * c.height];
   }); }"""
 
+# Where the page draws each named 3D label, as viser 1.1.1's label renderer places it (its pose
+# in its parent node's world matrix), through the page's own camera, in CSS px (null for a label
+# the page does not have).
+_LABEL_POINTS = """(names) => { const m = window.__viserMutable;
+  const c = m.canvas.getBoundingClientRect();
+  m.camera.updateMatrixWorld(true);
+  return names.map((n) => { const parent = m.nodeRefFromName[n.slice(0, n.lastIndexOf('/'))];
+    const pose = m.nodePoseData[n];
+    if (!parent || !pose) return null;
+    parent.updateWorldMatrix(true, false);
+    const v = m.camera.position.clone().set(...(pose.position || [0, 0, 0]));
+    v.applyMatrix4(parent.matrixWorld).project(m.camera);
+    return [c.left + (v.x + 1) / 2 * c.width, c.top + (1 - v.y) / 2 * c.height]; }); }"""
+
 # The control panel's box: the outermost positioned ancestor of a slider that is not the view.
 _PANEL = """() => { const t = document.querySelector('[role="slider"]');
   let e = t, best = null;
@@ -179,6 +193,30 @@ def _free_rect(page: Any) -> tuple[list[float], list[float]]:
     return panel, [0.0, 0.0, panel[0], float(h)]
 
 
+def _check_labels_apart(name: str, page: Any, session: Any) -> None:
+    """No value of an arrow covers another label where the page draws them (app.label_layout):
+    every label's box from its node's place in the page's own scene and camera."""
+    from app.label_layout import Label, label_box
+    from app.scene import LABEL_EM_PX
+
+    scene = session.scene
+    _wait(lambda: scene._laid_for is not None and scene._laid_for == scene._camera_key(), 15,
+          "the labels laid out for the page's camera")
+    session.wait_idle(15)
+    page.wait_for_timeout(500)  # the positions drawn
+    movable = scene._movable_labels()
+    handles = [h for h in [*scene._seed_labels(), *scene.frame0_labels] if h.visible and h.text]
+    points = page.evaluate(_LABEL_POINTS, [h.name for h in handles])
+    assert None not in points, [h.name for h, p in zip(handles, points) if p is None]
+    boxes = [(h.text, h in movable,
+              label_box(Label(tuple(p), h.anchor, h.text, h.font_screen_scale * LABEL_EM_PX,
+                              movable=h in movable)))
+             for h, p in zip(handles, points)]
+    over = [(a, b) for i, (a, ma, ba) in enumerate(boxes) for b, mb, bb in boxes[i + 1:]
+            if (ma or mb) and ba[0] < bb[2] and bb[0] < ba[2] and ba[1] < bb[3] and bb[1] < ba[3]]
+    assert over == [], (name, over)
+
+
 def _check_framing(name: str, page: Any, session: Any, artifacts_dir: Any) -> float:
     from app.scene import free_view
 
@@ -203,6 +241,7 @@ def _check_framing(name: str, page: Any, session: Any, artifacts_dir: Any) -> fl
           f"arm {x1 - x0:.0f}x{y1 - y0:.0f} px = {share:.2f} of the free width, legend "
           f"{legend[2] - legend[0]:.0f}x{legend[3] - legend[1]:.0f} px below it")
     assert share >= 1 / 3, (name, share)
+    _check_labels_apart(name, page, session)
     # Wide equations scroll inside their box instead of running out of the panel.
     assert page.evaluate(_MATH_OVERFLOW, [panel[2]]) == []
     assert page.evaluate("() => document.documentElement.scrollWidth") <= w + 1
@@ -215,8 +254,20 @@ def test_arm_fills_the_free_view(name, browser, lab_server, artifacts_dir):
     try:
         _check_framing(name, page, session, artifacts_dir)
         if name == "laptop":
+            # The student turns the view with the mouse: the labels are laid out again for it.
+            cam, scene = session.client.camera, session.scene
+            before = np.array(cam.position, dtype=float)
+            box = page.locator("canvas").first.bounding_box()
+            assert box is not None
+            x, y = box["x"] + 0.3 * box["width"], box["y"] + 0.5 * box["height"]
+            page.mouse.move(x, y)
+            page.mouse.down()
+            page.mouse.move(x + 80, y + 30, steps=8)
+            page.mouse.up()
+            _wait(lambda: not np.allclose(cam.position, before, atol=1e-3), 15, "the view turned")
+            _wait(lambda: scene._laid_for is not None and scene._laid_for == scene._camera_key(),
+                  15, "the labels laid out for the turned view")
             # A camera the student moved stays where it is when the window changes size.
-            cam = session.client.camera
             moved = np.array(cam.position, dtype=float) + [0.3, 0.2, 0.5]
             cam.position = moved
             page.wait_for_timeout(300)
