@@ -55,26 +55,29 @@ def label_box(lab: Label) -> np.ndarray:
     return np.array([left, top, left + w, top + h])
 
 
-def _clear(boxes: np.ndarray, placed: list[np.ndarray],
-           free: tuple[float, float, float, float]) -> np.ndarray:
-    """Which of ``boxes`` (n, 4) lie inside ``free`` and off every box in ``placed``."""
+def _covered(boxes: np.ndarray, placed: list[np.ndarray],
+             free: tuple[float, float, float, float]) -> np.ndarray:
+    """How much of each of ``boxes`` (n, 4) the boxes in ``placed`` cover [CSS px²], summed;
+    infinite for a box not inside ``free``."""
     left, top, right, bottom = free
-    ok = ((boxes[:, 0] >= left) & (boxes[:, 1] >= top)
-          & (boxes[:, 2] <= right) & (boxes[:, 3] <= bottom))
+    inside = ((boxes[:, 0] >= left) & (boxes[:, 1] >= top)
+              & (boxes[:, 2] <= right) & (boxes[:, 3] <= bottom))
+    area = np.zeros(len(boxes))
     if placed:
         p, b = np.array(placed)[None], boxes[:, None]  # (1, k, 4) against (n, 1, 4)
-        hit = ((b[..., 0] < p[..., 2]) & (p[..., 0] < b[..., 2])
-               & (b[..., 1] < p[..., 3]) & (p[..., 1] < b[..., 3]))
-        ok &= ~hit.any(axis=1)
-    return ok
+        w = np.minimum(b[..., 2], p[..., 2]) - np.maximum(b[..., 0], p[..., 0])
+        h = np.minimum(b[..., 3], p[..., 3]) - np.maximum(b[..., 1], p[..., 1])
+        area = (np.clip(w, 0, None) * np.clip(h, 0, None)).sum(axis=1)
+    return np.where(inside, area, np.inf)
 
 
 def lay_out(labels: Sequence[Label], free: tuple[float, float, float, float]
             ) -> list[tuple[float, float]]:
     """The move (right, down) [CSS px] of each label: for a movable one the first of
     ``SHIFTS`` that keeps it inside ``free`` (left, top, right, bottom) and clears the labels
-    placed before it (the fixed ones first, then the movable ones in order); (0, 0) for a fixed
-    label, one without text or off the screen, and one that no move clears."""
+    placed before it (the fixed ones first, then the movable ones in order) or, if none does,
+    the first that leaves the least of it covered, if that is less than where it is; (0, 0)
+    for a fixed label and one without text or off the screen."""
     moves = [(0.0, 0.0)] * len(labels)
     placed: list[np.ndarray] = []
     order = [i for i, lab in enumerate(labels) if not lab.movable]
@@ -84,12 +87,12 @@ def lay_out(labels: Sequence[Label], free: tuple[float, float, float, float]
         if not lab.text or not all(map(math.isfinite, lab.xy)):
             continue
         box = label_box(lab)
-        if lab.movable and not _clear(box[None], placed, free)[0]:
+        if lab.movable and _covered(box[None], placed, free)[0] > 0:
             steps = np.tile(SHIFTS * (LINE_EM * lab.em), 2)  # (dx, dy, dx, dy) per row
-            found = np.flatnonzero(_clear(box + steps, placed, free))
-            if found.size:
-                dx, dy = steps[found[0], :2]
-                moves[i] = (float(dx), float(dy))
-                box = box + steps[found[0]]
+            covered = _covered(box + steps, placed, free)
+            best = int(np.argmin(covered))  # the first of the least covered (0: stay)
+            if covered[best] < covered[0]:
+                moves[i] = (float(steps[best, 0]), float(steps[best, 1]))
+                box = box + steps[best]
         placed.append(box)
     return moves

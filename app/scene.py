@@ -722,7 +722,7 @@ class ArmScene:
     def _on_camera(self, camera: Any) -> None:
         """The student turned or zoomed the view: a display update lays the labels out again
         (on the tab's update thread, the one owner of the scene)."""
-        if self._chain is None and self._free_at and self._camera_key() != self._laid_for:
+        if self._camera_key() != self._laid_for:
             self._refresh()
 
     def _on_first_camera(self, camera: Any) -> None:
@@ -781,7 +781,8 @@ class ArmScene:
         self._cyl.commit(self._c, self.cylinders)
         self._tube.commit(self._c, self.tubes)
         self._cone.commit(self._c, self.cones)
-        self._lay_out_labels(d)
+        self._placements = _link_placements(d.x.q, d.x.params)
+        self._lay_out_labels()
         self._draw_trace(snap, bool(view["show_trace"]))
         self._draw_legend(d, view)
 
@@ -801,62 +802,68 @@ class ArmScene:
             return None
         return Camera(position=vecs[0], look_at=vecs[1], up=vecs[2]), w, h  # type: ignore[arg-type]
 
-    def _lay_out_labels(self, d: ArmDrawing) -> None:
-        """Put the arrows' labels where they clear the labels fixed in the links and each other,
-        for this tab's camera (where they are drawn from while the camera is not known)."""
-        self._placements = _link_placements(d.x.q, d.x.params)
-        free = self._movable_labels()
-        at = np.array([self._free_at[id(lab)] for lab in free])
+    def _lay_out_labels(self) -> None:
+        """Put the arrows' labels where they clear the other labels and each other, for this
+        tab's camera (where they are drawn from while the camera is not known)."""
+        fixed, movable = self._label_sets()
+        at = np.array([p for _, p in movable])
         key = self._laid_for = self._camera_key()
-        if key is not None:
-            handles, points = self._label_points(at)
-            labels, shift = self._on_screen(handles, points, key)
+        if key is not None and movable:
+            handles = [lab for lab, _ in fixed + movable]
+            points = np.concatenate([np.array([p for _, p in fixed]).reshape(-1, 3), at])
+            labels, shift = self._on_screen(handles, points, key, len(fixed))
             moves = lay_out(labels, free_view(key[1], key[2], presentation=self._presentation))
             moved = points + shift(np.array(moves))
             ok = np.isfinite(moved).all(axis=1)
-            at = np.where(ok[:, None], moved, points)[-len(free):]
-        for lab, p in zip(free, at):
+            at = np.where(ok[:, None], moved, points)[len(fixed):]
+        for (lab, _), p in zip(movable, at):
             self._c.set(lab, "position", p)
 
     def label_boxes(self) -> list[tuple[str, np.ndarray]]:
-        """(text, (left, top, right, bottom) [CSS px, y down]) of every seed label shown, where
-        this tab's camera shows it (empty until the camera and the view's size are known)."""
+        """(text, (left, top, right, bottom) [CSS px, y down]) of every label shown, where this
+        tab's camera shows it (empty until the camera and the view's size are known)."""
         key = self._camera_key()
-        if key is None or self._chain is not None or not self._free_at:
+        fixed, movable = self._label_sets()
+        if key is None or not movable:
             return []
-        free = self._movable_labels()
-        handles, points = self._label_points(np.array([lab.position for lab in free]))
-        labels, _ = self._on_screen(handles, points, key)
+        now = [(lab, np.asarray(lab.position, float)) for lab, _ in movable]
+        points = np.array([p for _, p in fixed + now])
+        labels, _ = self._on_screen([lab for lab, _ in fixed + now], points, key, len(fixed))
         return [(lab.text, label_box(lab)) for lab in labels if lab.text]
 
     def _movable_labels(self) -> list[Any]:
+        """The seed's labels of the arrows' values (``lay_out`` moves them)."""
         return [*self.force_labels, self.gravity_label, *self.moment_labels]
 
-    def _label_points(self, at: np.ndarray) -> tuple[list[Any], np.ndarray]:
-        """Every seed label (the fixed ones, then the movable ones at ``at``) and where it is in
-        frame 0 [m]: a label fixed in a link through that link's placement."""
+    def _label_sets(self) -> tuple[list[tuple[Any, np.ndarray]], list[tuple[Any, np.ndarray]]]:
+        """(the labels that stay and where they are, the labels ``lay_out`` may move and where
+        they are drawn from), each in frame 0 [m], for the arm shown at the last update."""
+        if self._chain is not None:
+            return ([(lab, np.asarray(lab.position, float))
+                     for lab in self._chain.fixed_labels()], list(self._chain.spots))
+        if not self._free_at:
+            return [], []
         fixed = [(lab, o + _turn_z(a, np.asarray(lab.position, float)))
                  for (o, a), link in zip(self._placements, (1, 2, 3))
-                 for lab in self._fixed_in(link)]
+                 for lab in self._fixed_in(link)]  # a label fixed in a link, via its placement
         fixed += [(lab, np.asarray(lab.position, float)) for lab in self.frame0_labels]
-        handles = [lab for lab, _ in fixed] + self._movable_labels()
-        return handles, np.concatenate([np.array([p for _, p in fixed]), at])
+        return fixed, [(lab, self._free_at[id(lab)]) for lab in self._movable_labels()]
 
     def _on_screen(self, handles: list[Any], points: np.ndarray,
-                   key: tuple[Camera, float, float]
+                   key: tuple[Camera, float, float], n_fixed: int
                    ) -> tuple[list[Label], Callable[[np.ndarray], np.ndarray]]:
-        """The labels ``handles`` at ``points`` as ``lay_out`` sees them on this tab's screen,
-        and what turns moves on the screen (n, 2) [CSS px, y down] into moves in frame 0 [m]."""
+        """The labels ``handles`` at ``points`` (the first ``n_fixed`` of them fixed) as
+        ``lay_out`` sees them on this tab's screen, and what turns moves on the screen (n, 2)
+        [CSS px, y down] into moves in frame 0 [m]."""
         cam, w, h = key
-        movable = set(map(id, self._movable_labels()))
         with np.errstate(all="ignore"):  # a client may report any camera
             right, up, fwd = view_axes(cam)
             depth = (points - np.asarray(cam.position)) @ fwd
             xy = project(cam, points, w / h) * (w, h)
         labels = [Label((float(x), float(y)), str(lab.anchor),
                         str(lab.text) if lab.visible and dep > 0 else "",
-                        float(lab.font_screen_scale) * LABEL_EM_PX, movable=id(lab) in movable)
-                  for lab, (x, y), dep in zip(handles, xy, depth)]
+                        float(lab.font_screen_scale) * LABEL_EM_PX, movable=k >= n_fixed)
+                  for k, (lab, (x, y), dep) in enumerate(zip(handles, xy, depth))]
         m_per_px = 2.0 * depth * math.tan(math.radians(FOV_DEG) / 2) / h
 
         def shift(moves: np.ndarray) -> np.ndarray:
@@ -882,6 +889,7 @@ class ArmScene:
         chain.scale = PRESENTATION_ARROWS if self._presentation else 1.0
         d = arm_drawing(snap, screen_scales(arm, presentation=self._presentation))
         chain.update(d, view, view_basis(arm), gravity_anchor(arm))
+        self._lay_out_labels()
         self._draw_trace(snap, bool(view["show_trace"]))
         self._draw_legend(d, view)
 

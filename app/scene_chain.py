@@ -186,6 +186,12 @@ class ChainLayer:
                               for i, j in enumerate(self.arm.joints) if j.type == "P"]
         self.gravity_label = s.add_label("/chain/gravity", "g", anchor="center-left")
 
+    def fixed_labels(self) -> list[Any]:
+        """The labels that stay where they are drawn (COMs, frames, strokes, gravity); the
+        values of the forces and moments shown are ``spots`` (label, where it is drawn from),
+        which ``app.scene.ArmScene`` moves clear of the others (``app.label_layout``)."""
+        return [*self.com_labels, *self.dh_labels, *self.stroke_labels, self.gravity_label]
+
     def label_sizes(self) -> list[tuple[Any, float]]:
         """(label, base font scale) of every label, for ``ArmScene.set_theme``."""
         return ([(lab, 1.15) for lab in self.force_labels + self.moment_labels]
@@ -213,14 +219,15 @@ class ChainLayer:
         """Show the drawing ``d`` of this arm with the layers ``view`` asks for; ``basis``
         is the view's (right, up, toward the viewer), ``gravity_at`` the gravity arrow's tail."""
         front = self.front(basis[2])
-        self._spots: list[tuple[Any, np.ndarray]] = []
+        self.spots: list[tuple[Any, np.ndarray]] = []
         self._draw_arm(d, basis)
         self._draw_frames(d, bool(view["show_frames"]))
         self._draw_gravity(gravity_at, basis, bool(view["show_gravity"]))
         self._draw_forces(d, front, bool(view["show_forces"]), basis[0])
         self._draw_moments(d, front, bool(view["show_moments"]))
         self._draw_strokes(d, basis)
-        self._place_labels(d.reach, basis)
+        for lab, at in self.spots:  # where ArmScene's label layout starts from
+            self._c.set(lab, "position", at)
         for kind, arrows, key in (("velocity", d.velocities, "show_velocities"),
                                   ("acceleration", d.accelerations, "show_accelerations")):
             self._arrows(kind, _pairs(arrows, front) if view[key] else None)
@@ -295,7 +302,7 @@ class ChainLayer:
             lab = self.force_labels[i]
             self._c.set(lab, "visible", show)
             if show:
-                self._spots.append((lab, pts[i, 1] + 0.035 * right))
+                self.spots.append((lab, pts[i, 1] + 0.035 * right))
             self._c.set(lab, "text", f"f{i + 1}".translate(SUB) + f" {float(mag):.3g} N")
 
     def _draw_moments(self, d: ArmDrawing, front: np.ndarray, show: bool) -> None:
@@ -317,31 +324,9 @@ class ChainLayer:
             lab = self.moment_labels[i]
             self._c.set(lab, "visible", show)
             if show:
-                self._spots.append((lab, pts[-1] + LABEL_OUT * out))
+                self.spots.append((lab, pts[-1] + LABEL_OUT * out))
             self._c.set(lab, "text", f"τ{i + 1}".translate(SUB) + f" {m.value[i]:+.3g} N·m")
         self._arrows("moment", heads if show else None)
-
-    def _place_labels(self, reach: float, basis: tuple[np.ndarray, ...]) -> None:
-        """The force and moment labels where they were asked for or, when that would cover a
-        label placed before, the nearest spot above or below it that covers none, as seen
-        from the default view (where a character is about 0.011 reach wide and a line 0.03
-        reach tall; each label starts at its spot and runs to the right)."""
-        right = basis[0]
-        screen_up = np.cross(right, -basis[2])
-        char, tall = 0.011 * reach, 0.03 * reach
-        taken: list[tuple[float, float, float]] = []  # (left, right, middle height)
-        for lab, at in self._spots:
-            width = char * len(str(lab.text)) * 1.15
-            spot = at
-            for k in (0, 1, -1, 2, -2, 3, -3, 4, -4):
-                cand = at + k * tall * 1.1 * screen_up
-                x, y = float(cand @ right), float(cand @ screen_up)
-                if all(x >= b or a >= x + width or abs(y - m) >= tall for a, b, m in taken):
-                    spot = cand
-                    break
-            x, y = float(spot @ right), float(spot @ screen_up)
-            taken.append((x, x + width, y))
-            self._c.set(lab, "position", spot)
 
     def _draw_strokes(self, d: ArmDrawing, basis: tuple[np.ndarray, ...]) -> None:
         """Each prismatic joint's stroke as a dimension line beside its axis, and its label."""

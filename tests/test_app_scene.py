@@ -649,3 +649,17 @@ def test_without_a_known_camera_the_labels_stay_where_the_drawing_puts_them():
     assert sc.label_boxes() == []
     for lab in sc._movable_labels():
         np.testing.assert_array_equal(lab.position, sc._free_at[id(lab)])
+
+
+@pytest.mark.parametrize("name", Arm.presets())
+@pytest.mark.parametrize("device", ["laptop", "projector"])
+def test_no_label_covers_another_on_any_arm_on_a_laptop_or_a_projector(name, device):
+    """Every preset off its home pose: the force and moment values end clear of every other
+    label (the chain's layer gives the scene its labels' spots; on a phone a SCARA's values
+    still crowd, see app.label_layout)."""
+    arm = Arm.preset(name)
+    _, sc, _ = _tab_on(device, _moving(arm))
+    boxes = sc.label_boxes()
+    fixed, movable = sc._label_sets()
+    assert len(boxes) >= len(fixed) // 2 + len(movable)
+    assert _overlapping(boxes, {lab.text for lab, _ in movable}) == []

@@ -19,6 +19,12 @@ def _overlap(a: np.ndarray, b: np.ndarray) -> bool:
     return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
 
 
+def _area(a: np.ndarray, others: list[np.ndarray]) -> float:
+    """How much of box ``a`` the boxes ``others`` cover, summed [px²]."""
+    return sum(max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
+               * max(0.0, min(a[3], b[3]) - max(a[1], b[1])) for b in others)
+
+
 def _final(labels: list[Label], moves: list[tuple[float, float]]) -> list[np.ndarray]:
     return [label_box(lab) + [dx, dy, dx, dy] for lab, (dx, dy) in zip(labels, moves)]
 
@@ -75,10 +81,21 @@ def test_a_label_is_not_moved_out_of_the_free_view():
     assert box[1] >= FREE[1] and box[3] <= FREE[3] and box[0] >= FREE[0]
 
 
-def test_no_room_anywhere_leaves_the_label_where_it_was():
-    wall = [Label((0.0, y), "top-left", "x" * 60, EM, movable=False) for y in range(0, 200, 15)]
-    lost = Label((100.0, 100.0), "center-left", "f₁ 44.1 N", EM, movable=True)
-    assert lay_out([*wall, lost], FREE)[-1] == (0.0, 0.0)
+def test_with_no_clear_spot_a_label_goes_where_it_is_least_covered():
+    # Fixed rows with a gap of half a line between them: no spot is clear, and the label ends
+    # on a gap, the least covered, from the middle of a row.
+    wall = [Label((0.0, y), "top-left", "x" * 60, EM, movable=False)
+            for y in np.arange(0.0, 200.0, 1.5 * LINE_EM * EM)]
+    lost = Label((100.0, float(wall[3].xy[1] + 0.5 * LINE_EM * EM)), "center-left",
+                 "f₁ 44.1 N", EM, movable=True)
+    dx, dy = lay_out([*wall, lost], FREE)[-1]
+    walls = [label_box(w) for w in wall]
+    before, after = label_box(lost), label_box(lost) + [dx, dy, dx, dy]
+    assert _area(after, walls) < _area(before, walls)
+    assert _area(after, walls) == pytest.approx(0.5 * LINE_EM * EM * (after[2] - after[0]))
+    # Everywhere covered alike: it stays.
+    full = Label((0.0, 0.0), "top-left", "x" * 200, 40.0, movable=False)
+    assert lay_out([full, lost], (0.0, 0.0, 390.0, 40.0 * LINE_EM))[-1] == (0.0, 0.0)
 
 
 def test_empty_and_unprojectable_labels_take_no_room():
@@ -103,7 +120,7 @@ label = st.builds(
 def test_a_movable_label_ends_clear_of_those_placed_before_it_or_stays(labels):
     """Fixed labels are placed first, then the movable ones in order; each movable one ends
     clear of every label placed before it, inside the free view, by one of the steps, unless
-    no step clears it: then it stays where it was."""
+    no step clears it: then no less covered than where it was."""
     moves = lay_out(labels, FREE)
     boxes = _final(labels, moves)
     order = ([i for i, lab in enumerate(labels) if not lab.movable]
@@ -115,8 +132,10 @@ def test_a_movable_label_ends_clear_of_those_placed_before_it_or_stays(labels):
             continue
         before = [boxes[j] for j in order[:k]]
         left, top, right, bottom = boxes[i]
-        clear = (not any(_overlap(boxes[i], b) for b in before) and left >= FREE[0]
-                 and top >= FREE[1] and right <= FREE[2] and bottom <= FREE[3])
-        assert clear or move == (0.0, 0.0)
+        inside = left >= FREE[0] and top >= FREE[1] and right <= FREE[2] and bottom <= FREE[3]
+        clear = inside and not any(_overlap(boxes[i], b) for b in before)
+        if not clear and move != (0.0, 0.0):
+            assert inside
+            assert _area(boxes[i], before) < _area(label_box(lab), before)
         if move != (0.0, 0.0):
             assert any(np.allclose(move, s * LINE_EM * lab.em) for s in SHIFTS)

@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from playwright.sync_api import TimeoutError as PlaywrightTimeoutError
 
 from app.panels.export import panel_of
 from app.panels.simulation import SOURCE_LABELS
@@ -131,6 +132,7 @@ LOG = os.environ.get("CLICK_THROUGH_LOG")  # a file: one line per control used, 
 T0 = [time.monotonic()]
 SETTLE_MS = 80  # the browser drops a change to another input within 50 ms of the previous one
 PHONE_SKIP = ("Download figure pack (zip)",)
+CLICK_MS = 20_000  # a button that is still not clickable by then is checked for having gone
 
 
 class ClickThrough:
@@ -199,7 +201,15 @@ class ClickThrough:
         if kind == "button" and c["text"] in self.skip:
             self.skipped.append(f"{kind} {c['text']!r} (skipped on this device)")
             return
-        getattr(self, f"_use_{kind}")(c, el)
+        try:
+            getattr(self, f"_use_{kind}")(c, el)
+        except PlaywrightTimeoutError:
+            if el.is_visible():
+                raise
+            # Taken away between the check above and the click: a lesson's choice closes once
+            # picked, and the page may get that message just after the server went idle.
+            self.skipped.append(f"{kind} {c.get('text', key)!r} (gone before its click)")
+            return
         if LOG:
             with open(LOG, "a", encoding="utf-8") as f:
                 f.write(f"{time.monotonic() - T0[0]:6.1f}s {kind} {c.get('text', '')!r}\n")
@@ -245,7 +255,7 @@ class ClickThrough:
                 el.click()
             fc.value.set_files(str(path))
             return
-        el.click()
+        el.click(timeout=CLICK_MS)
         if text == "Play":
             self.lp.wait_for(lambda: self.lp.session.simulating, 20, "the simulation to play")
             self.page.wait_for_timeout(1000)
