@@ -28,6 +28,7 @@ LINE_EM = 1.3  # height of a label's box [em]
 # or down, nearest first (up before down, left before right).
 SHIFTS = np.array(sorted(((x / 2, y / 2) for x in range(-6, 7) for y in range(-5, 6)),
                          key=lambda m: (math.hypot(*m), m[1], m[0])))
+_STEPS = np.tile(SHIFTS, 2)  # as moves of a box: (dx, dy, dx, dy) per row
 
 
 @dataclass(frozen=True)
@@ -55,20 +56,29 @@ def label_box(lab: Label) -> np.ndarray:
     return np.array([left, top, left + w, top + h])
 
 
-def _covered(boxes: np.ndarray, placed: list[np.ndarray],
+def _covered(boxes: np.ndarray, placed: np.ndarray,
              free: tuple[float, float, float, float]) -> np.ndarray:
-    """How much of each of ``boxes`` (n, 4) the boxes in ``placed`` cover [CSS px²], summed;
-    infinite for a box not inside ``free``."""
+    """How much of each of ``boxes`` (n, 4) the boxes ``placed`` (k, 4) cover [CSS px²],
+    summed; infinite for a box not inside ``free``."""
     left, top, right, bottom = free
     inside = ((boxes[:, 0] >= left) & (boxes[:, 1] >= top)
               & (boxes[:, 2] <= right) & (boxes[:, 3] <= bottom))
-    area = np.zeros(len(boxes))
-    if placed:
-        p, b = np.array(placed)[None], boxes[:, None]  # (1, k, 4) against (n, 1, 4)
-        w = np.minimum(b[..., 2], p[..., 2]) - np.maximum(b[..., 0], p[..., 0])
-        h = np.minimum(b[..., 3], p[..., 3]) - np.maximum(b[..., 1], p[..., 1])
-        area = (np.clip(w, 0, None) * np.clip(h, 0, None)).sum(axis=1)
+    p, b = placed[None], boxes[:, None]  # (1, k, 4) against (n, 1, 4)
+    w = np.minimum(b[..., 2], p[..., 2]) - np.maximum(b[..., 0], p[..., 0])
+    h = np.minimum(b[..., 3], p[..., 3]) - np.maximum(b[..., 1], p[..., 1])
+    area = (np.maximum(w, 0.0) * np.maximum(h, 0.0)).sum(axis=1)
     return np.where(inside, area, np.inf)
+
+
+def _is_clear(box: np.ndarray, placed: np.ndarray,
+              free: tuple[float, float, float, float]) -> bool:
+    """Whether ``box`` lies inside ``free`` and off every box of ``placed`` (one box: a loop
+    in Python is quicker than numpy's set-up)."""
+    left, top, right, bottom = box.tolist()
+    if left < free[0] or top < free[1] or right > free[2] or bottom > free[3]:
+        return False
+    return not any(left < p[2] and p[0] < right and top < p[3] and p[1] < bottom
+                   for p in placed.tolist())
 
 
 def lay_out(labels: Sequence[Label], free: tuple[float, float, float, float]
@@ -79,7 +89,7 @@ def lay_out(labels: Sequence[Label], free: tuple[float, float, float, float]
     the first that leaves the least of it covered, if that is less than where it is; (0, 0)
     for a fixed label and one without text or off the screen."""
     moves = [(0.0, 0.0)] * len(labels)
-    placed: list[np.ndarray] = []
+    placed, k = np.empty((len(labels), 4)), 0  # the boxes placed so far: placed[:k]
     order = [i for i, lab in enumerate(labels) if not lab.movable]
     order += [i for i, lab in enumerate(labels) if lab.movable]
     for i in order:
@@ -87,12 +97,12 @@ def lay_out(labels: Sequence[Label], free: tuple[float, float, float, float]
         if not lab.text or not all(map(math.isfinite, lab.xy)):
             continue
         box = label_box(lab)
-        if lab.movable and _covered(box[None], placed, free)[0] > 0:
-            steps = np.tile(SHIFTS * (LINE_EM * lab.em), 2)  # (dx, dy, dx, dy) per row
-            covered = _covered(box + steps, placed, free)
+        if lab.movable and not _is_clear(box, placed[:k], free):
+            steps = _STEPS * (LINE_EM * lab.em)
+            covered = _covered(box + steps, placed[:k], free)
             best = int(np.argmin(covered))  # the first of the least covered (0: stay)
             if covered[best] < covered[0]:
                 moves[i] = (float(steps[best, 0]), float(steps[best, 1]))
                 box = box + steps[best]
-        placed.append(box)
+        placed[k], k = box, k + 1
     return moves

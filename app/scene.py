@@ -25,8 +25,9 @@ The camera frames the arm for the part of the view that viser's control panel le
 (``free_view``): the browser reports its viewport size once it is shown and on every resize
 (``VIEW_REPORT_HTML``), so a phone, a tablet, a laptop and a projector each get the arm large
 and clear of the panel. The labels keep their size in pixels, so on a small view they would
-cover each other: the values of the arrows move up or down the screen until they are clear
-(``app.label_layout``), for the tab's camera at each update and after the student turns it.
+cover each other: the values of the forces and moments move on the screen, by the smallest step
+that clears them (``app.label_layout``), for the tab's camera at each update and again after the
+student turns the view.
 """
 
 from __future__ import annotations
@@ -793,14 +794,14 @@ class ArmScene:
             return None
         try:
             c = self.client.camera
-            vecs = [tuple(float(v) for v in np.asarray(x, float).reshape(3))
-                    for x in (c.position, c.look_at, c.up_direction)]
+            pos, at, up = (np.asarray(x, float).reshape(3)
+                           for x in (c.position, c.look_at, c.up_direction))
             w, h = (float(v) for v in self.viewport)
         except (AssertionError, AttributeError, TypeError, ValueError):
             return None
-        if not all(math.isfinite(v) for vec in vecs for v in vec) or min(w, h) <= 0:
+        if not np.isfinite([pos, at, up]).all() or min(w, h) <= 0:
             return None
-        return Camera(position=vecs[0], look_at=vecs[1], up=vecs[2]), w, h  # type: ignore[arg-type]
+        return Camera(position=_vec3(pos), look_at=_vec3(at), up=_vec3(up)), w, h
 
     def _lay_out_labels(self) -> None:
         """Put the arrows' labels where they clear the other labels and each other, for this
@@ -1092,6 +1093,10 @@ class ArmScene:
         self.legend_lines = legend_lines(d.scales, view, names)
         self._c.set(self.legend, "content",
                     legend_html(self.legend_lines, presentation=self._presentation))
+
+
+def _vec3(v: np.ndarray) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))
 
 
 def _turn_z(angle: float, v: np.ndarray) -> np.ndarray:

@@ -120,7 +120,7 @@ label = st.builds(
 def test_a_movable_label_ends_clear_of_those_placed_before_it_or_stays(labels):
     """Fixed labels are placed first, then the movable ones in order; each movable one ends
     clear of every label placed before it, inside the free view, by one of the steps, unless
-    no step clears it: then no less covered than where it was."""
+    no step clears it: then, if it moved, inside and less covered than where it was."""
     moves = lay_out(labels, FREE)
     boxes = _final(labels, moves)
     order = ([i for i, lab in enumerate(labels) if not lab.movable]
@@ -134,8 +134,11 @@ def test_a_movable_label_ends_clear_of_those_placed_before_it_or_stays(labels):
         left, top, right, bottom = boxes[i]
         inside = left >= FREE[0] and top >= FREE[1] and right <= FREE[2] and bottom <= FREE[3]
         clear = inside and not any(_overlap(boxes[i], b) for b in before)
-        if not clear and move != (0.0, 0.0):
+        if not clear and move != (0.0, 0.0):  # less covered, or back inside the free view
+            was = label_box(lab)
+            was_inside = (was[0] >= FREE[0] and was[1] >= FREE[1] and was[2] <= FREE[2]
+                          and was[3] <= FREE[3])
             assert inside
-            assert _area(boxes[i], before) < _area(label_box(lab), before)
+            assert not was_inside or _area(boxes[i], before) < _area(was, before)
         if move != (0.0, 0.0):
             assert any(np.allclose(move, s * LINE_EM * lab.em) for s in SHIFTS)
