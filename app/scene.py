@@ -839,16 +839,16 @@ class ArmScene:
     def _label_sets(self) -> tuple[list[tuple[Any, np.ndarray]], list[tuple[Any, np.ndarray]]]:
         """(the labels that stay and where they are, the labels ``lay_out`` may move and where
         they are drawn from), each in frame 0 [m], for the arm shown at the last update."""
-        if self._chain is not None:
+        frame0 = [(lab, np.asarray(lab.position, float)) for lab in self.frame0_labels]
+        if self._chain is not None:  # frame 0's labels are the seed's, on any arm
             return ([(lab, np.asarray(lab.position, float))
-                     for lab in self._chain.fixed_labels()], list(self._chain.spots))
+                     for lab in self._chain.fixed_labels()] + frame0, list(self._chain.spots))
         if not self._free_at:
             return [], []
         fixed = [(lab, o + _turn_z(a, np.asarray(lab.position, float)))
                  for (o, a), link in zip(self._placements, (1, 2, 3))
                  for lab in self._fixed_in(link)]  # a label fixed in a link, via its placement
-        fixed += [(lab, np.asarray(lab.position, float)) for lab in self.frame0_labels]
-        return fixed, [(lab, self._free_at[id(lab)]) for lab in self._movable_labels()]
+        return fixed + frame0, [(lab, self._free_at[id(lab)]) for lab in self._movable_labels()]
 
     def _on_screen(self, handles: list[Any], points: np.ndarray,
                    key: tuple[Camera, float, float], n_fixed: int
