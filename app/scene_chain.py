@@ -138,6 +138,8 @@ class ChainLayer:
         self.n_cylinders = self.arc0 + ARC_SEGMENTS * n
         self._cyl, self._cone = _Instances(self.n_cylinders), _Instances(self.n_arrows)
         self.scale = 1.0  # arrows and lines × this (presentation mode)
+        # The force and moment values shown at the last update: (label, where it is drawn from).
+        self.spots: list[tuple[Any, np.ndarray]] = []
         self._build(material)
 
     def _cylinder_colors(self) -> np.ndarray:
@@ -219,7 +221,7 @@ class ChainLayer:
         """Show the drawing ``d`` of this arm with the layers ``view`` asks for; ``basis``
         is the view's (right, up, toward the viewer), ``gravity_at`` the gravity arrow's tail."""
         front = self.front(basis[2])
-        self.spots: list[tuple[Any, np.ndarray]] = []
+        self.spots = []
         self._draw_arm(d, basis)
         self._draw_frames(d, bool(view["show_frames"]))
         self._draw_gravity(gravity_at, basis, bool(view["show_gravity"]))

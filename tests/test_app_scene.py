@@ -663,3 +663,27 @@ def test_no_label_covers_another_on_any_arm_on_a_laptop_or_a_projector(name, dev
     fixed, movable = sc._label_sets()
     assert len(boxes) >= len(fixed) // 2 + len(movable)
     assert _overlapping(boxes, {lab.text for lab, _ in movable}) == []
+
+
+@pytest.mark.parametrize("pose", [
+    {"position": (0.3, 0.0, 2.0), "look_at": (0.3, 0.0, 2.0)},  # on the point it looks at
+    {"position": (0.3, 2.0, 0.0), "look_at": (0.3, 0.0, 0.0)},  # looking along its up
+    {"position": (0.3, 0.0, -2.0), "look_at": (0.3, 0.0, -4.0)},  # the arm behind it
+    {"position": (1e308, 0.0, 2.0), "look_at": (0.3, 0.0, 0.0)}])
+def test_a_camera_a_client_may_report_leaves_the_labels_where_they_are_drawn(pose):
+    """Whatever camera a client reports, an update lays the labels out without an error or a
+    warning, each at a finite place."""
+    import warnings
+
+    from app.snapshot import compute_snapshot
+    from rpr_core.lab_state import LabState
+
+    client, sc, _ = _tab_on("iPhone 13", LabState())
+    for key, value in pose.items():
+        setattr(client.camera, key, value)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sc.update(compute_snapshot(LabState(q=(0.2, 0.1, 0.3))), frozenset())
+        sc.label_boxes()
+    for lab in sc._movable_labels():
+        assert np.isfinite(lab.position).all()
