@@ -24,11 +24,13 @@ __all__ = ["CHAR_EM", "LINE_EM", "SHIFTS", "Label", "label_box", "lay_out"]
 CHAR_EM = 0.56  # mean advance of a label's character [em]: "τ₃ +1.96 N·m" is 6.5 px a
 # character at 13.8 px in viser 1.1.1's label font, 0.47 em, plus a margin
 LINE_EM = 1.3  # height of a label's box [em]
-# The moves tried (right, down), in label heights: every half height within 3 across and 2.5 up
-# or down, nearest first (up before down, left before right).
-SHIFTS = np.array(sorted(((x / 2, y / 2) for x in range(-6, 7) for y in range(-5, 6)),
+# The moves tried (right, down), in label heights: every half height within 5 across and 4 up or
+# down, nearest first (up before down, left before right). A label only goes far when the near
+# spots are taken: a SCARA's values near its tool on a phone.
+SHIFTS = np.array(sorted(((x / 2, y / 2) for x in range(-10, 11) for y in range(-8, 9)),
                          key=lambda m: (math.hypot(*m), m[1], m[0])))
 _STEPS = np.tile(SHIFTS, 2)  # as moves of a box: (dx, dy, dx, dy) per row
+NEAR = 49  # the steps within 2 label heights, tried first
 
 
 @dataclass(frozen=True)
@@ -99,7 +101,9 @@ def lay_out(labels: Sequence[Label], free: tuple[float, float, float, float]
         box = label_box(lab)
         if lab.movable and not _is_clear(box, placed[:k], free):
             steps = _STEPS * (LINE_EM * lab.em)
-            covered = _covered(box + steps, placed[:k], free)
+            near = _covered(box + steps[:NEAR], placed[:k], free)  # most labels clear here
+            covered = near if (near == 0).any() else np.concatenate(
+                [near, _covered(box + steps[NEAR:], placed[:k], free)])
             best = int(np.argmin(covered))  # the first of the least covered (0: stay)
             if covered[best] < covered[0]:
                 moves[i] = (float(steps[best, 0]), float(steps[best, 1]))

@@ -46,7 +46,7 @@ def test_the_moves_are_tried_nearest_first():
     assert tuple(SHIFTS[0]) == (0.0, 0.0)
     assert np.all(np.diff(d) >= 0)
     assert tuple(SHIFTS[1]) == (0.0, -0.5)  # up first: the text stays beside its arrow's tip
-    assert np.abs(SHIFTS).max() == 3.0
+    assert np.abs(SHIFTS[:, 0]).max() == 5.0 and np.abs(SHIFTS[:, 1]).max() == 4.0
 
 
 def test_a_label_on_another_moves_by_one_line_up_and_a_clear_one_stays():
@@ -95,7 +95,8 @@ def test_with_no_clear_spot_a_label_goes_where_it_is_least_covered():
     assert _area(after, walls) == pytest.approx(0.5 * LINE_EM * EM * (after[2] - after[0]))
     # Everywhere covered alike: it stays.
     full = Label((0.0, 0.0), "top-left", "x" * 200, 40.0, movable=False)
-    assert lay_out([full, lost], (0.0, 0.0, 390.0, 40.0 * LINE_EM))[-1] == (0.0, 0.0)
+    inside = Label((100.0, 20.0 * LINE_EM), "center-left", "f₁ 44.1 N", EM, movable=True)
+    assert lay_out([full, inside], (0.0, 0.0, 390.0, 40.0 * LINE_EM))[-1] == (0.0, 0.0)
 
 
 def test_empty_and_unprojectable_labels_take_no_room():
