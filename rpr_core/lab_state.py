@@ -75,8 +75,9 @@ class LabState:
 
     ``arm`` is the arm shown: without one, the seed's RPR with ``params``; an arm made by
     ``Arm.from_rpr`` sets ``params`` to its own. Either way, after construction ``arm`` is an
-    ``Arm`` and, for the seed's arm, ``arm.rpr == params``. q, q̇ and q̈ have one entry per joint
-    (zeros when left out).
+    ``Arm`` and, for the seed's arm, ``arm.rpr == params``; any other arm's parameters are its
+    DH table, and ``params`` is then ``RPRParams()`` (a state file of such an arm has none, so
+    that it reads back equal). q, q̇ and q̈ have one entry per joint (zeros when left out).
 
     Examples
     --------
@@ -111,6 +112,8 @@ class LabState:
             raise ValueError(f"arm must be an Arm (got {excerpt(self.arm)})")
         elif self.arm.rpr is not None:
             object.__setattr__(self, "params", self.arm.rpr)
+        elif self.params != RPRParams():
+            object.__setattr__(self, "params", RPRParams())
 
     def _check_joints(self) -> None:
         n = self.arm.n

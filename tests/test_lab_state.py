@@ -144,6 +144,22 @@ def test_changing_the_arm_starts_at_home_and_params_keep_the_seeds_arm() -> None
     assert heavier.arm.rpr == RPRParams(m1=5.0) and heavier.q == s.q
 
 
+def test_another_arm_has_the_default_params_and_reads_back_equal() -> None:
+    """Another arm's parameters are its DH table: a state that had the seed's arm with other
+    parameters (a DH edit keeps the state) has ``RPRParams()``, which its file leaves out. The
+    fuzz test found such a state that did not read back equal."""
+    from rpr_core import Arm, RPRParams
+
+    edited = Arm.preset("rpr").to_dict()
+    edited["joints"][0]["a"] = 0.05  # no longer the seed's RPR, still called "rpr"
+    other = Arm.from_dict(edited)
+    assert other.rpr is None and other.name == "rpr"
+    s = LabState(params=RPRParams(m1=0.35, I2z=5e-324), q=(0.1, 0.2, 0.3)).replace(arm=other)
+    assert s.params == RPRParams()
+    assert LabState.from_dict(s.to_dict()) == s
+    assert LabState(arm=other, params=RPRParams(m1=9.0)).params == RPRParams()
+
+
 @pytest.mark.parametrize(("text", "message"), [
     ('{"arm": "no-such-arm"}', "arm: unknown preset 'no-such-arm'"),
     ('{"arm": {"joints": [{"type": "X"}], "links": [{"mass": 1}]}}', "arm: joints[0].type"),

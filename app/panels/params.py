@@ -247,15 +247,29 @@ class _ParamsPanel:
         horizontal = self.plane.value == PLANES[1]
         if horizontal == old.horizontal:
             return
-        if horizontal:
-            self.last_g = old.g
-            self.session.update_params(g=0.0)
-        else:
-            self.session.update_params(g=self.last_g if self.last_g > 0 else STANDARD_GRAVITY)
+        try:
+            if horizontal:
+                self.session.update_params(g=0.0)
+                self.last_g = old.g
+            else:
+                self.session.update_params(
+                    g=self.last_g if self.last_g > 0 else STANDARD_GRAVITY)
+        except ValueError as e:  # the arm stopped being the seed's meanwhile
+            self._say(e)
 
     def reset(self) -> None:
+        """Back to the seed's parameters; a click that reaches a hidden button (the arm is
+        not the seed's) changes nothing and says why."""
+        try:
+            self.session.set_params(RPRParams())
+        except ValueError as e:
+            self._say(e)
+            return
         self.msg.content = ""
-        self.session.set_params(RPRParams())
+
+    def _say(self, e: Exception) -> None:
+        self.msg.content = (f'<div class="rpr"><div class="msg">{html.escape(str(e))}</div>'
+                            "</div>")
 
     def show_kind(self, rpr: bool) -> None:
         """The seed's RPR's fields for the seed's arm only."""

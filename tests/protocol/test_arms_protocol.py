@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from viser_client import ProtocolClient
 
+from app.panels.params import PLANES
 from app.panels.simulation import SOURCE_LABELS
 from rpr_core import Arm
 from rpr_core.lab_state import LabState
@@ -164,3 +165,24 @@ def test_a_server_started_on_another_arm_shows_no_seed_equation_numbers(name: st
             assert seed == []
     finally:
         server.stop()
+
+
+def test_the_seeds_parameter_buttons_clicked_on_another_arm_change_nothing(tab: Any,
+                                                                          capfd: Any) -> None:
+    """A client may click "Default parameters" (hidden while the arm is not the seed's) or
+    turn the plane of motion anyway: the arm and its state stay, the panel says why, and the
+    server logs no traceback (the fuzz test found the click on the button)."""
+    client, session = tab
+    reset, plane = client.find("Default parameters"), client.find("Plane of motion")
+    session.set_arm(Arm.preset("planar-rr"))
+    session.wait_idle(30)
+    before = session.state
+    client.click(reset)
+    client.set_value(plane, PLANES[1])
+    time.sleep(0.5)
+    session.wait_idle(30)
+    assert session.state == before
+    said = client.html_containing("is not the seed")
+    assert len(said) == 1 and "the arm &#x27;planar-rr&#x27; is not the seed" in said[0], said
+    err = capfd.readouterr().err
+    assert "Traceback" not in err, err[-2000:]

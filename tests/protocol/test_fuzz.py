@@ -467,8 +467,8 @@ def test_every_session_state_stays_valid(fuzz: FuzzRun) -> None:
     for _cid, state, _errors in fuzz.sessions:
         assert isinstance(state.params, RPRParams)
         assert LabState.from_dict(state.to_dict()) == state
-        p = state.params
-        assert p.q2_min <= state.q[1] <= p.q2_max
+        limits = state.arm.limits or ()  # the seed's RPR: q2's stroke from its parameters
+        assert all(lim is None or lim[0] <= v <= lim[1] for v, lim in zip(state.q, limits))
         assert all(math.isfinite(v) for v in (*state.q, *state.qd, *state.qdd))
 
 
