@@ -232,8 +232,7 @@ class _ParamsPanel:
             new = self.session.update_params(_from_widget=True, **{name: h.value}).params
         except (ValueError, TypeError) as e:
             kept = getattr(self.session.state.params, name)
-            self.msg.content = (f'<div class="rpr"><div class="msg" data-param-error="{name}">'
-                                f"{html.escape(str(e))}; kept {name} = {kept:g}</div></div>")
+            self.msg.content = _error_html(f"{e}; kept {name} = {kept:g}", name)
             h.value = kept  # put the previous value back
             return
         self.msg.content = ""
@@ -255,7 +254,7 @@ class _ParamsPanel:
                 self.session.update_params(
                     g=self.last_g if self.last_g > 0 else STANDARD_GRAVITY)
         except ValueError as e:  # the arm stopped being the seed's meanwhile
-            self._say(e)
+            self.msg.content = _error_html(str(e), "plane")
 
     def reset(self) -> None:
         """Back to the seed's parameters; a click that reaches a hidden button (the arm is
@@ -263,13 +262,9 @@ class _ParamsPanel:
         try:
             self.session.set_params(RPRParams())
         except ValueError as e:
-            self._say(e)
+            self.msg.content = _error_html(str(e), "reset")
             return
         self.msg.content = ""
-
-    def _say(self, e: Exception) -> None:
-        self.msg.content = (f'<div class="rpr"><div class="msg">{html.escape(str(e))}</div>'
-                            "</div>")
 
     def show_kind(self, rpr: bool) -> None:
         """The seed's RPR's fields for the seed's arm only."""
