@@ -138,7 +138,8 @@ class ChainLayer:
         self.n_cylinders = self.arc0 + ARC_SEGMENTS * n
         self._cyl, self._cone = _Instances(self.n_cylinders), _Instances(self.n_arrows)
         self.scale = 1.0  # arrows and lines × this (presentation mode)
-        # The force and moment values shown at the last update: (label, where it is drawn from).
+        # The force and moment values shown at the last update: (label, where it is drawn from);
+        # ArmScene places them (app.label_layout).
         self.spots: list[tuple[Any, np.ndarray]] = []
         self._build(material)
 
@@ -228,8 +229,6 @@ class ChainLayer:
         self._draw_forces(d, front, bool(view["show_forces"]), basis[0])
         self._draw_moments(d, front, bool(view["show_moments"]))
         self._draw_strokes(d, basis)
-        for lab, at in self.spots:  # where ArmScene's label layout starts from
-            self._c.set(lab, "position", at)
         for kind, arrows, key in (("velocity", d.velocities, "show_velocities"),
                                   ("acceleration", d.accelerations, "show_accelerations")):
             self._arrows(kind, _pairs(arrows, front) if view[key] else None)

@@ -687,3 +687,27 @@ def test_a_camera_a_client_may_report_leaves_the_labels_where_they_are_drawn(pos
         sc.label_boxes()
     for lab in sc._movable_labels():
         assert np.isfinite(lab.position).all()
+
+
+@pytest.mark.parametrize("name", ["rpr", "scara"])
+def test_an_update_of_the_same_state_moves_no_label_again(name):
+    """Each label's position is assigned once per layout: a second update of the same state on
+    the same camera sends no position (it once set a chain's values to their spots, then to
+    where the layout moved them, two messages a label at every update)."""
+    from app.snapshot import compute_snapshot
+
+    state = _moving(Arm.preset(name))
+    _, sc, _ = _tab_on("iPhone 13", state)
+    movable = [lab for lab, _ in sc._label_sets()[1]]
+    assert any(not np.allclose(lab.position, at) for lab, at in sc._label_sets()[1])  # moved
+
+    class _Counting(_Handle):
+        def __setattr__(self, key: str, value: object) -> None:
+            if key == "position":
+                self.__dict__["position_sets"] = self.__dict__.get("position_sets", 0) + 1
+            super().__setattr__(key, value)
+
+    for lab in movable:
+        lab.__class__ = _Counting
+    sc.update(compute_snapshot(state), frozenset())
+    assert [lab.__dict__.get("position_sets", 0) for lab in movable] == [0] * len(movable)
